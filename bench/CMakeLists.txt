@@ -1,0 +1,7 @@
+# bench/: one executable per benchmark; each prints figure, target and ratio against a baseline.
+file(GLOB HOTGAUGE_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)
+foreach(src ${HOTGAUGE_BENCH_SOURCES})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE hotgauge_config hotgauge_io hotgauge_core)
+endforeach()

@@ -1,0 +1,6 @@
+# core/: pure algorithms (camera model, renderer, calibration, measurement). No threads
+# of its own beyond data-parallel loops, no I/O, no YAML.
+file(GLOB_RECURSE HOTGAUGE_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_library(hotgauge_core STATIC ${HOTGAUGE_CORE_SOURCES})
+target_include_directories(hotgauge_core PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(hotgauge_core PUBLIC ${OpenCV_LIBS} Eigen3::Eigen Threads::Threads)

@@ -1,0 +1,57 @@
+// Entry point of `hotgauge`, the offline tool: dispatches to one subcommand.
+#include <cstdio>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "tools/commands.h"
+
+namespace {
+
+using hotgauge::tools::Command;
+
+const Command kCommands[] = {
+    {"synth", "render a synthetic dual-camera recording and calibration shots with ground truth",
+     hotgauge::tools::runSynth},
+    {"calibrate", "calibrate both cameras and the low/high boards from a shots folder",
+     hotgauge::tools::runCalibrate},
+    {"check-config", "validate a configuration file without side effects", hotgauge::tools::runCheckConfig},
+    {"print-config", "print the effective configuration with every default filled in",
+     hotgauge::tools::runPrintConfig},
+    {"demo", "render the embedded demo scene, calibrate and measure it", hotgauge::tools::runDemo},
+};
+
+void printUsage(std::FILE* out) {
+    std::fprintf(out,
+                 "hotgauge - offline tool of the hotgauge hot-bar diameter gauge\n\n"
+                 "usage: hotgauge COMMAND [OPTIONS]\n"
+                 "       hotgauge COMMAND --help   (options of one command)\n\n"
+                 "commands:\n");
+    for (const Command& c : kCommands) std::fprintf(out, "  %-14s %s\n", c.name, c.summary);
+    std::fprintf(out,
+                 "\nexit codes: 0 ok, 1 the work failed, 64 bad command line, 65 bad input data,\n"
+                 "            66 missing input, 73 cannot write output, 78 bad configuration\n");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    if (argc < 2) {
+        printUsage(stderr);
+        return hotgauge::tools::kExitUsage;
+    }
+    const std::string name = argv[1];
+    if (name == "--help" || name == "-h" || name == "help") {
+        printUsage(stdout);
+        return hotgauge::tools::kExitOk;
+    }
+    if (name == "--version") {
+        std::printf("hotgauge 0.1.0\n");
+        return hotgauge::tools::kExitOk;
+    }
+    for (const Command& c : kCommands) {
+        if (name == c.name) return c.run(std::vector<std::string>(argv + 2, argv + argc));
+    }
+    std::fprintf(stderr, "hotgauge: unknown command '%s'; run 'hotgauge --help' for the list\n", name.c_str());
+    return hotgauge::tools::kExitUsage;
+}
