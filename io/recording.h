@@ -7,10 +7,11 @@
 #include <string>
 #include <vector>
 
+#include "core/side.h"
+
 namespace hotgauge::io {
 
-enum class Side { Left = 0, Right = 1 };
-[[nodiscard]] const char* sideName(Side s);  // "left" / "right"
+using hotgauge::Side;
 
 // One captured frame's identity: index (the camera's sequence number; gaps are drops) and
 // the capture time on the host's monotonic clock.
