@@ -1,0 +1,172 @@
+// Recording folder format: write/read round trip, CSV validation, missing and corrupt frames.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/videoio.hpp>
+
+#include "io/atomic_file.h"
+#include "io/recording.h"
+
+namespace hotgauge::io {
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path freshDir(const std::string& name) {
+    const fs::path d = fs::temp_directory_path() / ("hotgauge_test_" + name + "_" + std::to_string(::getpid()));
+    fs::remove_all(d);
+    fs::create_directories(d);
+    return d;
+}
+
+void writeText(const fs::path& p, const std::string& s) { std::ofstream(p) << s; }
+
+cv::Mat pattern(int seed, int depth) {
+    cv::Mat m(48, 64, depth);
+    cv::randu(m, 0, depth == CV_16U ? 65535 : 255);
+    m.at<unsigned char>(0, 0) = static_cast<unsigned char>(seed);
+    return m;
+}
+
+TEST(Recording, RoundTripPngSequenceWithTruth) {
+    const fs::path d = freshDir("roundtrip");
+    RecordingWriter w;
+    ASSERT_EQ(w.open(d.string()), "");
+    std::vector<cv::Mat> left, right;
+    for (int i = 0; i < 4; ++i) {
+        if (i == 2) continue;  // a dropped left frame
+        left.push_back(pattern(i, CV_8U));
+        ASSERT_EQ(w.writeFrame(Side::Left, {i, 1'000'000'000LL + i * 33'333'333LL}, left.back()), "");
+    }
+    for (int i = 0; i < 4; ++i) {
+        right.push_back(pattern(10 + i, CV_16U));
+        ASSERT_EQ(w.writeFrame(Side::Right, {i, 1'004'000'000LL + i * 33'333'000LL}, right.back()), "");
+    }
+    std::vector<TruthRow> truth{{0, 1'000'000'000LL, 190.25, 0.5, -1.0, 250.125, true},
+                                {1, 1'033'333'333LL, 0.0, 0.0, 0.0, 0.0, false}};
+    ASSERT_EQ(w.finish(truth), "");
+
+    RecordingReader r;
+    ASSERT_EQ(r.open(d.string()), "");
+    ASSERT_EQ(r.stamps(Side::Left).size(), 3u);
+    ASSERT_EQ(r.stamps(Side::Right).size(), 4u);
+    EXPECT_EQ(r.stamps(Side::Left)[2].index, 3);
+    EXPECT_EQ(r.stamps(Side::Right)[3].monoNs, 1'004'000'000LL + 3 * 33'333'000LL);
+    for (size_t i = 0; i < left.size(); ++i) {
+        cv::Mat img;
+        ASSERT_EQ(r.readFrame(Side::Left, i, img), "");
+        EXPECT_EQ(cv::norm(img, left[i], cv::NORM_INF), 0.0);
+    }
+    cv::Mat img16;
+    ASSERT_EQ(r.readFrame(Side::Right, 3, img16), "");
+    EXPECT_EQ(img16.depth(), CV_16U);
+    EXPECT_EQ(cv::norm(img16, right[3], cv::NORM_INF), 0.0);
+    ASSERT_TRUE(r.hasTruth());
+    ASSERT_EQ(r.truth().size(), 2u);
+    EXPECT_DOUBLE_EQ(r.truth()[0].diameterMm, 190.25);
+    EXPECT_DOUBLE_EQ(r.truth()[0].axisZMm, 250.125);
+    EXPECT_TRUE(r.truth()[0].present);
+    EXPECT_FALSE(r.truth()[1].present);
+    cv::Mat none;
+    EXPECT_NE(r.readFrame(Side::Left, 3, none).find("past the end"), std::string::npos);
+}
+
+TEST(Recording, BadTimestampFilesGetLineNumberedErrors) {
+    struct Case {
+        const char* csv;
+        const char* expect;
+    };
+    const Case cases[] = {
+        {"", "empty file"},
+        {"idx,ts\n0,1\n", "header must be 'index,timestamp_ns'"},
+        {"index,timestamp_ns\n0,100\n1\n", ":3: expected 2 fields"},
+        {"index,timestamp_ns\n0,100\nx,200\n", ":3: index 'x'"},
+        {"index,timestamp_ns\n0,100\n1,1e9\n", ":3: timestamp_ns '1e9'"},
+        {"index,timestamp_ns\n0,100\n0,200\n", ":3: index 0 does not increase"},
+        {"index,timestamp_ns\n0,100\n1,100\n", ":3: timestamp_ns 100 does not increase"},
+        {"index,timestamp_ns\n-1,100\n", ":2: index '-1'"},
+    };
+    const fs::path d = freshDir("badcsv");
+    for (const Case& c : cases) {
+        writeText(d / "t.csv", c.csv);
+        std::vector<FrameStamp> st{{7, 7}};
+        const std::string err = readTimestampsCsv((d / "t.csv").string(), st);
+        EXPECT_NE(err.find(c.expect), std::string::npos) << "csv: " << c.csv << "\nerror: " << err;
+        EXPECT_EQ(st.size(), 1u) << "a failed read must leave the output untouched";
+    }
+}
+
+TEST(Recording, MissingAndCorruptFramesAreNamed) {
+    const fs::path d = freshDir("corrupt");
+    RecordingWriter w;
+    ASSERT_EQ(w.open(d.string()), "");
+    for (int i = 0; i < 2; ++i) {
+        ASSERT_EQ(w.writeFrame(Side::Left, {i, 100 + i}, pattern(i, CV_8U)), "");
+        ASSERT_EQ(w.writeFrame(Side::Right, {i, 105 + i}, pattern(i, CV_8U)), "");
+    }
+    ASSERT_EQ(w.finish({}), "");
+    // Truncate one frame: the reader opens (the file exists) but the decode names it.
+    const fs::path broken = d / "right" / "000001.png";
+    fs::resize_file(broken, 20);
+    RecordingReader r;
+    ASSERT_EQ(r.open(d.string()), "");
+    EXPECT_FALSE(r.hasTruth());
+    cv::Mat img;
+    const std::string err = r.readFrame(Side::Right, 1, img);
+    EXPECT_NE(err.find("000001.png"), std::string::npos) << err;
+    EXPECT_NE(err.find("cannot decode"), std::string::npos) << err;
+    // Remove a listed frame: open refuses and names it.
+    fs::remove(d / "left" / "000000.png");
+    RecordingReader r2;
+    const std::string err2 = r2.open(d.string());
+    EXPECT_NE(err2.find("left/000000.png"), std::string::npos) << err2;
+    EXPECT_NE(err2.find("missing"), std::string::npos) << err2;
+    // Missing timestamps.
+    ASSERT_EQ(writeImage((d / "left" / "000000.png").string(), pattern(0, CV_8U)), "");
+    fs::remove(d / "right_timestamps.csv");
+    RecordingReader r3;
+    EXPECT_NE(r3.open(d.string()).find("right_timestamps.csv"), std::string::npos);
+    RecordingReader r4;
+    EXPECT_NE(r4.open((d / "nope").string()).find("not found"), std::string::npos);
+}
+
+TEST(Recording, VideoFilesWithFallbackFrameRate) {
+    const fs::path d = freshDir("video");
+    for (const char* side : {"left", "right"}) {
+        cv::VideoWriter vw((d / (std::string(side) + ".avi")).string(), cv::VideoWriter::fourcc('M', 'J', 'P', 'G'),
+                           25.0, {64, 48}, true);
+        if (!vw.isOpened()) GTEST_SKIP() << "this OpenCV build cannot write MJPEG AVI";
+        for (int i = 0; i < 5; ++i) vw.write(cv::Mat(48, 64, CV_8UC3, cv::Scalar(40 * i, 40 * i, 40 * i)));
+    }
+    RecordingReader noFps;
+    EXPECT_NE(noFps.open(d.string()).find("no frame rate"), std::string::npos);
+    RecordingReader r;
+    ASSERT_EQ(r.open(d.string(), 25.0), "");
+    ASSERT_EQ(r.stamps(Side::Left).size(), 5u);
+    EXPECT_EQ(r.stamps(Side::Left)[4].monoNs, 160'000'000);
+    cv::Mat img;
+    ASSERT_EQ(r.readFrame(Side::Right, 3, img), "");
+    EXPECT_NEAR(cv::mean(img)[0], 120.0, 4.0);  // MJPEG is lossy; the frame is the fourth
+    ASSERT_EQ(r.readFrame(Side::Right, 1, img), "");  // seeking back works
+    EXPECT_NEAR(cv::mean(img)[0], 40.0, 4.0);
+}
+
+TEST(AtomicFile, ReplacesWholeFileAndLeavesNoTemporary) {
+    const fs::path d = freshDir("atomic");
+    const std::string p = (d / "state.yaml").string();
+    ASSERT_EQ(writeFileAtomically(p, "old\n"), "");
+    ASSERT_EQ(writeFileAtomically(p, "new contents\n"), "");
+    std::string s, err;
+    ASSERT_TRUE(readWholeFile(p, s, err)) << err;
+    EXPECT_EQ(s, "new contents\n");
+    int files = 0;
+    for ([[maybe_unused]] const auto& e : fs::directory_iterator(d)) ++files;
+    EXPECT_EQ(files, 1);
+    const std::string bad = writeFileAtomically((d / "no" / "such" / "dir.yaml").string(), "x");
+    EXPECT_NE(bad.find("cannot create"), std::string::npos) << bad;
+}
+
+}  // namespace
+}  // namespace hotgauge::io
