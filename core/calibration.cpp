@@ -1,0 +1,371 @@
+// Intrinsics (cv::calibrateCamera), board poses and the joint station fit in the world frame.
+#include "core/calibration.h"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <opencv2/calib3d.hpp>
+
+namespace hotgauge::calib {
+namespace {
+
+std::string fmt(const char* f, double a) {
+    char buf[256];
+    std::snprintf(buf, sizeof buf, f, a);
+    return buf;
+}
+
+cv::Vec3d rvecOf(const cv::Matx33d& R) {
+    cv::Vec3d r;
+    cv::Rodrigues(R, r);
+    return r;
+}
+
+cv::Matx33d rotationOf(const cv::Vec3d& r) {
+    cv::Matx33d R;
+    cv::Rodrigues(r, R);
+    return R;
+}
+
+// Nearest rotation to M (polar decomposition), used to average two rotations.
+cv::Matx33d nearestRotation(const cv::Matx33d& M) {
+    cv::Mat w, u, vt;
+    cv::SVD::compute(cv::Mat(M), w, u, vt);
+    cv::Mat R = u * vt;
+    if (cv::determinant(R) < 0) {
+        u.col(2) *= -1.0;
+        R = u * vt;
+    }
+    return cv::Matx33d(R);
+}
+
+// Reprojection RMS (px) of board corners under a board -> camera pose with the full lens model.
+double viewRmsPx(const CameraModel& cam, const Pose& boardToWorld, const std::vector<cv::Point3f>& obj,
+                 const std::vector<cv::Point2f>& px) {
+    double s = 0;
+    for (size_t i = 0; i < obj.size(); ++i) {
+        const cv::Vec3d X = boardToWorld.toCamera(cv::Vec3d(obj[i].x, obj[i].y, obj[i].z));
+        const cv::Point2d p = cam.project(X);
+        const double dx = p.x - px[i].x, dy = p.y - px[i].y;
+        s += dx * dx + dy * dy;
+    }
+    return std::sqrt(s / static_cast<double>(obj.size()));
+}
+
+// Joint fit of the station: both camera poses (world -> camera) and the high board's pose
+// (board -> world); the low board defines the world and is fixed. Residuals are in ideal
+// (undistorted) pixels of each camera. Levenberg-Marquardt with a numerical Jacobian: 18
+// unknowns and a few hundred residuals, so simplicity wins over speed.
+struct JointProblem {
+    std::array<cv::Matx33d, 2> K;
+    std::array<std::vector<cv::Point2d>, 2> lowPx, highPx;  // undistorted
+    std::vector<cv::Vec3d> obj;
+    Pose lowToWorld;
+
+    static Pose poseOf(const Eigen::VectorXd& p, int at) {
+        const cv::Vec3d r(p[at], p[at + 1], p[at + 2]);
+        return Pose{rotationOf(r), cv::Vec3d(p[at + 3], p[at + 4], p[at + 5])};
+    }
+
+    void residuals(const Eigen::VectorXd& p, Eigen::VectorXd& res) const {
+        res.resize(static_cast<Eigen::Index>(4 * obj.size() * 2));
+        const Pose high = poseOf(p, 12);
+        Eigen::Index k = 0;
+        for (int s = 0; s < 2; ++s) {
+            const Pose cam = poseOf(p, 6 * s);
+            for (int b = 0; b < 2; ++b) {
+                const Pose boardToCam = cam.compose(b == 0 ? lowToWorld : high);
+                const std::vector<cv::Point2d>& meas = b == 0 ? lowPx[s] : highPx[s];
+                for (size_t i = 0; i < obj.size(); ++i) {
+                    const cv::Vec3d X = boardToCam.toCamera(obj[i]);
+                    const double u = K[s](0, 0) * X[0] / X[2] + K[s](0, 2);
+                    const double v = K[s](1, 1) * X[1] / X[2] + K[s](1, 2);
+                    res[k++] = u - meas[i].x;
+                    res[k++] = v - meas[i].y;
+                }
+            }
+        }
+    }
+
+    static Eigen::VectorXd pack(const Pose& left, const Pose& right, const Pose& high) {
+        Eigen::VectorXd p(18);
+        const Pose* poses[3] = {&left, &right, &high};
+        for (int i = 0; i < 3; ++i) {
+            const cv::Vec3d r = rvecOf(poses[i]->R);
+            for (int j = 0; j < 3; ++j) {
+                p[6 * i + j] = r[j];
+                p[6 * i + 3 + j] = poses[i]->t[j];
+            }
+        }
+        return p;
+    }
+
+    Eigen::VectorXd solve(Eigen::VectorXd p) const {
+        Eigen::VectorXd r, rp, rm;
+        residuals(p, r);
+        double cost = r.squaredNorm();
+        double lambda = 1e-3;
+        for (int it = 0; it < 50; ++it) {
+            Eigen::MatrixXd J(r.size(), p.size());
+            for (Eigen::Index j = 0; j < p.size(); ++j) {
+                const double h = (j % 6) < 3 ? 1e-7 : 1e-4;  // radians, millimetres
+                Eigen::VectorXd q = p;
+                q[j] += h;
+                residuals(q, rp);
+                q[j] -= 2 * h;
+                residuals(q, rm);
+                J.col(j) = (rp - rm) / (2 * h);
+            }
+            const Eigen::MatrixXd JtJ = J.transpose() * J;
+            const Eigen::VectorXd g = J.transpose() * r;
+            bool improved = false;
+            for (int tries = 0; tries < 10 && !improved; ++tries) {
+                Eigen::MatrixXd A = JtJ;
+                A.diagonal() += lambda * JtJ.diagonal();
+                const Eigen::VectorXd step = A.ldlt().solve(-g);
+                const Eigen::VectorXd q = p + step;
+                residuals(q, rp);
+                const double c = rp.squaredNorm();
+                if (std::isfinite(c) && c < cost) {
+                    const double gain = (cost - c) / std::max(cost, 1e-30);
+                    p = q;
+                    r = rp;
+                    cost = c;
+                    lambda = std::max(lambda / 10, 1e-9);
+                    improved = true;
+                    if (gain < 1e-12) return p;
+                } else {
+                    lambda *= 10;
+                }
+            }
+            if (!improved) break;
+        }
+        return p;
+    }
+};
+
+}  // namespace
+
+IntrinsicsResult calibrateIntrinsics(const std::vector<NamedCorners>& views, cv::Size imageSize,
+                                     const BoardSpec& board, const IntrinsicsOptions& options) {
+    IntrinsicsResult res;
+    const std::vector<cv::Point3f> obj = boardObjectPoints(board);
+    std::vector<const NamedCorners*> active;
+    for (const NamedCorners& v : views) {
+        if (v.cornersPx.size() != obj.size()) {
+            res.rejected.push_back({v.name, "has " + std::to_string(v.cornersPx.size()) + " corners, the board " +
+                                                std::to_string(obj.size())});
+        } else {
+            active.push_back(&v);
+        }
+    }
+    auto tooFew = [&](const std::string& what) {
+        res.error = "too few views for the intrinsics: " + std::to_string(active.size()) + " " + what +
+                    ", at least " + std::to_string(options.minViews) + " are needed";
+        for (const RejectedView& r : res.rejected) res.error += "\n  rejected " + r.name + ": " + r.reason;
+    };
+    if (static_cast<int>(active.size()) < options.minViews) {
+        tooFew("with the board found");
+        return res;
+    }
+    for (int round = 0; round < 2; ++round) {
+        std::vector<std::vector<cv::Point3f>> objs(active.size(), obj);
+        std::vector<std::vector<cv::Point2f>> imgs;
+        for (const NamedCorners* v : active) imgs.push_back(v->cornersPx);
+        cv::Mat K, dist, stdIn, stdEx, perView;
+        std::vector<cv::Mat> rvecs, tvecs;
+        res.k3Fixed = static_cast<int>(active.size()) < options.fitK3MinViews;
+        const int flags = res.k3Fixed ? cv::CALIB_FIX_K3 : 0;
+        double rms = 0;
+        try {
+            rms = cv::calibrateCamera(objs, imgs, imageSize, K, dist, rvecs, tvecs, stdIn, stdEx, perView, flags,
+                                      cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 200, 1e-12));
+        } catch (const cv::Exception& e) {
+            res.error = std::string("cv::calibrateCamera failed: ") + e.what();
+            return res;
+        }
+        res.intrinsics = Intrinsics::fromOpenCv(K, dist, imageSize);
+        res.rmsPx = rms;
+        std::vector<double> errs(active.size());
+        for (size_t i = 0; i < active.size(); ++i) errs[i] = perView.at<double>(static_cast<int>(i));
+        if (round == 1) {
+            res.used.clear();
+            for (const NamedCorners* v : active) res.used.push_back(v->name);
+            res.usedRmsPx = errs;
+            break;
+        }
+        std::vector<double> sorted = errs;
+        std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(sorted.size() / 2), sorted.end());
+        const double limit = std::max(options.outlierFactor * sorted[sorted.size() / 2], options.outlierFloorPx);
+        std::vector<const NamedCorners*> kept;
+        for (size_t i = 0; i < active.size(); ++i) {
+            if (errs[i] > limit) {
+                res.rejected.push_back({active[i]->name, fmt("reprojection RMS %.3f px", errs[i]) +
+                                                             fmt(" above the outlier limit %.3f px", limit)});
+            } else {
+                kept.push_back(active[i]);
+            }
+        }
+        if (kept.size() == active.size()) {
+            for (const NamedCorners* v : active) res.used.push_back(v->name);
+            res.usedRmsPx = errs;
+            break;
+        }
+        active = kept;
+        if (static_cast<int>(active.size()) < options.minViews) {
+            tooFew("left after dropping outliers");
+            return res;
+        }
+    }
+    const Intrinsics& in = res.intrinsics;
+    if (!(in.fxPx > 0) || !(in.fyPx > 0) || !std::isfinite(in.cxPx) || !std::isfinite(in.cyPx) ||
+        !std::isfinite(in.k1 + in.k2 + in.p1 + in.p2 + in.k3)) {
+        res.error = "cv::calibrateCamera returned an invalid camera (focal or distortion not finite/positive)";
+        return res;
+    }
+    res.ok = true;
+    return res;
+}
+
+std::vector<cv::Point2d> undistortPixels(const std::vector<cv::Point2f>& cornersPx, const Intrinsics& intrinsics) {
+    CameraModel cam{intrinsics, Pose{}};
+    std::vector<cv::Point2d> out;
+    out.reserve(cornersPx.size());
+    for (const cv::Point2f& p : cornersPx) {
+        const cv::Point2d n = cam.pixelToNormalised(cv::Point2d(p.x, p.y));
+        out.emplace_back(intrinsics.fxPx * n.x + intrinsics.cxPx, intrinsics.fyPx * n.y + intrinsics.cyPx);
+    }
+    return out;
+}
+
+BoardPose estimateBoardPose(const std::vector<cv::Point2f>& cornersPx, const Intrinsics& intrinsics,
+                            const BoardSpec& board) {
+    const std::vector<cv::Point3f> obj = boardObjectPoints(board);
+    const cv::Mat K(intrinsics.cameraMatrix());
+    const cv::Mat dist = intrinsics.distortionCoeffs();
+    cv::Mat rvec, tvec;
+    cv::solvePnP(obj, cornersPx, K, dist, rvec, tvec, false, cv::SOLVEPNP_IPPE);
+    cv::solvePnPRefineLM(obj, cornersPx, K, dist, rvec, tvec,
+                         cv::TermCriteria(cv::TermCriteria::EPS | cv::TermCriteria::COUNT, 100, 1e-12));
+    BoardPose bp;
+    bp.boardToCamera = Pose{rotationOf(cv::Vec3d(rvec)), cv::Vec3d(tvec)};
+    bp.rmsPx = viewRmsPx(CameraModel{intrinsics, Pose{}}, bp.boardToCamera, obj, cornersPx);
+    return bp;
+}
+
+Pose lowBoardToWorld() { return Pose{cv::Matx33d(1, 0, 0, 0, -1, 0, 0, 0, -1), cv::Vec3d(0, 0, 0)}; }
+
+StationResult calibrateStation(const StationInput& in) {
+    StationResult out;
+    StationCalibration& cal = out.calibration;
+    cal.board = in.board;
+    cal.givenLowHeightMm = in.givenLowHeightMm;
+    cal.givenHighHeightMm = in.givenHighHeightMm;
+    const std::vector<cv::Point3f> obj = boardObjectPoints(in.board);
+    std::vector<cv::Vec3d> objd;
+    for (const cv::Point3f& p : obj) objd.emplace_back(p.x, p.y, p.z);
+
+    JointProblem prob;
+    prob.obj = objd;
+    prob.lowToWorld = lowBoardToWorld();
+    std::array<Pose, 2> worldToCam;
+    std::array<Pose, 2> highViaCam;
+    try {
+        for (int s = 0; s < 2; ++s) {
+            for (const NamedCorners* nc : {&in.low[s], &in.high[s]}) {
+                if (nc->cornersPx.size() != obj.size()) {
+                    out.error = nc->name + ": " + std::to_string(nc->cornersPx.size()) + " corners, the board has " +
+                                std::to_string(obj.size());
+                    return out;
+                }
+            }
+            CameraCalibration& cc = cal.cameras[static_cast<size_t>(s)];
+            cc.intrinsics = in.intrinsics[static_cast<size_t>(s)];
+            const BoardPose low = estimateBoardPose(in.low[s].cornersPx, cc.intrinsics, in.board);
+            const BoardPose high = estimateBoardPose(in.high[s].cornersPx, cc.intrinsics, in.board);
+            worldToCam[static_cast<size_t>(s)] = low.boardToCamera.compose(prob.lowToWorld.inverse());
+            highViaCam[static_cast<size_t>(s)] = worldToCam[static_cast<size_t>(s)].inverse().compose(high.boardToCamera);
+            prob.K[static_cast<size_t>(s)] = cc.intrinsics.cameraMatrix();
+            prob.lowPx[static_cast<size_t>(s)] = undistortPixels(in.low[s].cornersPx, cc.intrinsics);
+            prob.highPx[static_cast<size_t>(s)] = undistortPixels(in.high[s].cornersPx, cc.intrinsics);
+            cc.low.image = in.low[s].name;
+            cc.high.image = in.high[s].name;
+            for (const cv::Point2f& p : in.low[s].cornersPx) cc.low.cornersPx.emplace_back(p.x, p.y);
+            for (const cv::Point2f& p : in.high[s].cornersPx) cc.high.cornersPx.emplace_back(p.x, p.y);
+            cc.low.cornersUndistortedPx = prob.lowPx[static_cast<size_t>(s)];
+            cc.high.cornersUndistortedPx = prob.highPx[static_cast<size_t>(s)];
+        }
+    } catch (const cv::Exception& e) {
+        out.error = std::string("board pose estimation failed (OpenCV: ") + e.what() + ")";
+        return out;
+    }
+
+    // Agreement of the two cameras on the high board, each through its own low-board pose.
+    double maxMm = 0, zSum[2] = {0, 0};
+    for (const cv::Vec3d& X : objd) {
+        const cv::Vec3d a = highViaCam[0].toCamera(X), b = highViaCam[1].toCamera(X);
+        maxMm = std::max(maxMm, cv::norm(a - b));
+        zSum[0] += a[2];
+        zSum[1] += b[2];
+    }
+    cal.highLeftRightMaxMm = maxMm;
+    cal.highLeftRightHeightMm = (zSum[1] - zSum[0]) / static_cast<double>(objd.size());
+
+    Pose highInit{nearestRotation(highViaCam[0].R + highViaCam[1].R), 0.5 * (highViaCam[0].t + highViaCam[1].t)};
+    const Eigen::VectorXd p = prob.solve(JointProblem::pack(worldToCam[0], worldToCam[1], highInit));
+    Eigen::VectorXd r;
+    prob.residuals(p, r);
+    if (!r.allFinite()) {
+        out.error = "the joint fit of the station diverged (a board behind a camera?)";
+        return out;
+    }
+    cal.stationRmsPx = std::sqrt(r.squaredNorm() / static_cast<double>(r.size() / 2));
+    cal.highBoardToWorld = JointProblem::poseOf(p, 12);
+    for (int s = 0; s < 2; ++s) {
+        CameraCalibration& cc = cal.cameras[static_cast<size_t>(s)];
+        cc.worldToCamera = JointProblem::poseOf(p, 6 * s);
+        cc.low.boardToCamera = cc.worldToCamera.compose(prob.lowToWorld);
+        cc.high.boardToCamera = cc.worldToCamera.compose(cal.highBoardToWorld);
+        const CameraModel camOnly{cc.intrinsics, Pose{}};
+        cc.low.rmsPx = viewRmsPx(camOnly, cc.low.boardToCamera, obj, in.low[s].cornersPx);
+        cc.high.rmsPx = viewRmsPx(camOnly, cc.high.boardToCamera, obj, in.high[s].cornersPx);
+        if (!(cc.centreWorldMm()[2] > 0)) {
+            out.error = std::string("the ") + sideName(static_cast<Side>(s)) +
+                        " camera comes out below the low board: the corner order is inconsistent";
+            return out;
+        }
+    }
+
+    double zc = 0;
+    for (const cv::Vec3d& X : objd) zc += cal.highBoardToWorld.toCamera(X)[2];
+    cal.highBoardHeightMm = zc / static_cast<double>(objd.size());
+    const cv::Vec3d upHigh = -cv::Vec3d(cal.highBoardToWorld.R(0, 2), cal.highBoardToWorld.R(1, 2), cal.highBoardToWorld.R(2, 2));
+    cal.highBoardTiltDeg = std::acos(std::clamp(upHigh[2], -1.0, 1.0)) * 180.0 / CV_PI;
+    if (!(cal.highBoardHeightMm > 0)) {
+        out.error = fmt("the high board comes out %.1f mm above the low one: it must be higher", cal.highBoardHeightMm);
+        return out;
+    }
+
+    if (in.givenLowHeightMm && in.givenHighHeightMm) {
+        const double given = *in.givenHighHeightMm - *in.givenLowHeightMm;
+        const double diff = cal.highBoardHeightMm - given;
+        if (std::abs(diff) > in.separationToleranceMm) {
+            cal.warnings.push_back(fmt("the measured low->high board separation %.1f mm", cal.highBoardHeightMm) +
+                                   fmt(" differs from the given one (%.1f mm", given) +
+                                   fmt(" from the plant heights) by %+.1f mm", diff) +
+                                   fmt(", more than %.1f mm: check the heights and the board placement",
+                                       in.separationToleranceMm));
+        }
+    }
+    if (cal.highBoardTiltDeg > 1.0) {
+        cal.warnings.push_back(fmt("the high board is tilted %.2f deg against the low one", cal.highBoardTiltDeg));
+    }
+    if (cal.highLeftRightMaxMm > 5.0) {
+        cal.warnings.push_back(fmt("the two cameras disagree on the high board by up to %.1f mm", cal.highLeftRightMaxMm));
+    }
+    out.ok = true;
+    return out;
+}
+
+}  // namespace hotgauge::calib
