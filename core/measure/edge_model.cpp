@@ -1,0 +1,252 @@
+// Edge profile model (blurred, pixel-integrated step + limb-darkened sqrt rise) and its fit.
+#include "core/measure/edge_model.h"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+namespace hotgauge::measure {
+
+namespace {
+
+constexpr double kInvSqrt2Pi = 0.39894228040143267794;
+
+double phi(double z) { return kInvSqrt2Pi * std::exp(-0.5 * z * z); }
+double Phi(double z) { return 0.5 * std::erfc(-z / std::sqrt(2.0)); }
+double Phi1(double z) { return z * Phi(z) + phi(z); }  // antiderivative of Phi
+
+// Tables of the blurred power functions of the edge model, in units of sigma:
+//   P_j(z) = integral_0^inf w^(j + 1/2) phi(z - w) dw   (j = 0..3)
+// and their antiderivatives Q_j (zero far outside the bar). Built once.
+constexpr int kPowers = 4;
+// sqrt(t (D - t)) / sqrt(D) = sqrt(t) (1 - t/D)^(1/2) = sum_j kSeries[j] t^(j + 1/2) / D^j + O((t/D)^4):
+// accurate to 0.1 % up to the bar's centre line (t = D/2).
+constexpr double kSeries[kPowers] = {1.0, -0.5, -0.125, -0.0625};
+
+class PowerTables {
+public:
+    static constexpr double kZMin = -10.0;
+    static constexpr double kZMax = 64.0;
+    static constexpr double kStep = 1.0 / 256.0;
+
+    static const PowerTables& get() {
+        static const PowerTables t;
+        return t;
+    }
+
+    // p[j] = P_j(z), q[j] = Q_j(z)
+    void eval(double z, double* p, double* q) const {
+        if (z <= kZMin) {
+            for (int j = 0; j < kPowers; ++j) p[j] = q[j] = 0.0;
+            return;
+        }
+        const double pos = (std::min(z, kZMax) - kZMin) / kStep;
+        const size_t i = std::min(static_cast<size_t>(pos), n_ - 2);
+        const double f = pos - static_cast<double>(i);
+        for (int j = 0; j < kPowers; ++j) {
+            p[j] = p_[j][i] + f * (p_[j][i + 1] - p_[j][i]);
+            q[j] = q_[j][i] + f * (q_[j][i + 1] - q_[j][i]);
+            if (z > kZMax) q[j] += p[j] * (z - kZMax);  // beyond the table (never reached by fits)
+        }
+    }
+
+private:
+    PowerTables() {
+        n_ = static_cast<size_t>((kZMax - kZMin) / kStep) + 1;
+        for (int j = 0; j < kPowers; ++j) {
+            p_[j].resize(n_);
+            q_[j].resize(n_);
+        }
+        for (size_t i = 0; i < n_; ++i) {
+            const double z = kZMin + kStep * static_cast<double>(i);
+            // Substituting w = u^2 removes the sqrt singularity: integrand 2 u^(2j+2) phi(z - u^2).
+            const double uLo = std::sqrt(std::max(0.0, z - 9.0));
+            const double uHi = std::sqrt(std::max(0.0, z + 9.0));
+            const int m = 600;  // even, Simpson
+            const double h = (uHi - uLo) / m;
+            double acc[kPowers] = {0, 0, 0, 0};
+            for (int k = 0; k <= m; ++k) {
+                const double u = uLo + h * k;
+                const double w = (k == 0 || k == m) ? 1.0 : (k % 2 ? 4.0 : 2.0);
+                double term = w * 2.0 * u * u * phi(z - u * u);
+                for (int j = 0; j < kPowers; ++j, term *= u * u) acc[j] += term;
+            }
+            for (int j = 0; j < kPowers; ++j) p_[j][i] = acc[j] * h / 3.0;
+        }
+        for (int j = 0; j < kPowers; ++j) {
+            q_[j][0] = 0.0;
+            for (size_t i = 1; i < n_; ++i) q_[j][i] = q_[j][i - 1] + 0.5 * kStep * (p_[j][i] + p_[j][i - 1]);
+        }
+    }
+
+    size_t n_ = 0;
+    std::vector<double> p_[kPowers], q_[kPowers];
+};
+
+// Basis functions of the model at one sample: the pixel-averaged blurred step and limb term,
+// and their derivatives with respect to t.
+struct Basis {
+    double step, limb;
+    double dStep, dLimb;
+};
+
+// invD = 1 / bar width (0 = unknown: the plain sqrt(t) rise).
+Basis basisAt(double t, double sigma, double invD) {
+    const PowerTables& tab = PowerTables::get();
+    const double zp = (t + 0.5) / sigma, zm = (t - 0.5) / sigma;
+    double pp[kPowers], qp[kPowers], pm[kPowers], qm[kPowers];
+    tab.eval(zp, pp, qp);
+    tab.eval(zm, pm, qm);
+    Basis b;
+    b.step = sigma * (Phi1(zp) - Phi1(zm));
+    b.dStep = Phi(zp) - Phi(zm);
+    b.limb = b.dLimb = 0.0;
+    // Term j in t: sigma^(j+1/2) P_j(t/sigma) after blurring; its pixel average is
+    // sigma^(j+3/2) (Q_j(z+) - Q_j(z-)), whose t-derivative is sigma^(j+1/2) (P_j(z+) - P_j(z-)).
+    double sPow = std::sqrt(sigma);  // sigma^(j + 1/2)
+    double dPow = 1.0;               // D^-j
+    for (int j = 0; j < kPowers; ++j) {
+        const double c = kSeries[j] * dPow;
+        b.limb += c * sPow * sigma * (qp[j] - qm[j]);
+        b.dLimb += c * sPow * (pp[j] - pm[j]);
+        sPow *= sigma;
+        dPow *= invD;
+        if (invD == 0.0) break;
+    }
+    return b;
+}
+
+struct Params {
+    double e, sigma, b0, b1, a, k;
+};
+
+double modelAt(double x, const Params& p, int side, double invD, Basis* basisOut = nullptr) {
+    const Basis b = basisAt(side * (x - p.e), p.sigma, invD);
+    if (basisOut) *basisOut = b;
+    return p.b0 + p.b1 * (x - p.e) + p.a * b.step + p.k * b.limb;
+}
+
+}  // namespace
+
+double edgeModelValue(double x, double edgePx, int barSide, double sigmaPx, double b0, double b1, double a,
+                      double k, double barWidthPx) {
+    const double invD = barWidthPx > 0 ? 1.0 / barWidthPx : 0.0;
+    return modelAt(x, Params{edgePx, sigmaPx, b0, b1, a, k}, barSide, invD);
+}
+
+EdgeFit fitEdge(std::span<const float> samples, double x0, int barSide, double edgeGuessPx,
+                const EdgeFitOptions& options) {
+    EdgeFit out;
+    const int side = barSide >= 0 ? 1 : -1;
+    const double invD = options.barWidthPx > 0 ? 1.0 / options.barWidthPx : 0.0;
+    std::vector<double> xs, ys;
+    xs.reserve(samples.size());
+    ys.reserve(samples.size());
+    for (size_t i = 0; i < samples.size(); ++i) {
+        const double v = samples[i];
+        if (!std::isfinite(v)) continue;
+        if (v >= options.clipLevel) {
+            ++out.samplesClipped;
+            continue;
+        }
+        xs.push_back(x0 + static_cast<double>(i));
+        ys.push_back(v);
+    }
+    const int n = static_cast<int>(xs.size());
+    // Saturation hides the top of the step: sigma and the step height then trade off, so the
+    // blur is taken from the caller (measured on unclipped edges) instead of fitted.
+    const bool fitSigma = options.fitSigma && out.samplesClipped * 4 < static_cast<int>(samples.size());
+    const int nParams = fitSigma ? 6 : 5;
+    if (n < nParams + 3) return out;
+
+    Params p{edgeGuessPx, std::clamp(options.sigmaGuessPx, 0.3, 4.0), 0, 0, 0, 0};
+
+    // Linear parameters (b0, b1, a, k) are solved exactly for the current (e, sigma).
+    auto solveLinear = [&](Params& q) {
+        Eigen::Matrix4d A = Eigen::Matrix4d::Zero();
+        Eigen::Vector4d r = Eigen::Vector4d::Zero();
+        for (int i = 0; i < n; ++i) {
+            const Basis b = basisAt(side * (xs[i] - q.e), q.sigma, invD);
+            const Eigen::Vector4d g(1.0, xs[i] - q.e, b.step, b.limb);
+            A += g * g.transpose();
+            r += g * ys[i];
+        }
+        const Eigen::Vector4d c = A.ldlt().solve(r);
+        q.b0 = c[0];
+        q.b1 = c[1];
+        q.a = c[2];
+        q.k = c[3];
+    };
+    auto cost = [&](const Params& q) {
+        double s = 0;
+        for (int i = 0; i < n; ++i) {
+            const double d = modelAt(xs[i], q, side, invD) - ys[i];
+            s += d * d;
+        }
+        return s;
+    };
+
+    solveLinear(p);
+    double c = cost(p);
+    double lambda = 1e-3;
+    Eigen::VectorXd resid(n);
+    Eigen::MatrixXd J(n, nParams);
+    for (int it = 0; it < options.maxIterations; ++it) {
+        for (int i = 0; i < n; ++i) {
+            Basis b{};
+            resid[i] = ys[i] - modelAt(xs[i], p, side, invD, &b);
+            const double dModel_dt = p.a * b.dStep + p.k * b.dLimb;
+            J(i, 0) = -p.b1 - side * dModel_dt;  // d/de
+            J(i, 1) = 1.0;
+            J(i, 2) = xs[i] - p.e;
+            J(i, 3) = b.step;
+            J(i, 4) = b.limb;
+            if (fitSigma) {
+                const double h = 1e-4;
+                Params q = p;
+                q.sigma += h;
+                J(i, 5) = (modelAt(xs[i], q, side, invD) - (ys[i] - resid[i])) / h;
+            }
+        }
+        const Eigen::MatrixXd H = J.transpose() * J;
+        const Eigen::VectorXd g = J.transpose() * resid;
+        bool improved = false;
+        for (int tries = 0; tries < 8 && !improved; ++tries) {
+            Eigen::MatrixXd Hd = H;
+            for (int j = 0; j < nParams; ++j) Hd(j, j) *= (1.0 + lambda);
+            const Eigen::VectorXd d = Hd.ldlt().solve(g);
+            Params q = p;
+            q.e += std::clamp(d[0], -1.0, 1.0);
+            q.b0 += d[1];
+            q.b1 += d[2];
+            q.a += d[3];
+            q.k += d[4];
+            if (fitSigma) q.sigma = std::clamp(q.sigma + d[5], 0.3, 4.0);
+            const double cq = cost(q);
+            if (cq < c) {
+                const double gain = c - cq;
+                p = q;
+                c = cq;
+                lambda = std::max(lambda * 0.3, 1e-7);
+                improved = true;
+                if (std::abs(d[0]) < 1e-6 && gain < 1e-12 * (1.0 + c)) it = options.maxIterations;
+            } else {
+                lambda *= 10.0;
+            }
+        }
+        if (!improved) break;
+    }
+    out.edgePx = p.e;
+    out.sigmaPx = p.sigma;
+    out.stepLevel = p.a;
+    out.limbSlope = p.k;
+    out.background = p.b0;
+    out.rmsResidual = std::sqrt(c / n);
+    out.samplesUsed = n;
+    const double lo = xs.front(), hi = xs.back();
+    out.ok = std::isfinite(p.e) && p.e > lo && p.e < hi && p.a > 0.0;
+    return out;
+}
+
+}  // namespace hotgauge::measure

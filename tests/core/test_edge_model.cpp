@@ -1,0 +1,196 @@
+// Edge model fit: unbiased on blurred, noisy, limb-darkened and saturated bar profiles whose
+// ground truth is rendered here by brute-force integration (independent of the model's tables).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include "core/measure/edge_model.h"
+
+namespace hotgauge::measure {
+namespace {
+
+struct ProfileSpec {
+    double e1, e2;          // true silhouette edges (px)
+    double level = 0.6;     // bar radiance at the centre (fraction of full scale)
+    double limb = 0.3;      // u
+    double background = 0.05;
+    double glowSlope = 0.0; // background gradient towards the bar (per px, at the edge)
+    double sigma = 1.0;
+    double noise = 0.0;     // fraction of full scale
+    double gain = 1.0;      // exposure; > 1/level saturates
+    int length = 0;
+};
+
+// Radiance of a cylinder's orthographic cross-section with emission-angle darkening.
+double radiance(double x, const ProfileSpec& s) {
+    const double c = 0.5 * (s.e1 + s.e2), r = 0.5 * (s.e2 - s.e1);
+    const double bg = s.background + s.glowSlope * std::max(0.0, r * 3 - std::abs(x - c)) ;
+    if (x <= s.e1 || x >= s.e2) return bg;
+    const double cosE = std::sqrt(std::max(0.0, (x - s.e1) * (s.e2 - x))) / r;
+    return s.level * (1.0 - s.limb * (1.0 - cosE));
+}
+
+// Fine sampling (1/64 px), Gaussian blur by direct convolution, pixel box integration, noise,
+// clipping at 1.0, 12-bit quantisation.
+std::vector<float> renderProfile(const ProfileSpec& s, std::mt19937& rng) {
+    const int sub = 64;
+    const int halo = static_cast<int>(std::ceil(6 * s.sigma)) + 2;
+    const int n0 = -halo * sub, n1 = (s.length + halo) * sub;
+    std::vector<double> fine(n1 - n0);
+    for (int i = n0; i < n1; ++i) fine[i - n0] = radiance((i + 0.5) / sub - 0.5, s);
+    const int kr = static_cast<int>(std::ceil(5 * s.sigma * sub));
+    std::vector<double> k(2 * kr + 1);
+    double ks = 0;
+    for (int j = -kr; j <= kr; ++j) ks += k[j + kr] = std::exp(-0.5 * std::pow(j / (s.sigma * sub), 2));
+    for (double& v : k) v /= ks;
+    std::normal_distribution<double> gauss(0.0, 1.0);
+    std::vector<float> out(s.length);
+    for (int p = 0; p < s.length; ++p) {
+        double acc = 0;
+        for (int q = 0; q < sub; ++q) {  // pixel p covers [p - 0.5, p + 0.5)
+            const int i = p * sub + q - n0;
+            double v = 0;
+            for (int j = -kr; j <= kr; ++j) v += k[j + kr] * fine[i - j];
+            acc += v;
+        }
+        double v = s.gain * acc / sub + s.noise * gauss(rng);
+        v = std::clamp(v, 0.0, 1.0);
+        out[p] = static_cast<float>(std::round(v * 4095.0) / 4095.0);
+    }
+    return out;
+}
+
+struct EdgeErrors {
+    double mean = 0, rms = 0, maxAbs = 0;
+    int failures = 0;
+};
+
+// Fits both edges of `trials` profiles with random subpixel placement; returns the errors.
+EdgeErrors measure(ProfileSpec base, double width, int trials, bool useSigmaGuess = true) {
+    std::mt19937 rng(1234);
+    std::uniform_real_distribution<double> frac(0.0, 1.0);
+    EdgeErrors err;
+    int count = 0;
+    for (int t = 0; t < trials; ++t) {
+        ProfileSpec s = base;
+        s.e1 = 20.0 + frac(rng);
+        s.e2 = s.e1 + width;
+        s.length = static_cast<int>(s.e2) + 22;
+        const std::vector<float> prof = renderProfile(s, rng);
+        EdgeFitOptions opt;
+        opt.sigmaGuessPx = useSigmaGuess ? s.sigma : 1.0;
+        opt.clipLevel = 4094.5 / 4095.0;
+        opt.barWidthPx = width;
+        for (int side : {+1, -1}) {
+            const double truth = side > 0 ? s.e1 : s.e2;
+            const double guess = truth + (frac(rng) - 0.5) * 2.0;
+            // Window: 7 px outside the edge, up to 10 px inside but clear of the far edge's blur.
+            const int inside = static_cast<int>(std::min(10.0, 0.5 * width - 2.0 * s.sigma + 1.0));
+            const int lo = static_cast<int>(std::floor(side > 0 ? guess - 7 : guess - inside));
+            const int hi = static_cast<int>(std::ceil(side > 0 ? guess + inside : guess + 7));
+            const std::span<const float> win(prof.data() + lo, static_cast<size_t>(hi - lo + 1));
+            const EdgeFit f = fitEdge(win, lo, side, guess, opt);
+            if (!f.ok) {
+                ++err.failures;
+                continue;
+            }
+            const double e = f.edgePx - truth;
+            err.mean += e;
+            err.rms += e * e;
+            err.maxAbs = std::max(err.maxAbs, std::abs(e));
+            ++count;
+        }
+    }
+    if (count) {
+        err.mean /= count;
+        err.rms = std::sqrt(err.rms / count);
+    }
+    return err;
+}
+
+TEST(EdgeModel, ModelMatchesBruteForceRender) {
+    std::mt19937 rng(1);
+    ProfileSpec s{30.25, 130.25};
+    s.length = 160;
+    s.limb = 0.0;
+    const std::vector<float> prof = renderProfile(s, rng);
+    // With no limb darkening the model is a pure blurred step: a = level, k = 0.
+    for (int x = 20; x < 45; ++x)
+        EXPECT_NEAR(edgeModelValue(x, s.e1, +1, s.sigma, s.background, 0, s.level - s.background, 0, 0), prof[x],
+                    2e-4);
+}
+
+TEST(EdgeModel, UnbiasedOnLimbDarkenedBlurredEdges) {
+    for (double sigma : {0.7, 1.0, 1.5}) {
+        ProfileSpec s{0, 0};
+        s.sigma = sigma;
+        const EdgeErrors e = measure(s, 80.0, 40);
+        EXPECT_EQ(e.failures, 0) << "sigma " << sigma;
+        EXPECT_LT(std::abs(e.mean), 0.01) << "sigma " << sigma;
+        EXPECT_LT(e.maxAbs, 0.03) << "sigma " << sigma;
+    }
+}
+
+TEST(EdgeModel, NarrowBarWithStrongLimbDarkening) {
+    ProfileSpec s{0, 0};
+    s.limb = 0.6;
+    s.sigma = 1.2;
+    const EdgeErrors e = measure(s, 12.0, 40);
+    EXPECT_EQ(e.failures, 0);
+    EXPECT_LT(std::abs(e.mean), 0.02);
+    EXPECT_LT(e.maxAbs, 0.06);
+}
+
+TEST(EdgeModel, NoiseGivesSmallRandomErrorNoBias) {
+    ProfileSpec s{0, 0};
+    s.noise = 0.01;
+    s.glowSlope = 0.001;
+    const EdgeErrors e = measure(s, 80.0, 200);
+    EXPECT_EQ(e.failures, 0);
+    EXPECT_LT(std::abs(e.mean), 0.01);
+    // 1 % of full scale on a step of ~0.37 with six free parameters: ~0.1 px per edge and
+    // profile (measured 0.11); the measurement averages hundreds of profiles per frame.
+    EXPECT_LT(e.rms, 0.15);
+}
+
+TEST(EdgeModel, SaturatedBarIsCensoredNotFitted) {
+    ProfileSpec s{0, 0};
+    s.gain = 1.4;  // the bar's centre would reach 0.84 * 1.4 > 1: clipped plateau
+    s.level = 0.84;
+    s.noise = 0.003;
+    const EdgeErrors e = measure(s, 80.0, 60);
+    EXPECT_EQ(e.failures, 0);
+    EXPECT_LT(std::abs(e.mean), 0.02);
+    EXPECT_LT(e.maxAbs, 0.08);
+}
+
+TEST(EdgeModel, HalfHeightThresholdIsBiasedWhereTheModelIsNot) {
+    // The reason for the model (PHYSICS.md): a half-height crossing is pulled into the bar.
+    std::mt19937 rng(3);
+    ProfileSpec s{20.25, 100.25};
+    s.length = 130;
+    s.limb = 0.5;
+    const std::vector<float> p = renderProfile(s, rng);
+    const double half = 0.5 * (s.background + p[60]);
+    int i = 10;
+    while (p[i + 1] < half) ++i;
+    const double crossing = i + (half - p[i]) / (p[i + 1] - p[i]);
+    EXPECT_GT(std::abs(crossing - s.e1), 0.1);
+    const std::span<const float> win(p.data() + 13, 18);
+    EdgeFitOptions opt;
+    opt.barWidthPx = 80;
+    const EdgeFit f = fitEdge(win, 13, +1, crossing, opt);
+    ASSERT_TRUE(f.ok);
+    EXPECT_LT(std::abs(f.edgePx - s.e1), 0.01);
+}
+
+TEST(EdgeModel, FlatProfileIsRejected) {
+    std::vector<float> flat(20, 0.3f);
+    const EdgeFit f = fitEdge(flat, 0, +1, 10, {});
+    EXPECT_FALSE(f.ok && f.stepLevel > 0.01);
+}
+
+}  // namespace
+}  // namespace hotgauge::measure
