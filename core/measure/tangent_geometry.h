@@ -1,0 +1,51 @@
+// The true diameter from silhouette tangent planes: each edge seen by a camera is a plane through
+// its centre tangent to the cylinder; in a cross-section the circle tangent to all of them gives
+// the diameter and the axis position directly (PHYSICS.md, "The silhouette is not a surface feature").
+#pragma once
+
+#include <opencv2/core.hpp>
+#include <span>
+#include <vector>
+
+namespace hotgauge::measure {
+
+// A plane n . X = offset with unit normal n, oriented so that the bar's axis lies on the positive
+// side (n . axisPoint - offset = +R).
+struct TangentPlane {
+    cv::Vec3d normal{0, 0, 1};
+    double offsetMm = 0.0;
+    double rmsRadians = 0.0;  // how far the rays it was fitted to stray from it
+    int rays = 0;
+};
+
+// Fits the plane through `centre` that contains the given ray directions (unit or not), e.g. the
+// back-projected points of one silhouette edge. `insideDirection` is any direction from the
+// plane towards the bar (e.g. a ray through the bar's middle), used only to orient the normal.
+[[nodiscard]] TangentPlane fitTangentPlane(const cv::Vec3d& centre, std::span<const cv::Vec3d> rayDirections,
+                                           const cv::Vec3d& insideDirection);
+
+struct CylinderFit {
+    bool ok = false;
+    cv::Vec3d axisDirection{0, 1, 0};
+    cv::Vec3d axisPoint{0, 0, 0};  // the point of the axis nearest to `reference`
+    double radiusMm = 0.0;
+    double residualMm = 0.0;       // RMS of the tangency equations: how consistent the views are
+    // Standard deviation of the radius for a 1 mm error in each plane offset: large when the
+    // geometry cannot separate size from distance (baseline along the bar).
+    double radiusSensitivity = 0.0;
+    double heightSensitivity = 0.0;  // the same for the axis point's z
+};
+
+// The cylinder tangent to all planes (at least 3, from at least two distinct centres for a
+// well-posed fit). The axis direction is the common direction of the planes (least squares);
+// in the cross-section each plane is a line at distance R from the centre: a linear
+// least-squares problem in (centre, R).
+[[nodiscard]] CylinderFit fitCylinderToTangentPlanes(std::span<const TangentPlane> planes,
+                                                     const cv::Vec3d& reference);
+
+// The two tangent planes of a cylinder seen from a point (for tests and for the synthetic truth).
+// Returns false when the point is inside the cylinder.
+[[nodiscard]] bool tangentPlanesFrom(const cv::Vec3d& centre, const cv::Vec3d& axisPoint,
+                                     const cv::Vec3d& axisDirection, double radiusMm, TangentPlane out[2]);
+
+}  // namespace hotgauge::measure
