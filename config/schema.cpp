@@ -1,0 +1,553 @@
+// The config schema tables and cross-field rules; adding a section is one table and one line.
+#include "config/schema.h"
+
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+
+namespace hotgauge::config {
+namespace {
+
+// Wide enough for any plant coordinate yet small enough to catch a value in the wrong unit.
+constexpr double kWorldMm = 100000.0;
+
+template <class S>
+using Member = std::variant<double S::*, int S::*, std::int64_t S::*, std::uint64_t S::*, std::string S::*>;
+
+// One row of a section table.
+template <class S>
+struct Key {
+    const char* key;
+    Member<S> member;
+    const char* unit;
+    Range range;
+    const char* description;
+    bool required = false;
+    std::vector<std::string> choices = {};
+};
+
+Range closed(double min, double max) { return {min, max, false, false}; }
+Range aboveZero(double max) { return {0.0, max, true, false}; }
+Range belowMax(double min, double max) { return {min, max, false, true}; }
+
+template <class S>
+ValueType valueTypeOf(const Member<S>& member) {
+    switch (member.index()) {
+        case 0: return ValueType::Real;
+        case 4: return ValueType::Choice;
+        default: return ValueType::Integer;
+    }
+}
+
+// The fields of one table; `locate` (Config& -> S&) finds the struct the members belong to.
+template <class S, class Locate>
+std::vector<FieldInfo> makeFields(const std::string& sectionPath, Locate locate, const std::vector<Key<S>>& keys) {
+    std::vector<FieldInfo> fields;
+    for (const Key<S>& k : keys) {
+        FieldInfo f;
+        f.key = k.key;
+        f.path = sectionPath.empty() ? f.key : sectionPath + "." + f.key;
+        f.type = valueTypeOf(k.member);
+        f.unit = k.unit;
+        f.range = k.range;
+        f.choices = k.choices;
+        f.required = k.required;
+        f.description = k.description;
+        const Member<S> member = k.member;
+        f.bind = [locate, member](Config& c) -> ValueRef {
+            S& s = locate(c);
+            return std::visit([&s](auto m) -> ValueRef { return &(s.*m); }, member);
+        };
+        fields.push_back(std::move(f));
+    }
+    return fields;
+}
+
+std::string lastComponent(const std::string& path) {
+    const auto dot = path.rfind('.');
+    return dot == std::string::npos ? path : path.substr(dot + 1);
+}
+
+template <class S>
+SectionInfo makeSection(std::string path, std::string description, S& (*locate)(Config&),
+                        const std::vector<Key<S>>& keys) {
+    SectionInfo section;
+    section.key = lastComponent(path);
+    section.fields = makeFields<S>(path, locate, keys);
+    section.path = std::move(path);
+    section.description = std::move(description);
+    return section;
+}
+
+// A section that exists only when the file has it; `locate` finds the optional holding it.
+template <class S>
+SectionInfo makeOptionalSection(std::string path, std::string description, std::optional<S>& (*locate)(Config&),
+                                const std::vector<Key<S>>& keys) {
+    SectionInfo section;
+    section.key = lastComponent(path);
+    // The fields reach through the optional, which create() fills before any field is touched.
+    section.fields = makeFields<S>(path, [locate](Config& c) -> S& { return *locate(c); }, keys);
+    section.path = std::move(path);
+    section.description = std::move(description);
+    section.optional = true;
+    section.present = [locate](Config& c) { return locate(c).has_value(); };
+    section.create = [locate](Config& c) {
+        if (!locate(c)) locate(c).emplace();
+    };
+    return section;
+}
+
+// A section that only groups sub-sections.
+SectionInfo groupSection(std::string path, std::string description) {
+    SectionInfo section;
+    section.key = lastComponent(path);
+    section.path = std::move(path);
+    section.description = std::move(description);
+    return section;
+}
+
+const std::vector<Key<SynthCameraSpec>> kSynthCameraKeys = {
+    {"position_x_mm", &SynthCameraSpec::positionXMm, "mm", closed(-kWorldMm, kWorldMm), "optical centre, x"},
+    {"position_y_mm", &SynthCameraSpec::positionYMm, "mm", closed(-kWorldMm, kWorldMm), "optical centre, y"},
+    {"position_z_mm", &SynthCameraSpec::positionZMm, "mm", closed(-kWorldMm, kWorldMm),
+     "optical centre, z (height); must be above the bar and the high board"},
+    {"look_at_x_mm", &SynthCameraSpec::lookAtXMm, "mm", closed(-kWorldMm, kWorldMm),
+     "a point on the optical axis, x"},
+    {"look_at_y_mm", &SynthCameraSpec::lookAtYMm, "mm", closed(-kWorldMm, kWorldMm),
+     "a point on the optical axis, y"},
+    {"look_at_z_mm", &SynthCameraSpec::lookAtZMm, "mm", closed(-kWorldMm, kWorldMm),
+     "a point on the optical axis, z"},
+    {"roll_deg", &SynthCameraSpec::rollDeg, "deg", closed(-180, 180), "rotation about the optical axis"},
+    {"width_px", &SynthCameraSpec::widthPx, "px", closed(16, 16384), "image width"},
+    {"height_px", &SynthCameraSpec::heightPx, "px", closed(16, 16384), "image height"},
+    {"focal_px", &SynthCameraSpec::focalPx, "px", closed(10, 100000), "focal length (square pixels)"},
+    {"principal_offset_x_px", &SynthCameraSpec::principalOffsetXPx, "px", closed(-8192, 8192),
+     "principal point right of the image centre; must stay inside the image"},
+    {"principal_offset_y_px", &SynthCameraSpec::principalOffsetYPx, "px", closed(-8192, 8192),
+     "principal point below the image centre; must stay inside the image"},
+    {"k1", &SynthCameraSpec::k1, "", closed(-2, 2), "radial distortion coefficient (OpenCV)"},
+    {"k2", &SynthCameraSpec::k2, "", closed(-2, 2), "radial distortion coefficient (OpenCV)"},
+    {"p1", &SynthCameraSpec::p1, "", closed(-0.1, 0.1), "tangential distortion coefficient (OpenCV)"},
+    {"p2", &SynthCameraSpec::p2, "", closed(-0.1, 0.1), "tangential distortion coefficient (OpenCV)"},
+    {"k3", &SynthCameraSpec::k3, "", closed(-2, 2), "radial distortion coefficient (OpenCV)"},
+};
+
+const std::vector<Key<CameraConfig>> kCameraKeys = {
+    {"width_px", &CameraConfig::widthPx, "px", closed(0, 65535), "image width; 0 = take it from the images"},
+    {"height_px", &CameraConfig::heightPx, "px", closed(0, 65535), "image height; 0 = take it from the images"},
+};
+
+const std::vector<Key<Intrinsics>> kIntrinsicsKeys = {
+    {"fx_px", &Intrinsics::fxPx, "px", aboveZero(100000), "focal length along x", true},
+    {"fy_px", &Intrinsics::fyPx, "px", aboveZero(100000), "focal length along y", true},
+    {"cx_px", &Intrinsics::cxPx, "px", closed(0, 65535),
+     "principal point, x; inside the image when width_px is given", true},
+    {"cy_px", &Intrinsics::cyPx, "px", closed(0, 65535),
+     "principal point, y; inside the image when height_px is given", true},
+    {"k1", &Intrinsics::k1, "", closed(-2, 2), "radial distortion coefficient (OpenCV)"},
+    {"k2", &Intrinsics::k2, "", closed(-2, 2), "radial distortion coefficient (OpenCV)"},
+    {"p1", &Intrinsics::p1, "", closed(-0.1, 0.1), "tangential distortion coefficient (OpenCV)"},
+    {"p2", &Intrinsics::p2, "", closed(-0.1, 0.1), "tangential distortion coefficient (OpenCV)"},
+    {"k3", &Intrinsics::k3, "", closed(-2, 2), "radial distortion coefficient (OpenCV)"},
+};
+
+std::vector<SectionInfo> buildSections() {
+    std::vector<SectionInfo> s;
+    // The top level holds `version` and the sections.
+    {
+        SectionInfo top = groupSection("", "The top level of the file.");
+        FieldInfo f;
+        f.key = f.path = "version";
+        f.type = ValueType::Integer;
+        f.range = closed(kConfigVersion, kConfigVersion);
+        f.required = true;
+        f.description = "layout version of the file; this build reads 1";
+        f.bind = [](Config& c) -> ValueRef { return &c.version; };
+        top.fields.push_back(std::move(f));
+        s.push_back(std::move(top));
+    }
+    s.push_back(makeSection<StationConfig>(
+        "station", "The measuring station as built: the calibration board and the two heights it is laid at.",
+        [](Config& c) -> StationConfig& { return c.station; },
+        {
+            {"low_board_height_mm", &StationConfig::lowBoardHeightMm, "mm", closed(-kWorldMm, kWorldMm),
+             "board surface height in the low position, in the plant's datum"},
+            {"high_board_height_mm", &StationConfig::highBoardHeightMm, "mm", closed(-kWorldMm, kWorldMm),
+             "board surface height in the high position; must exceed the low one"},
+        }));
+    s.push_back(makeSection<BoardSpec>(
+        "station.board",
+        "The calibration checkerboard, counted in inner corners as OpenCV's pattern size is "
+        "(10 x 7 squares have 9 x 6 inner corners). The synthetic scene uses the same board.",
+        [](Config& c) -> BoardSpec& { return c.station.board; },
+        {
+            {"inner_corners_x_count", &BoardSpec::innerCornersX, "", closed(2, 100),
+             "inner corners along the board's x side"},
+            {"inner_corners_y_count", &BoardSpec::innerCornersY, "", closed(2, 100),
+             "inner corners along the board's y side"},
+            {"square_mm", &BoardSpec::squareMm, "mm", closed(1, 1000), "side of one square"},
+            {"margin_mm", &BoardSpec::marginMm, "mm", closed(0, 1000),
+             "white border around the squares (the corner detector needs it)"},
+        }));
+    s.push_back(groupSection("cameras", "The two real cameras."));
+    const char* const sides[] = {"left", "right"};
+    for (int side = 0; side < 2; ++side) {
+        const std::string path = std::string("cameras.") + sides[side];
+        auto locate = side == 0 ? +[](Config& c) -> CameraConfig& { return c.cameras[0]; }
+                                : +[](Config& c) -> CameraConfig& { return c.cameras[1]; };
+        s.push_back(makeSection<CameraConfig>(
+            path,
+            side == 0 ? "The left camera, the reference the right one is registered onto."
+                      : "The right camera.",
+            locate, kCameraKeys));
+        auto locateIntrinsics =
+            side == 0 ? +[](Config& c) -> std::optional<Intrinsics>& { return c.cameras[0].intrinsics; }
+                      : +[](Config& c) -> std::optional<Intrinsics>& { return c.cameras[1].intrinsics; };
+        s.push_back(makeOptionalSection<Intrinsics>(
+            path + ".intrinsics",
+            "Optional fixed intrinsics (OpenCV's pinhole and distortion model) instead of calibrated "
+            "ones. When the block is present fx_px, fy_px, cx_px and cy_px are required.",
+            locateIntrinsics, kIntrinsicsKeys));
+    }
+    s.push_back(makeSection<SceneSpec>(
+        "synthetic",
+        "The synthetic scene that `hotgauge synth` renders. World frame: millimetres, z up, the "
+        "plant's datum; its board and board heights are the station's.",
+        [](Config& c) -> SceneSpec& { return c.synthetic; },
+        {
+            {"seed", &SceneSpec::seed, "", closed(0, 4294967295.0),
+             "seed of every random draw (noise, jitter, steam, drops): same seed, same recording"},
+        }));
+    s.push_back(makeSection<SynthCameraSpec>(
+        "synthetic.left_camera", "The synthetic left camera: pose and optics.",
+        [](Config& c) -> SynthCameraSpec& { return c.synthetic.left; }, kSynthCameraKeys));
+    s.push_back(makeSection<SynthCameraSpec>(
+        "synthetic.right_camera", "The synthetic right camera: pose and optics.",
+        [](Config& c) -> SynthCameraSpec& { return c.synthetic.right; }, kSynthCameraKeys));
+    s.push_back(makeSection<BarSpec>(
+        "synthetic.bar",
+        "The glowing round bar. It lies horizontally; its axis passes through (axis_x_mm, axis_y_mm, "
+        "height_mm) with direction (sin yaw, cos yaw, 0).",
+        [](Config& c) -> BarSpec& { return c.synthetic.bar; },
+        {
+            {"diameter_mm", &BarSpec::diameterMm, "mm", closed(1, 2000), "bar diameter"},
+            {"taper_mm_per_m", &BarSpec::taperMmPerM, "mm/m", closed(-100, 100),
+             "diameter change per metre along the axis, towards the head"},
+            {"axis_x_mm", &BarSpec::axisXMm, "mm", closed(-kWorldMm, kWorldMm), "a point of the axis, x"},
+            {"axis_y_mm", &BarSpec::axisYMm, "mm", closed(-kWorldMm, kWorldMm), "a point of the axis, y"},
+            {"height_mm", &BarSpec::heightMm, "mm", closed(-kWorldMm, kWorldMm),
+             "axis height; the bar's underside must be above the floor"},
+            {"yaw_deg", &BarSpec::yawDeg, "deg", closed(-180, 180), "axis direction; 0 is along world +y"},
+            {"length_mm", &BarSpec::lengthMm, "mm", aboveZero(1.0e6), "bar length"},
+            {"head_start_mm", &BarSpec::headStartMm, "mm", closed(-1.0e12, 1.0e12),
+             "axial position of the head at t = 0 (huge: the head never shows)"},
+            {"speed_mm_per_s", &BarSpec::speedMmPerS, "mm/s", closed(-kWorldMm, kWorldMm),
+             "axial speed; moves the head and the surface texture"},
+            {"lateral_jitter_mm", &BarSpec::lateralJitterMm, "mm", closed(0, 1000),
+             "amplitude of smooth random motion across the axis"},
+            {"height_jitter_mm", &BarSpec::heightJitterMm, "mm", closed(0, 1000),
+             "amplitude of smooth random motion up and down"},
+            {"jitter_period_s", &BarSpec::jitterPeriodS, "s", aboveZero(1000), "correlation time of the jitter"},
+            {"radiance_fraction", &BarSpec::radiance, "", closed(0, 4),
+             "linear radiance of the bar as a fraction of sensor full scale"},
+            {"limb_darkening_coefficient", &BarSpec::limbDarkening, "", closed(0, 1),
+             "u in L = L0 (1 - u (1 - cos(emission angle)))"},
+            {"scale_contrast_fraction", &BarSpec::scaleContrast, "", closed(0, 1),
+             "relative amplitude of the surface scale texture"},
+            {"scale_size_mm", &BarSpec::scaleSizeMm, "mm", aboveZero(10000), "characteristic size of scale patches"},
+            {"absent_fraction", &BarSpec::absentFraction, "", closed(0, 1),
+             "fraction of frames with no bar in view (gaps between bars)"},
+        }));
+    s.push_back(makeSection<FloorSpec>(
+        "synthetic.floor", "The roller table under the bar, lit by the bar's glow.",
+        [](Config& c) -> FloorSpec& { return c.synthetic.floor; },
+        {
+            {"z_mm", &FloorSpec::zMm, "mm", closed(-kWorldMm, kWorldMm), "height of the floor plane"},
+            {"radiance_fraction", &FloorSpec::radiance, "", closed(0, 4),
+             "ambient radiance as a fraction of full scale"},
+            {"glow_fraction", &FloorSpec::glow, "", closed(0, 4),
+             "extra radiance next to the bar, as a fraction of full scale"},
+            {"glow_falloff_mm", &FloorSpec::glowFalloffMm, "mm", aboveZero(kWorldMm),
+             "distance from the bar over which the glow halves"},
+            {"roller_pitch_mm", &FloorSpec::rollerPitchMm, "mm", aboveZero(kWorldMm),
+             "distance between rollers along the table"},
+            {"roller_width_mm", &FloorSpec::rollerWidthMm, "mm", closed(0, kWorldMm),
+             "width of one roller; at most the pitch"},
+            {"roller_radiance_fraction", &FloorSpec::rollerRadiance, "", closed(0, 4),
+             "radiance of the rollers as a fraction of full scale"},
+        }));
+    s.push_back(makeSection<SteamSpec>(
+        "synthetic.steam", "Steam or scale clouds between the cameras and the bar.",
+        [](Config& c) -> SteamSpec& { return c.synthetic.steam; },
+        {
+            {"blob_count", &SteamSpec::blobsPerFrame, "", closed(0, 1000), "clouds drawn in each frame; 0 = none"},
+            {"radius_mm", &SteamSpec::radiusMm, "mm", aboveZero(kWorldMm), "radius of one cloud"},
+            {"opacity_fraction", &SteamSpec::opacity, "", closed(0, 1), "opacity at a cloud's centre"},
+            {"radiance_fraction", &SteamSpec::radiance, "", closed(0, 4),
+             "radiance of a cloud as a fraction of full scale"},
+        }));
+    s.push_back(makeSection<SensorSpec>(
+        "synthetic.sensor", "The image sensor and optics shared by both synthetic cameras.",
+        [](Config& c) -> SensorSpec& { return c.synthetic.sensor; },
+        {
+            {"bit_depth_bits", &SensorSpec::bitDepth, "bits", closed(8, 16), "pixel depth: 8 or 16"},
+            {"blur_sigma_px", &SensorSpec::blurSigmaPx, "px", closed(0, 50),
+             "Gaussian optics blur, applied to linear radiance"},
+            {"exposure_gain_coefficient", &SensorSpec::exposureGain, "", aboveZero(1000),
+             "multiplies radiance; above 1 / bar radiance the bar saturates"},
+            {"full_well_electrons", &SensorSpec::fullWellElectrons, "electrons", closed(0, 1.0e7),
+             "full-well capacity, which sets the shot noise; 0 disables it"},
+            {"read_noise_fraction", &SensorSpec::readNoiseFraction, "", closed(0, 1),
+             "read noise as a fraction of full scale; 0 disables it"},
+            {"gamma_exponent", &SensorSpec::gamma, "", closed(1, 3),
+             "response exponent: 1 = linear machine-vision camera, 2.2 = consumer camera"},
+            {"supersampling_count", &SensorSpec::supersampling, "", closed(1, 32),
+             "samples per pixel side on silhouette and board edges"},
+        }));
+    s.push_back(makeSection<TimingSpec>(
+        "synthetic.timing", "Frame timing of the two synthetic cameras; the left one is the reference.",
+        [](Config& c) -> TimingSpec& { return c.synthetic.timing; },
+        {
+            {"fps_hz", &TimingSpec::fps, "Hz", aboveZero(1000), "frame rate of the left camera"},
+            {"frame_count", &TimingSpec::frames, "", closed(1, 1000000), "left frames to render"},
+            {"right_offset_ms", &TimingSpec::rightOffsetMs, "ms", closed(-1000, 1000),
+             "right exposure relative to the left one; less than one frame period"},
+            {"right_drift_ppm", &TimingSpec::rightDriftPpm, "ppm", closed(-10000, 10000),
+             "relative error of the right camera's frame period"},
+            {"drop_fraction", &TimingSpec::dropProbability, "", belowMax(0, 0.5),
+             "probability that a camera drops a frame"},
+            {"timestamp_jitter_us", &TimingSpec::timestampJitterUs, "us", closed(0, 100000),
+             "noise of the kernel timestamps"},
+            {"start_ns", &TimingSpec::startNs, "ns", closed(0, 1.0e18),
+             "monotonic-clock timestamp of the first left frame"},
+        }));
+    s.push_back(makeSection<CalibrationShotSpec>(
+        "synthetic.calibration_shots",
+        "The calibration shots: hand-held board views for the intrinsics, and the board laid at the "
+        "station's low and high heights.",
+        [](Config& c) -> CalibrationShotSpec& { return c.synthetic.calibration; },
+        {
+            {"intrinsic_view_count", &CalibrationShotSpec::intrinsicViews, "", closed(3, 200),
+             "board poses per camera for the intrinsics"},
+            {"intrinsic_distance_mm", &CalibrationShotSpec::intrinsicDistanceMm, "mm", aboveZero(kWorldMm),
+             "typical distance of the hand-held board from the camera"},
+            {"board_centre_x_mm", &CalibrationShotSpec::boardCentreXMm, "mm", closed(-kWorldMm, kWorldMm),
+             "where the laid board's centre is, x (the bar's place)"},
+            {"board_centre_y_mm", &CalibrationShotSpec::boardCentreYMm, "mm", closed(-kWorldMm, kWorldMm),
+             "where the laid board's centre is, y"},
+            {"board_yaw_deg", &CalibrationShotSpec::boardYawDeg, "deg", closed(-180, 180),
+             "rotation of the laid board about z"},
+            {"ambient_radiance_fraction", &CalibrationShotSpec::ambientRadiance, "", closed(0, 4),
+             "illumination of the board shots as a fraction of full scale"},
+        }));
+    s.push_back(makeSection<LoggingConfig>(
+        "logging", "Log output.", [](Config& c) -> LoggingConfig& { return c.logging; },
+        {
+            {"level", &LoggingConfig::level, "", {}, "least severe message written", false,
+             {"trace", "debug", "info", "warn", "error", "critical", "off"}},
+        }));
+
+    // Children follow from the paths, so a new section cannot be forgotten by its parent.
+    for (SectionInfo& child : s) {
+        if (child.path.empty()) continue;
+        const auto dot = child.path.rfind('.');
+        const std::string parent = dot == std::string::npos ? "" : child.path.substr(0, dot);
+        for (SectionInfo& p : s) {
+            if (p.path == parent) p.children.push_back(child.key);
+        }
+    }
+    return s;
+}
+
+std::optional<Violation> fail(std::string path, std::string reason) {
+    return Violation{std::move(path), std::move(reason)};
+}
+
+std::vector<RuleInfo> buildRules() {
+    std::vector<RuleInfo> r;
+    r.push_back({"station.high_board_height_mm must exceed station.low_board_height_mm.",
+                 [](const Config& c) -> std::optional<Violation> {
+                     if (c.station.highBoardHeightMm > c.station.lowBoardHeightMm) return {};
+                     return fail("station.high_board_height_mm",
+                                 "must exceed station.low_board_height_mm (" +
+                                     formatReal(c.station.lowBoardHeightMm) + ")");
+                 }});
+    const char* const sides[] = {"left", "right"};
+    for (int side = 0; side < 2; ++side) {
+        const std::string cam = std::string("cameras.") + sides[side];
+        r.push_back({cam + ".width_px and height_px are both 0 (from the images) or both given.",
+                     [side, cam](const Config& c) -> std::optional<Violation> {
+                         const CameraConfig& k = c.cameras[side];
+                         if ((k.widthPx == 0) == (k.heightPx == 0)) return {};
+                         return fail(k.widthPx == 0 ? cam + ".width_px" : cam + ".height_px",
+                                     "width_px and height_px must both be 0 (take from the images) or both set");
+                     }});
+        r.push_back({cam + ".intrinsics: the principal point lies inside the image when its size is given.",
+                     [side, cam](const Config& c) -> std::optional<Violation> {
+                         const CameraConfig& k = c.cameras[side];
+                         if (!k.intrinsics || k.widthPx == 0) return {};
+                         if (k.intrinsics->cxPx >= k.widthPx)
+                             return fail(cam + ".intrinsics.cx_px", "principal point outside the image (width_px " +
+                                                                        std::to_string(k.widthPx) + ")");
+                         if (k.intrinsics->cyPx >= k.heightPx)
+                             return fail(cam + ".intrinsics.cy_px", "principal point outside the image (height_px " +
+                                                                        std::to_string(k.heightPx) + ")");
+                         return {};
+                     }});
+    }
+    r.push_back({"The bar's underside (synthetic.bar.height_mm - diameter_mm / 2) is above synthetic.floor.z_mm.",
+                 [](const Config& c) -> std::optional<Violation> {
+                     const BarSpec& b = c.synthetic.bar;
+                     if (b.heightMm - b.diameterMm / 2 > c.synthetic.floor.zMm) return {};
+                     return fail("synthetic.bar.height_mm",
+                                 "the bar's underside (" + formatReal(b.heightMm - b.diameterMm / 2) +
+                                     " mm) must be above the floor (synthetic.floor.z_mm " +
+                                     formatReal(c.synthetic.floor.zMm) + ")");
+                 }});
+    for (int side = 0; side < 2; ++side) {
+        const std::string cam = std::string("synthetic.") + sides[side] + "_camera";
+        auto spec = [side](const Config& c) -> const SynthCameraSpec& {
+            return side == 0 ? c.synthetic.left : c.synthetic.right;
+        };
+        r.push_back({cam + ".position_z_mm is above the bar's top and above station.high_board_height_mm.",
+                     [spec, cam](const Config& c) -> std::optional<Violation> {
+                         const double z = spec(c).positionZMm;
+                         const BarSpec& b = c.synthetic.bar;
+                         if (z <= b.heightMm + b.diameterMm / 2)
+                             return fail(cam + ".position_z_mm",
+                                         "camera must be above the bar's top (" +
+                                             formatReal(b.heightMm + b.diameterMm / 2) + " mm)");
+                         if (z <= c.station.highBoardHeightMm)
+                             return fail(cam + ".position_z_mm",
+                                         "camera must be above the high board (station.high_board_height_mm " +
+                                             formatReal(c.station.highBoardHeightMm) + ")");
+                         return {};
+                     }});
+        r.push_back({cam + ": the look-at point differs from the position.",
+                     [spec, cam](const Config& c) -> std::optional<Violation> {
+                         const SynthCameraSpec& k = spec(c);
+                         if (k.lookAtXMm != k.positionXMm || k.lookAtYMm != k.positionYMm ||
+                             k.lookAtZMm != k.positionZMm)
+                             return {};
+                         return fail(cam + ".look_at_x_mm", "look-at point equals the position: no viewing direction");
+                     }});
+        r.push_back({cam + ": the principal point (image centre plus offset) lies inside the image.",
+                     [spec, cam](const Config& c) -> std::optional<Violation> {
+                         const SynthCameraSpec& k = spec(c);
+                         if (std::abs(k.principalOffsetXPx) >= k.widthPx / 2.0)
+                             return fail(cam + ".principal_offset_x_px",
+                                         "principal point outside the image (width_px " +
+                                             std::to_string(k.widthPx) + ")");
+                         if (std::abs(k.principalOffsetYPx) >= k.heightPx / 2.0)
+                             return fail(cam + ".principal_offset_y_px",
+                                         "principal point outside the image (height_px " +
+                                             std::to_string(k.heightPx) + ")");
+                         return {};
+                     }});
+    }
+    r.push_back({"synthetic.floor.roller_width_mm is at most roller_pitch_mm.",
+                 [](const Config& c) -> std::optional<Violation> {
+                     if (c.synthetic.floor.rollerWidthMm <= c.synthetic.floor.rollerPitchMm) return {};
+                     return fail("synthetic.floor.roller_width_mm",
+                                 "rollers wider than their pitch (" + formatReal(c.synthetic.floor.rollerPitchMm) +
+                                     " mm) overlap");
+                 }});
+    r.push_back({"synthetic.sensor.bit_depth_bits is 8 or 16.", [](const Config& c) -> std::optional<Violation> {
+                     const int b = c.synthetic.sensor.bitDepth;
+                     if (b == 8 || b == 16) return {};
+                     return fail("synthetic.sensor.bit_depth_bits", "must be 8 or 16, not " + std::to_string(b));
+                 }});
+    r.push_back({"|synthetic.timing.right_offset_ms| is less than one frame period (1000 / fps_hz).",
+                 [](const Config& c) -> std::optional<Violation> {
+                     const double periodMs = 1000.0 / c.synthetic.timing.fps;
+                     if (std::abs(c.synthetic.timing.rightOffsetMs) < periodMs) return {};
+                     // Beyond a period the pairing would match the right frame to the wrong left one.
+                     return fail("synthetic.timing.right_offset_ms",
+                                 "must be less than one frame period (" + formatReal(periodMs) + " ms) in size");
+                 }});
+    return r;
+}
+
+}  // namespace
+
+const std::vector<SectionInfo>& configSections() {
+    static const std::vector<SectionInfo> sections = buildSections();
+    return sections;
+}
+
+const SectionInfo* findSection(const std::string& path) {
+    for (const SectionInfo& s : configSections()) {
+        if (s.path == path) return &s;
+    }
+    return nullptr;
+}
+
+const std::vector<RuleInfo>& configRules() {
+    static const std::vector<RuleInfo> rules = buildRules();
+    return rules;
+}
+
+void deriveFields(Config& config) {
+    config.synthetic.board = config.station.board;
+    config.synthetic.calibration.lowBoardZMm = config.station.lowBoardHeightMm;
+    config.synthetic.calibration.highBoardZMm = config.station.highBoardHeightMm;
+    for (CameraConfig& cam : config.cameras) {
+        if (cam.intrinsics) cam.intrinsics->imageSize = {cam.widthPx, cam.heightPx};
+    }
+}
+
+std::string formatReal(double value) {
+    // Shortest text that reads back to the same double; fixed notation unless that gets long,
+    // because people read "0.0004" faster than "4e-04".
+    char buf[400];
+    auto res = std::to_chars(buf, buf + sizeof buf, value, std::chars_format::fixed);
+    if (res.ec == std::errc() && res.ptr - buf <= 20) return std::string(buf, res.ptr);
+    res = std::to_chars(buf, buf + sizeof buf, value);
+    return std::string(buf, res.ptr);
+}
+
+std::string formatValue(const ValueRef& ref) {
+    return std::visit(
+        [](auto* p) -> std::string {
+            using T = std::remove_pointer_t<decltype(p)>;
+            if constexpr (std::is_same_v<T, double>) {
+                return formatReal(*p);
+            } else if constexpr (std::is_same_v<T, std::string>) {
+                return *p;
+            } else {
+                return std::to_string(*p);
+            }
+        },
+        ref);
+}
+
+std::string formatRange(const FieldInfo& field) {
+    if (field.type == ValueType::Choice) {
+        std::string out = "one of ";
+        for (size_t i = 0; i < field.choices.size(); ++i) out += (i ? ", " : "") + field.choices[i];
+        return out;
+    }
+    auto bound = [&field](double v) {
+        return field.type == ValueType::Integer ? std::to_string(static_cast<long long>(v)) : formatReal(v);
+    };
+    return std::string(field.range.minOpen ? "(" : "[") + bound(field.range.min) + ", " + bound(field.range.max) +
+           (field.range.maxOpen ? ")" : "]");
+}
+
+const char* typeName(ValueType type) {
+    switch (type) {
+        case ValueType::Real: return "real";
+        case ValueType::Integer: return "integer";
+        case ValueType::Choice: return "choice";
+    }
+    return "?";
+}
+
+bool inRange(const FieldInfo& field, double value) {
+    const Range& r = field.range;
+    const bool lowOk = r.minOpen ? value > r.min : value >= r.min;
+    const bool highOk = r.maxOpen ? value < r.max : value <= r.max;
+    return lowOk && highOk;
+}
+
+}  // namespace hotgauge::config
