@@ -1,0 +1,83 @@
+// Streaming nearest-timestamp pairing with one frame of look-ahead per camera.
+#include "core/measure/pairing.h"
+
+#include <algorithm>
+#include <cstdlib>
+
+namespace hotgauge::measure {
+
+std::optional<FramePair> Pairer::next(bool flush) {
+    while (!left_.empty() && !right_.empty()) {
+        const StampRef& l = left_.front();
+        const StampRef& r = right_.front();
+        const std::int64_t d = std::llabs(r.monoNs - l.monoNs);
+        if (r.monoNs < l.monoNs - toleranceNs_) {
+            right_.pop_front();
+            ++unpaired_[1];
+            continue;
+        }
+        if (l.monoNs < r.monoNs - toleranceNs_) {
+            left_.pop_front();
+            ++unpaired_[0];
+            continue;
+        }
+        // Within tolerance. A later right frame can only be nearer to l if r is before l, and a
+        // later left frame can only be nearer to r if l is before r: look one frame ahead.
+        if (r.monoNs < l.monoNs) {
+            if (right_.size() < 2 && !flush) return std::nullopt;
+            if (right_.size() >= 2 && std::llabs(right_[1].monoNs - l.monoNs) < d) {
+                right_.pop_front();
+                ++unpaired_[1];
+                continue;
+            }
+        } else if (l.monoNs < r.monoNs) {
+            if (left_.size() < 2 && !flush) return std::nullopt;
+            if (left_.size() >= 2 && std::llabs(left_[1].monoNs - r.monoNs) < d) {
+                left_.pop_front();
+                ++unpaired_[0];
+                continue;
+            }
+        }
+        FramePair p{l, r};
+        left_.pop_front();
+        right_.pop_front();
+        return p;
+    }
+    if (flush) {
+        unpaired_[0] += static_cast<std::int64_t>(left_.size());
+        unpaired_[1] += static_cast<std::int64_t>(right_.size());
+        left_.clear();
+        right_.clear();
+    }
+    return std::nullopt;
+}
+
+std::vector<FramePair> pairAll(const std::vector<StampRef>& left, const std::vector<StampRef>& right,
+                               std::int64_t toleranceNs, std::int64_t* unpairedLeft, std::int64_t* unpairedRight) {
+    Pairer p(toleranceNs);
+    std::vector<FramePair> out;
+    // Feed in time order, as cameras would deliver, so the streaming logic is what runs.
+    size_t i = 0, j = 0;
+    while (i < left.size() || j < right.size()) {
+        if (j >= right.size() || (i < left.size() && left[i].monoNs <= right[j].monoNs)) {
+            p.pushLeft(left[i++]);
+        } else {
+            p.pushRight(right[j++]);
+        }
+        while (auto fp = p.next()) out.push_back(*fp);
+    }
+    while (auto fp = p.next(true)) out.push_back(*fp);
+    if (unpairedLeft) *unpairedLeft = p.unpairedLeft();
+    if (unpairedRight) *unpairedRight = p.unpairedRight();
+    return out;
+}
+
+std::int64_t halfMedianIntervalNs(const std::vector<StampRef>& stamps) {
+    if (stamps.size() < 2) return 0;
+    std::vector<std::int64_t> d;
+    for (size_t i = 1; i < stamps.size(); ++i) d.push_back(stamps[i].monoNs - stamps[i - 1].monoNs);
+    std::nth_element(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2), d.end());
+    return d[d.size() / 2] / 2;
+}
+
+}  // namespace hotgauge::measure

@@ -1,0 +1,133 @@
+// Timestamp pairing: nearest frames within tolerance, drops, offsets, drift; streaming equals
+// an exhaustive reference.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <random>
+
+#include "core/measure/pairing.h"
+
+namespace hotgauge::measure {
+namespace {
+
+std::vector<StampRef> stamps(int n, std::int64_t startNs, double periodNs, double dropP, double jitterNs,
+                             unsigned seed) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<double> u(0, 1);
+    std::normal_distribution<double> g(0, 1);
+    std::vector<StampRef> out;
+    for (int i = 0; i < n; ++i) {
+        if (u(rng) < dropP) continue;
+        out.push_back({startNs + static_cast<std::int64_t>(i * periodNs + jitterNs * g(rng)), i,
+                       static_cast<std::int64_t>(out.size())});
+    }
+    return out;
+}
+
+// Reference: a left frame pairs with right frame r when r is its nearest right frame within
+// the tolerance and it is r's nearest left frame (mutual nearest neighbours).
+std::vector<FramePair> reference(const std::vector<StampRef>& L, const std::vector<StampRef>& R, std::int64_t tol) {
+    auto nearest = [](const std::vector<StampRef>& v, std::int64_t t) {
+        size_t best = 0;
+        for (size_t k = 1; k < v.size(); ++k)
+            if (std::llabs(v[k].monoNs - t) < std::llabs(v[best].monoNs - t)) best = k;
+        return best;
+    };
+    std::vector<FramePair> out;
+    for (size_t i = 0; i < L.size(); ++i) {
+        const size_t j = nearest(R, L[i].monoNs);
+        if (std::llabs(R[j].monoNs - L[i].monoNs) > tol) continue;
+        if (nearest(L, R[j].monoNs) != i) continue;
+        out.push_back({L[i], R[j]});
+    }
+    return out;
+}
+
+TEST(Pairing, OffsetAndDriftWithinHalfAPeriod) {
+    const double period = 33'333'333.0;
+    const auto L = stamps(300, 1'000'000'000, period, 0.0, 50'000, 1);
+    const auto R = stamps(300, 1'004'000'000, period * (1 + 50e-6), 0.0, 50'000, 2);
+    std::int64_t ul = -1, ur = -1;
+    const auto pairs = pairAll(L, R, halfMedianIntervalNs(L), &ul, &ur);
+    ASSERT_EQ(pairs.size(), 300u);
+    EXPECT_EQ(ul, 0);
+    EXPECT_EQ(ur, 0);
+    for (const FramePair& p : pairs) {
+        EXPECT_EQ(p.left.index, p.right.index);
+        EXPECT_LT(std::llabs(p.skewNs()), 5'000'000);
+    }
+}
+
+TEST(Pairing, DropsAreCountedAndNeverMispaired) {
+    const double period = 33'333'333.0;
+    const auto L = stamps(500, 1'000'000'000, period, 0.05, 100'000, 3);
+    const auto R = stamps(500, 1'003'000'000, period, 0.05, 100'000, 4);
+    std::int64_t ul = 0, ur = 0;
+    const std::int64_t tol = static_cast<std::int64_t>(period / 2);
+    const auto pairs = pairAll(L, R, tol, &ul, &ur);
+    const auto ref = reference(L, R, tol);
+    ASSERT_EQ(pairs.size(), ref.size());
+    for (size_t k = 0; k < pairs.size(); ++k) {
+        EXPECT_EQ(pairs[k].left.index, ref[k].left.index);
+        EXPECT_EQ(pairs[k].right.index, ref[k].right.index);
+        EXPECT_EQ(pairs[k].left.index, pairs[k].right.index);  // offset 3 ms: same exposure slot
+    }
+    EXPECT_EQ(static_cast<std::int64_t>(L.size()), static_cast<std::int64_t>(pairs.size()) + ul);
+    EXPECT_EQ(static_cast<std::int64_t>(R.size()), static_cast<std::int64_t>(pairs.size()) + ur);
+    EXPECT_GT(ul, 10);
+}
+
+TEST(Pairing, RandomStreamsKeepEveryMutualNearestPairAndNothingOutOfTolerance) {
+    for (unsigned seed = 10; seed < 30; ++seed) {
+        std::mt19937 rng(seed);
+        const double pl = 20e6 + 20e6 * std::uniform_real_distribution<double>(0, 1)(rng);
+        const double pr = pl * (1 + std::uniform_real_distribution<double>(-0.05, 0.05)(rng));
+        const auto L = stamps(200, 0, pl, 0.1, 2e6, seed);
+        const auto R = stamps(200, 7'000'000, pr, 0.1, 2e6, seed + 100);
+        const std::int64_t tol = static_cast<std::int64_t>(pl / 2);
+        std::int64_t ul = 0, ur = 0;
+        const auto pairs = pairAll(L, R, tol, &ul, &ur);
+        // Every frame used once, in order, within tolerance, and the counts add up.
+        for (size_t k = 0; k < pairs.size(); ++k) {
+            EXPECT_LE(std::llabs(pairs[k].skewNs()), tol);
+            if (k) {
+                EXPECT_GT(pairs[k].left.position, pairs[k - 1].left.position);
+                EXPECT_GT(pairs[k].right.position, pairs[k - 1].right.position);
+            }
+        }
+        EXPECT_EQ(static_cast<std::int64_t>(L.size()), static_cast<std::int64_t>(pairs.size()) + ul);
+        EXPECT_EQ(static_cast<std::int64_t>(R.size()), static_cast<std::int64_t>(pairs.size()) + ur);
+        // Frames that are each other's nearest are always paired; the streaming pairer may also
+        // pair a frame with its second-nearest partner when the nearest went to a closer frame.
+        const auto ref = reference(L, R, tol);
+        size_t k = 0;
+        for (const FramePair& want : ref) {
+            while (k < pairs.size() && pairs[k].left.position < want.left.position) ++k;
+            ASSERT_LT(k, pairs.size()) << "seed " << seed;
+            EXPECT_EQ(pairs[k].left.position, want.left.position) << "seed " << seed;
+            EXPECT_EQ(pairs[k].right.position, want.right.position) << "seed " << seed;
+        }
+        EXPECT_GE(pairs.size(), ref.size());
+    }
+}
+
+TEST(Pairing, WaitsForLookAheadUntilFlushed) {
+    Pairer p(10);
+    p.pushLeft({100, 0, 0});
+    p.pushRight({95, 0, 0});  // before the left frame: a later right one could be nearer
+    EXPECT_FALSE(p.next().has_value());
+    p.pushRight({99, 1, 1});
+    EXPECT_FALSE(p.next().has_value());  // 95 is out (99 is nearer); 99 waits for the next one
+    p.pushRight({104, 2, 2});
+    const auto fp = p.next();
+    ASSERT_TRUE(fp.has_value());
+    EXPECT_EQ(fp->right.index, 1);
+    EXPECT_EQ(p.unpairedRight(), 1);
+    p.pushLeft({200, 1, 1});
+    EXPECT_FALSE(p.next(true).has_value());  // 104 is too far from 200: both unpaired
+    EXPECT_EQ(p.unpairedLeft(), 1);
+    EXPECT_EQ(p.unpairedRight(), 2);
+}
+
+}  // namespace
+}  // namespace hotgauge::measure
