@@ -1,0 +1,152 @@
+// Calibration end to end on rendered shots of the synthetic station, against its ground truth.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cstdio>
+
+#include "core/calibration.h"
+#include "core/synth/scene.h"
+
+namespace hotgauge {
+namespace {
+
+// What one run of the whole calibration measured against the truth of its scene.
+struct SynthRun {
+    bool ok = false;
+    std::string error;
+    calib::StationCalibration cal;
+    std::array<calib::IntrinsicsResult, 2> intrinsics;
+    std::array<CameraModel, 2> truth;
+    double worstBoardCornerPx = 0;  // detected board-shot corners vs the true projection
+    double seconds = 0;
+};
+
+SceneSpec sceneOf(cv::Size size, double focalPx) {
+    SceneSpec spec;
+    for (SynthCameraSpec* c : {&spec.left, &spec.right}) {
+        c->widthPx = size.width;
+        c->heightPx = size.height;
+        c->focalPx = focalPx;
+    }
+    // Off-centre principal points, so a calibration that assumed the centre would fail.
+    spec.left.principalOffsetXPx = 0.004 * size.width;
+    spec.left.principalOffsetYPx = -0.005 * size.height;
+    spec.right.principalOffsetXPx = -0.003 * size.width;
+    spec.right.principalOffsetYPx = 0.004 * size.height;
+    spec.calibration.boardYawDeg = 12.0;
+    spec.calibration.boardCentreXMm = 40.0;
+    return spec;
+}
+
+SynthRun runOn(const SceneSpec& spec) {
+    SynthRun run;
+    const auto t0 = std::chrono::steady_clock::now();
+    calib::StationInput in;
+    in.board = spec.board;
+    for (Side s : {Side::Left, Side::Right}) {
+        const size_t k = static_cast<size_t>(sideIndex(s));
+        run.truth[k] = synth::trueCamera(spec, s);
+        std::vector<calib::NamedCorners> views;
+        const std::vector<cv::Mat> shots = synth::renderIntrinsicShots(spec, s);
+        for (size_t i = 0; i < shots.size(); ++i) {
+            const calib::BoardDetection d = calib::detectBoard(shots[i], spec.board);
+            if (d.found) views.push_back({std::string(sideName(s)) + std::to_string(i), d.cornersPx});
+        }
+        run.intrinsics[k] = calib::calibrateIntrinsics(views, run.truth[k].intrinsics.imageSize, spec.board);
+        if (!run.intrinsics[k].ok) {
+            run.error = run.intrinsics[k].error;
+            return run;
+        }
+        in.intrinsics[k] = run.intrinsics[k].intrinsics;
+        for (bool high : {false, true}) {
+            const calib::BoardDetection d = calib::detectBoard(synth::renderBoardShot(spec, high, s), spec.board);
+            if (!d.found) {
+                run.error = std::string(sideName(s)) + (high ? " high: " : " low: ") + d.error;
+                return run;
+            }
+            const Pose b2w = synth::trueBoardToWorld(spec, high);
+            const std::vector<cv::Point3f> obj = calib::boardObjectPoints(spec.board);
+            for (size_t i = 0; i < obj.size(); ++i) {
+                const cv::Point2d p = run.truth[k].project(b2w.toCamera(cv::Vec3d(obj[i].x, obj[i].y, obj[i].z)));
+                run.worstBoardCornerPx =
+                    std::max(run.worstBoardCornerPx, cv::norm(cv::Point2d(d.cornersPx[i]) - p));
+            }
+            calib::NamedCorners& shot = high ? in.high[k] : in.low[k];
+            shot.name = high ? "high" : "low";
+            shot.cornersPx = d.cornersPx;
+        }
+    }
+    in.givenLowHeightMm = spec.calibration.lowBoardZMm;
+    in.givenHighHeightMm = spec.calibration.highBoardZMm;
+    const calib::StationResult st = calib::calibrateStation(in);
+    if (!st.ok) {
+        run.error = st.error;
+        return run;
+    }
+    run.cal = st.calibration;
+    run.ok = true;
+    run.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return run;
+}
+
+void checkAgainstTruth(const SceneSpec& spec, const SynthRun& run, double centreTolMm) {
+    ASSERT_TRUE(run.ok) << run.error;
+    const Pose lowToSynth = synth::trueBoardToWorld(spec, false);
+    auto toCalibrated = [&](const cv::Vec3d& x) {
+        return calib::lowBoardToWorld().toCamera(lowToSynth.inverse().toCamera(x));
+    };
+    for (Side s : {Side::Left, Side::Right}) {
+        const size_t k = static_cast<size_t>(sideIndex(s));
+        const Intrinsics& t = run.truth[k].intrinsics;
+        const Intrinsics& g = run.intrinsics[k].intrinsics;
+        const double efx = 100 * (g.fxPx - t.fxPx) / t.fxPx, efy = 100 * (g.fyPx - t.fyPx) / t.fyPx;
+        const double ecx = 100 * (g.cxPx - t.cxPx) / t.cxPx, ecy = 100 * (g.cyPx - t.cyPx) / t.cyPx;
+        const cv::Vec3d want = toCalibrated(run.truth[k].centreWorld());
+        const cv::Vec3d got = run.cal.camera(s).centreWorldMm();
+        std::printf("[ measured ] %dx%d %s: fx %+.3f%% fy %+.3f%% cx %+.3f%% cy %+.3f%%, RMS %.3f px (%zu views), "
+                    "centre error %.2f mm (%+.2f, %+.2f, %+.2f)\n",
+                    t.imageSize.width, t.imageSize.height, sideName(s), efx, efy, ecx, ecy, run.intrinsics[k].rmsPx,
+                    run.intrinsics[k].used.size(), cv::norm(got - want), got[0] - want[0], got[1] - want[1],
+                    got[2] - want[2]);
+        EXPECT_LT(std::abs(efx), 0.3);
+        EXPECT_LT(std::abs(efy), 0.3);
+        EXPECT_LT(std::abs(ecx), 0.3);
+        EXPECT_LT(std::abs(ecy), 0.3);
+        EXPECT_LE(run.intrinsics[k].rmsPx, 0.2);
+        EXPECT_GE(run.intrinsics[k].used.size(), 12u) << "views lost to detection or outlier rejection";
+        EXPECT_LT(cv::norm(got - want), centreTolMm) << sideName(s);
+        EXPECT_LE(run.cal.camera(s).low.rmsPx, 0.2);
+        EXPECT_LE(run.cal.camera(s).high.rmsPx, 0.2);
+    }
+    const double wantHigh = spec.calibration.highBoardZMm - spec.calibration.lowBoardZMm;
+    std::printf("[ measured ] high board %.3f mm (truth %.1f), tilt %.4f deg, left/right agree %.3f mm, station RMS "
+                "%.3f px, worst board corner %.3f px, %.1f s\n",
+                run.cal.highBoardHeightMm, wantHigh, run.cal.highBoardTiltDeg, run.cal.highLeftRightMaxMm,
+                run.cal.stationRmsPx, run.worstBoardCornerPx, run.seconds);
+    EXPECT_NEAR(run.cal.highBoardHeightMm, wantHigh, 1.0);
+    EXPECT_LT(run.cal.highBoardTiltDeg, 0.1);
+    EXPECT_LT(run.cal.highLeftRightMaxMm, 3.0);
+    EXPECT_LT(run.worstBoardCornerPx, 0.3) << "corner order or subpixel accuracy";
+    EXPECT_TRUE(run.cal.warnings.empty());
+    // The high board's corners where the truth has them, in the calibrated world.
+    const Pose highToSynth = synth::trueBoardToWorld(spec, true);
+    double worst = 0;
+    for (const cv::Point3f& p : calib::boardObjectPoints(spec.board)) {
+        const cv::Vec3d X(p.x, p.y, p.z);
+        worst = std::max(worst, cv::norm(run.cal.highBoardToWorld.toCamera(X) - toCalibrated(highToSynth.toCamera(X))));
+    }
+    EXPECT_LT(worst, 2.0);
+}
+
+TEST(CalibSynth, HalfSizeStationMatchesTruth) {
+    const SceneSpec spec = sceneOf({1352, 760}, 1000.0);
+    checkAgainstTruth(spec, runOn(spec), 6.0);
+}
+
+TEST(CalibSynth, FullSizeStationMatchesTruth) {
+    const SceneSpec spec = sceneOf({2704, 1520}, 2000.0);
+    checkAgainstTruth(spec, runOn(spec), 4.0);
+}
+
+}  // namespace
+}  // namespace hotgauge
