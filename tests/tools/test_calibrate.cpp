@@ -1,0 +1,250 @@
+// `hotgauge calibrate` end to end: a rendered shots folder through the real binary, and its errors.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <opencv2/imgproc.hpp>
+#include <sstream>
+
+#include "config/calibration_file.h"
+#include "core/synth/scene.h"
+#include "io/recording.h"
+
+namespace hotgauge {
+namespace {
+
+namespace fs = std::filesystem;
+
+SceneSpec smallScene() {
+    SceneSpec spec;
+    for (SynthCameraSpec* c : {&spec.left, &spec.right}) {
+        c->widthPx = 1352;
+        c->heightPx = 760;
+        c->focalPx = 1000.0;
+    }
+    spec.left.principalOffsetXPx = 5.0;
+    spec.right.principalOffsetYPx = -4.0;
+    spec.calibration.boardYawDeg = -8.0;
+    return spec;
+}
+
+std::string readText(const std::string& path) {
+    std::ifstream f(path);
+    std::stringstream ss;
+    ss << f.rdbuf();
+    return ss.str();
+}
+
+struct ToolRun {
+    int code = -1;
+    std::string out, err;
+};
+
+// Runs the tool with the given arguments; stdout and stderr captured through files.
+ToolRun runTool(const std::string& args, const std::string& scratch) {
+    const std::string o = scratch + "/stdout.txt", e = scratch + "/stderr.txt";
+    const std::string cmd = std::string("'") + HOTGAUGE_TOOL + "' calibrate " + args + " > '" + o + "' 2> '" + e + "'";
+    const int status = std::system(cmd.c_str());
+    ToolRun r;
+    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    r.out = readText(o);
+    r.err = readText(e);
+    return r;
+}
+
+class CalibrateTool : public ::testing::Test {
+protected:
+    // One rendered shots folder for the whole suite, written through the io functions.
+    static void SetUpTestSuite() {
+        root_ = new std::string(::testing::TempDir() + "/hotgauge_calibrate_tool_" + std::to_string(::getpid()));
+        fs::remove_all(*root_);
+        const std::string shots = *root_ + "/shots";
+        const SceneSpec spec = smallScene();
+        for (Side s : {Side::Left, Side::Right}) {
+            const std::vector<cv::Mat> views = synth::renderIntrinsicShots(spec, s);
+            for (size_t i = 0; i < views.size(); ++i) {
+                ASSERT_EQ(io::writeImage(io::shotsIntrinsicsDir(shots, s) + "/" +
+                                             io::frameFileName(static_cast<std::int64_t>(i)), views[i]), "");
+            }
+            for (bool high : {false, true}) {
+                ASSERT_EQ(io::writeImage(io::shotsBoardPath(shots, high, s), synth::renderBoardShot(spec, high, s)), "");
+            }
+        }
+        // A view without a board: rejected and reported, not fatal.
+        ASSERT_EQ(io::writeImage(io::shotsIntrinsicsDir(shots, Side::Left) + "/999999.png",
+                                 cv::Mat(760, 1352, CV_8UC1, cv::Scalar(90))), "");
+    }
+    static void TearDownTestSuite() {
+        fs::remove_all(*root_);
+        delete root_;
+        root_ = nullptr;
+    }
+
+    void SetUp() override {
+        dir_ = *root_ + "/" + ::testing::UnitTest::GetInstance()->current_test_info()->name();
+        fs::create_directories(dir_);
+    }
+
+    // A private copy of the shots folder to damage.
+    std::string copyShots() {
+        const std::string to = dir_ + "/shots";
+        fs::copy(*root_ + "/shots", to, fs::copy_options::recursive);
+        return to;
+    }
+
+    static std::string shots() { return *root_ + "/shots"; }
+
+    static std::string* root_;
+    std::string dir_;
+};
+
+std::string* CalibrateTool::root_ = nullptr;
+
+TEST_F(CalibrateTool, CalibratesRenderedShotsAndWritesAValidFile) {
+    const std::string out = dir_ + "/cal.yaml";
+    const ToolRun r = runTool("--shots '" + shots() + "' --out '" + out + "' --low-height-mm 800 --high-height-mm 1300", dir_);
+    ASSERT_EQ(r.code, 0) << r.err << r.out;
+    EXPECT_NE(r.out.find("reprojection RMS"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("rejected intrinsics/left/999999.png: checkerboard of 9 x 6 inner corners not found"),
+              std::string::npos) << r.out;
+    EXPECT_NE(r.err.find("left intrinsics 1/15"), std::string::npos) << "progress on stderr: " << r.err;
+    EXPECT_EQ(r.err.find("WARNING"), std::string::npos) << r.err;
+
+    const config::CalibrationResult cr = config::loadCalibrationFile(out);
+    ASSERT_TRUE(cr.ok()) << cr.error;
+    const calib::StationCalibration& cal = *cr.calibration;
+    const SceneSpec spec = smallScene();
+    const Pose lowToSynth = synth::trueBoardToWorld(spec, false);
+    for (Side s : {Side::Left, Side::Right}) {
+        const CameraModel truth = synth::trueCamera(spec, s);
+        const Intrinsics& g = cal.camera(s).intrinsics;
+        EXPECT_NEAR(g.fxPx / truth.intrinsics.fxPx, 1.0, 0.003);
+        EXPECT_NEAR(g.cxPx / truth.intrinsics.cxPx, 1.0, 0.003);
+        EXPECT_LE(cal.camera(s).intrinsicsRmsPx, 0.2);
+        EXPECT_EQ(cal.camera(s).intrinsicsSource, "shots");
+        const cv::Vec3d want = calib::lowBoardToWorld().toCamera(lowToSynth.inverse().toCamera(truth.centreWorld()));
+        EXPECT_LT(cv::norm(cal.camera(s).centreWorldMm() - want), 8.0) << sideName(s);
+        EXPECT_EQ(cal.camera(s).low.image, std::string("boards/low/") + sideName(s) + ".png");
+    }
+    EXPECT_EQ(cal.camera(Side::Left).viewsRejected.size(), 1u);
+    EXPECT_NEAR(cal.highBoardHeightMm, 500.0, 1.0);
+    EXPECT_EQ(*cal.givenLowHeightMm, 800.0);
+    EXPECT_EQ(cal.toolVersion, "hotgauge 0.1.0");
+}
+
+TEST_F(CalibrateTool, WarnsWhenTheGivenSeparationDisagrees) {
+    const std::string out = dir_ + "/cal.yaml";
+    const ToolRun r = runTool("--shots '" + shots() + "' --out '" + out + "' --low-height-mm 0 --high-height-mm 520", dir_);
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(r.err.find("WARNING: the measured low->high board separation"), std::string::npos) << r.err;
+    const config::CalibrationResult cr = config::loadCalibrationFile(out);
+    ASSERT_TRUE(cr.ok()) << cr.error;
+    EXPECT_EQ(cr.calibration->warnings.size(), 1u);
+}
+
+TEST_F(CalibrateTool, IntrinsicsFromTheConfigMakeIntrinsicsShotsOptional) {
+    const std::string s = copyShots();
+    fs::remove_all(s + "/intrinsics");
+    const SceneSpec spec = smallScene();
+    std::ofstream cfg(dir_ + "/station.yaml");
+    cfg << "version: 1\nstation:\n  low_board_height_mm: 100\n  high_board_height_mm: 600\ncameras:\n";
+    for (Side side : {Side::Left, Side::Right}) {
+        const Intrinsics t = synth::trueCamera(spec, side).intrinsics;
+        cfg << "  " << sideName(side) << ":\n    width_px: 1352\n    height_px: 760\n    intrinsics:\n"
+            << "      fx_px: " << t.fxPx << "\n      fy_px: " << t.fyPx << "\n      cx_px: " << t.cxPx
+            << "\n      cy_px: " << t.cyPx << "\n      k1: " << t.k1 << "\n      k2: " << t.k2 << "\n      p1: " << t.p1
+            << "\n      p2: " << t.p2 << "\n      k3: " << t.k3 << "\n";
+    }
+    cfg.close();
+    const std::string out = dir_ + "/cal.yaml";
+    const ToolRun r = runTool("--shots '" + s + "' --out '" + out + "' --config '" + dir_ + "/station.yaml'", dir_);
+    ASSERT_EQ(r.code, 0) << r.err;
+    const config::CalibrationResult cr = config::loadCalibrationFile(out);
+    ASSERT_TRUE(cr.ok()) << cr.error;
+    EXPECT_EQ(cr.calibration->camera(Side::Right).intrinsicsSource, "config");
+    EXPECT_EQ(*cr.calibration->givenHighHeightMm, 600.0);
+    EXPECT_NEAR(cr.calibration->highBoardHeightMm, 500.0, 1.0);
+    EXPECT_TRUE(cr.calibration->warnings.empty()) << cr.calibration->warnings[0];
+
+    // The same config with another image size: the board shots do not match it.
+    std::string text = readText(dir_ + "/station.yaml");
+    text.replace(text.find("width_px: 1352"), 14, "width_px: 1600");
+    std::ofstream(dir_ + "/other.yaml") << text;
+    const ToolRun bad = runTool("--shots '" + s + "' --out '" + out + ".2' --config '" + dir_ + "/other.yaml'", dir_);
+    EXPECT_EQ(bad.code, 65) << bad.err;
+    EXPECT_NE(bad.err.find("boards/low/left.png: image is 1352 x 760 px"), std::string::npos) << bad.err;
+    EXPECT_FALSE(fs::exists(out + ".2"));
+}
+
+TEST_F(CalibrateTool, MissingBoardShotIsNamed) {
+    const std::string s = copyShots();
+    fs::remove(io::shotsBoardPath(s, true, Side::Right));
+    const ToolRun r = runTool("--shots '" + s + "' --out '" + dir_ + "/cal.yaml'", dir_);
+    EXPECT_EQ(r.code, 66);
+    EXPECT_NE(r.err.find(io::shotsBoardPath(s, true, Side::Right) + ": missing"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(dir_ + "/cal.yaml"));
+}
+
+TEST_F(CalibrateTool, BlankBoardShotIsNamedAndNothingIsWritten) {
+    const std::string s = copyShots();
+    const std::string blank = io::shotsBoardPath(s, false, Side::Right);
+    ASSERT_EQ(io::writeImage(blank, cv::Mat(760, 1352, CV_8UC1, cv::Scalar(200))), "");
+    const std::string out = dir_ + "/cal.yaml";
+    std::ofstream(out) << "previous calibration\n";
+    const ToolRun r = runTool("--shots '" + s + "' --out '" + out + "'", dir_);
+    EXPECT_EQ(r.code, 1);
+    EXPECT_NE(r.err.find(blank + ": checkerboard of 9 x 6 inner corners not found"), std::string::npos) << r.err;
+    EXPECT_EQ(readText(out), "previous calibration\n");  // untouched
+}
+
+TEST_F(CalibrateTool, TooFewViewsStatesTheMinimum) {
+    const std::string s = copyShots();
+    const std::vector<std::string> views = io::listImages(io::shotsIntrinsicsDir(s, Side::Right));
+    for (size_t i = 4; i < views.size(); ++i) fs::remove(views[i]);
+    const ToolRun r = runTool("--shots '" + s + "' --out '" + dir_ + "/cal.yaml'", dir_);
+    EXPECT_EQ(r.code, 1);
+    EXPECT_NE(r.err.find("right camera: too few views for the intrinsics: 4"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("at least 5"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(dir_ + "/cal.yaml"));
+}
+
+TEST_F(CalibrateTool, MismatchedImageSizeIsNamed) {
+    const std::string s = copyShots();
+    const std::string victim = io::listImages(io::shotsIntrinsicsDir(s, Side::Left))[3];
+    cv::Mat img;
+    ASSERT_EQ(io::readImage(victim, img), "");
+    cv::resize(img, img, cv::Size(1280, 720));
+    ASSERT_EQ(io::writeImage(victim, img), "");
+    const ToolRun r = runTool("--shots '" + s + "' --out '" + dir_ + "/cal.yaml'", dir_);
+    EXPECT_EQ(r.code, 65);
+    EXPECT_NE(r.err.find(victim + ": image is 1280 x 720 px"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(dir_ + "/cal.yaml"));
+}
+
+TEST_F(CalibrateTool, CommandLineConfigAndOutputErrors) {
+    ToolRun r = runTool("--out x.yaml", dir_);
+    EXPECT_EQ(r.code, 64);
+    EXPECT_NE(r.err.find("--shots DIR is required"), std::string::npos) << r.err;
+    r = runTool("--shots a --out b --frobnicate 1", dir_);
+    EXPECT_EQ(r.code, 64);
+    r = runTool("--shots a --out b --board 9by6", dir_);
+    EXPECT_EQ(r.code, 64);
+    r = runTool("--shots '" + dir_ + "/nowhere' --out '" + dir_ + "/cal.yaml'", dir_);
+    EXPECT_EQ(r.code, 66);
+    EXPECT_NE(r.err.find("nowhere: no such shots folder"), std::string::npos) << r.err;
+    std::ofstream(dir_ + "/broken.yaml") << "version: 1\nstation: [\n";
+    r = runTool("--shots '" + shots() + "' --out '" + dir_ + "/cal.yaml' --config '" + dir_ + "/broken.yaml'", dir_);
+    EXPECT_EQ(r.code, 78);
+    EXPECT_NE(r.err.find("broken.yaml"), std::string::npos) << r.err;
+    r = runTool("--shots '" + shots() + "' --out '" + dir_ + "/no/such/dir/cal.yaml'", dir_);
+    EXPECT_EQ(r.code, 73) << r.err;
+    EXPECT_NE(r.err.find("no/such/dir/cal.yaml"), std::string::npos) << r.err;
+    r = runTool("--help", dir_);
+    EXPECT_EQ(r.code, 0);
+    EXPECT_NE(r.out.find("--low-height-mm"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace hotgauge
