@@ -2,6 +2,7 @@
 #include "core/synth/geometry.h"
 
 #include <limits>
+#include <numeric>
 
 namespace hotgauge::synth {
 
@@ -133,6 +134,15 @@ double scaleTexture(double axialMaterialMm, double arcMm, double scaleSizeMm, st
     const double inv = 1.0 / std::max(scaleSizeMm, 1e-6);
     const double x = axialMaterialMm * inv, y = arcMm * inv;
     return 0.7 * valueNoise(x, y, seed) + 0.3 * valueNoise(2.3 * x + 11.1, 2.3 * y + 7.7, seed + 1);
+}
+
+cv::Point2d subsamplePosition(int index, int count) {
+    const int n = std::max(1, count);
+    int g = std::max(1, static_cast<int>(std::lround(n / 1.6180339887498949)));
+    while (std::gcd(g, n) != 1) ++g;
+    const int k = index % n;
+    const long long yi = (static_cast<long long>(k) * g) % n;
+    return {(k + 0.5) / n, (static_cast<double>(yi) + 0.5) / n};
 }
 
 double fastAtan2(double y, double x) {

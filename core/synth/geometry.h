@@ -85,9 +85,12 @@ struct SphereHit {
 // atan2 accurate to ~1e-5 rad; the texture needs speed, not the last digit.
 [[nodiscard]] double fastAtan2(double y, double x);
 
-// Offset of sub-sample a (0..n-1) from the pixel's corner, in pixels: a regular grid
-// (a + 0.5) / n, symmetric about the pixel centre.
-[[nodiscard]] inline double subsampleOffset(int a, int n) { return (a + 0.5) / n; }
+// Sub-pixel sample `index` of `count` (offset from the pixel's top-left corner, in [0, 1)^2):
+// a rank-1 lattice x = (i + 0.5) / n, y = frac((i g + 0.5) / n) with g coprime to n near
+// n / golden ratio. Every sample has its own x and its own y, so an edge in any direction
+// (also one aligned with the pixel grid) sees count coverage levels, not sqrt(count); both
+// coordinates average to exactly 0.5, so the pixel's footprint is centred.
+[[nodiscard]] cv::Point2d subsamplePosition(int index, int count);
 
 // A pixel needs supersampling when its corners see different surfaces, or any corner is near a
 // smooth limb (flag bit kNearLimbBit), where the radiance is not linear across the pixel.

@@ -437,8 +437,11 @@ cv::Mat Renderer::radiance(Side side, const Exposure& exposure) {
         }
     });
     cv::Mat out(h, w, CV_32F);
-    const int n = std::max(1, spec_.sensor.supersampling);
-    const double invSamples = 1.0 / (n * n);
+    const int side1 = std::max(1, spec_.sensor.supersampling);
+    const int n = side1 * side1;
+    std::vector<cv::Point2d> subsamples(n);
+    for (int k = 0; k < n; ++k) subsamples[k] = subsamplePosition(k, n);
+    const double invSamples = 1.0 / n;
     std::atomic<std::int64_t> mixed{0};
     cv::parallel_for_(cv::Range(0, h), [&](const cv::Range& r) {
         std::int64_t localMixed = 0;
@@ -460,14 +463,11 @@ cv::Mat Renderer::radiance(Side side, const Exposure& exposure) {
                 // Sub-pixel rays interpolated bilinearly in the corner table: the lens is
                 // smooth on that scale (error far below 1e-3 px).
                 const cv::Vec2d c00 = ray0[i], c10 = ray0[i + 1], c01 = ray1[i], c11 = ray1[i + 1];
+                const cv::Vec2d ex = c10 - c00, ey = c01 - c00, exy = c11 - c10 - c01 + c00;
                 double sum = 0.0;
-                for (int b = 0; b < n; ++b) {
-                    const double fy = subsampleOffset(b, n);
-                    const cv::Vec2d left = c00 + fy * (c01 - c00), right = c10 + fy * (c11 - c10);
-                    for (int a = 0; a < n; ++a) {
-                        const cv::Vec2d q = left + subsampleOffset(a, n) * (right - left);
-                        sum += trace(ctx, cornerDirection(camToWorld, q[0], q[1]), mask).radiance;
-                    }
+                for (const cv::Point2d& f : subsamples) {
+                    const cv::Vec2d q = c00 + f.x * ex + f.y * ey + (f.x * f.y) * exy;
+                    sum += trace(ctx, cornerDirection(camToWorld, q[0], q[1]), mask).radiance;
                 }
                 dst[i] = static_cast<float>(sum * invSamples);
             }

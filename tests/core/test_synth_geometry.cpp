@@ -2,7 +2,9 @@
 // texture, mixed-pixel test, and the analytic silhouette against a closed form.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "core/synth/geometry.h"
 #include "core/synth/scene.h"
@@ -123,8 +125,30 @@ TEST(SynthGeometry, MixedPixelsAreThoseWithDifferentCornersOrNearALimb) {
     EXPECT_FALSE(isMixedPixel(1, 1, 1, 1));
     EXPECT_TRUE(isMixedPixel(1, 1, 3, 1));
     EXPECT_TRUE(isMixedPixel(3 | kNearLimbBit, 3 | kNearLimbBit, 3 | kNearLimbBit, 3 | kNearLimbBit));
-    EXPECT_DOUBLE_EQ(subsampleOffset(0, 2), 0.25);
-    EXPECT_DOUBLE_EQ(subsampleOffset(1, 2), 0.75);
+}
+
+TEST(SynthGeometry, SubsamplesHaveDistinctCoordinatesAndACentredFootprint) {
+    for (int n : {4, 25, 64, 100}) {
+        std::vector<double> xs, ys;
+        double mx = 0, my = 0;
+        for (int k = 0; k < n; ++k) {
+            const cv::Point2d p = subsamplePosition(k, n);
+            EXPECT_GE(p.x, 0.0);
+            EXPECT_LT(p.x, 1.0);
+            EXPECT_GE(p.y, 0.0);
+            EXPECT_LT(p.y, 1.0);
+            xs.push_back(p.x);
+            ys.push_back(p.y);
+            mx += p.x / n;
+            my += p.y / n;
+        }
+        std::sort(xs.begin(), xs.end());
+        std::sort(ys.begin(), ys.end());
+        EXPECT_EQ(std::unique(xs.begin(), xs.end()), xs.end());
+        EXPECT_EQ(std::unique(ys.begin(), ys.end()), ys.end());
+        EXPECT_NEAR(mx, 0.5, 1e-12);
+        EXPECT_NEAR(my, 0.5, 1e-12);
+    }
 }
 
 TEST(SynthGeometry, AnalyticSilhouetteMatchesTheClosedFormForAnUndistortedCamera) {
