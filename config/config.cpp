@@ -1,6 +1,7 @@
 // Loading a config: YAML text -> typed Config, checked key by key against the schema, then rule by rule.
 #include "config/config.h"
 
+#include <yaml-cpp/depthguard.h>
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -95,6 +96,22 @@ NumberParse parseInteger(const std::string& text, std::int64_t& value) {
     return NumberParse::Ok;
 }
 
+// The first tab in a line's leading whitespace, up to line `lastLine` (0-based).
+std::optional<Location> tabIndent(const std::string& text, int lastLine) {
+    int line = 0;
+    size_t start = 0;
+    while (start < text.size() && line <= lastLine) {
+        size_t end = text.find('\n', start);
+        if (end == std::string::npos) end = text.size();
+        for (size_t i = start; i < end && (text[i] == ' ' || text[i] == '\t'); ++i) {
+            if (text[i] == '\t') return Location{line + 1, static_cast<int>(i - start) + 1};
+        }
+        start = end + 1;
+        ++line;
+    }
+    return std::nullopt;
+}
+
 class Loader {
 public:
     explicit Loader(const std::string& name) : name_(name) {}
@@ -120,8 +137,13 @@ private:
         std::vector<YAML::Node> documents;
         try {
             documents = YAML::LoadAll(text);
+        } catch (const YAML::DeepRecursion& e) {
+            // yaml-cpp's own guard against stack exhaustion; its message is just "bad file".
+            return fail(toLocation(e.mark), "", "syntax error: nesting too deep for the YAML parser");
         } catch (const YAML::Exception& e) {
-            // DeepRecursion (nesting bomb) is a ParserException too, so it lands here with a mark.
+            // yaml-cpp reports a tab indent as whatever it trips over next; name the real cause.
+            if (const std::optional<Location> tab = tabIndent(text, e.mark.line))
+                return fail(*tab, "", "syntax error: tab in indentation (YAML indents with spaces only)");
             return fail(toLocation(e.mark), "", "syntax error: " + e.msg);
         }
         try {
@@ -285,14 +307,23 @@ private:
         for (const RuleInfo& rule : configRules()) {
             const std::optional<Violation> v = rule.check(config_);
             if (!v) continue;
-            return fail(blame(v->path), v->path, v->reason);
+            const std::string path = blame(v->paths);
+            return fail(where(path), path, v->reason);
         }
         return true;
     }
 
-    // Where to point for a key the rules blame: the key itself, else its nearest section the
-    // file mentions (the key may sit at its default), else the top of the file.
-    Location blame(std::string path) const {
+    // The key a broken rule is reported against: the first involved one the file sets, so the
+    // message points at something the user wrote; else the first (all at their defaults).
+    std::string blame(const std::vector<std::string>& paths) const {
+        for (const std::string& p : paths) {
+            if (seen_.count(p)) return p;
+        }
+        return paths.empty() ? "" : paths.front();
+    }
+
+    // Where a key is written, else its nearest enclosing section that is, else the file's top.
+    Location where(std::string path) const {
         while (!path.empty()) {
             if (auto it = seen_.find(path); it != seen_.end()) return it->second;
             const auto dot = path.rfind('.');

@@ -94,9 +94,7 @@ std::string configReferenceMarkdown() {
         } else {
             out << "\n### `" << s.path << "`\n\n";
         }
-        out << s.description;
-        if (s.optional) out << " This block is optional.";
-        out << "\n";
+        out << s.description << "\n";
         if (s.fields.empty()) continue;
         if (s.optional) s.create(defaults);
         out << "\n| Key | Type | Unit | Default | Range | Description |\n"

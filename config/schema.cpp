@@ -359,8 +359,8 @@ std::vector<SectionInfo> buildSections() {
     return s;
 }
 
-std::optional<Violation> fail(std::string path, std::string reason) {
-    return Violation{std::move(path), std::move(reason)};
+std::optional<Violation> fail(std::vector<std::string> paths, std::string reason) {
+    return Violation{std::move(paths), std::move(reason)};
 }
 
 std::vector<RuleInfo> buildRules() {
@@ -368,9 +368,10 @@ std::vector<RuleInfo> buildRules() {
     r.push_back({"station.high_board_height_mm must exceed station.low_board_height_mm.",
                  [](const Config& c) -> std::optional<Violation> {
                      if (c.station.highBoardHeightMm > c.station.lowBoardHeightMm) return {};
-                     return fail("station.high_board_height_mm",
-                                 "must exceed station.low_board_height_mm (" +
-                                     formatReal(c.station.lowBoardHeightMm) + ")");
+                     return fail({"station.high_board_height_mm", "station.low_board_height_mm"},
+                                 "the high board (" + formatReal(c.station.highBoardHeightMm) +
+                                     " mm) must be above the low board (station.low_board_height_mm " +
+                                     formatReal(c.station.lowBoardHeightMm) + " mm)");
                  }});
     const char* const sides[] = {"left", "right"};
     for (int side = 0; side < 2; ++side) {
@@ -379,7 +380,8 @@ std::vector<RuleInfo> buildRules() {
                      [side, cam](const Config& c) -> std::optional<Violation> {
                          const CameraConfig& k = c.cameras[side];
                          if ((k.widthPx == 0) == (k.heightPx == 0)) return {};
-                         return fail(k.widthPx == 0 ? cam + ".width_px" : cam + ".height_px",
+                         return fail({k.widthPx == 0 ? cam + ".width_px" : cam + ".height_px",
+                                      k.widthPx == 0 ? cam + ".height_px" : cam + ".width_px"},
                                      "width_px and height_px must both be 0 (take from the images) or both set");
                      }});
         r.push_back({cam + ".intrinsics: the principal point lies inside the image when its size is given.",
@@ -387,11 +389,13 @@ std::vector<RuleInfo> buildRules() {
                          const CameraConfig& k = c.cameras[side];
                          if (!k.intrinsics || k.widthPx == 0) return {};
                          if (k.intrinsics->cxPx >= k.widthPx)
-                             return fail(cam + ".intrinsics.cx_px", "principal point outside the image (width_px " +
-                                                                        std::to_string(k.widthPx) + ")");
+                             return fail({cam + ".intrinsics.cx_px", cam + ".width_px"},
+                                         "principal point outside the image (width_px " +
+                                             std::to_string(k.widthPx) + ")");
                          if (k.intrinsics->cyPx >= k.heightPx)
-                             return fail(cam + ".intrinsics.cy_px", "principal point outside the image (height_px " +
-                                                                        std::to_string(k.heightPx) + ")");
+                             return fail({cam + ".intrinsics.cy_px", cam + ".height_px"},
+                                         "principal point outside the image (height_px " +
+                                             std::to_string(k.heightPx) + ")");
                          return {};
                      }});
     }
@@ -399,10 +403,11 @@ std::vector<RuleInfo> buildRules() {
                  [](const Config& c) -> std::optional<Violation> {
                      const BarSpec& b = c.synthetic.bar;
                      if (b.heightMm - b.diameterMm / 2 > c.synthetic.floor.zMm) return {};
-                     return fail("synthetic.bar.height_mm",
-                                 "the bar's underside (" + formatReal(b.heightMm - b.diameterMm / 2) +
+                     return fail({"synthetic.bar.height_mm", "synthetic.bar.diameter_mm", "synthetic.floor.z_mm"},
+                                 "the bar's underside (height_mm - diameter_mm / 2 = " +
+                                     formatReal(b.heightMm - b.diameterMm / 2) +
                                      " mm) must be above the floor (synthetic.floor.z_mm " +
-                                     formatReal(c.synthetic.floor.zMm) + ")");
+                                     formatReal(c.synthetic.floor.zMm) + " mm)");
                  }});
     for (int side = 0; side < 2; ++side) {
         const std::string cam = std::string("synthetic.") + sides[side] + "_camera";
@@ -414,13 +419,14 @@ std::vector<RuleInfo> buildRules() {
                          const double z = spec(c).positionZMm;
                          const BarSpec& b = c.synthetic.bar;
                          if (z <= b.heightMm + b.diameterMm / 2)
-                             return fail(cam + ".position_z_mm",
-                                         "camera must be above the bar's top (" +
+                             return fail({cam + ".position_z_mm", "synthetic.bar.height_mm", "synthetic.bar.diameter_mm"},
+                                         "the camera (" + formatReal(z) + " mm) must be above the bar's top (" +
                                              formatReal(b.heightMm + b.diameterMm / 2) + " mm)");
                          if (z <= c.station.highBoardHeightMm)
-                             return fail(cam + ".position_z_mm",
-                                         "camera must be above the high board (station.high_board_height_mm " +
-                                             formatReal(c.station.highBoardHeightMm) + ")");
+                             return fail({cam + ".position_z_mm", "station.high_board_height_mm"},
+                                         "the camera (" + formatReal(z) +
+                                             " mm) must be above the high board (station.high_board_height_mm " +
+                                             formatReal(c.station.highBoardHeightMm) + " mm)");
                          return {};
                      }});
         r.push_back({cam + ": the look-at point differs from the position.",
@@ -429,41 +435,44 @@ std::vector<RuleInfo> buildRules() {
                          if (k.lookAtXMm != k.positionXMm || k.lookAtYMm != k.positionYMm ||
                              k.lookAtZMm != k.positionZMm)
                              return {};
-                         return fail(cam + ".look_at_x_mm", "look-at point equals the position: no viewing direction");
+                         return fail({cam + ".look_at_x_mm", cam + ".look_at_y_mm", cam + ".look_at_z_mm",
+                                      cam + ".position_x_mm", cam + ".position_y_mm", cam + ".position_z_mm"},
+                                     "the look-at point equals the position, which leaves no viewing direction");
                      }});
         r.push_back({cam + ": the principal point (image centre plus offset) lies inside the image.",
                      [spec, cam](const Config& c) -> std::optional<Violation> {
                          const SynthCameraSpec& k = spec(c);
                          if (std::abs(k.principalOffsetXPx) >= k.widthPx / 2.0)
-                             return fail(cam + ".principal_offset_x_px",
-                                         "principal point outside the image (width_px " +
-                                             std::to_string(k.widthPx) + ")");
+                             return fail({cam + ".principal_offset_x_px", cam + ".width_px"},
+                                         "principal point outside the image (offset beyond width_px / 2 = " +
+                                             formatReal(k.widthPx / 2.0) + ")");
                          if (std::abs(k.principalOffsetYPx) >= k.heightPx / 2.0)
-                             return fail(cam + ".principal_offset_y_px",
-                                         "principal point outside the image (height_px " +
-                                             std::to_string(k.heightPx) + ")");
+                             return fail({cam + ".principal_offset_y_px", cam + ".height_px"},
+                                         "principal point outside the image (offset beyond height_px / 2 = " +
+                                             formatReal(k.heightPx / 2.0) + ")");
                          return {};
                      }});
     }
     r.push_back({"synthetic.floor.roller_width_mm is at most roller_pitch_mm.",
                  [](const Config& c) -> std::optional<Violation> {
                      if (c.synthetic.floor.rollerWidthMm <= c.synthetic.floor.rollerPitchMm) return {};
-                     return fail("synthetic.floor.roller_width_mm",
-                                 "rollers wider than their pitch (" + formatReal(c.synthetic.floor.rollerPitchMm) +
-                                     " mm) overlap");
+                     return fail({"synthetic.floor.roller_width_mm", "synthetic.floor.roller_pitch_mm"},
+                                 "rollers wider than their pitch (roller_pitch_mm " +
+                                     formatReal(c.synthetic.floor.rollerPitchMm) + ") would overlap");
                  }});
     r.push_back({"synthetic.sensor.bit_depth_bits is 8 or 16.", [](const Config& c) -> std::optional<Violation> {
                      const int b = c.synthetic.sensor.bitDepth;
                      if (b == 8 || b == 16) return {};
-                     return fail("synthetic.sensor.bit_depth_bits", "must be 8 or 16, not " + std::to_string(b));
+                     return fail({"synthetic.sensor.bit_depth_bits"}, "must be 8 or 16, not " + std::to_string(b));
                  }});
-    r.push_back({"|synthetic.timing.right_offset_ms| is less than one frame period (1000 / fps_hz).",
+    r.push_back({"synthetic.timing.right_offset_ms is less than one frame period (1000 / fps_hz) in magnitude.",
                  [](const Config& c) -> std::optional<Violation> {
                      const double periodMs = 1000.0 / c.synthetic.timing.fps;
                      if (std::abs(c.synthetic.timing.rightOffsetMs) < periodMs) return {};
                      // Beyond a period the pairing would match the right frame to the wrong left one.
-                     return fail("synthetic.timing.right_offset_ms",
-                                 "must be less than one frame period (" + formatReal(periodMs) + " ms) in size");
+                     return fail({"synthetic.timing.right_offset_ms", "synthetic.timing.fps_hz"},
+                                 "|right_offset_ms| must be less than one frame period (1000 / fps_hz = " +
+                                     formatReal(periodMs) + " ms)");
                  }});
     return r;
 }

@@ -51,9 +51,10 @@ struct SectionInfo {
     std::function<void(Config&)> create;   // optional sections only: make it, at its defaults
 };
 
-// A rule broken: which key to blame and why.
+// A rule broken: the keys involved, most to blame first, and why. The error names the first of
+// them the file sets (a key left at its default cannot be pointed at).
 struct Violation {
-    std::string path;
+    std::vector<std::string> paths;
     std::string reason;
 };
 

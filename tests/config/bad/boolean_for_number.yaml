@@ -1,0 +1,5 @@
+# expect: 5:23: synthetic.steam.opacity_fraction: expected a number, got 'yes'
+version: 1
+synthetic:
+  steam:
+    opacity_fraction: yes

@@ -1,0 +1,3 @@
+# expect: 1:1: the file is empty; a config needs at least 'version: 1'
+# station:
+#   low_board_height_mm: 0
