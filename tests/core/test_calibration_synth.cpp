@@ -143,6 +143,16 @@ TEST(CalibSynth, HalfSizeStationMatchesTruth) {
     checkAgainstTruth(spec, runOn(spec), 6.0);
 }
 
+// The right camera mounted upside down and the board turned on the table: the corner order must
+// still come out the same in both cameras (else the station fit would fail or put a camera
+// below the board).
+TEST(CalibSynth, UpsideDownCameraAndTurnedBoard) {
+    SceneSpec spec = sceneOf({1352, 760}, 1000.0);
+    spec.right.rollDeg = 180.0;
+    spec.calibration.boardYawDeg = 200.0;
+    checkAgainstTruth(spec, runOn(spec), 6.0);
+}
+
 TEST(CalibSynth, FullSizeStationMatchesTruth) {
     const SceneSpec spec = sceneOf({2704, 1520}, 2000.0);
     checkAgainstTruth(spec, runOn(spec), 4.0);
