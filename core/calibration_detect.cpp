@@ -191,7 +191,7 @@ OrderResult orderCornersCanonically(const std::vector<cv::Point2f>& detected, co
     // The right labelling sees every corner square with its expected colour (score ~ +contrast),
     // its half-turn sees every one wrong (~ -contrast). Demand a clear decision.
     const double margin = right.size() > 1 ? right[0].score - right[1].score : right[0].score;
-    if (!(right[0].score > 10.0) || !(margin > 20.0)) {
+    if (!(right[0].score > 4.0) || !(margin > 8.0)) {
         res.error = "cannot tell which end of the board is which: the outer corner squares show no clear "
                     "black/white contrast (contrast " + std::to_string(static_cast<int>(right[0].score)) +
                     " grey levels; the board's white margin must be visible)";
