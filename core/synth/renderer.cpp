@@ -41,10 +41,11 @@ struct TraceContext {
     cv::Vec3d boardOrigin;
     double squareMm = 80, bx0 = 0, bx1 = 0, by0 = 0, by1 = 0, gridX1 = 0, gridY1 = 0;
     // floor and rollers
-    double floorZ = -200, floorL = 0.04, glow = 0, glowFalloffMm = 400;
+    double floorZ = -200, floorL = 0.04, glow = 0, invGlowFalloff = 1.0 / 400;
     bool rollers = false;
     double rollerPitch = 1000, rollerR = 125, rollerL = 0.07;
     cv::Vec3d tableOrigin, tableAlong, tableAcross;
+    double eyeAlong = 0, eyeAcross = 0;  // eye in table coordinates
     bool ambientLit = false;
     double ambient = 0.5;
     // steam
@@ -87,11 +88,13 @@ TraceContext makeContext(const SceneSpec& spec, const Exposure& ex, const cv::Ve
     c.floorZ = spec.floor.zMm;
     c.floorL = spec.floor.radiance;
     c.glow = c.bar ? spec.floor.glow : 0.0;
-    c.glowFalloffMm = std::max(spec.floor.glowFalloffMm, 1e-3);
+    c.invGlowFalloff = 1.0 / std::max(spec.floor.glowFalloffMm, 1e-3);
     c.rollers = spec.floor.rollerPitchMm > 0.0 && spec.floor.rollerWidthMm > 0.0;
     c.rollerPitch = spec.floor.rollerPitchMm;
     c.rollerR = 0.5 * spec.floor.rollerWidthMm;
     c.rollerL = spec.floor.rollerRadiance;
+    c.eyeAlong = (eye - c.tableOrigin).dot(c.tableAlong);
+    c.eyeAcross = (eye - c.tableOrigin).dot(c.tableAcross);
     c.ambientLit = ex.ambientLit;
     c.ambient = spec.calibration.ambientRadiance;
     c.steam = ex.steam;
@@ -114,7 +117,7 @@ double glowAt(const TraceContext& c, const cv::Vec3d& p) {
     const double dr = std::max(0.0, std::sqrt(radial.dot(radial)) - 0.5 * b.diameterAt(sc));
     const double ds = s - sc;
     const double dist = ds == 0.0 ? dr : std::sqrt(dr * dr + ds * ds);
-    const double x = dist / c.glowFalloffMm;
+    const double x = dist * c.invGlowFalloff;
     return c.glow / (1.0 + x * x);
 }
 
@@ -180,11 +183,11 @@ RaySample trace(const TraceContext& c, const cv::Vec3d& d, const TileMask& mask 
     if (d[2] < 0.0) {
         if (c.rollers) {
             // Rollers across the table, half sunk: axis on the floor plane, tops r above it.
-            const cv::Vec3d w = o - c.tableOrigin;
-            const double so = w.dot(c.tableAlong), qo = w.dot(c.tableAcross), zo = o[2];
+            const double so = c.eyeAlong, qo = c.eyeAcross, zo = o[2];
             const double sdir = d.dot(c.tableAlong), qd = d.dot(c.tableAcross), zd = d[2];
-            const double tTop = (c.floorZ + c.rollerR - zo) / zd;
-            const double tBottom = (c.floorZ - zo) / zd;
+            const double invZd = 1.0 / zd;
+            const double tTop = (c.floorZ + c.rollerR - zo) * invZd;
+            const double tBottom = (c.floorZ - zo) * invZd;
             if (tBottom > 0.0 && tTop < tHit) {
                 const double sA = so + std::max(tTop, 0.0) * sdir, sB = so + tBottom * sdir;
                 const double smin = std::min(sA, sB) - c.rollerR, smax = std::max(sA, sB) + c.rollerR;
@@ -282,11 +285,18 @@ RaySample traceRay(const SceneSpec& spec, const Exposure& exposure, const cv::Ve
     return trace(makeContext(spec, exposure, eye), dirWorld);
 }
 
-cv::Mat applyOpticsBlur(const cv::Mat& radiance, double sigmaPx) {
+void applyOpticsBlur(const cv::Mat& radiance, double sigmaPx, cv::Mat& out) {
     CV_Assert(radiance.type() == CV_32F);
-    cv::Mat out;
-    if (sigmaPx <= 0.0) return radiance.clone();
+    if (sigmaPx <= 0.0) {
+        radiance.copyTo(out);
+        return;
+    }
     cv::GaussianBlur(radiance, out, cv::Size(0, 0), sigmaPx, sigmaPx, cv::BORDER_REFLECT);
+}
+
+cv::Mat applyOpticsBlur(const cv::Mat& radiance, double sigmaPx) {
+    cv::Mat out;
+    applyOpticsBlur(radiance, sigmaPx, out);
     return out;
 }
 
@@ -299,6 +309,7 @@ cv::Mat applySensor(const cv::Mat& blurred, const SensorSpec& sensor, std::uint6
     const double gain = sensor.exposureGain;
     const double invWell = sensor.fullWellElectrons > 0.0 ? 1.0 / sensor.fullWellElectrons : 0.0;
     const double read = std::max(0.0, sensor.readNoiseFraction);
+    const double read2 = read * read;
     const bool gammaOn = sensor.gamma > 0.0 && sensor.gamma != 1.0;
     // Response curve v^(1/gamma) tabulated finely enough to be exact at 16 bits.
     constexpr int kLut = 1 << 16;
@@ -317,8 +328,9 @@ cv::Mat applySensor(const cv::Mat& blurred, const SensorSpec& sensor, std::uint6
             const float* src = blurred.ptr<float>(y);
             for (int x = 0; x < blurred.cols; ++x) {
                 double v = src[x] * gain;
-                if (invWell > 0.0) v += std::sqrt(std::max(v, 0.0) * invWell) * gauss();
-                if (read > 0.0) v += read * gauss();
+                // Shot and read noise are independent Gaussians: one draw with their summed variance.
+                const double var = std::max(v, 0.0) * invWell + read2;
+                if (var > 0.0) v += std::sqrt(var) * gauss();
                 v = std::clamp(v, 0.0, 1.0);
                 if (gammaOn) {
                     const double f = v * kLut;
@@ -401,6 +413,12 @@ TileMask tileMask(const TraceContext& c, const cv::Mat& rays, const cv::Matx33d&
 }  // namespace
 
 cv::Mat Renderer::radiance(Side side, const Exposure& exposure) {
+    cv::Mat out;
+    radianceInto(side, exposure, out);
+    return out;
+}
+
+void Renderer::radianceInto(Side side, const Exposure& exposure, cv::Mat& out) {
     const cv::Mat& rays = rayTable(side);
     const CameraModel& cam = camera(side);
     const TraceContext ctx = makeContext(spec_, exposure, cam.centreWorld());
@@ -436,12 +454,15 @@ cv::Mat Renderer::radiance(Side side, const Exposure& exposure) {
             }
         }
     });
-    cv::Mat out(h, w, CV_32F);
+    out.create(h, w, CV_32F);
     const int side1 = std::max(1, spec_.sensor.supersampling);
     const int n = side1 * side1;
-    std::vector<cv::Point2d> subsamples(n);
+    // Pixels inside the limb (all corners on the bar, darkening non-linear) need fewer samples
+    // than pixels a silhouette crosses: a quarter, at least 4.
+    const int nLimb = std::min(n, std::max(4, n / 4));
+    std::vector<cv::Point2d> subsamples(n), limbSamples(nLimb);
     for (int k = 0; k < n; ++k) subsamples[k] = subsamplePosition(k, n);
-    const double invSamples = 1.0 / n;
+    for (int k = 0; k < nLimb; ++k) limbSamples[k] = subsamplePosition(k, nLimb);
     std::atomic<std::int64_t> mixed{0};
     cv::parallel_for_(cv::Range(0, h), [&](const cv::Range& r) {
         std::int64_t localMixed = 0;
@@ -464,22 +485,25 @@ cv::Mat Renderer::radiance(Side side, const Exposure& exposure) {
                 // smooth on that scale (error far below 1e-3 px).
                 const cv::Vec2d c00 = ray0[i], c10 = ray0[i + 1], c01 = ray1[i], c11 = ray1[i + 1];
                 const cv::Vec2d ex = c10 - c00, ey = c01 - c00, exy = c11 - c10 - c01 + c00;
+                const bool sameSurface = id0[i] == id0[i + 1] && id0[i] == id1[i] && id0[i] == id1[i + 1];
+                const std::vector<cv::Point2d>& pattern = sameSurface ? limbSamples : subsamples;
                 double sum = 0.0;
-                for (const cv::Point2d& f : subsamples) {
+                for (const cv::Point2d& f : pattern) {
                     const cv::Vec2d q = c00 + f.x * ex + f.y * ey + (f.x * f.y) * exy;
                     sum += trace(ctx, cornerDirection(camToWorld, q[0], q[1]), mask).radiance;
                 }
-                dst[i] = static_cast<float>(sum * invSamples);
+                dst[i] = static_cast<float>(sum / static_cast<double>(pattern.size()));
             }
         }
         mixed += localMixed;
     });
     supersampled_ = mixed.load();
-    return out;
 }
 
 cv::Mat Renderer::image(Side side, const Exposure& exposure, std::uint64_t noiseKey) {
-    return applySensor(applyOpticsBlur(radiance(side, exposure), spec_.sensor.blurSigmaPx), spec_.sensor, noiseKey);
+    radianceInto(side, exposure, radiance_);
+    applyOpticsBlur(radiance_, spec_.sensor.blurSigmaPx, blurred_);
+    return applySensor(blurred_, spec_.sensor, noiseKey);
 }
 
 cv::Mat Renderer::frame(Side side, const FrameTime& when) {

@@ -39,6 +39,7 @@ struct RaySample {
 
 // Optics: Gaussian blur of linear radiance (CV_32F in, CV_32F out); sigma <= 0 copies.
 [[nodiscard]] cv::Mat applyOpticsBlur(const cv::Mat& radiance, double sigmaPx);
+void applyOpticsBlur(const cv::Mat& radiance, double sigmaPx, cv::Mat& out);  // reuses out's buffer
 // Sensor: gain, shot noise (fullWellElectrons), read noise, gamma, clip to full scale and
 // quantise to sensor.bitDepth (CV_8U or CV_16U). Deterministic in noiseSeed (row-wise streams,
 // independent of the thread count).
@@ -55,7 +56,8 @@ public:
     [[nodiscard]] const CameraModel& camera(Side side) const { return cameras_[sideIndex(side)]; }
 
     // Pixel-integrated linear radiance (CV_32F, before optics and sensor): each pixel is the
-    // mean of its four corner rays, or of supersampling^2 sub-pixel rays when it is mixed.
+    // mean of its four corner rays, or of supersampling^2 sub-pixel rays when a silhouette
+    // crosses it (a quarter of that, at least 4, inside a darkened limb).
     [[nodiscard]] cv::Mat radiance(Side side, const Exposure& exposure);
     // radiance -> applyOpticsBlur -> applySensor.
     [[nodiscard]] cv::Mat image(Side side, const Exposure& exposure, std::uint64_t noiseKey);
@@ -69,12 +71,14 @@ public:
 
 private:
     const cv::Mat& rayTable(Side side);
+    void radianceInto(Side side, const Exposure& exposure, cv::Mat& out);
 
     SceneSpec spec_;
     CameraModel cameras_[2];
     cv::Mat rays_[2];          // CV_32FC2, (h + 1) x (w + 1)
     cv::Mat cornerRadiance_;   // CV_32F,   (h + 1) x (w + 1)
     cv::Mat cornerId_;         // CV_32S,   (h + 1) x (w + 1)
+    cv::Mat radiance_, blurred_;  // CV_32F, h x w: image()'s intermediates, reused
     std::int64_t supersampled_ = 0;
 };
 
