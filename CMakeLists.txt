@@ -16,6 +16,7 @@ set(HOTGAUGE_SANITIZE "" CACHE STRING "Sanitizer build: '' (none), 'address' (AS
 set_property(CACHE HOTGAUGE_SANITIZE PROPERTY STRINGS "" address thread)
 
 add_compile_options(-Wall -Wextra -Wshadow)
+add_compile_definitions(HOTGAUGE_VERSION="${PROJECT_VERSION}")
 if(HOTGAUGE_SANITIZE STREQUAL "address")
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)

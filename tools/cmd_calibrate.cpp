@@ -14,6 +14,7 @@
 #include "core/calibration.h"
 #include "io/atomic_file.h"
 #include "io/recording.h"
+#include "tools/args.h"
 #include "tools/commands.h"
 
 namespace hotgauge::tools {
@@ -21,28 +22,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-constexpr const char* kToolVersion = "hotgauge 0.1.0";
-
-void printHelp(std::FILE* out) {
-    std::fprintf(out,
-                 "usage: hotgauge calibrate --shots DIR --out FILE [options]\n\n"
-                 "Calibrates both cameras and the low/high board positions from a shots folder:\n"
-                 "  DIR/intrinsics/{left,right}/*.png   hand-held board views (optional when the\n"
-                 "                                      config gives a camera's intrinsics)\n"
-                 "  DIR/boards/{low,high}/{left,right}.png   the board lying at the two heights\n\n"
-                 "options:\n"
-                 "  --shots DIR            the shots folder (required)\n"
-                 "  --out FILE             the calibration file to write (required; written atomically)\n"
-                 "  --config FILE          take the board, the heights and any camera intrinsics from it\n"
-                 "  --board WxH            inner corners of the board (default 9x6, or the config's)\n"
-                 "  --square-mm S          square size in mm (default 80, or the config's)\n"
-                 "  --low-height-mm H      plant height of the low board surface (default: the config's)\n"
-                 "  --high-height-mm H     plant height of the high board surface (default: the config's)\n"
-                 "  --separation-tolerance-mm T   warn when the measured low->high separation differs\n"
-                 "                         from the given one by more than T (default 3)\n\n"
-                 "exit codes: 0 ok, 1 calibration failed (board not found, too few views), 64 bad command\n"
-                 "line, 65 bad images, 66 missing shots, 73 cannot write FILE, 78 bad config\n");
-}
+constexpr const char* kToolVersion = "hotgauge " HOTGAUGE_VERSION;
 
 struct Options {
     std::string shotsDir, outPath, configPath;
@@ -51,63 +31,48 @@ struct Options {
     double toleranceMm = 3.0;
 };
 
-bool parseNumber(const std::string& s, double& v) {
-    const char* b = s.data();
-    const char* e = s.data() + s.size();
-    const auto r = std::from_chars(b, e, v);
-    return r.ec == std::errc() && r.ptr == e && std::isfinite(v);
-}
-
 // Returns -1 when parsed, else an exit code (after printing the reason).
 int parseArgs(const std::vector<std::string>& args, Options& o) {
-    auto usage = [](const std::string& why) {
-        std::fprintf(stderr, "hotgauge calibrate: %s (see 'hotgauge calibrate --help')\n", why.c_str());
-        return kExitUsage;
-    };
-    for (size_t i = 0; i < args.size(); ++i) {
-        const std::string& a = args[i];
-        if (a == "--help" || a == "-h") {
-            printHelp(stdout);
-            return kExitOk;
-        }
-        if (i + 1 >= args.size()) return usage(a.rfind("--", 0) == 0 ? a + " needs a value" : "unexpected argument '" + a + "'");
-        const std::string& v = args[++i];
-        double x = 0;
-        if (a == "--shots") {
-            o.shotsDir = v;
-        } else if (a == "--out") {
-            o.outPath = v;
-        } else if (a == "--config") {
-            o.configPath = v;
-        } else if (a == "--board") {
-            const size_t at = v.find('x');
-            double w = 0, h = 0;
-            if (at == std::string::npos || !parseNumber(v.substr(0, at), w) || !parseNumber(v.substr(at + 1), h) ||
-                w != std::floor(w) || h != std::floor(h) || w < 3 || h < 3 || w > 100 || h > 100) {
-                return usage("--board wants inner corners as WxH, e.g. 9x6, each 3..100; got '" + v + "'");
-            }
-            BoardSpec b;
-            b.innerCornersX = static_cast<int>(w);
-            b.innerCornersY = static_cast<int>(h);
-            o.boardSize = b;
-        } else if (a == "--square-mm") {
-            if (!parseNumber(v, x) || !(x > 0)) return usage("--square-mm wants a positive number, got '" + v + "'");
-            o.squareMm = x;
-        } else if (a == "--low-height-mm") {
-            if (!parseNumber(v, x)) return usage("--low-height-mm wants a number, got '" + v + "'");
-            o.lowMm = x;
-        } else if (a == "--high-height-mm") {
-            if (!parseNumber(v, x)) return usage("--high-height-mm wants a number, got '" + v + "'");
-            o.highMm = x;
-        } else if (a == "--separation-tolerance-mm") {
-            if (!parseNumber(v, x) || !(x > 0)) return usage("--separation-tolerance-mm wants a positive number");
-            o.toleranceMm = x;
-        } else {
-            return usage("unknown option '" + a + "'");
-        }
+    std::string board;
+    double squareMm = 0, lowMm = 0, highMm = 0;
+    ArgParser ap("calibrate", "calibrate --shots DIR --out FILE [options]",
+                 "Calibrates both cameras and the low/high board positions from a shots folder:\n"
+                 "  DIR/intrinsics/{left,right}/*.png   hand-held board views (optional when the\n"
+                 "                                      config gives a camera's intrinsics)\n"
+                 "  DIR/boards/{low,high}/{left,right}.png   the board lying at the two heights",
+                 "exit codes: 0 ok, 1 calibration failed (board not found, too few views), 64 bad command\n"
+                 "line, 65 bad images, 66 missing shots, 73 cannot write FILE, 78 bad config");
+    ap.text("--shots", "DIR", &o.shotsDir, "the shots folder", true);
+    ap.text("--out", "FILE", &o.outPath, "the calibration file to write (atomically)", true);
+    ap.text("--config", "FILE", &o.configPath, "take the board, the heights and any camera intrinsics from it");
+    ap.text("--board", "WxH", &board, "inner corners of the board (default 9x6, or the config's)");
+    ap.number("--square-mm", "S", &squareMm, "square size in mm (default 80, or the config's)");
+    ap.number("--low-height-mm", "H", &lowMm, "plant height of the low board surface (default: the config's)");
+    ap.number("--high-height-mm", "H", &highMm, "plant height of the high board surface (default: the config's)");
+    ap.number("--separation-tolerance-mm", "T", &o.toleranceMm,
+              "warn when the measured low->high separation differs from the given one by more than T (default 3)");
+    if (const int rc = ap.parse(args); rc >= 0) return rc;
+    if (ap.given("--board")) {
+        const size_t at = board.find('x');
+        int w = 0, h = 0;
+        const bool ok = at != std::string::npos &&
+                        std::from_chars(board.data(), board.data() + at, w).ptr == board.data() + at &&
+                        std::from_chars(board.data() + at + 1, board.data() + board.size(), h).ptr ==
+                            board.data() + board.size();
+        if (!ok || w < 3 || h < 3 || w > 100 || h > 100)
+            return ap.fail(kExitUsage, "--board wants inner corners as WxH, e.g. 9x6, each 3..100; got '" + board + "'");
+        BoardSpec b;
+        b.innerCornersX = w;
+        b.innerCornersY = h;
+        o.boardSize = b;
     }
-    if (o.shotsDir.empty()) return usage("--shots DIR is required");
-    if (o.outPath.empty()) return usage("--out FILE is required");
+    if (ap.given("--square-mm")) {
+        if (!(squareMm > 0)) return ap.fail(kExitUsage, "--square-mm wants a positive number");
+        o.squareMm = squareMm;
+    }
+    if (ap.given("--low-height-mm")) o.lowMm = lowMm;
+    if (ap.given("--high-height-mm")) o.highMm = highMm;
+    if (!(o.toleranceMm > 0)) return ap.fail(kExitUsage, "--separation-tolerance-mm wants a positive number");
     return -1;
 }
 

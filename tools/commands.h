@@ -25,6 +25,7 @@ int runSynth(const std::vector<std::string>& args);
 int runCalibrate(const std::vector<std::string>& args);
 int runCheckConfig(const std::vector<std::string>& args);
 int runPrintConfig(const std::vector<std::string>& args);
+int runMeasure(const std::vector<std::string>& args);
 int runDemo(const std::vector<std::string>& args);
 
 }  // namespace hotgauge::tools

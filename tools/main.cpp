@@ -15,6 +15,7 @@ const Command kCommands[] = {
      hotgauge::tools::runSynth},
     {"calibrate", "calibrate both cameras and the low/high boards from a shots folder",
      hotgauge::tools::runCalibrate},
+    {"measure", "measure every frame pair of a recording into a CSV of diameters", hotgauge::tools::runMeasure},
     {"check-config", "validate a configuration file without side effects", hotgauge::tools::runCheckConfig},
     {"print-config", "print the effective configuration with every default filled in",
      hotgauge::tools::runPrintConfig},
@@ -46,7 +47,7 @@ int main(int argc, char** argv) {
         return hotgauge::tools::kExitOk;
     }
     if (name == "--version") {
-        std::printf("hotgauge 0.1.0\n");
+        std::printf("hotgauge %s\n", HOTGAUGE_VERSION);
         return hotgauge::tools::kExitOk;
     }
     for (const Command& c : kCommands) {

@@ -1,0 +1,216 @@
+// Coarse bar detection (threshold, largest blob, principal axis) and model-fitted edge profiles.
+#include "core/measure/bar_profiles.h"
+
+#include <algorithm>
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+
+namespace hotgauge::measure {
+
+namespace {
+
+float sampleBilinear(const cv::Mat& img, double x, double y) {
+    const int x0 = static_cast<int>(std::floor(x)), y0 = static_cast<int>(std::floor(y));
+    if (x0 < 0 || y0 < 0 || x0 + 1 >= img.cols || y0 + 1 >= img.rows) return std::nanf("");
+    const float fx = static_cast<float>(x - x0), fy = static_cast<float>(y - y0);
+    const float* r0 = img.ptr<float>(y0) + x0;
+    const float* r1 = img.ptr<float>(y0 + 1) + x0;
+    return (1 - fy) * ((1 - fx) * r0[0] + fx * r0[1]) + fy * ((1 - fx) * r1[0] + fx * r1[1]);
+}
+
+double percentile(const cv::Mat& img, double q) {
+    std::vector<float> v(img.begin<float>(), img.end<float>());
+    const size_t k = std::min(v.size() - 1, static_cast<size_t>(q * static_cast<double>(v.size())));
+    std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
+    return v[k];
+}
+
+double median(std::vector<double> v) {
+    if (v.empty()) return 0;
+    const size_t k = v.size() / 2;
+    std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
+    return v[k];
+}
+
+// Quadratic t(s) through the edge offsets of the profiles (t = offset along the normal) with
+// rounds of rejection: the edges of a straight bar are straight in the image up to lens
+// distortion (a gentle curve). Clears `ok` of the profiles off the curve.
+void rejectOffCurve(std::vector<BarProfile>& profiles, const std::vector<double>& t, double maxDev) {
+    auto at = [](const cv::Vec3d& c, double s) { return c[0] + c[1] * s + c[2] * s * s; };
+    for (int round = 0; round < 3; ++round) {
+        cv::Matx33d A = cv::Matx33d::zeros();
+        cv::Vec3d b(0, 0, 0);
+        int n = 0;
+        for (size_t i = 0; i < profiles.size(); ++i) {
+            if (!profiles[i].ok) continue;
+            const double s = profiles[i].alongPx * 1e-3;
+            const cv::Vec3d g(1, s, s * s);
+            A += g * g.t();
+            b += g * t[i];
+            ++n;
+        }
+        if (n < 4) return;
+        const cv::Vec3d c = A.solve(b, cv::DECOMP_SVD);
+        std::vector<double> dev;
+        for (size_t i = 0; i < profiles.size(); ++i)
+            if (profiles[i].ok) dev.push_back(std::abs(t[i] - at(c, profiles[i].alongPx * 1e-3)));
+        // Early rounds keep a robust margin so a cluster of spoiled profiles cannot drag the curve.
+        const double limit = round < 2 ? std::max(maxDev, 4.0 * 1.4826 * median(dev)) : maxDev;
+        for (size_t i = 0; i < profiles.size(); ++i)
+            if (profiles[i].ok && std::abs(t[i] - at(c, profiles[i].alongPx * 1e-3)) > limit) profiles[i].ok = false;
+    }
+}
+
+}  // namespace
+
+void toLinearFloat(const cv::Mat& frame, double gamma, cv::Mat& out) {
+    cv::Mat grey;
+    if (frame.channels() == 3) {
+        cv::cvtColor(frame, grey, cv::COLOR_BGR2GRAY);
+    } else if (frame.channels() == 4) {
+        cv::cvtColor(frame, grey, cv::COLOR_BGRA2GRAY);
+    } else {
+        grey = frame;
+    }
+    const double scale = grey.depth() == CV_16U ? 1.0 / 65535.0 : grey.depth() == CV_8U ? 1.0 / 255.0 : 1.0;
+    grey.convertTo(out, CV_32F, scale);
+    if (gamma != 1.0) cv::pow(out, gamma, out);
+}
+
+BarObservation observeBar(const cv::Mat& image, const ProfileOptions& opt) {
+    BarObservation obs;
+    CV_Assert(image.type() == CV_32F);
+    const int sc = std::max(1, opt.coarseScale);
+    cv::Mat coarse;
+    cv::resize(image, coarse, cv::Size(image.cols / sc, image.rows / sc), 0, 0, cv::INTER_AREA);
+    obs.backgroundLevel = percentile(coarse, 0.5);
+    obs.barLevel = percentile(coarse, 0.995);
+    if (obs.barLevel - obs.backgroundLevel < opt.minContrast) {
+        obs.why = "no bar: nothing brighter than the background";
+        return obs;
+    }
+    const double level = obs.backgroundLevel + 0.5 * (obs.barLevel - obs.backgroundLevel);
+    cv::Mat mask = coarse > level;
+    cv::Mat labels, stats, centroids;
+    const int n = cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S);
+    int best = 0, bestArea = 0;
+    for (int i = 1; i < n; ++i) {
+        const int a = stats.at<int>(i, cv::CC_STAT_AREA);
+        if (a > bestArea) bestArea = a, best = i;
+    }
+    if (best == 0 || bestArea < opt.minAreaFraction * coarse.total()) {
+        obs.why = "no bar: the brightest blob is too small";
+        return obs;
+    }
+    // Principal axis of the blob.
+    double sx = 0, sy = 0, sxx = 0, syy = 0, sxy = 0;
+    for (int y = 0; y < labels.rows; ++y) {
+        const int* l = labels.ptr<int>(y);
+        for (int x = 0; x < labels.cols; ++x)
+            if (l[x] == best) sx += x, sy += y, sxx += double(x) * x, syy += double(y) * y, sxy += double(x) * y;
+    }
+    const double N = bestArea, mx = sx / N, my = sy / N;
+    const double cxx = sxx / N - mx * mx, cyy = syy / N - my * my, cxy = sxy / N - mx * my;
+    const double ang = 0.5 * std::atan2(2 * cxy, cxx - cyy);
+    obs.axisDir = {std::cos(ang), std::sin(ang)};
+    obs.normalDir = {-obs.axisDir[1], obs.axisDir[0]};
+    double smin = 1e300, smax = -1e300;
+    for (int y = 0; y < labels.rows; ++y) {
+        const int* l = labels.ptr<int>(y);
+        for (int x = 0; x < labels.cols; ++x)
+            if (l[x] == best) {
+                const double s = (x - mx) * obs.axisDir[0] + (y - my) * obs.axisDir[1];
+                smin = std::min(smin, s), smax = std::max(smax, s);
+            }
+    }
+    const double offset = 0.5 * (sc - 1);  // coarse pixel centre in full-resolution pixels
+    obs.centrePx = {mx * sc + offset, my * sc + offset};
+    obs.widthPx = N / std::max(1.0, smax - smin + 1) * sc;
+    smin *= sc, smax *= sc;
+    if (obs.widthPx < 3.0) {
+        obs.why = "no bar: the blob is thinner than 3 pixels";
+        return obs;
+    }
+
+    const double margin = opt.endMarginWidths * obs.widthPx + opt.outsidePx;
+    const double s0 = smin + margin, s1 = smax - margin;
+    if (s1 <= s0) {
+        obs.why = "no bar: too little of it in view";
+        return obs;
+    }
+    int count = static_cast<int>((s1 - s0) / opt.spacingPx) + 1;
+    count = std::min(count, opt.maxProfiles);
+    const double step = count > 1 ? (s1 - s0) / (count - 1) : 0.0;
+    const double halfLen = 0.5 * obs.widthPx * 1.5 + opt.outsidePx + 6.0;
+    const int len = static_cast<int>(2 * halfLen) + 1;
+    std::vector<float> prof(static_cast<size_t>(len));
+    obs.profiles.reserve(static_cast<size_t>(count));
+    std::vector<double> resid;
+    for (int i = 0; i < count; ++i) {
+        BarProfile bp;
+        bp.alongPx = s0 + step * i;
+        const cv::Point2d P = obs.centrePx + cv::Point2d(bp.alongPx * obs.axisDir[0], bp.alongPx * obs.axisDir[1]);
+        bool inside = true;
+        for (int j = 0; j < len && inside; ++j) {
+            const double t = -halfLen + j;
+            prof[j] = sampleBilinear(image, P.x + t * obs.normalDir[0], P.y + t * obs.normalDir[1]);
+            inside = std::isfinite(prof[j]);
+        }
+        if (inside) {
+            // Coarse edges: the outermost crossings of the mid level.
+            int lo = 0, hi = len - 1;
+            while (lo < len - 1 && prof[lo + 1] < level) ++lo;
+            while (hi > 0 && prof[hi - 1] < level) --hi;
+            if (lo < hi - 1) {
+                const double eLo = -halfLen + lo + (level - prof[lo]) / std::max(1e-6f, prof[lo + 1] - prof[lo]);
+                const double eHi = -halfLen + hi - (level - prof[hi]) / std::max(1e-6f, prof[hi - 1] - prof[hi]);
+                const double width = eHi - eLo;
+                const double in = std::max(2.0, std::min(opt.insidePx, 0.5 * width - 2.0 * opt.sigmaGuessPx + 1.0));
+                EdgeFitOptions fo;
+                fo.sigmaGuessPx = opt.sigmaGuessPx;
+                fo.clipLevel = opt.clipLevel;
+                fo.barWidthPx = width;
+                bool ok = true;
+                for (int side = 0; side < 2 && ok; ++side) {
+                    const double guess = side == 0 ? eLo : eHi;
+                    const int barSide = side == 0 ? +1 : -1;
+                    const double a = side == 0 ? guess - opt.outsidePx : guess - in;
+                    const double b = side == 0 ? guess + in : guess + opt.outsidePx;
+                    const int ja = std::max(0, static_cast<int>(std::floor(a + halfLen)));
+                    const int jb = std::min(len - 1, static_cast<int>(std::ceil(b + halfLen)));
+                    const std::span<const float> win(prof.data() + ja, static_cast<size_t>(jb - ja + 1));
+                    const EdgeFit f = fitEdge(win, ja - halfLen, barSide, guess, fo);
+                    ok = f.ok && std::abs(f.edgePx - guess) < 3.0;
+                    if (ok) {
+                        bp.edge[side].px = P + cv::Point2d(f.edgePx * obs.normalDir[0], f.edgePx * obs.normalDir[1]);
+                        bp.edge[side].sigmaPx = f.sigmaPx;
+                        bp.edge[side].residual = f.rmsResidual;
+                    }
+                }
+                bp.ok = ok;
+                if (ok) resid.push_back(std::max(bp.edge[0].residual, bp.edge[1].residual));
+            }
+        }
+        obs.profiles.push_back(bp);
+    }
+    // Spoiled profiles (steam, scale, the head): a fit much worse than the others, or an edge
+    // off the line the other profiles draw.
+    const double medRes = median(resid);
+    for (BarProfile& p : obs.profiles)
+        if (p.ok && std::max(p.edge[0].residual, p.edge[1].residual) > opt.maxResidualFactor * medRes + 1e-3)
+            p.ok = false;
+    for (int side = 0; side < 2; ++side) {
+        std::vector<double> t(obs.profiles.size());
+        for (size_t i = 0; i < t.size(); ++i) {
+            const cv::Point2d d = obs.profiles[i].edge[side].px - obs.centrePx;
+            t[i] = d.x * obs.normalDir[0] + d.y * obs.normalDir[1];
+        }
+        rejectOffCurve(obs.profiles, t, opt.maxEdgeDeviationPx);
+    }
+    for (const BarProfile& p : obs.profiles) obs.okCount += p.ok ? 1 : 0;
+    obs.found = obs.okCount > 0;
+    if (!obs.found) obs.why = "no bar: no profile gave two clean edges";
+    return obs;
+}
+
+}  // namespace hotgauge::measure

@@ -1,0 +1,403 @@
+// Pair measurement: observe the bar in both cameras, fit the cylinder tangent to both cameras'
+// silhouette planes (true diameter), and run the paper's registration, fusion and planar sizing.
+#include "core/measure/measure.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <opencv2/imgproc.hpp>
+
+#include "core/measure/fusion.h"
+#include "core/measure/tangent_geometry.h"
+
+namespace hotgauge::measure {
+
+namespace {
+
+cv::Point2d undistortIdeal(const CameraModel& cam, const cv::Point2d& px) {
+    const cv::Point2d n = cam.pixelToNormalised(px);
+    const Intrinsics& in = cam.intrinsics;
+    return {in.fxPx * n.x + in.cxPx, in.fyPx * n.y + in.cyPx};
+}
+
+cv::Point2d distortIdeal(const CameraModel& cam, const cv::Point2d& ideal) {
+    const Intrinsics& in = cam.intrinsics;
+    return cam.normalisedToPixel({(ideal.x - in.cxPx) / in.fxPx, (ideal.y - in.cyPx) / in.fyPx});
+}
+
+cv::Point2d applyH(const cv::Matx33d& H, const cv::Point2d& p) {
+    const cv::Vec3d v = H * cv::Vec3d(p.x, p.y, 1.0);
+    return {v[0] / v[2], v[1] / v[2]};
+}
+
+struct Line2 {
+    cv::Point2d p;
+    cv::Vec2d d;
+};
+
+Line2 fitLine2(const std::vector<cv::Point2d>& pts) {
+    cv::Point2d m(0, 0);
+    for (const auto& p : pts) m += p;
+    m *= 1.0 / static_cast<double>(pts.size());
+    double sxx = 0, syy = 0, sxy = 0;
+    for (const auto& p : pts) {
+        const cv::Point2d q = p - m;
+        sxx += q.x * q.x, syy += q.y * q.y, sxy += q.x * q.y;
+    }
+    const double ang = 0.5 * std::atan2(2 * sxy, sxx - syy);
+    return {m, {std::cos(ang), std::sin(ang)}};
+}
+
+double distanceToLine(const Line2& l, const cv::Point2d& p) {
+    const cv::Point2d q = p - l.p;
+    return std::abs(q.x * l.d[1] - q.y * l.d[0]);
+}
+
+// Both silhouette edges of one camera, undistorted, over the ok profiles.
+struct EdgeSet {
+    std::vector<cv::Point2d> raw[2];
+};
+
+EdgeSet edgesOf(const BarObservation& obs) {
+    EdgeSet e;
+    for (const BarProfile& p : obs.profiles)
+        if (p.ok)
+            for (int s = 0; s < 2; ++s) e.raw[s].push_back(p.edge[s].px);
+    return e;
+}
+
+// ---- The paper's registration quality (Algorithm 1) -------------------------------------------
+struct QrEval {
+    bool ok = false;
+    double qr = 0.0;
+    double offsetPx = 0.0;  // (centroid of P_r - centroid of P_l) . n
+};
+
+std::vector<cv::Point2f> bandPolygon(const Line2 edge[2], const cv::Point2d& m, const cv::Vec2d& u, double half) {
+    std::vector<cv::Point2f> poly;
+    const double ss[2] = {-half, half};
+    for (int k = 0; k < 4; ++k) {
+        const int e = k < 2 ? 0 : 1;
+        const double s = (k == 0 || k == 3) ? ss[0] : ss[1];
+        const cv::Point2d q = edge[e].p - m;
+        const double du = edge[e].d[0] * u[0] + edge[e].d[1] * u[1];
+        const double t = (s - (q.x * u[0] + q.y * u[1])) / du;
+        poly.emplace_back(static_cast<float>(edge[e].p.x + t * edge[e].d[0]),
+                          static_cast<float>(edge[e].p.y + t * edge[e].d[1]));
+    }
+    return poly;
+}
+
+QrEval evalQr(const Line2 left[2], const std::vector<cv::Point2d> rightUnd[2], const VirtualBoard& vb,
+              const cv::Vec2d& u, const cv::Vec2d& n, double half) {
+    QrEval q;
+    Line2 right[2];
+    for (int s = 0; s < 2; ++s) {
+        std::vector<cv::Point2d> mapped;
+        mapped.reserve(rightUnd[s].size());
+        for (const auto& p : rightUnd[s]) mapped.push_back(applyH(vb.rightToLeft, p));
+        right[s] = fitLine2(mapped);
+    }
+    std::vector<cv::Point2f> pl = bandPolygon(left, vb.middleLeftPx, u, half);
+    std::vector<cv::Point2f> pr = bandPolygon(right, vb.middleLeftPx, u, half);
+    if (cv::contourArea(pl) <= 0 || cv::contourArea(pr) <= 0) {
+        // Orientation can flip when the edges are given in the other order; make both convex CCW.
+        std::vector<cv::Point2f> hl, hr;
+        cv::convexHull(pl, hl);
+        cv::convexHull(pr, hr);
+        pl = hl, pr = hr;
+    }
+    const double areaL = std::abs(cv::contourArea(pl));
+    if (areaL <= 0) return q;
+    std::vector<cv::Point2f> inter;
+    const double areaI = std::abs(cv::intersectConvexConvex(pl, pr, inter, true));
+    auto centroid = [](const std::vector<cv::Point2f>& p) {
+        cv::Point2d c(0, 0);
+        for (const auto& x : p) c += cv::Point2d(x.x, x.y);
+        return c * (1.0 / static_cast<double>(p.size()));
+    };
+    const cv::Point2d d = centroid(pr) - centroid(pl);
+    q.offsetPx = d.x * n[0] + d.y * n[1];
+    q.qr = (q.offsetPx > 0 ? 1.0 : -1.0) * 100.0 * areaI / areaL;
+    q.ok = true;
+    return q;
+}
+
+// ---- tangent planes ------------------------------------------------------------------------------
+struct CameraRays {
+    cv::Vec3d centre;
+    std::vector<cv::Vec3d> edge[2];
+    std::vector<cv::Vec3d> mid;
+};
+
+CameraRays raysOf(const CameraModel& cam, const BarObservation& obs) {
+    CameraRays r;
+    r.centre = cam.centreWorld();
+    for (const BarProfile& p : obs.profiles) {
+        if (!p.ok) continue;
+        for (int s = 0; s < 2; ++s) r.edge[s].push_back(cam.rayWorld(p.edge[s].px));
+        r.mid.push_back(cam.rayWorld(0.5 * (p.edge[0].px + p.edge[1].px)));
+    }
+    return r;
+}
+
+// Plane fit with rejection of rays that stray from it (a spoiled profile the 2-D checks missed).
+TangentPlane robustPlane(const cv::Vec3d& centre, const std::vector<cv::Vec3d>& rays, const cv::Vec3d& inside) {
+    TangentPlane p = fitTangentPlane(centre, rays, inside);
+    std::vector<double> dev;
+    for (const auto& d : rays) dev.push_back(std::abs(p.normal.dot(cv::normalize(d))));
+    std::vector<double> sorted = dev;
+    std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2), sorted.end());
+    const double limit = std::max(4.0 * 1.4826 * sorted[sorted.size() / 2], 2e-5);
+    std::vector<cv::Vec3d> kept;
+    for (size_t i = 0; i < rays.size(); ++i)
+        if (dev[i] <= limit) kept.push_back(rays[i]);
+    if (kept.size() >= 3 && kept.size() < rays.size()) p = fitTangentPlane(centre, kept, inside);
+    return p;
+}
+
+// Cylinder over a subset of profiles (selected[k][i] says whether ray i of camera k is used).
+CylinderFit cylinderOver(const CameraRays cams[2], const std::vector<char> selected[2], const cv::Vec3d& ref,
+                         int minRays) {
+    std::vector<TangentPlane> planes;
+    for (int k = 0; k < 2; ++k) {
+        for (int s = 0; s < 2; ++s) {
+            std::vector<cv::Vec3d> rays;
+            cv::Vec3d inside(0, 0, 0);
+            for (size_t i = 0; i < cams[k].edge[s].size(); ++i)
+                if (selected[k][i]) rays.push_back(cams[k].edge[s][i]), inside += cams[k].mid[i];
+            if (static_cast<int>(rays.size()) < minRays) return {};
+            planes.push_back(robustPlane(cams[k].centre, rays, inside));
+        }
+    }
+    return fitCylinderToTangentPlanes(planes, ref);
+}
+
+// Axial coordinate (along the fitted axis, from axisPoint) of a ray's closest approach.
+double axialOf(const cv::Vec3d& c, const cv::Vec3d& d, const cv::Vec3d& a0, const cv::Vec3d& a) {
+    const cv::Vec3d w0 = c - a0;
+    const double b = d.dot(a), dd = d.dot(w0), e = a.dot(w0);
+    const double den = 1.0 - b * b;
+    return den > 1e-12 ? (e - b * dd) / den : e;
+}
+
+double trimmedMean(std::vector<double> v, double trim) {
+    if (v.empty()) return std::nan("");
+    std::sort(v.begin(), v.end());
+    const size_t cut = static_cast<size_t>(trim * static_cast<double>(v.size()));
+    double s = 0;
+    size_t n = 0;
+    for (size_t i = cut; i + cut < v.size(); ++i) s += v[i], ++n;
+    return n ? s / static_cast<double>(n) : std::nan("");
+}
+
+Measurement invalid(Measurement m, const std::string& why) {
+    m.valid = false;
+    m.invalidReason = why;
+    return m;
+}
+
+}  // namespace
+
+MeasurementEngine::MeasurementEngine(const calib::StationCalibration& calibration, const MeasureOptions& options)
+    : cal_(calibration),
+      opt_(options),
+      boards_(calibration, options.virtualBoards, options.lambdaMin, options.lambdaMax, options.boardInterpolation) {
+    cams_[0] = cal_.cameraModel(Side::Left);
+    cams_[1] = cal_.cameraModel(Side::Right);
+    const double cx = 0.5 * (cal_.board.innerCornersX - 1) * cal_.board.squareMm;
+    const double cy = 0.5 * (cal_.board.innerCornersY - 1) * cal_.board.squareMm;
+    stationCentre_ = cal_.boardToWorld(false).toCamera({cx, cy, 0.0});
+}
+
+Measurement MeasurementEngine::measure(const cv::Mat& leftFrame, const cv::Mat& rightFrame, TrackState& track) const {
+    Measurement m;
+    cv::Mat lin[2];
+    toLinearFloat(leftFrame, opt_.gamma[0], lin[0]);
+    toLinearFloat(rightFrame, opt_.gamma[1], lin[1]);
+    BarObservation obs[2];
+    for (int k = 0; k < 2; ++k) obs[k] = observeBar(lin[k], opt_.profiles);
+    if (!obs[0].found && !obs[1].found) return invalid(m, obs[0].why);
+    m.barPresent = true;
+    for (int k = 0; k < 2; ++k)
+        if (!obs[k].found) return invalid(m, std::string(k == 0 ? "left" : "right") + " camera: " + obs[k].why);
+
+    // ---- True diameter: tangent planes of both cameras ------------------------------------------
+    CameraRays rays[2] = {raysOf(cams_[0], obs[0]), raysOf(cams_[1], obs[1])};
+    std::vector<char> sel[2];
+    for (int k = 0; k < 2; ++k) sel[k].assign(rays[k].mid.size(), 1);
+    const int minRays = std::max(3, opt_.minProfilesPerCamera / 2);
+    const CylinderFit first = cylinderOver(rays, sel, stationCentre_, minRays);
+    if (!first.ok) return invalid(m, "the silhouettes give no consistent cylinder");
+    const double sStation = (stationCentre_ - first.axisPoint).dot(first.axisDirection);
+    std::vector<double> axial[2];
+    int used = 0;
+    for (int k = 0; k < 2; ++k) {
+        int n = 0;
+        for (size_t i = 0; i < rays[k].mid.size(); ++i) {
+            const double s = axialOf(rays[k].centre, rays[k].mid[i], first.axisPoint, first.axisDirection) - sStation;
+            axial[k].push_back(s);
+            sel[k][i] = std::abs(s) <= opt_.measureHalfLengthMm;
+            n += sel[k][i];
+        }
+        if (n < opt_.minProfilesPerCamera)
+            return invalid(m, std::string(k == 0 ? "left" : "right") + " camera: too few clean profiles at the measuring section");
+        used += n;
+    }
+    const CylinderFit fit = cylinderOver(rays, sel, stationCentre_, minRays);
+    if (!fit.ok) return invalid(m, "the silhouettes give no consistent cylinder");
+    m.profiles = used;
+    m.diameterMm = 2.0 * fit.radiusMm;
+    const cv::Vec3d axisAtSection = fit.axisPoint + ((stationCentre_ - fit.axisPoint).dot(fit.axisDirection)) * fit.axisDirection;
+    m.heightMm = axisAtSection[2] + cal_.plantDatumMm();
+    m.residualMm = fit.residualMm;
+    m.radiusSensitivity = fit.radiusSensitivity;
+    // Spread over sub-sections.
+    if (opt_.segments > 1) {
+        std::vector<double> ds;
+        const double w = 2.0 * opt_.measureHalfLengthMm / opt_.segments;
+        for (int g = 0; g < opt_.segments; ++g) {
+            std::vector<char> sub[2];
+            for (int k = 0; k < 2; ++k) {
+                sub[k].assign(sel[k].size(), 0);
+                for (size_t i = 0; i < sel[k].size(); ++i) {
+                    const double s = axial[k][i] + opt_.measureHalfLengthMm;
+                    sub[k][i] = sel[k][i] && s >= g * w && s < (g + 1) * w;
+                }
+            }
+            const CylinderFit f = cylinderOver(rays, sub, stationCentre_, 3);
+            if (f.ok) ds.push_back(2.0 * f.radiusMm);
+        }
+        if (ds.size() >= 2) {
+            const double mean = std::accumulate(ds.begin(), ds.end(), 0.0) / static_cast<double>(ds.size());
+            double v = 0;
+            for (double d : ds) v += (d - mean) * (d - mean);
+            m.spreadMm = std::sqrt(v / static_cast<double>(ds.size() - 1));
+        }
+    }
+
+    // ---- The paper's method: adaptive board search on Q_R, fusion, planar sizing -----------------
+    const EdgeSet le = edgesOf(obs[0]), re = edgesOf(obs[1]);
+    Line2 leftLines[2];
+    std::vector<cv::Point2d> rightUnd[2];
+    for (int s = 0; s < 2; ++s) {
+        std::vector<cv::Point2d> und;
+        for (const auto& p : le.raw[s]) und.push_back(undistortIdeal(cams_[0], p));
+        leftLines[s] = fitLine2(und);
+        for (const auto& p : re.raw[s]) rightUnd[s].push_back(undistortIdeal(cams_[1], p));
+    }
+    cv::Vec2d u = leftLines[0].d;
+    cv::Vec2d n(-u[1], u[0]);
+    // Orient n so that a positive Q_R asks for a higher board (the paper's convention).
+    {
+        const QrEval lo = evalQr(leftLines, rightUnd, boards_[0], u, n, opt_.testBandHalfPx);
+        const QrEval hi = evalQr(leftLines, rightUnd, boards_[boards_.size() - 1], u, n, opt_.testBandHalfPx);
+        if (lo.ok && hi.ok && hi.offsetPx > lo.offsetPx) n = -n;
+    }
+    auto qrAt = [&](const VirtualBoard& vb) { return evalQr(leftLines, rightUnd, vb, u, n, opt_.testBandHalfPx); };
+    const int nb = boards_.size();
+    int i = 0;
+    if (track.haveLambda) {
+        i = static_cast<int>(std::lround((track.lambda - opt_.lambdaMin) / (opt_.lambdaMax - opt_.lambdaMin) * (nb - 1)));
+    } else {
+        i = nb / 2;
+    }
+    i = std::clamp(i, 0, nb - 1);
+    QrEval qi = qrAt(boards_[i]);
+    int j = -1;
+    QrEval qj;
+    for (int iter = 0; iter < 2 * nb && qi.ok; ++iter) {
+        const int step = std::max(1, static_cast<int>(std::ceil((100.0 - std::abs(qi.qr)) / opt_.qrStepDivisor)));
+        int next = std::clamp(i + (qi.qr > 0 ? step : -step), 0, nb - 1);
+        if (next == i) break;  // at the end of the boards and still asking to go on
+        const QrEval qn = qrAt(boards_[next]);
+        if (!qn.ok) break;
+        if ((qn.offsetPx > 0) != (qi.offsetPx > 0)) {
+            j = next;
+            qj = qn;
+            break;
+        }
+        i = next;
+        qi = qn;
+    }
+    if (!qi.ok) return invalid(m, "registration: the bar is not inside the test band");
+    if (j < 0) return invalid(m, "registration: the bar lies outside the virtual boards' height range");
+    // Continuous refinement between the bracketing boards (regula falsi on the signed offset).
+    double la = boards_.lambdaOf(i), lb = boards_.lambdaOf(j), fa = qi.offsetPx, fb = qj.offsetPx;
+    VirtualBoard best = boards_.interpolate(la);
+    QrEval qbest = qi;
+    for (int it = 0; it < 8; ++it) {
+        const double lm = la - fa * (lb - la) / (fb - fa);
+        best = boards_.interpolate(lm);
+        qbest = qrAt(best);
+        if (!qbest.ok) break;
+        if (std::abs(qbest.offsetPx) < 1e-4) break;
+        if ((qbest.offsetPx > 0) == (fa > 0)) la = lm, fa = qbest.offsetPx;
+        else lb = lm, fb = qbest.offsetPx;
+    }
+    m.lambda = best.lambda;
+    m.qr = qbest.qr;
+    m.registrationHeightMm = best.heightMm + cal_.plantDatumMm();
+    track.haveLambda = true;
+    track.lambda = best.lambda;
+
+    // Fused band around the board's middle point, rectified along the left bar axis.
+    const double widthPx = std::abs((leftLines[1].p - leftLines[0].p).x * n[0] + (leftLines[1].p - leftLines[0].p).y * n[1]);
+    const int bandW = opt_.bandLengthPx;
+    const int bandH = static_cast<int>(std::ceil(widthPx + 2.0 * opt_.bandMarginPx));
+    const cv::Point2d mid = 0.5 * (leftLines[0].p + leftLines[1].p);
+    const cv::Point2d mq = best.middleLeftPx - mid;
+    const double along = mq.x * u[0] + mq.y * u[1];
+    const cv::Point2d centre = mid + cv::Point2d(along * u[0], along * u[1]);
+    const cv::Point2d origin = centre - cv::Point2d(0.5 * bandW * u[0] + 0.5 * bandH * n[0], 0.5 * bandW * u[1] + 0.5 * bandH * n[1]);
+    cv::Mat mapL(bandH, bandW, CV_32FC2), mapR(bandH, bandW, CV_32FC2);
+    const cv::Matx33d leftToRight = best.rightToLeft.inv();
+    for (int y = 0; y < bandH; ++y) {
+        cv::Vec2f* pl = mapL.ptr<cv::Vec2f>(y);
+        cv::Vec2f* pr = mapR.ptr<cv::Vec2f>(y);
+        for (int x = 0; x < bandW; ++x) {
+            const cv::Point2d p = origin + cv::Point2d(x * u[0] + y * n[0], x * u[1] + y * n[1]);
+            const cv::Point2d a = distortIdeal(cams_[0], p);
+            const cv::Point2d b = distortIdeal(cams_[1], applyH(leftToRight, p));
+            pl[x] = cv::Vec2f(static_cast<float>(a.x), static_cast<float>(a.y));
+            pr[x] = cv::Vec2f(static_cast<float>(b.x), static_cast<float>(b.y));
+        }
+    }
+    cv::Mat bandL, bandR, fused;
+    cv::remap(lin[0], bandL, mapL, cv::noArray(), cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+    cv::remap(lin[1], bandR, mapR, cv::noArray(), cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+    fuseFft(bandL, bandR, fused);
+    ProfileOptions po = opt_.profiles;
+    po.coarseScale = 1;
+    po.endMarginWidths = 0.0;
+    const BarObservation fo = observeBar(fused, po);
+    if (fo.found) {
+        std::vector<cv::Point2d> mm[2];
+        std::vector<int> idx;
+        for (const BarProfile& p : fo.profiles) {
+            if (!p.ok) continue;
+            for (int s = 0; s < 2; ++s) {
+                const cv::Point2d q = origin + cv::Point2d(p.edge[s].px.x * u[0] + p.edge[s].px.y * n[0],
+                                                           p.edge[s].px.x * u[1] + p.edge[s].px.y * n[1]);
+                mm[s].push_back(applyH(best.leftToBoardMm, q));
+            }
+        }
+        if (mm[0].size() >= 3) {
+            const Line2 l0 = fitLine2(mm[0]), l1 = fitLine2(mm[1]);
+            std::vector<double> ds;
+            for (size_t k = 0; k < mm[0].size(); ++k)
+                ds.push_back(0.5 * (distanceToLine(l1, mm[0][k]) + distanceToLine(l0, mm[1][k])));
+            m.diameterPlanarMm = trimmedMean(ds, opt_.trimFraction);
+        }
+    }
+
+    // ---- Validity -----------------------------------------------------------------------------------
+    if (fit.radiusSensitivity > opt_.maxRadiusSensitivity)
+        return invalid(m, "the cameras' geometry cannot separate size from distance (baseline along the bar?)");
+    if (fit.residualMm > opt_.maxResidualMm) return invalid(m, "the two cameras' silhouettes disagree");
+    if (std::abs(m.qr) < opt_.minAbsQr) return invalid(m, "registration quality too low");
+    m.valid = true;
+    return m;
+}
+
+}  // namespace hotgauge::measure

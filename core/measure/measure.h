@@ -1,0 +1,76 @@
+// One frame pair -> one diameter: bar edges in both cameras, the true diameter from tangent
+// planes, and the paper's method (adaptive virtual-board registration, FFT fusion of the band,
+// planar sizing) beside it.
+#pragma once
+
+#include <opencv2/core.hpp>
+#include <string>
+
+#include "core/calibration.h"
+#include "core/measure/bar_profiles.h"
+#include "core/measure/virtual_boards.h"
+
+namespace hotgauge::measure {
+
+struct MeasureOptions {
+    BoardInterpolation boardInterpolation = BoardInterpolation::Exact;
+    int virtualBoards = 41;             // cached boards from lambdaMin to lambdaMax
+    double lambdaMin = -0.2;            // a little below the low board ...
+    double lambdaMax = 1.2;             // ... and above the high one
+    double testBandHalfPx = 60.0;       // P_re of the paper's Algorithm 1
+    double qrStepDivisor = 10.0;        // paper's rule: step (boards) = ceil((100 - |Q_R|) / divisor)
+    ProfileOptions profiles;
+    double gamma[2] = {1.0, 1.0};       // camera response exponents (1 = linear)
+    double measureHalfLengthMm = 400.0; // profiles used: within this distance of the measuring section
+    int segments = 4;                   // sub-sections for the spread
+    int minProfilesPerCamera = 8;
+    double maxResidualMm = 0.8;         // tangency residual above which the views disagree
+    double maxRadiusSensitivity = 5.0;  // mm of radius per mm of plane error: degenerate geometry
+    double minAbsQr = 20.0;
+    double trimFraction = 0.2;          // of the planar profile diameters, each end
+    double bandMarginPx = 24.0;         // fused band: background kept on each side of the bar
+    int bandLengthPx = 384;             // fused band: length along the bar
+};
+
+struct Measurement {
+    bool barPresent = false;
+    bool valid = false;
+    std::string invalidReason;     // empty when valid
+    double diameterMm = 0.0;       // true diameter (tangent planes of both cameras)
+    double diameterPlanarMm = 0.0; // the paper's planar method
+    double heightMm = 0.0;         // axis height above the low board's surface (+ plant datum)
+    double qr = 0.0;               // registration quality at the chosen board, -100..100
+    double lambda = 0.0;           // chosen virtual board (0 low, 1 high)
+    double registrationHeightMm = 0.0;
+    int profiles = 0;              // profiles used, both cameras
+    double spreadMm = 0.0;         // standard deviation of the sub-section diameters
+    double residualMm = 0.0;       // tangency residual
+    double radiusSensitivity = 0.0;
+};
+
+// Carried from one pair to the next (the previous frame's board choice).
+struct TrackState {
+    bool haveLambda = false;
+    double lambda = 0.5;
+};
+
+class MeasurementEngine {
+public:
+    MeasurementEngine(const calib::StationCalibration& calibration, const MeasureOptions& options);
+
+    // Reentrant: all per-pair state is in `track` and locals.
+    [[nodiscard]] Measurement measure(const cv::Mat& leftFrame, const cv::Mat& rightFrame, TrackState& track) const;
+
+    [[nodiscard]] const VirtualBoardSet& boards() const { return boards_; }
+    [[nodiscard]] const calib::StationCalibration& calibration() const { return cal_; }
+    [[nodiscard]] cv::Vec3d measuringPointWorld() const { return stationCentre_; }
+
+private:
+    calib::StationCalibration cal_;
+    MeasureOptions opt_;
+    CameraModel cams_[2];
+    VirtualBoardSet boards_;
+    cv::Vec3d stationCentre_;
+};
+
+}  // namespace hotgauge::measure

@@ -1,0 +1,135 @@
+// Offline measurement of a recording: pairs, engine, CSV, summary against truth.
+#include "tools/measure_recording.h"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <map>
+
+#include "core/measure/pairing.h"
+#include "io/atomic_file.h"
+
+namespace hotgauge::tools {
+
+namespace {
+
+std::vector<measure::StampRef> refsOf(const std::vector<io::FrameStamp>& st) {
+    std::vector<measure::StampRef> out;
+    out.reserve(st.size());
+    for (size_t i = 0; i < st.size(); ++i)
+        out.push_back({st[i].monoNs, st[i].index, static_cast<std::int64_t>(i)});
+    return out;
+}
+
+std::string fmtOrNan(bool ok, double v, const char* f) {
+    if (!ok || !std::isfinite(v)) return "nan";
+    char buf[64];
+    std::snprintf(buf, sizeof buf, f, v);
+    return buf;
+}
+
+}  // namespace
+
+std::string measureRecording(const measure::MeasurementEngine& engine, io::RecordingReader& reader,
+                             const RecordingRunOptions& options, const std::string& csvPath,
+                             RecordingSummary& s) {
+    s = {};
+    const auto left = refsOf(reader.stamps(Side::Left));
+    const auto right = refsOf(reader.stamps(Side::Right));
+    std::int64_t tol = options.toleranceNs > 0 ? options.toleranceNs : measure::halfMedianIntervalNs(left);
+    if (tol <= 0) return reader.dir() + ": too few left frames to find the frame period; give a pairing tolerance";
+    std::vector<measure::FramePair> pairs = measure::pairAll(left, right, tol, &s.unpairedLeft, &s.unpairedRight);
+    if (options.maxPairs > 0 && static_cast<std::int64_t>(pairs.size()) > options.maxPairs)
+        pairs.resize(static_cast<size_t>(options.maxPairs));
+    std::map<std::int64_t, io::TruthRow> truth;
+    for (const io::TruthRow& t : reader.truth()) truth[t.index] = t;
+
+    const cv::Size sizes[2] = {engine.calibration().camera(Side::Left).intrinsics.imageSize,
+                               engine.calibration().camera(Side::Right).intrinsics.imageSize};
+    std::string csv = "timestamp_ns,left_index,right_index,diameter_mm,diameter_planar_mm,height_mm,qr,profiles,spread_mm,valid\n";
+    measure::TrackState track;
+    double sum = 0, se = 0, sePlanar = 0;
+    s.minMm = 1e300;
+    s.maxMm = -1e300;
+    auto lastPrint = std::chrono::steady_clock::now();
+    for (size_t k = 0; k < pairs.size(); ++k) {
+        const measure::FramePair& p = pairs[k];
+        cv::Mat frames[2];
+        for (Side side : {Side::Left, Side::Right}) {
+            const measure::StampRef& r = side == Side::Left ? p.left : p.right;
+            cv::Mat& f = frames[sideIndex(side)];
+            const std::string err = reader.readFrame(side, static_cast<size_t>(r.position), f);
+            if (!err.empty()) return err;
+            if (f.size() != sizes[sideIndex(side)]) {
+                char buf[256];
+                std::snprintf(buf, sizeof buf, "%s frame %lld is %dx%d but the calibration's %s camera is %dx%d",
+                              sideName(side), static_cast<long long>(r.index), f.cols, f.rows, sideName(side),
+                              sizes[sideIndex(side)].width, sizes[sideIndex(side)].height);
+                return reader.dir() + ": " + buf + " (wrong calibration for this recording?)";
+            }
+        }
+        const measure::Measurement m = engine.measure(frames[0], frames[1], track);
+        ++s.pairs;
+        s.withBar += m.barPresent;
+        if (m.valid) {
+            ++s.valid;
+            sum += m.diameterMm;
+            s.minMm = std::min(s.minMm, m.diameterMm);
+            s.maxMm = std::max(s.maxMm, m.diameterMm);
+        }
+        const auto t = truth.find(p.left.index);
+        if (t != truth.end()) {
+            if (m.valid && !t->second.present) ++s.validWithoutBar;
+            if (!m.valid && t->second.present) ++s.barWithoutValid;
+            if (m.valid && t->second.present) {
+                const double e = m.diameterMm - t->second.diameterMm;
+                const double ep = m.diameterPlanarMm - t->second.diameterMm;
+                se += e * e;
+                sePlanar += ep * ep;
+                s.maxErrorMm = std::max(s.maxErrorMm, std::abs(e));
+                s.maxHeightErrorMm = std::max(s.maxHeightErrorMm, std::abs(m.heightMm - t->second.axisZMm));
+                ++s.compared;
+            }
+        }
+        char row[512];
+        std::snprintf(row, sizeof row, "%lld,%lld,%lld,%s,%s,%s,%.2f,%d,%s,%d\n", static_cast<long long>(p.left.monoNs),
+                      static_cast<long long>(p.left.index), static_cast<long long>(p.right.index),
+                      fmtOrNan(m.valid, m.diameterMm, "%.4f").c_str(),
+                      fmtOrNan(m.valid, m.diameterPlanarMm, "%.4f").c_str(),
+                      fmtOrNan(m.valid, m.heightMm, "%.3f").c_str(), m.qr, m.profiles,
+                      fmtOrNan(m.valid, m.spreadMm, "%.4f").c_str(), m.valid ? 1 : 0);
+        csv += row;
+        const auto now = std::chrono::steady_clock::now();
+        if (options.progress && (now - lastPrint > std::chrono::seconds(1) || k + 1 == pairs.size())) {
+            std::fprintf(stderr, "\rmeasuring: %zu/%zu pairs, %lld valid", k + 1, pairs.size(),
+                         static_cast<long long>(s.valid));
+            if (k + 1 == pairs.size()) std::fprintf(stderr, "\n");
+            lastPrint = now;
+        }
+    }
+    if (s.valid) s.meanMm = sum / static_cast<double>(s.valid);
+    else s.minMm = s.maxMm = 0;
+    if (s.compared) {
+        s.rmsErrorMm = std::sqrt(se / static_cast<double>(s.compared));
+        s.rmsPlanarErrorMm = std::sqrt(sePlanar / static_cast<double>(s.compared));
+    }
+    if (!csvPath.empty()) return io::writeFileAtomically(csvPath, csv);
+    return {};
+}
+
+void printSummary(std::FILE* out, const RecordingSummary& s) {
+    std::fprintf(out, "pairs %lld, valid %lld, with a bar %lld; unpaired frames: left %lld, right %lld\n",
+                 static_cast<long long>(s.pairs), static_cast<long long>(s.valid), static_cast<long long>(s.withBar),
+                 static_cast<long long>(s.unpairedLeft), static_cast<long long>(s.unpairedRight));
+    if (s.valid)
+        std::fprintf(out, "diameter: mean %.3f mm, min %.3f mm, max %.3f mm\n", s.meanMm, s.minMm, s.maxMm);
+    if (s.compared)
+        std::fprintf(out,
+                     "against ground truth (%lld pairs): diameter error RMS %.3f mm, max %.3f mm; planar method RMS "
+                     "%.3f mm; height error max %.2f mm; valid without a bar %lld, bar but not valid %lld\n",
+                     static_cast<long long>(s.compared), s.rmsErrorMm, s.maxErrorMm, s.rmsPlanarErrorMm,
+                     s.maxHeightErrorMm, static_cast<long long>(s.validWithoutBar),
+                     static_cast<long long>(s.barWithoutValid));
+}
+
+}  // namespace hotgauge::tools
