@@ -63,6 +63,11 @@ void rejectOffCurve(std::vector<BarProfile>& profiles, const std::vector<double>
 
 }  // namespace
 
+double profileHalfLengthPx(double widthPx, const ProfileOptions& opt) {
+    // The blob's width is an estimate (area / length): keep 10 % of slack beyond it.
+    return 0.55 * widthPx + opt.outsidePx + 6.0;
+}
+
 void toLinearFloat(const cv::Mat& frame, double gamma, cv::Mat& out) {
     cv::Mat grey;
     if (frame.channels() == 3) {
@@ -83,7 +88,8 @@ BarObservation observeBar(const cv::Mat& image, const ProfileOptions& opt) {
     const int sc = std::max(1, opt.coarseScale);
     cv::Mat coarse;
     cv::resize(image, coarse, cv::Size(image.cols / sc, image.rows / sc), 0, 0, cv::INTER_AREA);
-    obs.backgroundLevel = percentile(coarse, 0.5);
+    // A low percentile: in a band cut around the bar, the bar covers most of the pixels.
+    obs.backgroundLevel = percentile(coarse, 0.1);
     obs.barLevel = percentile(coarse, 0.995);
     if (obs.barLevel - obs.backgroundLevel < opt.minContrast) {
         obs.why = "no bar: nothing brighter than the background";
@@ -141,7 +147,7 @@ BarObservation observeBar(const cv::Mat& image, const ProfileOptions& opt) {
     int count = static_cast<int>((s1 - s0) / opt.spacingPx) + 1;
     count = std::min(count, opt.maxProfiles);
     const double step = count > 1 ? (s1 - s0) / (count - 1) : 0.0;
-    const double halfLen = 0.5 * obs.widthPx * 1.5 + opt.outsidePx + 6.0;
+    const double halfLen = profileHalfLengthPx(obs.widthPx, opt);
     const int len = static_cast<int>(2 * halfLen) + 1;
     std::vector<float> prof(static_cast<size_t>(len));
     obs.profiles.reserve(static_cast<size_t>(count));

@@ -52,6 +52,10 @@ struct BarObservation {
 // `image` is linear, CV_32F, scaled so 1.0 = sensor full scale. Reentrant.
 [[nodiscard]] BarObservation observeBar(const cv::Mat& image, const ProfileOptions& options);
 
+// Half the length of the profiles observeBar samples across a bar of this width: an image (or a
+// band) must extend this far on both sides of the bar's centre line for its profiles to fit.
+[[nodiscard]] double profileHalfLengthPx(double widthPx, const ProfileOptions& options);
+
 // Normalises an 8/16-bit grey or colour frame to linear CV_32F in [0, 1] (gamma = the camera's
 // response exponent; 1 for a linear machine-vision camera).
 void toLinearFloat(const cv::Mat& frame, double gamma, cv::Mat& out);

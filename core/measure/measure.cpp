@@ -88,29 +88,44 @@ std::vector<cv::Point2f> bandPolygon(const Line2 edge[2], const cv::Point2d& m, 
     return poly;
 }
 
-QrEval evalQr(const Line2 left[2], const std::vector<cv::Point2d> rightUnd[2], const VirtualBoard& vb,
-              const cv::Vec2d& u, const cv::Vec2d& n, double half) {
-    QrEval q;
-    Line2 right[2];
+// Edge lines near the band only: the silhouette is not in the board's plane, so the right edges
+// mapped by the board's homography are straight and parallel to the left ones only locally.
+bool bandLines(const std::vector<cv::Point2d> pts[2], const cv::Point2d& m, const cv::Vec2d& u, double reach,
+               Line2 out[2]) {
     for (int s = 0; s < 2; ++s) {
-        std::vector<cv::Point2d> mapped;
-        mapped.reserve(rightUnd[s].size());
-        for (const auto& p : rightUnd[s]) mapped.push_back(applyH(vb.rightToLeft, p));
-        right[s] = fitLine2(mapped);
+        std::vector<cv::Point2d> near;
+        for (const auto& p : pts[s]) {
+            const cv::Point2d q = p - m;
+            if (std::abs(q.x * u[0] + q.y * u[1]) <= reach) near.push_back(p);
+        }
+        if (near.size() < 3) return false;
+        out[s] = fitLine2(near);
     }
+    return true;
+}
+
+QrEval evalQr(const std::vector<cv::Point2d> leftUnd[2], const std::vector<cv::Point2d> rightUnd[2],
+              const VirtualBoard& vb, const cv::Vec2d& u, const cv::Vec2d& n, double half) {
+    QrEval q;
+    const double reach = half + 40.0;
+    std::vector<cv::Point2d> mapped[2];
+    for (int s = 0; s < 2; ++s) {
+        mapped[s].reserve(rightUnd[s].size());
+        for (const auto& p : rightUnd[s]) mapped[s].push_back(applyH(vb.rightToLeft, p));
+    }
+    Line2 left[2], right[2];
+    if (!bandLines(leftUnd, vb.middleLeftPx, u, reach, left) || !bandLines(mapped, vb.middleLeftPx, u, reach, right))
+        return q;
     std::vector<cv::Point2f> pl = bandPolygon(left, vb.middleLeftPx, u, half);
     std::vector<cv::Point2f> pr = bandPolygon(right, vb.middleLeftPx, u, half);
-    if (cv::contourArea(pl) <= 0 || cv::contourArea(pr) <= 0) {
-        // Orientation can flip when the edges are given in the other order; make both convex CCW.
-        std::vector<cv::Point2f> hl, hr;
-        cv::convexHull(pl, hl);
-        cv::convexHull(pr, hr);
-        pl = hl, pr = hr;
-    }
-    const double areaL = std::abs(cv::contourArea(pl));
+    // Make both convex polygons counter-clockwise, whatever order the edges came in.
+    std::vector<cv::Point2f> hl, hr;
+    cv::convexHull(pl, hl);
+    cv::convexHull(pr, hr);
+    const double areaL = std::abs(cv::contourArea(hl));
     if (areaL <= 0) return q;
     std::vector<cv::Point2f> inter;
-    const double areaI = std::abs(cv::intersectConvexConvex(pl, pr, inter, true));
+    const double areaI = std::abs(cv::intersectConvexConvex(hl, hr, inter, true));
     auto centroid = [](const std::vector<cv::Point2f>& p) {
         cv::Point2d c(0, 0);
         for (const auto& x : p) c += cv::Point2d(x.x, x.y);
@@ -279,22 +294,21 @@ Measurement MeasurementEngine::measure(const cv::Mat& leftFrame, const cv::Mat& 
     // ---- The paper's method: adaptive board search on Q_R, fusion, planar sizing -----------------
     const EdgeSet le = edgesOf(obs[0]), re = edgesOf(obs[1]);
     Line2 leftLines[2];
-    std::vector<cv::Point2d> rightUnd[2];
+    std::vector<cv::Point2d> leftUnd[2], rightUnd[2];
     for (int s = 0; s < 2; ++s) {
-        std::vector<cv::Point2d> und;
-        for (const auto& p : le.raw[s]) und.push_back(undistortIdeal(cams_[0], p));
-        leftLines[s] = fitLine2(und);
+        for (const auto& p : le.raw[s]) leftUnd[s].push_back(undistortIdeal(cams_[0], p));
+        leftLines[s] = fitLine2(leftUnd[s]);
         for (const auto& p : re.raw[s]) rightUnd[s].push_back(undistortIdeal(cams_[1], p));
     }
     cv::Vec2d u = leftLines[0].d;
     cv::Vec2d n(-u[1], u[0]);
     // Orient n so that a positive Q_R asks for a higher board (the paper's convention).
     {
-        const QrEval lo = evalQr(leftLines, rightUnd, boards_[0], u, n, opt_.testBandHalfPx);
-        const QrEval hi = evalQr(leftLines, rightUnd, boards_[boards_.size() - 1], u, n, opt_.testBandHalfPx);
+        const QrEval lo = evalQr(leftUnd, rightUnd, boards_[0], u, n, opt_.testBandHalfPx);
+        const QrEval hi = evalQr(leftUnd, rightUnd, boards_[boards_.size() - 1], u, n, opt_.testBandHalfPx);
         if (lo.ok && hi.ok && hi.offsetPx > lo.offsetPx) n = -n;
     }
-    auto qrAt = [&](const VirtualBoard& vb) { return evalQr(leftLines, rightUnd, vb, u, n, opt_.testBandHalfPx); };
+    auto qrAt = [&](const VirtualBoard& vb) { return evalQr(leftUnd, rightUnd, vb, u, n, opt_.testBandHalfPx); };
     const int nb = boards_.size();
     int i = 0;
     if (track.haveLambda) {
@@ -344,7 +358,7 @@ Measurement MeasurementEngine::measure(const cv::Mat& leftFrame, const cv::Mat& 
     // Fused band around the board's middle point, rectified along the left bar axis.
     const double widthPx = std::abs((leftLines[1].p - leftLines[0].p).x * n[0] + (leftLines[1].p - leftLines[0].p).y * n[1]);
     const int bandW = opt_.bandLengthPx;
-    const int bandH = static_cast<int>(std::ceil(widthPx + 2.0 * opt_.bandMarginPx));
+    const int bandH = static_cast<int>(std::ceil(2.0 * profileHalfLengthPx(widthPx, opt_.profiles) + 2.0 * opt_.bandMarginPx));
     const cv::Point2d mid = 0.5 * (leftLines[0].p + leftLines[1].p);
     const cv::Point2d mq = best.middleLeftPx - mid;
     const double along = mq.x * u[0] + mq.y * u[1];

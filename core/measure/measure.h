@@ -28,7 +28,7 @@ struct MeasureOptions {
     double maxRadiusSensitivity = 5.0;  // mm of radius per mm of plane error: degenerate geometry
     double minAbsQr = 20.0;
     double trimFraction = 0.2;          // of the planar profile diameters, each end
-    double bandMarginPx = 24.0;         // fused band: background kept on each side of the bar
+    double bandMarginPx = 4.0;          // fused band: beyond what the profiles across it need
     int bandLengthPx = 384;             // fused band: length along the bar
 };
 
