@@ -111,7 +111,7 @@ int ArgParser::parse(const std::vector<std::string>& args) {
         if (!opt->set(v)) return usage(a + " takes " + opt->expects + ", not '" + v + "'");
     }
     for (const Option& o : options_)
-        if (o.required && !o.seen) return usage((o.positional ? o.metavar : o.name) + " is required");
+        if (o.required && !o.seen) return usage((o.positional ? o.metavar : o.name + " " + o.metavar) + " is required");
     return -1;
 }
 

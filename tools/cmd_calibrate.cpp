@@ -12,6 +12,7 @@
 #include "config/calibration_file.h"
 #include "config/config.h"
 #include "core/calibration.h"
+#include "core/calibration_shots.h"
 #include "io/atomic_file.h"
 #include "io/recording.h"
 #include "tools/args.h"
@@ -82,8 +83,6 @@ std::string relativeTo(const std::string& path, const std::string& base) {
     return ec || rel.empty() ? path : rel.generic_string();
 }
 
-std::string sizeText(cv::Size s) { return std::to_string(s.width) + " x " + std::to_string(s.height); }
-
 std::string utcNow() {
     const std::time_t t = std::time(nullptr);
     std::tm tm{};
@@ -93,90 +92,8 @@ std::string utcNow() {
     return buf;
 }
 
-struct Failure {
-    int code;
-    std::string message;
-};
-
-// The image size a camera's shots must all have: from the config, else the first image read.
-struct SizeGuard {
-    std::optional<cv::Size> size;
-    std::string from;  // what fixed it
-
-    std::optional<Failure> check(const cv::Mat& img, const std::string& path) {
-        const cv::Size s = img.size();
-        if (!size) {
-            size = s;
-            from = path;
-            return std::nullopt;
-        }
-        if (s != *size) {
-            return Failure{kExitDataErr, path + ": image is " + sizeText(s) + " px, but " + from + " is " +
-                                             sizeText(*size) + " px (all shots of one camera must have one size)"};
-        }
-        return std::nullopt;
-    }
-};
-
-// Reads one camera's intrinsics shots, detects the board in each and calibrates.
-std::optional<Failure> calibrateCamera(const Options& opt, Side side, const BoardSpec& board, SizeGuard& size,
-                                       calib::CameraCalibration& out) {
-    const std::string dir = io::shotsIntrinsicsDir(opt.shotsDir, side);
-    const std::vector<std::string> files = io::listImages(dir);
-    const char* name = sideName(side);
-    if (files.empty()) {
-        return Failure{kExitNoInput, dir + ": no intrinsics shots (png, jpg, tif, bmp, pgm) for the " +
-                                         std::string(name) + " camera, and no intrinsics for it in a config"};
-    }
-    std::vector<calib::NamedCorners> views;
-    std::vector<calib::RejectedView> notFound;
-    for (size_t k = 0; k < files.size(); ++k) {
-        cv::Mat img;
-        const std::string err = io::readImage(files[k], img);
-        if (!err.empty()) return Failure{kExitDataErr, err};
-        if (auto f = size.check(img, files[k])) return f;
-        const calib::BoardDetection d = calib::detectBoard(img, board);
-        const std::string rel = relativeTo(files[k], opt.shotsDir);
-        std::fprintf(stderr, "calibrate: %s intrinsics %zu/%zu %s: %s\n", name, k + 1, files.size(), rel.c_str(),
-                     d.found ? "board found" : d.error.c_str());
-        if (d.found) {
-            views.push_back({rel, d.cornersPx});
-        } else {
-            notFound.push_back({rel, d.error});
-        }
-    }
-    calib::IntrinsicsResult r = calib::calibrateIntrinsics(views, *size.size, board);
-    r.rejected.insert(r.rejected.begin(), notFound.begin(), notFound.end());
-    if (!r.ok) {
-        std::string msg = std::string(name) + " camera: " + r.error;
-        for (const calib::RejectedView& v : notFound) msg += "\n  rejected " + v.name + ": " + v.reason;
-        return Failure{kExitFailure, msg};
-    }
-    out.intrinsics = r.intrinsics;
-    out.intrinsicsSource = "shots";
-    out.intrinsicsRmsPx = r.rmsPx;
-    out.k3Fixed = r.k3Fixed;
-    out.viewsUsed = r.used;
-    out.viewsRejected = r.rejected;
-    return std::nullopt;
-}
-
-std::optional<Failure> detectBoardShot(const Options& opt, bool high, Side side, const BoardSpec& board,
-                                       SizeGuard& size, calib::NamedCorners& out) {
-    const std::string path = io::shotsBoardPath(opt.shotsDir, high, side);
-    std::error_code ec;
-    if (!fs::exists(path, ec)) {
-        return Failure{kExitNoInput, path + ": missing (the " + std::string(high ? "high" : "low") +
-                                         " board shot of the " + sideName(side) + " camera)"};
-    }
-    cv::Mat img;
-    const std::string err = io::readImage(path, img);
-    if (!err.empty()) return Failure{kExitDataErr, err};
-    if (auto f = size.check(img, path)) return f;
-    const calib::BoardDetection d = calib::detectBoard(img, board);
-    if (!d.found) return Failure{kExitFailure, path + ": " + d.error};
-    out = {relativeTo(path, opt.shotsDir), d.cornersPx};
-    return std::nullopt;
+calib::ShotImage fileShot(const std::string& path, const std::string& shotsDir) {
+    return {relativeTo(path, shotsDir), path, [path](cv::Mat& img) { return io::readImage(path, img); }};
 }
 
 void printSummary(const calib::StationCalibration& cal, const std::string& outPath) {
@@ -216,7 +133,7 @@ int run(const Options& opt) {
     BoardSpec board;
     std::optional<double> lowMm = opt.lowMm, highMm = opt.highMm;
     std::array<std::optional<Intrinsics>, 2> given;
-    std::array<SizeGuard, 2> sizes;
+    std::array<std::optional<cv::Size>, 2> sizes;
     if (!opt.configPath.empty()) {
         const config::ConfigResult cr = config::loadConfigFile(opt.configPath);
         if (!cr.ok()) {
@@ -232,14 +149,7 @@ int run(const Options& opt) {
             const config::CameraConfig& cc = cr.config->camera(s);
             const size_t k = static_cast<size_t>(sideIndex(s));
             given[k] = cc.intrinsics;
-            if (cc.widthPx > 0 && cc.heightPx > 0) {
-                sizes[k].size = cv::Size(cc.widthPx, cc.heightPx);
-                sizes[k].from = "the config's cameras." + std::string(sideName(s)) + " (" + opt.configPath + ")";
-            }
-            if (given[k] && given[k]->imageSize.area() > 0 && !sizes[k].size) {
-                sizes[k].size = given[k]->imageSize;
-                sizes[k].from = "the config's cameras." + std::string(sideName(s)) + " (" + opt.configPath + ")";
-            }
+            if (cc.widthPx > 0 && cc.heightPx > 0) sizes[k] = cv::Size(cc.widthPx, cc.heightPx);
         }
     }
     if (opt.boardSize) {
@@ -273,55 +183,48 @@ int run(const Options& opt) {
         }
     }
 
-    // ---- Per camera: intrinsics, then the two board shots.
-    calib::StationInput in;
-    in.board = board;
-    in.givenLowHeightMm = lowMm;
-    in.givenHighHeightMm = highMm;
-    in.separationToleranceMm = opt.toleranceMm;
-    std::array<calib::CameraCalibration, 2> cams;
-    auto fail = [](const Failure& f) {
-        std::fprintf(stderr, "hotgauge calibrate: %s\n", f.message.c_str());
-        return f.code;
-    };
+    // ---- The shots: files behind loaders, read one at a time by the calibration.
+    calib::ShotSet shots;
     for (Side s : {Side::Left, Side::Right}) {
         const size_t k = static_cast<size_t>(sideIndex(s));
-        if (given[k]) {
-            cams[k].intrinsics = *given[k];
-            cams[k].intrinsicsSource = "config";
-            cams[k].k3Fixed = false;
-            std::fprintf(stderr, "calibrate: %s intrinsics from %s\n", sideName(s), opt.configPath.c_str());
-        } else if (auto f = calibrateCamera(opt, s, board, sizes[k], cams[k])) {
-            return fail(*f);
+        shots.givenIntrinsics[k] = given[k];
+        shots.expectedSize[k] = sizes[k];
+        if (!given[k]) {
+            const std::string dir = io::shotsIntrinsicsDir(opt.shotsDir, s);
+            const std::vector<std::string> files = io::listImages(dir);
+            if (files.empty()) {
+                std::fprintf(stderr,
+                             "hotgauge calibrate: %s: no intrinsics shots (png, jpg, tif, bmp, pgm) for the %s camera, "
+                             "and no intrinsics for it in a config\n",
+                             dir.c_str(), sideName(s));
+                return kExitNoInput;
+            }
+            for (const std::string& f : files) shots.intrinsics[k].push_back(fileShot(f, opt.shotsDir));
         }
-        for (bool high : {false, true}) {
-            calib::NamedCorners& nc = high ? in.high[k] : in.low[k];
-            if (auto f = detectBoardShot(opt, high, s, board, sizes[k], nc)) return fail(*f);
-            std::fprintf(stderr, "calibrate: %s %s board %s: board found\n", sideName(s), high ? "high" : "low",
-                         nc.name.c_str());
-        }
-        cams[k].intrinsics.imageSize = *sizes[k].size;
-        in.intrinsics[k] = cams[k].intrinsics;
+        shots.low[k] = fileShot(io::shotsBoardPath(opt.shotsDir, false, s), opt.shotsDir);
+        shots.high[k] = fileShot(io::shotsBoardPath(opt.shotsDir, true, s), opt.shotsDir);
     }
-
-    // ---- The station: world frame, camera poses, the high board.
-    const calib::StationResult st = calib::calibrateStation(in);
-    if (!st.ok) return fail({kExitFailure, st.error});
-    calib::StationCalibration cal = st.calibration;
-    for (size_t k = 0; k < 2; ++k) {
-        calib::CameraCalibration& c = cal.cameras[k];
-        c.intrinsicsSource = cams[k].intrinsicsSource;
-        c.intrinsicsRmsPx = cams[k].intrinsicsRmsPx;
-        c.k3Fixed = cams[k].k3Fixed;
-        c.viewsUsed = cams[k].viewsUsed;
-        c.viewsRejected = cams[k].viewsRejected;
+    calib::ShotOptions so;
+    so.board = board;
+    so.givenLowHeightMm = lowMm;
+    so.givenHighHeightMm = highMm;
+    so.separationToleranceMm = opt.toleranceMm;
+    so.progress = [](const std::string& line) { std::fprintf(stderr, "calibrate: %s\n", line.c_str()); };
+    const calib::ShotCalibration sc = calib::calibrateShots(shots, so);
+    if (!sc.ok()) {
+        std::fprintf(stderr, "hotgauge calibrate: %s\n", sc.error.c_str());
+        return sc.errorKind == calib::ShotError::BadImage ? kExitDataErr : kExitFailure;
     }
+    calib::StationCalibration cal = sc.calibration;
     cal.createdUtc = utcNow();
     cal.toolVersion = kToolVersion;
 
     // ---- Write atomically: a reader sees the old file or the whole new one.
     const std::string err = io::writeFileAtomically(opt.outPath, config::renderCalibrationYaml(cal));
-    if (!err.empty()) return fail({kExitCantCreat, err});
+    if (!err.empty()) {
+        std::fprintf(stderr, "hotgauge calibrate: %s\n", err.c_str());
+        return kExitCantCreat;
+    }
     printSummary(cal, opt.outPath);
     for (const std::string& w : cal.warnings) std::fprintf(stderr, "hotgauge calibrate: WARNING: %s\n", w.c_str());
     return kExitOk;

@@ -3,8 +3,10 @@
 
 #include <chrono>
 #include <cstdio>
+#include <memory>
 
 #include "core/calibration.h"
+#include "core/calibration_shots.h"
 #include "core/synth/scene.h"
 
 namespace hotgauge {
@@ -41,55 +43,61 @@ SceneSpec sceneOf(cv::Size size, double focalPx) {
 SynthRun runOn(const SceneSpec& spec) {
     SynthRun run;
     const auto t0 = std::chrono::steady_clock::now();
-    calib::StationInput in;
-    in.board = spec.board;
+    calib::ShotSet shots;
     for (Side s : {Side::Left, Side::Right}) {
         const size_t k = static_cast<size_t>(sideIndex(s));
         run.truth[k] = synth::trueCamera(spec, s);
-        std::vector<calib::NamedCorners> views;
-        const std::vector<cv::Mat> shots = synth::renderIntrinsicShots(spec, s);
-        for (size_t i = 0; i < shots.size(); ++i) {
-            const calib::BoardDetection d = calib::detectBoard(shots[i], spec.board);
-            if (d.found) views.push_back({std::string(sideName(s)) + std::to_string(i), d.cornersPx});
-        }
-        run.intrinsics[k] = calib::calibrateIntrinsics(views, run.truth[k].intrinsics.imageSize, spec.board);
-        if (!run.intrinsics[k].ok) {
-            run.error = run.intrinsics[k].error;
-            return run;
-        }
-        in.intrinsics[k] = run.intrinsics[k].intrinsics;
+        auto rendered = std::make_shared<std::vector<cv::Mat>>(synth::renderIntrinsicShots(spec, s));
+        for (size_t i = 0; i < rendered->size(); ++i)
+            shots.intrinsics[k].push_back({std::string(sideName(s)) + std::to_string(i), "", [rendered, i](cv::Mat& m) {
+                                               m = (*rendered)[i];
+                                               return std::string();
+                                           }});
         for (bool high : {false, true}) {
-            const calib::BoardDetection d = calib::detectBoard(synth::renderBoardShot(spec, high, s), spec.board);
-            if (!d.found) {
-                run.error = std::string(sideName(s)) + (high ? " high: " : " low: ") + d.error;
-                return run;
-            }
-            const Pose b2w = synth::trueBoardToWorld(spec, high);
-            const std::vector<cv::Point3f> obj = calib::boardObjectPoints(spec.board);
-            for (size_t i = 0; i < obj.size(); ++i) {
-                const cv::Point2d p = run.truth[k].project(b2w.toCamera(cv::Vec3d(obj[i].x, obj[i].y, obj[i].z)));
-                run.worstBoardCornerPx =
-                    std::max(run.worstBoardCornerPx, cv::norm(cv::Point2d(d.cornersPx[i]) - p));
-            }
-            calib::NamedCorners& shot = high ? in.high[k] : in.low[k];
+            calib::ShotImage shot;
             shot.name = high ? "high" : "low";
-            shot.cornersPx = d.cornersPx;
+            shot.load = [spec, high, s](cv::Mat& m) {
+                m = synth::renderBoardShot(spec, high, s);
+                return std::string();
+            };
+            (high ? shots.high[k] : shots.low[k]) = std::move(shot);
         }
     }
-    in.givenLowHeightMm = spec.calibration.lowBoardZMm;
-    in.givenHighHeightMm = spec.calibration.highBoardZMm;
-    const calib::StationResult st = calib::calibrateStation(in);
-    if (!st.ok) {
-        run.error = st.error;
+    calib::ShotOptions opt;
+    opt.board = spec.board;
+    opt.givenLowHeightMm = spec.calibration.lowBoardZMm;
+    opt.givenHighHeightMm = spec.calibration.highBoardZMm;
+    const calib::ShotCalibration sc = calib::calibrateShots(shots, opt);
+    if (!sc.ok()) {
+        run.error = sc.error;
         return run;
     }
-    run.cal = st.calibration;
+    run.cal = sc.calibration;
+    for (Side s : {Side::Left, Side::Right}) {
+        const size_t k = static_cast<size_t>(sideIndex(s));
+        const calib::CameraCalibration& c = run.cal.camera(s);
+        run.intrinsics[k].intrinsics = c.intrinsics;
+        run.intrinsics[k].rmsPx = c.intrinsicsRmsPx;
+        run.intrinsics[k].used = c.viewsUsed;
+        // Detected board-shot corners against the true projection.
+        const std::vector<cv::Point3f> obj = calib::boardObjectPoints(spec.board);
+        for (bool high : {false, true}) {
+            const Pose b2w = synth::trueBoardToWorld(spec, high);
+            const auto& det = (high ? c.high : c.low).cornersPx;
+            for (size_t i = 0; i < obj.size(); ++i) {
+                const cv::Point2d p = run.truth[k].project(b2w.toCamera(cv::Vec3d(obj[i].x, obj[i].y, obj[i].z)));
+                run.worstBoardCornerPx = std::max(run.worstBoardCornerPx, cv::norm(det[i] - p));
+            }
+        }
+    }
     run.ok = true;
     run.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return run;
 }
 
+// Tolerances in mm scale with the ground resolution: at 1352 px a pixel is 5 mm on the table.
 void checkAgainstTruth(const SceneSpec& spec, const SynthRun& run, double centreTolMm) {
+    const double mmPerPx = 5000.0 / spec.left.focalPx;
     ASSERT_TRUE(run.ok) << run.error;
     const Pose lowToSynth = synth::trueBoardToWorld(spec, false);
     auto toCalibrated = [&](const cv::Vec3d& x) {
@@ -125,7 +133,7 @@ void checkAgainstTruth(const SceneSpec& spec, const SynthRun& run, double centre
                 run.cal.stationRmsPx, run.worstBoardCornerPx, run.seconds);
     EXPECT_NEAR(run.cal.highBoardHeightMm, wantHigh, 1.0);
     EXPECT_LT(run.cal.highBoardTiltDeg, 0.1);
-    EXPECT_LT(run.cal.highLeftRightMaxMm, 3.0);
+    EXPECT_LT(run.cal.highLeftRightMaxMm, 1.2 * mmPerPx);  // each camera alone, about a pixel
     EXPECT_LT(run.worstBoardCornerPx, 0.3) << "corner order or subpixel accuracy";
     EXPECT_TRUE(run.cal.warnings.empty());
     // The high board's corners where the truth has them, in the calibrated world.
