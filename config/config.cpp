@@ -346,6 +346,27 @@ Config defaultConfig() {
     return config;
 }
 
+measure::MeasureOptions measureOptions(const Config& c) {
+    measure::MeasureOptions o;
+    const MeasurementConfig& m = c.measurement;
+    o.boardInterpolation = m.boardInterpolation == "image" ? measure::BoardInterpolation::Image
+                                                           : measure::BoardInterpolation::Exact;
+    o.virtualBoards = m.virtualBoardCount;
+    o.testBandHalfPx = m.testBandHalfPx;
+    o.measureHalfLengthMm = m.measureHalfLengthMm;
+    o.profiles.spacingPx = m.profileSpacingPx;
+    o.profiles.maxProfiles = m.maxProfileCount;
+    o.minProfilesPerCamera = m.minProfileCount;
+    o.profiles.sigmaGuessPx = m.edgeSigmaGuessPx;
+    o.profiles.clipLevel = m.clipLevelFraction;
+    o.profiles.minContrast = m.minContrastFraction;
+    o.maxResidualMm = m.maxResidualMm;
+    o.maxRadiusSensitivity = m.maxRadiusSensitivity;
+    o.minAbsQr = m.minAbsQrPercent;
+    for (Side s : {Side::Left, Side::Right}) o.gamma[sideIndex(s)] = c.camera(s).responseGamma;
+    return o;
+}
+
 bool operator==(const Config& a, const Config& b) {
     // Copies, because the schema's accessors hand out writable references.
     Config x = a;

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "core/camera.h"
+#include "core/measure/measure.h"
 #include "core/scene_spec.h"
 #include "core/side.h"
 
@@ -28,7 +29,29 @@ struct StationConfig {
 struct CameraConfig {
     int widthPx = 0;
     int heightPx = 0;
+    double responseGamma = 1.0;  // 1 = linear machine-vision camera; a consumer camera ~2.2
     std::optional<Intrinsics> intrinsics;
+};
+
+// How a frame pair is measured (core/measure). Defaults are the engine's own.
+struct MeasurementConfig {
+    std::string boardInterpolation = "exact";  // "exact" (3-D pose) or "image" (the paper's eq. 2)
+    int virtualBoardCount = measure::MeasureOptions{}.virtualBoards;
+    double testBandHalfPx = measure::MeasureOptions{}.testBandHalfPx;
+    double measureHalfLengthMm = measure::MeasureOptions{}.measureHalfLengthMm;
+    double profileSpacingPx = measure::ProfileOptions{}.spacingPx;
+    int maxProfileCount = measure::ProfileOptions{}.maxProfiles;
+    int minProfileCount = measure::MeasureOptions{}.minProfilesPerCamera;
+    double edgeSigmaGuessPx = measure::ProfileOptions{}.sigmaGuessPx;
+    double clipLevelFraction = measure::ProfileOptions{}.clipLevel;
+    double minContrastFraction = measure::ProfileOptions{}.minContrast;
+    double maxResidualMm = measure::MeasureOptions{}.maxResidualMm;
+    double maxRadiusSensitivity = measure::MeasureOptions{}.maxRadiusSensitivity;
+    double minAbsQrPercent = measure::MeasureOptions{}.minAbsQr;
+};
+
+struct PairingConfig {
+    double toleranceMs = 0.0;  // 0 = half the left camera's frame period
 };
 
 struct LoggingConfig {
@@ -43,6 +66,8 @@ struct Config {
     // board), so synthetic.board and synthetic.calibration.{low,high}BoardZMm are copied from
     // `station` when the file is loaded; the scene's world frame is the plant's datum.
     SceneSpec synthetic;
+    MeasurementConfig measurement;
+    PairingConfig pairing;
     LoggingConfig logging;
 
     [[nodiscard]] const CameraConfig& camera(Side side) const { return cameras[sideIndex(side)]; }
@@ -67,6 +92,9 @@ struct ConfigResult {
 
 // Every key at its default (what an empty `version: 1` file gives).
 [[nodiscard]] Config defaultConfig();
+
+// The engine's options from a loaded config (its measurement section and the cameras' response).
+[[nodiscard]] measure::MeasureOptions measureOptions(const Config& config);
 
 // The complete config as YAML, every key present and commented with unit, range and meaning.
 // Loading the text back gives an equal config.

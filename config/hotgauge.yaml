@@ -23,6 +23,7 @@ cameras:
   left:
     width_px: 0                         # px, [0, 65535]: image width; 0 = take it from the images
     height_px: 0                        # px, [0, 65535]: image height; 0 = take it from the images
+    response_gamma_exponent: 1          # [1, 3]: the camera's response curve, undone before any edge model: 1 = linear, ~2.2 = consumer camera
     # Optional fixed intrinsics (OpenCV's pinhole and distortion model) instead of calibrated ones.
     # When the block is present fx_px, fy_px, cx_px and cy_px are required.
     # intrinsics:
@@ -39,6 +40,7 @@ cameras:
   right:
     width_px: 0                         # px, [0, 65535]: image width; 0 = take it from the images
     height_px: 0                        # px, [0, 65535]: image height; 0 = take it from the images
+    response_gamma_exponent: 1          # [1, 3]: the camera's response curve, undone before any edge model: 1 = linear, ~2.2 = consumer camera
     # Optional fixed intrinsics (OpenCV's pinhole and distortion model) instead of calibrated ones.
     # When the block is present fx_px, fy_px, cx_px and cy_px are required.
     # intrinsics:
@@ -156,6 +158,26 @@ synthetic:
     board_centre_y_mm: 0                # mm, [-100000, 100000]: where the laid board's centre is, y
     board_yaw_deg: 0                    # deg, [-180, 180]: rotation of the laid board about z
     ambient_radiance_fraction: 0.5      # [0, 4]: illumination of the board shots as a fraction of full scale
+
+# How each frame pair is measured (docs/accuracy.md).
+measurement:
+  board_interpolation_mode: exact       # one of exact, image: virtual boards: exact = the board's 3-D pose interpolated; image = the paper's corner interpolation
+  virtual_board_count: 41               # [3, 1001]: virtual boards cached at start, from a little below the low board to a little above the high one
+  test_band_half_px: 60                 # px, [4, 2000]: half length along the bar of the registration test band (the paper's P_re)
+  measure_half_length_mm: 400           # mm, [20, 100000]: profiles within this distance of the measuring section are used
+  profile_spacing_px: 12                # px, [1, 1000]: distance between profiles across the bar
+  max_profile_count: 160                # [4, 10000]: profiles per camera and frame at most
+  min_profile_count: 8                  # [3, 10000]: clean profiles a camera must give at the measuring section for a valid diameter
+  edge_sigma_guess_px: 1                # px, [0.3, 4]: expected optics blur; used as is where saturation hides it
+  clip_level_fraction: 0.995            # [0.5, 1]: samples at or above this fraction of full scale are treated as saturated
+  min_contrast_fraction: 0.08           # [0.001, 1]: bar minus background, as a fraction of full scale, below which there is no bar
+  max_residual_mm: 0.8                  # mm, (0, 1000]: the two cameras' silhouettes may disagree this much before a pair is not valid
+  max_radius_sensitivity_coefficient: 5 # (0, 1000000]: mm of radius per mm of edge error above which the geometry is degenerate (not valid)
+  min_abs_qr_percent: 20                # %, [0, 100]: registration quality |Q_R| below which a pair is not valid
+
+# Pairing the two cameras' frames by timestamp.
+pairing:
+  tolerance_ms: 0                       # ms, [0, 10000]: largest timestamp difference of a pair; 0 = half the left camera's frame period
 
 # Log output.
 logging:

@@ -135,6 +135,8 @@ const std::vector<Key<SynthCameraSpec>> kSynthCameraKeys = {
 const std::vector<Key<CameraConfig>> kCameraKeys = {
     {"width_px", &CameraConfig::widthPx, "px", closed(0, 65535), "image width; 0 = take it from the images"},
     {"height_px", &CameraConfig::heightPx, "px", closed(0, 65535), "image height; 0 = take it from the images"},
+    {"response_gamma_exponent", &CameraConfig::responseGamma, "", closed(1, 3),
+     "the camera's response curve, undone before any edge model: 1 = linear, ~2.2 = consumer camera"},
 };
 
 const std::vector<Key<Intrinsics>> kIntrinsicsKeys = {
@@ -339,6 +341,45 @@ std::vector<SectionInfo> buildSections() {
              "rotation of the laid board about z"},
             {"ambient_radiance_fraction", &CalibrationShotSpec::ambientRadiance, "", closed(0, 4),
              "illumination of the board shots as a fraction of full scale"},
+        }));
+    s.push_back(makeSection<MeasurementConfig>(
+        "measurement", "How each frame pair is measured (docs/accuracy.md).",
+        [](Config& c) -> MeasurementConfig& { return c.measurement; },
+        {
+            {"board_interpolation_mode", &MeasurementConfig::boardInterpolation, "", {},
+             "virtual boards: exact = the board's 3-D pose interpolated; image = the paper's corner interpolation",
+             false, {"exact", "image"}},
+            {"virtual_board_count", &MeasurementConfig::virtualBoardCount, "", closed(3, 1001),
+             "virtual boards cached at start, from a little below the low board to a little above the high one"},
+            {"test_band_half_px", &MeasurementConfig::testBandHalfPx, "px", closed(4, 2000),
+             "half length along the bar of the registration test band (the paper's P_re)"},
+            {"measure_half_length_mm", &MeasurementConfig::measureHalfLengthMm, "mm", closed(20, kWorldMm),
+             "profiles within this distance of the measuring section are used"},
+            {"profile_spacing_px", &MeasurementConfig::profileSpacingPx, "px", closed(1, 1000),
+             "distance between profiles across the bar"},
+            {"max_profile_count", &MeasurementConfig::maxProfileCount, "", closed(4, 10000),
+             "profiles per camera and frame at most"},
+            {"min_profile_count", &MeasurementConfig::minProfileCount, "", closed(3, 10000),
+             "clean profiles a camera must give at the measuring section for a valid diameter"},
+            {"edge_sigma_guess_px", &MeasurementConfig::edgeSigmaGuessPx, "px", closed(0.3, 4),
+             "expected optics blur; used as is where saturation hides it"},
+            {"clip_level_fraction", &MeasurementConfig::clipLevelFraction, "", closed(0.5, 1),
+             "samples at or above this fraction of full scale are treated as saturated"},
+            {"min_contrast_fraction", &MeasurementConfig::minContrastFraction, "", closed(0.001, 1),
+             "bar minus background, as a fraction of full scale, below which there is no bar"},
+            {"max_residual_mm", &MeasurementConfig::maxResidualMm, "mm", aboveZero(1000),
+             "the two cameras' silhouettes may disagree this much before a pair is not valid"},
+            {"max_radius_sensitivity_coefficient", &MeasurementConfig::maxRadiusSensitivity, "", aboveZero(1e6),
+             "mm of radius per mm of edge error above which the geometry is degenerate (not valid)"},
+            {"min_abs_qr_percent", &MeasurementConfig::minAbsQrPercent, "%", closed(0, 100),
+             "registration quality |Q_R| below which a pair is not valid"},
+        }));
+    s.push_back(makeSection<PairingConfig>(
+        "pairing", "Pairing the two cameras' frames by timestamp.",
+        [](Config& c) -> PairingConfig& { return c.pairing; },
+        {
+            {"tolerance_ms", &PairingConfig::toleranceMs, "ms", closed(0, 10000),
+             "largest timestamp difference of a pair; 0 = half the left camera's frame period"},
         }));
     s.push_back(makeSection<LoggingConfig>(
         "logging", "Log output.", [](Config& c) -> LoggingConfig& { return c.logging; },

@@ -25,7 +25,7 @@ int runMeasure(const std::vector<std::string>& args) {
     ap.text("--recording", "DIR", &recordingDir, "recording folder (left/, right/, *_timestamps.csv)", true);
     ap.text("--csv", "OUT", &csvPath, "CSV file to write (atomically)", true);
     ap.text("--config", "FILE", &configPath, "configuration (measurement settings); defaults when absent");
-    ap.number("--tolerance-ms", "MS", &toleranceMs, "pairing tolerance (default: half the left frame period)");
+    ap.number("--tolerance-ms", "MS", &toleranceMs, "pairing tolerance (default: the config's pairing.tolerance_ms, else half the left frame period)");
     ap.number("--fps", "HZ", &fps, "frame rate of video recordings that have no timestamps CSV");
     ap.integer("--frames", "N", &maxPairs, "measure only the first N pairs", 1, 100'000'000);
     ap.flag("--quiet", &quiet, "no progress line");
@@ -44,9 +44,9 @@ int runMeasure(const std::vector<std::string>& args) {
     io::RecordingReader reader;
     if (const std::string err = reader.open(recordingDir, fps); !err.empty()) return ap.fail(kExitNoInput, err);
 
-    const measure::MeasurementEngine engine(*cal.calibration, measure::MeasureOptions{});
+    const measure::MeasurementEngine engine(*cal.calibration, config::measureOptions(*cfg));
     RecordingRunOptions ro;
-    ro.toleranceNs = static_cast<std::int64_t>(toleranceMs * 1e6);
+    ro.toleranceNs = static_cast<std::int64_t>((ap.given("--tolerance-ms") ? toleranceMs : cfg->pairing.toleranceMs) * 1e6);
     ro.maxPairs = maxPairs;
     ro.progress = !quiet;
     RecordingSummary summary;
