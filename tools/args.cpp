@@ -1,6 +1,7 @@
 // Declarative option parsing and help text for the hotgauge subcommands.
 #include "tools/args.h"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 
@@ -53,6 +54,25 @@ void ArgParser::flag(const std::string& name, bool* out, const std::string& help
                             return true;
                         },
                         ""});
+}
+
+void ArgParser::size(const std::string& name, const std::string& metavar, int* width, int* height,
+                     const std::string& help, int min, int max) {
+    options_.push_back({name, metavar, help, false, false, false, false,
+                        [width, height, min, max](const std::string& v) {
+                            const size_t x = v.find('x');
+                            if (x == std::string::npos) return false;
+                            int w = 0, h = 0;
+                            const char* mid = v.data() + x;
+                            const char* end = v.data() + v.size();
+                            if (std::from_chars(v.data(), mid, w).ptr != mid) return false;
+                            if (std::from_chars(mid + 1, end, h).ptr != end) return false;
+                            if (w < min || h < min || w > max || h > max) return false;
+                            *width = w;
+                            *height = h;
+                            return true;
+                        },
+                        "WIDTHxHEIGHT, each from " + std::to_string(min) + " to " + std::to_string(max)});
 }
 
 void ArgParser::positional(const std::string& metavar, std::string* out, const std::string& help, bool required) {
@@ -128,15 +148,17 @@ void ArgParser::printHelp(std::FILE* out) const {
     if (anyPositional) {
         std::fprintf(out, "\narguments:\n");
         for (const Option& o : options_)
-            if (o.positional) std::fprintf(out, "  %-24s %s\n", o.metavar.c_str(), o.help.c_str());
+            if (o.positional) std::fprintf(out, "  %-24s  %s\n", o.metavar.c_str(), o.help.c_str());
     }
+    int width = 8;
+    for (const Option& o : options_) width = std::max(width, static_cast<int>(o.name.size() + 1 + o.metavar.size()));
     std::fprintf(out, "\noptions:\n");
     for (const Option& o : options_) {
         if (o.positional) continue;
         const std::string lhs = o.isFlag ? o.name : o.name + " " + o.metavar;
-        std::fprintf(out, "  %-24s %s%s\n", lhs.c_str(), o.help.c_str(), o.required ? " (required)" : "");
+        std::fprintf(out, "  %-*s  %s%s\n", width, lhs.c_str(), o.help.c_str(), o.required ? " (required)" : "");
     }
-    std::fprintf(out, "  %-24s %s\n", "--help", "this text");
+    std::fprintf(out, "  %-*s  %s\n", width, "--help", "this text");
     if (!epilog_.empty()) std::fprintf(out, "\n%s\n", epilog_.c_str());
 }
 

@@ -21,6 +21,9 @@ public:
     void integer(const std::string& name, const std::string& metavar, std::int64_t* out, const std::string& help,
                  std::int64_t min, std::int64_t max);
     void flag(const std::string& name, bool* out, const std::string& help);
+    // "WxH", each from min to max (an image size, a board's inner corners).
+    void size(const std::string& name, const std::string& metavar, int* width, int* height, const std::string& help,
+              int min, int max);
     // Positional arguments (in order); `required` of them must be present.
     void positional(const std::string& metavar, std::string* out, const std::string& help, bool required = true);
 

@@ -34,7 +34,7 @@ struct Options {
 
 // Returns -1 when parsed, else an exit code (after printing the reason).
 int parseArgs(const std::vector<std::string>& args, Options& o) {
-    std::string board;
+    int boardX = 0, boardY = 0;
     double squareMm = 0, lowMm = 0, highMm = 0;
     ArgParser ap("calibrate", "calibrate --shots DIR --out FILE [options]",
                  "Calibrates both cameras and the low/high board positions from a shots folder:\n"
@@ -46,7 +46,7 @@ int parseArgs(const std::vector<std::string>& args, Options& o) {
     ap.text("--shots", "DIR", &o.shotsDir, "the shots folder", true);
     ap.text("--out", "FILE", &o.outPath, "the calibration file to write (atomically)", true);
     ap.text("--config", "FILE", &o.configPath, "take the board, the heights and any camera intrinsics from it");
-    ap.text("--board", "WxH", &board, "inner corners of the board (default 9x6, or the config's)");
+    ap.size("--board", "WxH", &boardX, &boardY, "inner corners of the board (default 9x6, or the config's)", 3, 100);
     ap.number("--square-mm", "S", &squareMm, "square size in mm (default 80, or the config's)");
     ap.number("--low-height-mm", "H", &lowMm, "plant height of the low board surface (default: the config's)");
     ap.number("--high-height-mm", "H", &highMm, "plant height of the high board surface (default: the config's)");
@@ -54,17 +54,9 @@ int parseArgs(const std::vector<std::string>& args, Options& o) {
               "warn when the measured low->high separation differs from the given one by more than T (default 3)");
     if (const int rc = ap.parse(args); rc >= 0) return rc;
     if (ap.given("--board")) {
-        const size_t at = board.find('x');
-        int w = 0, h = 0;
-        const bool ok = at != std::string::npos &&
-                        std::from_chars(board.data(), board.data() + at, w).ptr == board.data() + at &&
-                        std::from_chars(board.data() + at + 1, board.data() + board.size(), h).ptr ==
-                            board.data() + board.size();
-        if (!ok || w < 3 || h < 3 || w > 100 || h > 100)
-            return ap.fail(kExitUsage, "--board wants inner corners as WxH, e.g. 9x6, each 3..100; got '" + board + "'");
         BoardSpec b;
-        b.innerCornersX = w;
-        b.innerCornersY = h;
+        b.innerCornersX = boardX;
+        b.innerCornersY = boardY;
         o.boardSize = b;
     }
     if (ap.given("--square-mm")) {

@@ -10,51 +10,13 @@
 #include "core/synth/renderer.h"
 #include "core/synth/scene.h"
 #include "io/recording.h"
+#include "tools/args.h"
 #include "tools/commands.h"
+#include "tools/progress.h"
 
 namespace hotgauge::tools {
 
 namespace {
-
-void printSynthUsage(std::FILE* out) {
-    std::fprintf(out,
-                 "usage: hotgauge synth --out DIR [--config FILE] [--frames N] [--seed N]\n"
-                 "                      [--no-shots] [--no-recording] [--size WxH]\n\n"
-                 "Renders the synthetic measuring station: calibration shots and a dual-camera\n"
-                 "recording with ground truth (docs/formats.md).\n\n"
-                 "  --out DIR       output folder; writes DIR/shots/ (intrinsics/{left,right}/*.png,\n"
-                 "                  boards/{low,high}/{left,right}.png) and DIR/recording/\n"
-                 "                  ({left,right}/NNNNNN.png, {left,right}_timestamps.csv, truth.csv)\n"
-                 "  --config FILE   take the scene from the file's `synthetic` section (default: the\n"
-                 "                  built-in demo scene)\n"
-                 "  --frames N      left frames to render (overrides timing.frames; 0 = none)\n"
-                 "  --seed N        random seed (overrides seed): the same seed gives the same files\n"
-                 "  --no-shots      do not render the calibration shots\n"
-                 "  --no-recording  do not render the recording\n"
-                 "  --size WxH      image size of both cameras; focal length and principal-point\n"
-                 "                  offsets scale with the width, so the field of view stays\n"
-                 "  --help          this text\n\n"
-                 "exit codes: 0 ok, 1 rendering failed, 64 bad command line, 73 cannot write output,\n"
-                 "            78 bad configuration\n");
-}
-
-bool parseInt(const std::string& s, long long& out) {
-    if (s.empty()) return false;
-    char* end = nullptr;
-    out = std::strtoll(s.c_str(), &end, 10);
-    return end && *end == '\0';
-}
-
-bool parseSize(const std::string& s, int& w, int& h) {
-    const auto x = s.find('x');
-    if (x == std::string::npos) return false;
-    long long a = 0, b = 0;
-    if (!parseInt(s.substr(0, x), a) || !parseInt(s.substr(x + 1), b)) return false;
-    if (a < 16 || b < 16 || a > 20000 || b > 20000) return false;
-    w = static_cast<int>(a);
-    h = static_cast<int>(b);
-    return true;
-}
 
 void resize(SynthCameraSpec& c, int w, int h) {
     const double scale = static_cast<double>(w) / c.widthPx;
@@ -65,70 +27,33 @@ void resize(SynthCameraSpec& c, int w, int h) {
     c.heightPx = h;
 }
 
-struct Progress {
-    bool tty = isatty(STDERR_FILENO) != 0;
-    int lastPercent = -1;
-    void show(const char* what, int done, int total) {
-        const int percent = total > 0 ? done * 100 / total : 100;
-        if (!tty && percent / 10 == lastPercent / 10 && done != total) return;  // logs: every 10 %
-        lastPercent = percent;
-        std::fprintf(stderr, tty ? "\rsynth: %s %d/%d" : "synth: %s %d/%d\n", what, done, total);
-        if (tty && done == total) std::fprintf(stderr, "\n");
-        std::fflush(stderr);
-    }
-};
-
 }  // namespace
 
 int runSynth(const std::vector<std::string>& args) {
-    std::string outDir, configPath, sizeArg;
-    long long frames = -1, seed = -1;
-    bool shots = true, recording = true, haveSeed = false;
-    for (size_t i = 0; i < args.size(); ++i) {
-        const std::string& a = args[i];
-        auto value = [&](std::string& v) {
-            if (i + 1 >= args.size()) return false;
-            v = args[++i];
-            return true;
-        };
-        std::string v;
-        if (a == "--help" || a == "-h") {
-            printSynthUsage(stdout);
-            return kExitOk;
-        } else if (a == "--out") {
-            if (!value(outDir)) break;
-        } else if (a == "--config") {
-            if (!value(configPath)) break;
-        } else if (a == "--frames") {
-            if (!value(v) || !parseInt(v, frames) || frames < 0 || frames > 1000000) {
-                std::fprintf(stderr, "hotgauge synth: --frames needs a count 0..1000000\n");
-                return kExitUsage;
-            }
-        } else if (a == "--seed") {
-            if (!value(v) || !parseInt(v, seed) || seed < 0) {
-                std::fprintf(stderr, "hotgauge synth: --seed needs a non-negative integer\n");
-                return kExitUsage;
-            }
-            haveSeed = true;
-        } else if (a == "--size") {
-            if (!value(sizeArg)) break;
-        } else if (a == "--no-shots") {
-            shots = false;
-        } else if (a == "--no-recording") {
-            recording = false;
-        } else {
-            std::fprintf(stderr, "hotgauge synth: unknown option '%s'; see 'hotgauge synth --help'\n", a.c_str());
-            return kExitUsage;
-        }
-    }
-    if (!args.empty() && (args.back() == "--out" || args.back() == "--config" || args.back() == "--size")) {
-        std::fprintf(stderr, "hotgauge synth: %s needs a value\n", args.back().c_str());
-        return kExitUsage;
-    }
-    if (outDir.empty()) {
-        std::fprintf(stderr, "hotgauge synth: --out DIR is required; see 'hotgauge synth --help'\n");
-        return kExitUsage;
-    }
+    std::string outDir, configPath;
+    std::int64_t frames = -1, seed = -1;
+    int width = 0, height = 0;
+    bool noShots = false, noRecording = false;
+    ArgParser ap("synth", "synth --out DIR [--config FILE] [--frames N] [--seed N] [--no-shots] [--no-recording] [--size WxH]",
+                 "Renders the synthetic measuring station: calibration shots and a dual-camera recording with\n"
+                 "ground truth (docs/formats.md). Writes DIR/shots/ (intrinsics/{left,right}/*.png,\n"
+                 "boards/{low,high}/{left,right}.png) and DIR/recording/ ({left,right}/NNNNNN.png,\n"
+                 "{left,right}_timestamps.csv, truth.csv).",
+                 "exit codes: 0 ok, 1 rendering failed, 64 bad command line, 73 cannot write output,\n"
+                 "            78 bad configuration");
+    ap.text("--out", "DIR", &outDir, "output folder", true);
+    ap.text("--config", "FILE", &configPath,
+            "take the scene from the file's `synthetic` section (default: the built-in demo scene)");
+    ap.integer("--frames", "N", &frames, "left frames to render (overrides timing.frame_count; 0 = none)", 0, 1000000);
+    ap.integer("--seed", "N", &seed, "random seed (overrides seed): the same seed gives the same files", 0,
+               4294967295LL);
+    ap.flag("--no-shots", &noShots, "do not render the calibration shots");
+    ap.flag("--no-recording", &noRecording, "do not render the recording");
+    ap.size("--size", "WxH", &width, &height,
+            "image size of both cameras; focal length and principal-point offsets scale with the width, so the "
+            "field of view stays", 16, 20000);
+    if (const int rc = ap.parse(args); rc >= 0) return rc;
+    const bool shots = !noShots, recording = !noRecording;
 
     SceneSpec spec;
     if (!configPath.empty()) {
@@ -139,23 +64,18 @@ int runSynth(const std::vector<std::string>& args) {
         }
         spec = loaded.config->synthetic;
     }
-    if (frames >= 0) spec.timing.frames = static_cast<int>(frames);
-    if (haveSeed) spec.seed = static_cast<std::uint64_t>(seed);
-    if (!sizeArg.empty()) {
-        int w = 0, h = 0;
-        if (!parseSize(sizeArg, w, h)) {
-            std::fprintf(stderr, "hotgauge synth: --size needs WIDTHxHEIGHT (16..20000 each), not '%s'\n", sizeArg.c_str());
-            return kExitUsage;
-        }
-        resize(spec.left, w, h);
-        resize(spec.right, w, h);
+    if (ap.given("--frames")) spec.timing.frames = static_cast<int>(frames);
+    if (ap.given("--seed")) spec.seed = static_cast<std::uint64_t>(seed);
+    if (ap.given("--size")) {
+        resize(spec.left, width, height);
+        resize(spec.right, width, height);
     }
 
     const auto t0 = std::chrono::steady_clock::now();
     int intrinsicCount = 0, leftWritten = 0, rightWritten = 0, presentCount = 0;
     try {
         synth::Renderer renderer(spec);
-        Progress progress;
+        Progress progress("synth");
         if (shots) {
             const std::string shotsDir = outDir + "/shots";
             const int total = 2 * spec.calibration.intrinsicViews + 4;

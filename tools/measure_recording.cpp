@@ -1,13 +1,13 @@
 // Offline measurement of a recording: pairs, engine, CSV, summary against truth.
 #include "tools/measure_recording.h"
 
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <map>
 
 #include "core/measure/pairing.h"
 #include "io/atomic_file.h"
+#include "tools/progress.h"
 
 namespace hotgauge::tools {
 
@@ -51,7 +51,7 @@ std::string measureRecording(const measure::MeasurementEngine& engine, io::Recor
     double sum = 0, se = 0, sePlanar = 0;
     s.minMm = 1e300;
     s.maxMm = -1e300;
-    auto lastPrint = std::chrono::steady_clock::now();
+    Progress progress("measure");
     for (size_t k = 0; k < pairs.size(); ++k) {
         const measure::FramePair& p = pairs[k];
         cv::Mat frames[2];
@@ -99,13 +99,9 @@ std::string measureRecording(const measure::MeasurementEngine& engine, io::Recor
                       fmtOrNan(m.valid, m.heightMm, "%.3f").c_str(), m.qr, m.profiles,
                       fmtOrNan(m.valid, m.spreadMm, "%.4f").c_str(), m.valid ? 1 : 0);
         csv += row;
-        const auto now = std::chrono::steady_clock::now();
-        if (options.progress && (now - lastPrint > std::chrono::seconds(1) || k + 1 == pairs.size())) {
-            std::fprintf(stderr, "\rmeasuring: %zu/%zu pairs, %lld valid", k + 1, pairs.size(),
-                         static_cast<long long>(s.valid));
-            if (k + 1 == pairs.size()) std::fprintf(stderr, "\n");
-            lastPrint = now;
-        }
+        if (options.progress)
+            progress.show("pairs", static_cast<long long>(k + 1), static_cast<long long>(pairs.size()),
+                          std::to_string(s.valid) + " valid");
     }
     if (s.valid) s.meanMm = sum / static_cast<double>(s.valid);
     else s.minMm = s.maxMm = 0;
