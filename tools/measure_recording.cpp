@@ -78,6 +78,8 @@ std::string measureRecording(const measure::MeasurementEngine& engine, io::Recor
             s.maxMm = std::max(s.maxMm, m.diameterMm);
         }
         const auto t = truth.find(p.left.index);
+        if (options.onPair)
+            options.onPair({p.left.index, p.right.index, p.skewNs(), &m, t != truth.end() ? &t->second : nullptr});
         if (t != truth.end()) {
             if (m.valid && !t->second.present) ++s.validWithoutBar;
             if (!m.valid && t->second.present) ++s.barWithoutValid;

@@ -3,6 +3,8 @@
 #pragma once
 
 #include <cstdint>
+#include <cstdio>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -21,10 +23,17 @@ struct RecordingSummary {
     std::int64_t validWithoutBar = 0, barWithoutValid = 0;
 };
 
+struct PairReport {
+    std::int64_t leftIndex = 0, rightIndex = 0, skewNs = 0;
+    const measure::Measurement* measurement = nullptr;
+    const io::TruthRow* truth = nullptr;  // null when the recording has no truth for the frame
+};
+
 struct RecordingRunOptions {
     std::int64_t toleranceNs = 0;   // 0 = half the left camera's median frame interval
     std::int64_t maxPairs = 0;      // 0 = all
     bool progress = true;           // a progress line on stderr
+    std::function<void(const PairReport&)> onPair;  // called after every pair (may be empty)
 };
 
 // Measures every pair; writes the CSV (exact header, see docs/formats.md) atomically to csvPath
