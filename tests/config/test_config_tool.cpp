@@ -7,44 +7,16 @@
 #include <sstream>
 
 #include "config/config.h"
+#include "tests/support/tool_run.h"
 
 namespace hotgauge::config {
 namespace {
 
 const std::string kSourceDir = HOTGAUGE_SOURCE_DIR;
 
-struct ToolRun {
-    int exitCode = -1;
-    std::string out;
-    std::string err;
-};
-
-std::string readText(const std::string& path) {
-    std::ifstream in(path, std::ios::binary);
-    std::ostringstream s;
-    s << in.rdbuf();
-    return s.str();
-}
-
-std::string quote(const std::string& s) {
-    std::string q = "'";
-    for (char ch : s) q += ch == '\'' ? std::string("'\\''") : std::string(1, ch);
-    return q + "'";
-}
-
-// Runs the built tool with `args` (already shell-quoted where needed), capturing both streams.
-ToolRun runTool(const std::string& args) {
-    const ::testing::TestInfo* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    const std::string base = ::testing::TempDir() + "hotgauge_" + info->test_suite_name() + "_" + info->name();
-    const std::string command =
-        quote(HOTGAUGE_TOOL) + " " + args + " >" + quote(base + ".out") + " 2>" + quote(base + ".err");
-    const int status = std::system(command.c_str());
-    ToolRun r;
-    r.exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    r.out = readText(base + ".out");
-    r.err = readText(base + ".err");
-    return r;
-}
+using testsupport::quote;
+using testsupport::runTool;
+using testsupport::ToolRun;
 
 TEST(CheckConfig, GoodFileSaysOkAndExitsZero) {
     const std::string path = kSourceDir + "/config/hotgauge.yaml";

@@ -11,6 +11,7 @@
 #include "config/calibration_file.h"
 #include "core/synth/scene.h"
 #include "io/recording.h"
+#include "tests/support/tool_run.h"
 
 namespace hotgauge {
 namespace {
@@ -30,28 +31,11 @@ SceneSpec smallScene() {
     return spec;
 }
 
-std::string readText(const std::string& path) {
-    std::ifstream f(path);
-    std::stringstream ss;
-    ss << f.rdbuf();
-    return ss.str();
-}
+using testsupport::readText;
+using testsupport::ToolRun;
 
-struct ToolRun {
-    int code = -1;
-    std::string out, err;
-};
-
-// Runs the tool with the given arguments; stdout and stderr captured through files.
-ToolRun runTool(const std::string& args, const std::string& scratch) {
-    const std::string o = scratch + "/stdout.txt", e = scratch + "/stderr.txt";
-    const std::string cmd = std::string("'") + HOTGAUGE_TOOL + "' calibrate " + args + " > '" + o + "' 2> '" + e + "'";
-    const int status = std::system(cmd.c_str());
-    ToolRun r;
-    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    r.out = readText(o);
-    r.err = readText(e);
-    return r;
+ToolRun runTool(const std::string& args) {
+    return testsupport::runTool("calibrate " + args);
 }
 
 class CalibrateTool : public ::testing::Test {
@@ -104,8 +88,8 @@ std::string* CalibrateTool::root_ = nullptr;
 
 TEST_F(CalibrateTool, CalibratesRenderedShotsAndWritesAValidFile) {
     const std::string out = dir_ + "/cal.yaml";
-    const ToolRun r = runTool("--shots '" + shots() + "' --out '" + out + "' --low-height-mm 800 --high-height-mm 1300", dir_);
-    ASSERT_EQ(r.code, 0) << r.err << r.out;
+    const ToolRun r = runTool("--shots '" + shots() + "' --out '" + out + "' --low-height-mm 800 --high-height-mm 1300");
+    ASSERT_EQ(r.exitCode, 0) << r.err << r.out;
     EXPECT_NE(r.out.find("reprojection RMS"), std::string::npos) << r.out;
     EXPECT_NE(r.out.find("rejected intrinsics/left/999999.png: checkerboard of 9 x 6 inner corners not found"),
               std::string::npos) << r.out;
@@ -136,8 +120,8 @@ TEST_F(CalibrateTool, CalibratesRenderedShotsAndWritesAValidFile) {
 
 TEST_F(CalibrateTool, WarnsWhenTheGivenSeparationDisagrees) {
     const std::string out = dir_ + "/cal.yaml";
-    const ToolRun r = runTool("--shots '" + shots() + "' --out '" + out + "' --low-height-mm 0 --high-height-mm 520", dir_);
-    ASSERT_EQ(r.code, 0) << r.err;
+    const ToolRun r = runTool("--shots '" + shots() + "' --out '" + out + "' --low-height-mm 0 --high-height-mm 520");
+    ASSERT_EQ(r.exitCode, 0) << r.err;
     EXPECT_NE(r.err.find("WARNING: the measured low->high board separation"), std::string::npos) << r.err;
     const config::CalibrationResult cr = config::loadCalibrationFile(out);
     ASSERT_TRUE(cr.ok()) << cr.error;
@@ -159,8 +143,8 @@ TEST_F(CalibrateTool, IntrinsicsFromTheConfigMakeIntrinsicsShotsOptional) {
     }
     cfg.close();
     const std::string out = dir_ + "/cal.yaml";
-    const ToolRun r = runTool("--shots '" + s + "' --out '" + out + "' --config '" + dir_ + "/station.yaml'", dir_);
-    ASSERT_EQ(r.code, 0) << r.err;
+    const ToolRun r = runTool("--shots '" + s + "' --out '" + out + "' --config '" + dir_ + "/station.yaml'");
+    ASSERT_EQ(r.exitCode, 0) << r.err;
     const config::CalibrationResult cr = config::loadCalibrationFile(out);
     ASSERT_TRUE(cr.ok()) << cr.error;
     EXPECT_EQ(cr.calibration->camera(Side::Right).intrinsicsSource, "config");
@@ -172,8 +156,8 @@ TEST_F(CalibrateTool, IntrinsicsFromTheConfigMakeIntrinsicsShotsOptional) {
     std::string text = readText(dir_ + "/station.yaml");
     text.replace(text.find("width_px: 1352"), 14, "width_px: 1600");
     std::ofstream(dir_ + "/other.yaml") << text;
-    const ToolRun bad = runTool("--shots '" + s + "' --out '" + out + ".2' --config '" + dir_ + "/other.yaml'", dir_);
-    EXPECT_EQ(bad.code, 65) << bad.err;
+    const ToolRun bad = runTool("--shots '" + s + "' --out '" + out + ".2' --config '" + dir_ + "/other.yaml'");
+    EXPECT_EQ(bad.exitCode, 65) << bad.err;
     EXPECT_NE(bad.err.find("boards/low/left.png: image is 1352 x 760 px"), std::string::npos) << bad.err;
     EXPECT_FALSE(fs::exists(out + ".2"));
 }
@@ -181,8 +165,8 @@ TEST_F(CalibrateTool, IntrinsicsFromTheConfigMakeIntrinsicsShotsOptional) {
 TEST_F(CalibrateTool, MissingBoardShotIsNamed) {
     const std::string s = copyShots();
     fs::remove(io::shotsBoardPath(s, true, Side::Right));
-    const ToolRun r = runTool("--shots '" + s + "' --out '" + dir_ + "/cal.yaml'", dir_);
-    EXPECT_EQ(r.code, 66);
+    const ToolRun r = runTool("--shots '" + s + "' --out '" + dir_ + "/cal.yaml'");
+    EXPECT_EQ(r.exitCode, 66);
     EXPECT_NE(r.err.find(io::shotsBoardPath(s, true, Side::Right) + ": missing"), std::string::npos) << r.err;
     EXPECT_FALSE(fs::exists(dir_ + "/cal.yaml"));
 }
@@ -193,8 +177,8 @@ TEST_F(CalibrateTool, BlankBoardShotIsNamedAndNothingIsWritten) {
     ASSERT_EQ(io::writeImage(blank, cv::Mat(760, 1352, CV_8UC1, cv::Scalar(200))), "");
     const std::string out = dir_ + "/cal.yaml";
     std::ofstream(out) << "previous calibration\n";
-    const ToolRun r = runTool("--shots '" + s + "' --out '" + out + "'", dir_);
-    EXPECT_EQ(r.code, 1);
+    const ToolRun r = runTool("--shots '" + s + "' --out '" + out + "'");
+    EXPECT_EQ(r.exitCode, 1);
     EXPECT_NE(r.err.find(blank + ": checkerboard of 9 x 6 inner corners not found"), std::string::npos) << r.err;
     EXPECT_EQ(readText(out), "previous calibration\n");  // untouched
 }
@@ -203,8 +187,8 @@ TEST_F(CalibrateTool, TooFewViewsStatesTheMinimum) {
     const std::string s = copyShots();
     const std::vector<std::string> views = io::listImages(io::shotsIntrinsicsDir(s, Side::Right));
     for (size_t i = 4; i < views.size(); ++i) fs::remove(views[i]);
-    const ToolRun r = runTool("--shots '" + s + "' --out '" + dir_ + "/cal.yaml'", dir_);
-    EXPECT_EQ(r.code, 1);
+    const ToolRun r = runTool("--shots '" + s + "' --out '" + dir_ + "/cal.yaml'");
+    EXPECT_EQ(r.exitCode, 1);
     EXPECT_NE(r.err.find("right camera: too few views for the intrinsics: 4"), std::string::npos) << r.err;
     EXPECT_NE(r.err.find("at least 5"), std::string::npos) << r.err;
     EXPECT_FALSE(fs::exists(dir_ + "/cal.yaml"));
@@ -217,32 +201,32 @@ TEST_F(CalibrateTool, MismatchedImageSizeIsNamed) {
     ASSERT_EQ(io::readImage(victim, img), "");
     cv::resize(img, img, cv::Size(1280, 720));
     ASSERT_EQ(io::writeImage(victim, img), "");
-    const ToolRun r = runTool("--shots '" + s + "' --out '" + dir_ + "/cal.yaml'", dir_);
-    EXPECT_EQ(r.code, 65);
+    const ToolRun r = runTool("--shots '" + s + "' --out '" + dir_ + "/cal.yaml'");
+    EXPECT_EQ(r.exitCode, 65);
     EXPECT_NE(r.err.find(victim + ": image is 1280 x 720 px"), std::string::npos) << r.err;
     EXPECT_FALSE(fs::exists(dir_ + "/cal.yaml"));
 }
 
 TEST_F(CalibrateTool, CommandLineConfigAndOutputErrors) {
-    ToolRun r = runTool("--out x.yaml", dir_);
-    EXPECT_EQ(r.code, 64);
+    ToolRun r = runTool("--out x.yaml");
+    EXPECT_EQ(r.exitCode, 64);
     EXPECT_NE(r.err.find("--shots DIR is required"), std::string::npos) << r.err;
-    r = runTool("--shots a --out b --frobnicate 1", dir_);
-    EXPECT_EQ(r.code, 64);
-    r = runTool("--shots a --out b --board 9by6", dir_);
-    EXPECT_EQ(r.code, 64);
-    r = runTool("--shots '" + dir_ + "/nowhere' --out '" + dir_ + "/cal.yaml'", dir_);
-    EXPECT_EQ(r.code, 66);
+    r = runTool("--shots a --out b --frobnicate 1");
+    EXPECT_EQ(r.exitCode, 64);
+    r = runTool("--shots a --out b --board 9by6");
+    EXPECT_EQ(r.exitCode, 64);
+    r = runTool("--shots '" + dir_ + "/nowhere' --out '" + dir_ + "/cal.yaml'");
+    EXPECT_EQ(r.exitCode, 66);
     EXPECT_NE(r.err.find("nowhere: no such shots folder"), std::string::npos) << r.err;
     std::ofstream(dir_ + "/broken.yaml") << "version: 1\nstation: [\n";
-    r = runTool("--shots '" + shots() + "' --out '" + dir_ + "/cal.yaml' --config '" + dir_ + "/broken.yaml'", dir_);
-    EXPECT_EQ(r.code, 78);
+    r = runTool("--shots '" + shots() + "' --out '" + dir_ + "/cal.yaml' --config '" + dir_ + "/broken.yaml'");
+    EXPECT_EQ(r.exitCode, 78);
     EXPECT_NE(r.err.find("broken.yaml"), std::string::npos) << r.err;
-    r = runTool("--shots '" + shots() + "' --out '" + dir_ + "/no/such/dir/cal.yaml'", dir_);
-    EXPECT_EQ(r.code, 73) << r.err;
+    r = runTool("--shots '" + shots() + "' --out '" + dir_ + "/no/such/dir/cal.yaml'");
+    EXPECT_EQ(r.exitCode, 73) << r.err;
     EXPECT_NE(r.err.find("no/such/dir/cal.yaml"), std::string::npos) << r.err;
-    r = runTool("--help", dir_);
-    EXPECT_EQ(r.code, 0);
+    r = runTool("--help");
+    EXPECT_EQ(r.exitCode, 0);
     EXPECT_NE(r.out.find("--low-height-mm"), std::string::npos);
 }
 

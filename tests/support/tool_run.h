@@ -1,0 +1,53 @@
+// Running the built `hotgauge` binary from a test as a user would, capturing exit code and output.
+#pragma once
+
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+namespace hotgauge::testsupport {
+
+struct ToolRun {
+    int exitCode = -1;
+    std::string out;
+    std::string err;
+};
+
+inline std::string readText(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    std::ostringstream s;
+    s << in.rdbuf();
+    return s.str();
+}
+
+// Single-quotes a string for the shell.
+inline std::string quote(const std::string& s) {
+    std::string q = "'";
+    for (char ch : s) q += ch == '\'' ? std::string("'\\''") : std::string(1, ch);
+    return q + "'";
+}
+
+// Runs HOTGAUGE_TOOL with `args` (already shell-quoted where needed); the streams go through
+// files named after the running test.
+inline ToolRun runTool(const std::string& args) {
+    // Outside a test (SetUpTestSuite) there is no test info: name the files after the suite step.
+    const ::testing::TestInfo* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    const ::testing::TestSuite* suite = ::testing::UnitTest::GetInstance()->current_test_suite();
+    const std::string base = ::testing::TempDir() + "hotgauge_" +
+                             (info ? std::string(info->test_suite_name()) + "_" + info->name()
+                                   : std::string(suite ? suite->name() : "setup") + "_setup");
+    const std::string command =
+        quote(HOTGAUGE_TOOL) + " " + args + " >" + quote(base + ".out") + " 2>" + quote(base + ".err");
+    const int status = std::system(command.c_str());
+    ToolRun r;
+    r.exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    r.out = readText(base + ".out");
+    r.err = readText(base + ".err");
+    return r;
+}
+
+}  // namespace hotgauge::testsupport

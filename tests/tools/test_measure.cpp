@@ -1,0 +1,135 @@
+// `hotgauge synth` -> `calibrate` -> `measure` end to end through the real binary on a small
+// scene, and what each bad input gets.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <vector>
+
+#include "tests/support/tool_run.h"
+
+namespace hotgauge {
+namespace {
+
+namespace fs = std::filesystem;
+using testsupport::quote;
+using testsupport::readText;
+using testsupport::runTool;
+
+std::vector<std::vector<std::string>> readCsv(const std::string& path) {
+    std::vector<std::vector<std::string>> rows;
+    std::ifstream in(path);
+    std::string line;
+    while (std::getline(in, line)) {
+        std::vector<std::string> f;
+        std::stringstream ss(line);
+        std::string x;
+        while (std::getline(ss, x, ',')) f.push_back(x);
+        rows.push_back(f);
+    }
+    return rows;
+}
+
+class MeasureTool : public ::testing::Test {
+protected:
+    // One small scene for the suite: 1352x760 cameras (focal scaled), 6 frames, a config that
+    // drops a frame now and then so pairing has work to do.
+    static void SetUpTestSuite() {
+        dir_ = ::testing::TempDir() + "hotgauge_measure_tool";
+        fs::remove_all(dir_);
+        fs::create_directories(dir_);
+        std::ofstream(dir_ + "/scene.yaml") << "version: 1\nsynthetic:\n  timing:\n    drop_fraction: 0.15\n";
+        const auto synth = runTool("synth --out " + quote(dir_) + " --size 1352x760 --frames 6 --config " +
+                                   quote(dir_ + "/scene.yaml"));
+        ASSERT_EQ(synth.exitCode, 0) << synth.err;
+        const auto cal = runTool("calibrate --shots " + quote(dir_ + "/shots") + " --out " + quote(dir_ + "/cal.yaml"));
+        ASSERT_EQ(cal.exitCode, 0) << cal.err;
+    }
+    static std::string dir_;
+};
+std::string MeasureTool::dir_;
+
+TEST_F(MeasureTool, WritesOneRowPerPairWithDiametersNearTheTruth) {
+    const std::string csv = dir_ + "/out.csv";
+    const auto r = runTool("measure --calibration " + quote(dir_ + "/cal.yaml") + " --recording " +
+                           quote(dir_ + "/recording") + " --csv " + quote(csv));
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    const auto rows = readCsv(csv);
+    ASSERT_GE(rows.size(), 2u);
+    EXPECT_EQ(readText(csv).substr(0, readText(csv).find('\n')),
+              "timestamp_ns,left_index,right_index,diameter_mm,diameter_planar_mm,height_mm,qr,profiles,spread_mm,valid");
+    const auto truth = readCsv(dir_ + "/recording/truth.csv");
+    int valid = 0;
+    for (size_t i = 1; i < rows.size(); ++i) {
+        ASSERT_EQ(rows[i].size(), 10u);
+        EXPECT_EQ(rows[i][1], rows[i][2]) << "offset 4 ms at 30 fps: a pair is one exposure slot";
+        if (rows[i][9] != "1") continue;
+        ++valid;
+        // At half resolution (5 mm per pixel) the diameter is still well inside a millimetre.
+        EXPECT_NEAR(std::stod(rows[i][3]), 190.0, 0.6) << "row " << i;
+        EXPECT_NEAR(std::stod(rows[i][5]), 250.0, 3.0) << "row " << i;
+        // The planar method is inflated by the viewing angle (PHYSICS.md): a few mm.
+        EXPECT_GT(std::stod(rows[i][4]), 193.0);
+    }
+    EXPECT_EQ(valid, static_cast<int>(rows.size()) - 1);
+    EXPECT_NE(r.out.find("against ground truth"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("unpaired frames"), std::string::npos);
+    (void)truth;
+}
+
+TEST_F(MeasureTool, BadInputsGetClearErrorsAndNoCsv) {
+    const std::string csv = dir_ + "/bad.csv";
+    const std::string cal = quote(dir_ + "/cal.yaml"), rec = quote(dir_ + "/recording");
+    // Missing arguments and unknown options: 64.
+    EXPECT_EQ(runTool("measure --recording " + rec + " --csv " + quote(csv)).exitCode, 64);
+    EXPECT_EQ(runTool("measure --calibration " + cal + " --recording " + rec + " --csv x --speed 3").exitCode, 64);
+    // Missing recording: 66, named.
+    auto r = runTool("measure --calibration " + cal + " --recording " + quote(dir_ + "/nowhere") + " --csv " + quote(csv));
+    EXPECT_EQ(r.exitCode, 66);
+    EXPECT_NE(r.err.find("nowhere: recording folder not found"), std::string::npos) << r.err;
+    // A damaged calibration: 65, with file:line:column.
+    std::ofstream(dir_ + "/broken_cal.yaml") << "format: hotgauge-calibration\nversion: 7\n";
+    r = runTool("measure --calibration " + quote(dir_ + "/broken_cal.yaml") + " --recording " + rec + " --csv " + quote(csv));
+    EXPECT_EQ(r.exitCode, 65);
+    EXPECT_NE(r.err.find("broken_cal.yaml:"), std::string::npos) << r.err;
+    // A bad config: 78.
+    std::ofstream(dir_ + "/bad.yaml") << "version: 1\nmeasurement:\n  virtual_board_count: 1\n";
+    r = runTool("measure --calibration " + cal + " --recording " + rec + " --csv " + quote(csv) + " --config " +
+                quote(dir_ + "/bad.yaml"));
+    EXPECT_EQ(r.exitCode, 78);
+    EXPECT_NE(r.err.find("measurement.virtual_board_count"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(csv));
+}
+
+TEST_F(MeasureTool, ABrokenFrameIsNamedAndNoDiameterIsWritten) {
+    // A copy of the recording with one truncated frame.
+    const std::string rec = dir_ + "/broken_rec";
+    fs::remove_all(rec);
+    fs::copy(dir_ + "/recording", rec, fs::copy_options::recursive);
+    std::string victim;
+    for (const auto& e : fs::directory_iterator(rec + "/right")) victim = e.path().string();
+    fs::resize_file(victim, 100);
+    const std::string csv = dir_ + "/broken.csv";
+    const auto r = runTool("measure --calibration " + quote(dir_ + "/cal.yaml") + " --recording " + quote(rec) +
+                           " --csv " + quote(csv));
+    EXPECT_EQ(r.exitCode, 65);
+    EXPECT_NE(r.err.find(fs::path(victim).filename().string()), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("cannot decode"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(csv));
+}
+
+TEST_F(MeasureTool, ACalibrationForOtherCamerasIsRefused) {
+    // Calibrate a full-size scene's shots? Too slow here: a recording of another size instead.
+    const std::string rec = dir_ + "/other_size";
+    const auto synth = runTool("synth --out " + quote(rec) + " --size 676x380 --frames 2 --no-shots");
+    ASSERT_EQ(synth.exitCode, 0) << synth.err;
+    const auto r = runTool("measure --calibration " + quote(dir_ + "/cal.yaml") + " --recording " +
+                           quote(rec + "/recording") + " --csv " + quote(dir_ + "/other.csv"));
+    EXPECT_EQ(r.exitCode, 65);
+    EXPECT_NE(r.err.find("676x380 but the calibration's left camera is 1352x760"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace hotgauge
