@@ -40,7 +40,17 @@ std::string quoted(const std::string& s) {
     return out + "\"";
 }
 
-std::string vec3(const cv::Vec3d& v) { return "[" + num(v[0]) + ", " + num(v[1]) + ", " + num(v[2]) + "]"; }
+// Appended piece by piece: `"[" + std::string` trips GCC 12's -Wrestrict false positive (PR 105329).
+std::string vec3(const cv::Vec3d& v) {
+    std::string out = "[";
+    out += num(v[0]);
+    out += ", ";
+    out += num(v[1]);
+    out += ", ";
+    out += num(v[2]);
+    out += "]";
+    return out;
+}
 
 void writePose(std::ostringstream& o, const std::string& ind, const char* key, const Pose& p, const char* comment) {
     o << ind << key << ":  # " << comment << "\n";
