@@ -6,6 +6,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/calibration.h"
+#include "core/image_util.h"
 
 namespace hotgauge::calib {
 namespace {
@@ -16,13 +17,7 @@ constexpr int kDetectMaxWidthPx = 1400;
 
 cv::Mat toGrey8(const cv::Mat& image) {
     cv::Mat grey;
-    if (image.channels() == 3) {
-        cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
-    } else if (image.channels() == 4) {
-        cv::cvtColor(image, grey, cv::COLOR_BGRA2GRAY);
-    } else {
-        grey = image;
-    }
+    toGrey(image, grey);
     if (grey.depth() != CV_8U) {
         double lo = 0, hi = 0;
         cv::minMaxLoc(grey, &lo, &hi);

@@ -18,14 +18,6 @@ namespace hotgauge::tools {
 
 namespace {
 
-void resize(SynthCameraSpec& c, int w, int h) {
-    const double scale = static_cast<double>(w) / c.widthPx;
-    c.focalPx *= scale;
-    c.principalOffsetXPx *= scale;
-    c.principalOffsetYPx *= scale;
-    c.widthPx = w;
-    c.heightPx = h;
-}
 
 }  // namespace
 
@@ -67,8 +59,7 @@ int runSynth(const std::vector<std::string>& args) {
     if (ap.given("--frames")) spec.timing.frames = static_cast<int>(frames);
     if (ap.given("--seed")) spec.seed = static_cast<std::uint64_t>(seed);
     if (ap.given("--size")) {
-        resize(spec.left, width, height);
-        resize(spec.right, width, height);
+        synth::resizeCameras(spec, width, height);
     }
 
     const auto t0 = std::chrono::steady_clock::now();

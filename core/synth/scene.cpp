@@ -68,6 +68,17 @@ cv::Matx33d rotZ(double a) {
 
 }  // namespace
 
+void resizeCameras(SceneSpec& spec, int widthPx, int heightPx) {
+    for (SynthCameraSpec* c : {&spec.left, &spec.right}) {
+        const double scale = static_cast<double>(widthPx) / c->widthPx;
+        c->focalPx *= scale;
+        c->principalOffsetXPx *= scale;
+        c->principalOffsetYPx *= scale;
+        c->widthPx = widthPx;
+        c->heightPx = heightPx;
+    }
+}
+
 CameraModel trueCamera(const SceneSpec& spec, Side side) {
     const SynthCameraSpec& c = side == Side::Left ? spec.left : spec.right;
     CameraModel cam;

@@ -12,6 +12,10 @@
 
 namespace hotgauge::synth {
 
+// Gives both cameras another image size with the same field of view: focal length and
+// principal-point offsets scale with the width.
+void resizeCameras(SceneSpec& spec, int widthPx, int heightPx);
+
 // The true camera of one side (intrinsics and pose in the synthetic world frame).
 // Pose::lookAt with up = world +y (lookAt itself copes with a camera looking along y);
 // fx = fy = focalPx, principal point at the image centre ((w-1)/2, (h-1)/2) plus the offsets.

@@ -18,11 +18,7 @@ namespace {
 // Half-size station: same field of view as the demo's 2704 x 1520 at focal 2000.
 SceneSpec cleanScene() {
     SceneSpec s;
-    for (SynthCameraSpec* c : {&s.left, &s.right}) {
-        c->widthPx = 1352;
-        c->heightPx = 760;
-        c->focalPx = 1000;
-    }
+    synth::resizeCameras(s, 1352, 760);
     s.bar.limbDarkening = 0;
     s.bar.scaleContrast = 0;
     s.floor.glow = 0;

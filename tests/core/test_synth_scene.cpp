@@ -15,11 +15,7 @@ namespace {
 
 SceneSpec smallScene(int width = 676, int height = 380) {
     SceneSpec s;
-    for (SynthCameraSpec* c : {&s.left, &s.right}) {
-        c->focalPx = 2000.0 * width / 2704.0;
-        c->widthPx = width;
-        c->heightPx = height;
-    }
+    synth::resizeCameras(s, width, height);
     return s;
 }
 

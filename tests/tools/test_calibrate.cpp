@@ -20,11 +20,7 @@ namespace fs = std::filesystem;
 
 SceneSpec smallScene() {
     SceneSpec spec;
-    for (SynthCameraSpec* c : {&spec.left, &spec.right}) {
-        c->widthPx = 1352;
-        c->heightPx = 760;
-        c->focalPx = 1000.0;
-    }
+    synth::resizeCameras(spec, 1352, 760);
     spec.left.principalOffsetXPx = 5.0;
     spec.right.principalOffsetYPx = -4.0;
     spec.calibration.boardYawDeg = -8.0;
