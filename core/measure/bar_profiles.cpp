@@ -1,6 +1,8 @@
 // Coarse bar detection (threshold, largest blob, principal axis) and model-fitted edge profiles.
 #include "core/measure/bar_profiles.h"
 
+#include "core/image_util.h"
+
 #include <algorithm>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
@@ -9,12 +11,22 @@ namespace hotgauge::measure {
 
 namespace {
 
-float sampleBilinear(const cv::Mat& img, double x, double y) {
+// A sample interpolated from a clipped pixel is itself censored (returned at the clip value or
+// above): blended with its unclipped neighbours it would look like a valid reading below the clip
+// and pull the fitted edge outwards on a saturated bar (measured: +0.13 px per edge at gain 1.5).
+float sampleBilinear(const cv::Mat& img, double x, double y, float clipLevel) {
     const int x0 = static_cast<int>(std::floor(x)), y0 = static_cast<int>(std::floor(y));
     if (x0 < 0 || y0 < 0 || x0 + 1 >= img.cols || y0 + 1 >= img.rows) return std::nanf("");
     const float fx = static_cast<float>(x - x0), fy = static_cast<float>(y - y0);
     const float* r0 = img.ptr<float>(y0) + x0;
     const float* r1 = img.ptr<float>(y0 + 1) + x0;
+    constexpr float kNoWeight = 1e-4f;  // samples on a pixel column have fx ~ 0 or ~ 1
+    float top = -1.0f;
+    if ((1 - fy) * (1 - fx) > kNoWeight) top = std::max(top, r0[0]);
+    if ((1 - fy) * fx > kNoWeight) top = std::max(top, r0[1]);
+    if (fy * (1 - fx) > kNoWeight) top = std::max(top, r1[0]);
+    if (fy * fx > kNoWeight) top = std::max(top, r1[1]);
+    if (top >= clipLevel) return top;
     return (1 - fy) * ((1 - fx) * r0[0] + fx * r0[1]) + fy * ((1 - fx) * r1[0] + fx * r1[1]);
 }
 
@@ -70,13 +82,7 @@ double profileHalfLengthPx(double widthPx, const ProfileOptions& opt) {
 
 void toLinearFloat(const cv::Mat& frame, double gamma, cv::Mat& out) {
     cv::Mat grey;
-    if (frame.channels() == 3) {
-        cv::cvtColor(frame, grey, cv::COLOR_BGR2GRAY);
-    } else if (frame.channels() == 4) {
-        cv::cvtColor(frame, grey, cv::COLOR_BGRA2GRAY);
-    } else {
-        grey = frame;
-    }
+    toGrey(frame, grey);
     const double scale = grey.depth() == CV_16U ? 1.0 / 65535.0 : grey.depth() == CV_8U ? 1.0 / 255.0 : 1.0;
     grey.convertTo(out, CV_32F, scale);
     if (gamma != 1.0) cv::pow(out, gamma, out);
@@ -90,7 +96,10 @@ BarObservation observeBar(const cv::Mat& image, const ProfileOptions& opt) {
     cv::resize(image, coarse, cv::Size(image.cols / sc, image.rows / sc), 0, 0, cv::INTER_AREA);
     // A low percentile: in a band cut around the bar, the bar covers most of the pixels.
     obs.backgroundLevel = percentile(coarse, 0.1);
-    obs.barLevel = percentile(coarse, 0.995);
+    // The bar's level from the brightest fraction of the image a bar of the smallest accepted
+    // area still fills: a thin bar (20 mm is 8 px of 2704) covers only ~0.3 % of the frame, and a
+    // higher fraction would take the floor's glow next to it for the bar (PHYSICS.md, glow).
+    obs.barLevel = percentile(coarse, 1.0 - 0.25 * opt.minAreaFraction);
     if (obs.barLevel - obs.backgroundLevel < opt.minContrast) {
         obs.why = "no bar: nothing brighter than the background";
         return obs;
@@ -147,19 +156,32 @@ BarObservation observeBar(const cv::Mat& image, const ProfileOptions& opt) {
     int count = static_cast<int>((s1 - s0) / opt.spacingPx) + 1;
     count = std::min(count, opt.maxProfiles);
     const double step = count > 1 ? (s1 - s0) / (count - 1) : 0.0;
-    const double halfLen = profileHalfLengthPx(obs.widthPx, opt);
-    const int len = static_cast<int>(2 * halfLen) + 1;
+    // Samples step one whole pixel along the normal's dominant image axis (pitch 1/|n_d| along
+    // the normal), so they fall on pixel columns (rows) and are interpolated along the other axis
+    // only. Interpolating across the edge would blur it beyond the model (up to +0.25 px^2), which
+    // the fit absorbs in sigma, except where sigma cannot be fitted (a clipped bar): there it
+    // pushed the edges outwards by 0.13 px each at gain 1.5.
+    const int dom = std::abs(obs.normalDir[0]) >= std::abs(obs.normalDir[1]) ? 0 : 1;
+    const double nd = obs.normalDir[dom];
+    const double pitch = 1.0 / std::abs(nd);
+    const double halfLen = std::ceil(profileHalfLengthPx(obs.widthPx, opt) / pitch) * pitch;
+    const int len = static_cast<int>(std::lround(2 * halfLen / pitch)) + 1;
+    auto tOf = [&](double j) { return -halfLen + j * pitch; };
     std::vector<float> prof(static_cast<size_t>(len));
+    const float clip = static_cast<float>(std::min(opt.clipLevel, 1e30));
     obs.profiles.reserve(static_cast<size_t>(count));
     std::vector<double> resid;
     for (int i = 0; i < count; ++i) {
         BarProfile bp;
         bp.alongPx = s0 + step * i;
-        const cv::Point2d P = obs.centrePx + cv::Point2d(bp.alongPx * obs.axisDir[0], bp.alongPx * obs.axisDir[1]);
+        cv::Point2d P = obs.centrePx + cv::Point2d(bp.alongPx * obs.axisDir[0], bp.alongPx * obs.axisDir[1]);
+        const double pd = dom == 0 ? P.x : P.y;
+        const double shift = (std::round(pd) - pd) / nd;  // along the normal, onto a pixel column
+        P += cv::Point2d(shift * obs.normalDir[0], shift * obs.normalDir[1]);
         bool inside = true;
         for (int j = 0; j < len && inside; ++j) {
-            const double t = -halfLen + j;
-            prof[j] = sampleBilinear(image, P.x + t * obs.normalDir[0], P.y + t * obs.normalDir[1]);
+            const double t = tOf(j);
+            prof[j] = sampleBilinear(image, P.x + t * obs.normalDir[0], P.y + t * obs.normalDir[1], clip);
             inside = std::isfinite(prof[j]);
         }
         if (inside) {
@@ -167,25 +189,37 @@ BarObservation observeBar(const cv::Mat& image, const ProfileOptions& opt) {
             int lo = 0, hi = len - 1;
             while (lo < len - 1 && prof[lo + 1] < level) ++lo;
             while (hi > 0 && prof[hi - 1] < level) --hi;
-            if (lo < hi - 1) {
-                const double eLo = -halfLen + lo + (level - prof[lo]) / std::max(1e-6f, prof[lo + 1] - prof[lo]);
-                const double eHi = -halfLen + hi - (level - prof[hi]) / std::max(1e-6f, prof[hi - 1] - prof[hi]);
+            // A profile that starts or ends above the level (the bar wider than the profile, a
+            // bright blob at its end) has no crossing there: the fraction is kept inside the
+            // sample step so the guess stays on the profile.
+            auto crossing = [&](int j, int k) {
+                const double d = prof[k] - prof[j];
+                return d > 1e-6 ? std::clamp((level - prof[j]) / d, 0.0, 1.0) : 0.5;
+            };
+            if (lo < hi - 1 && prof[lo] < level && prof[hi] < level) {
+                const double eLo = tOf(lo + crossing(lo, lo + 1));
+                const double eHi = tOf(hi - crossing(hi, hi - 1));
                 const double width = eHi - eLo;
                 const double in = std::max(2.0, std::min(opt.insidePx, 0.5 * width - 2.0 * opt.sigmaGuessPx + 1.0));
                 EdgeFitOptions fo;
                 fo.sigmaGuessPx = opt.sigmaGuessPx;
                 fo.clipLevel = opt.clipLevel;
                 fo.barWidthPx = width;
+                fo.samplePitchPx = pitch;
                 bool ok = true;
                 for (int side = 0; side < 2 && ok; ++side) {
                     const double guess = side == 0 ? eLo : eHi;
                     const int barSide = side == 0 ? +1 : -1;
                     const double a = side == 0 ? guess - opt.outsidePx : guess - in;
                     const double b = side == 0 ? guess + in : guess + opt.outsidePx;
-                    const int ja = std::max(0, static_cast<int>(std::floor(a + halfLen)));
-                    const int jb = std::min(len - 1, static_cast<int>(std::ceil(b + halfLen)));
+                    const int ja = std::max(0, static_cast<int>(std::floor((a + halfLen) / pitch)));
+                    const int jb = std::min(len - 1, static_cast<int>(std::ceil((b + halfLen) / pitch)));
+                    if (jb - ja < 7) {
+                        ok = false;
+                        break;
+                    }
                     const std::span<const float> win(prof.data() + ja, static_cast<size_t>(jb - ja + 1));
-                    const EdgeFit f = fitEdge(win, ja - halfLen, barSide, guess, fo);
+                    const EdgeFit f = fitEdge(win, tOf(ja), barSide, guess, fo);
                     ok = f.ok && std::abs(f.edgePx - guess) < 3.0;
                     if (ok) {
                         bp.edge[side].px = P + cv::Point2d(f.edgePx * obs.normalDir[0], f.edgePx * obs.normalDir[1]);

@@ -140,7 +140,7 @@ EdgeFit fitEdge(std::span<const float> samples, double x0, int barSide, double e
     EdgeFit out;
     const int side = barSide >= 0 ? 1 : -1;
     const double invD = options.barWidthPx > 0 ? 1.0 / options.barWidthPx : 0.0;
-    std::vector<double> xs, ys;
+    std::vector<double> xs, ys, xc;  // xc: positions of clipped (censored) samples
     xs.reserve(samples.size());
     ys.reserve(samples.size());
     for (size_t i = 0; i < samples.size(); ++i) {
@@ -148,12 +148,18 @@ EdgeFit fitEdge(std::span<const float> samples, double x0, int barSide, double e
         if (!std::isfinite(v)) continue;
         if (v >= options.clipLevel) {
             ++out.samplesClipped;
+            xc.push_back(x0 + options.samplePitchPx * static_cast<double>(i));
             continue;
         }
-        xs.push_back(x0 + static_cast<double>(i));
+        xs.push_back(x0 + options.samplePitchPx * static_cast<double>(i));
         ys.push_back(v);
     }
     const int n = static_cast<int>(xs.size());
+    const int nc = static_cast<int>(xc.size());
+    // A clipped sample still says something: the blurred radiance there reached the clip level.
+    // Without that one-sided term the fit may lower the step and push the edge outwards, since
+    // nothing above the ramp's last unclipped sample holds the model up (PHYSICS.md, saturation).
+    const double clip = options.clipLevel;
     // Saturation hides the top of the step: sigma and the step height then trade off, so the
     // blur is taken from the caller (measured on unclipped edges) instead of fitted.
     const bool fitSigma = options.fitSigma && out.samplesClipped * 4 < static_cast<int>(samples.size());
@@ -184,29 +190,41 @@ EdgeFit fitEdge(std::span<const float> samples, double x0, int barSide, double e
             const double d = modelAt(xs[i], q, side, invD) - ys[i];
             s += d * d;
         }
+        for (int i = 0; i < nc; ++i) {
+            const double d = clip - modelAt(xc[i], q, side, invD);
+            if (d > 0) s += d * d;
+        }
         return s;
     };
 
     solveLinear(p);
     double c = cost(p);
     double lambda = 1e-3;
-    Eigen::VectorXd resid(n);
-    Eigen::MatrixXd J(n, nParams);
+    Eigen::VectorXd resid(n + nc);
+    Eigen::MatrixXd J(n + nc, nParams);
     for (int it = 0; it < options.maxIterations; ++it) {
-        for (int i = 0; i < n; ++i) {
+        for (int i = 0; i < n + nc; ++i) {
             Basis b{};
-            resid[i] = ys[i] - modelAt(xs[i], p, side, invD, &b);
+            const bool censored = i >= n;
+            const double x = censored ? xc[i - n] : xs[i];
+            const double model = modelAt(x, p, side, invD, &b);
+            if (censored && model >= clip) {  // above the clip: consistent, no residual, no pull
+                resid[i] = 0.0;
+                J.row(i).setZero();
+                continue;
+            }
+            resid[i] = (censored ? clip : ys[i]) - model;
             const double dModel_dt = p.a * b.dStep + p.k * b.dLimb;
             J(i, 0) = -p.b1 - side * dModel_dt;  // d/de
             J(i, 1) = 1.0;
-            J(i, 2) = xs[i] - p.e;
+            J(i, 2) = x - p.e;
             J(i, 3) = b.step;
             J(i, 4) = b.limb;
             if (fitSigma) {
                 const double h = 1e-4;
                 Params q = p;
                 q.sigma += h;
-                J(i, 5) = (modelAt(xs[i], q, side, invD) - (ys[i] - resid[i])) / h;
+                J(i, 5) = (modelAt(x, q, side, invD) - model) / h;
             }
         }
         const Eigen::MatrixXd H = J.transpose() * J;

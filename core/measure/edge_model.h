@@ -25,6 +25,10 @@ struct EdgeFitOptions {
     double clipLevel = 1e300;     // samples >= clipLevel are censored (saturated sensor)
     double barWidthPx = 0.0;      // D above; 0 = unknown (the 1/2D term is dropped)
     int maxIterations = 30;
+    // Distance between samples along the profile (samples at x0 + i * pitch). A profile across a
+    // turned bar that steps one whole pixel column (or row) per sample has pitch 1 / |cos|; the
+    // pixel's box, projected on the profile, keeps the variance of a 1-px box at any angle.
+    double samplePitchPx = 1.0;
 };
 
 struct EdgeFit {
@@ -39,7 +43,7 @@ struct EdgeFit {
     int samplesClipped = 0;
 };
 
-// Fits one edge to samples[i] taken at positions x = x0 + i (pixels along the profile).
+// Fits one edge to samples[i] taken at positions x = x0 + i * samplePitchPx (pixels along the profile).
 // `barSide` is +1 when the bar is at larger x than the edge, -1 otherwise; `edgeGuessPx` is a
 // starting position within ~2 px of the edge.
 [[nodiscard]] EdgeFit fitEdge(std::span<const float> samples, double x0, int barSide, double edgeGuessPx,

@@ -1,0 +1,196 @@
+// Shared by tests/core/test_measure_synth.cpp and bench/bench_accuracy.cpp: render a synthetic
+// station in memory, calibrate it from its rendered shots, measure frame pairs and compare every
+// pair with the scene's truth (converted into the calibrated world frame).
+#pragma once
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/calibration.h"
+#include "core/calibration_shots.h"
+#include "core/measure/measure.h"
+#include "core/synth/renderer.h"
+#include "core/synth/scene.h"
+
+namespace hotgauge::measuretest {
+
+// One geometry of the sweep: a scene, how many pairs to measure, and whether its pairs with a
+// bar are expected to be valid (false for the degenerate baseline along the bar).
+struct Geometry {
+    std::string name;
+    SceneSpec spec;
+    int pairs = 10;
+    bool expectValid = true;
+};
+
+struct GeometryResult {
+    std::string name;
+    std::string error;             // calibration failed (no pairs measured)
+    int pairs = 0;
+    int withBar = 0;               // pairs whose measuring section is in view (truth)
+    int valid = 0;
+    int validWithBar = 0;
+    int validWithoutBar = 0;       // must stay 0
+    double rmsMm = 0, maxMm = 0;   // true diameter error over valid pairs with a bar
+    double planarRmsMm = 0;        // the paper's planar method, same pairs
+    double heightMaxMm = 0;
+    double measureMs = 0;          // mean wall time of one measure() call
+    double calibrationS = 0, totalS = 0;
+    std::map<std::string, int> invalidReasons;  // of the pairs with a bar
+    bool expectValid = true;
+    [[nodiscard]] double validPercent() const { return withBar ? 100.0 * validWithBar / withBar : 0.0; }
+};
+
+// A scene at reduced resolution: sizes and focal length scaled together so the geometry (field
+// of view) is the default's; blur and edge windows stay in pixels.
+inline SceneSpec scaledScene(double scale) {
+    SceneSpec spec;
+    for (SynthCameraSpec* c : {&spec.left, &spec.right}) {
+        c->widthPx = static_cast<int>(std::lround(c->widthPx * scale));
+        c->heightPx = static_cast<int>(std::lround(c->heightPx * scale));
+        c->focalPx *= scale;
+    }
+    return spec;
+}
+
+// Intrinsics depend only on the camera's intrinsic spec and the sensor: geometries that share
+// them share one calibration from rendered intrinsics shots (the slow part).
+class IntrinsicsCache {
+public:
+    std::map<std::string, Intrinsics> byKey;
+    static std::string keyOf(const SynthCameraSpec& c, const SensorSpec& s) {
+        char buf[512];
+        std::snprintf(buf, sizeof buf, "%d %d %.6f %.6f %.6f %.6g %.6g %.6g %.6g %.6g | %.4f %.4f %.4f %.6f %.4f %d",
+                      c.widthPx, c.heightPx, c.focalPx, c.principalOffsetXPx, c.principalOffsetYPx, c.k1, c.k2, c.p1,
+                      c.p2, c.k3, s.blurSigmaPx, s.exposureGain, s.fullWellElectrons, s.readNoiseFraction, s.gamma,
+                      s.bitDepth);
+        return buf;
+    }
+};
+
+// The calibration of a rendered station, as `hotgauge calibrate` would compute it from its shots.
+inline calib::ShotCalibration calibrateRendered(const SceneSpec& spec, synth::Renderer& renderer,
+                                                IntrinsicsCache* cache) {
+    calib::ShotSet shots;
+    std::string keys[2];
+    for (Side s : {Side::Left, Side::Right}) {
+        const size_t k = static_cast<size_t>(sideIndex(s));
+        keys[k] = IntrinsicsCache::keyOf(s == Side::Left ? spec.left : spec.right, spec.sensor);
+        if (cache && cache->byKey.count(keys[k])) {
+            shots.givenIntrinsics[k] = cache->byKey[keys[k]];
+        } else {
+            // Rendered on first use (all views of one camera at once, sharing the ray tables).
+            auto views = std::make_shared<std::vector<cv::Mat>>();
+            for (int i = 0; i < spec.calibration.intrinsicViews; ++i)
+                shots.intrinsics[k].push_back({std::string(sideName(s)) + std::to_string(i), "",
+                                               [&renderer, views, s, i](cv::Mat& m) {
+                                                   if (views->empty()) *views = renderer.intrinsicShots(s);
+                                                   if (i >= static_cast<int>(views->size())) return std::string("no view");
+                                                   m = (*views)[static_cast<size_t>(i)];
+                                                   return std::string();
+                                               }});
+        }
+        for (bool high : {false, true}) {
+            calib::ShotImage shot;
+            shot.name = high ? "high" : "low";
+            shot.load = [&renderer, high, s](cv::Mat& m) {
+                m = renderer.boardShot(high, s);
+                return std::string();
+            };
+            (high ? shots.high[k] : shots.low[k]) = std::move(shot);
+        }
+    }
+    calib::ShotOptions opt;
+    opt.board = spec.board;
+    opt.givenLowHeightMm = spec.calibration.lowBoardZMm;
+    opt.givenHighHeightMm = spec.calibration.highBoardZMm;
+    calib::ShotCalibration sc = calib::calibrateShots(shots, opt);
+    if (sc.ok() && cache)
+        for (Side s : {Side::Left, Side::Right})
+            cache->byKey[keys[sideIndex(s)]] = sc.calibration.camera(s).intrinsics;
+    return sc;
+}
+
+struct PairOutcome {
+    bool truthPresent = false;
+    double truthDiameterMm = 0, truthHeightMm = 0;
+    measure::Measurement m;
+    double ms = 0;
+};
+
+// Calibrates, then measures g.pairs pairs (left frame i with right frame i) against the truth.
+// `perPair` (may be empty) sees every pair, e.g. to print it.
+template <class PerPair>
+GeometryResult runGeometry(const Geometry& g, const measure::MeasureOptions& options, IntrinsicsCache* cache,
+                           PerPair&& perPair) {
+    GeometryResult r;
+    r.name = g.name;
+    r.expectValid = g.expectValid;
+    const auto t0 = std::chrono::steady_clock::now();
+    SceneSpec spec = g.spec;
+    spec.timing.frames = std::max(spec.timing.frames, g.pairs);
+    spec.timing.dropProbability = 0.0;
+    synth::Renderer renderer(spec);
+    const calib::ShotCalibration sc = calibrateRendered(spec, renderer, cache);
+    const auto t1 = std::chrono::steady_clock::now();
+    r.calibrationS = std::chrono::duration<double>(t1 - t0).count();
+    if (!sc.ok()) {
+        r.error = sc.error;
+        r.totalS = r.calibrationS;
+        return r;
+    }
+    const measure::MeasurementEngine engine(sc.calibration, options);
+    // Truth (scene world) -> the calibrated world (the low board's frame, z up from its surface).
+    const Pose lowToSynth = synth::trueBoardToWorld(spec, false);
+    const Pose synthToCal = calib::lowBoardToWorld().compose(lowToSynth.inverse());
+    const CameraModel leftCam = renderer.camera(Side::Left);
+    const auto left = synth::frameSchedule(spec, Side::Left);
+    const auto right = synth::frameSchedule(spec, Side::Right);
+    measure::TrackState track;
+    double se = 0, sep = 0, msSum = 0;
+    for (int i = 0; i < g.pairs && i < static_cast<int>(std::min(left.size(), right.size())); ++i) {
+        const cv::Mat lf = renderer.frame(Side::Left, left[static_cast<size_t>(i)]);
+        const cv::Mat rf = renderer.frame(Side::Right, right[static_cast<size_t>(i)]);
+        const synth::Truth t = synth::truthAt(spec, left[static_cast<size_t>(i)].exposureS, leftCam);
+        PairOutcome o;
+        o.truthPresent = t.present;
+        o.truthDiameterMm = t.diameterMm;
+        o.truthHeightMm = synthToCal.toCamera(t.axisPointMm)[2] + sc.calibration.plantDatumMm();
+        const auto a = std::chrono::steady_clock::now();
+        o.m = engine.measure(lf, rf, track);
+        o.ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - a).count();
+        msSum += o.ms;
+        ++r.pairs;
+        r.withBar += t.present;
+        r.valid += o.m.valid;
+        if (o.m.valid && !t.present) ++r.validWithoutBar;
+        if (t.present && !o.m.valid) ++r.invalidReasons[o.m.invalidReason];
+        if (o.m.valid && t.present) {
+            ++r.validWithBar;
+            const double e = o.m.diameterMm - t.diameterMm, ep = o.m.diameterPlanarMm - t.diameterMm;
+            se += e * e;
+            sep += ep * ep;
+            r.maxMm = std::max(r.maxMm, std::abs(e));
+            r.heightMaxMm = std::max(r.heightMaxMm, std::abs(o.m.heightMm - o.truthHeightMm));
+        }
+        perPair(i, o);
+    }
+    if (r.validWithBar) {
+        r.rmsMm = std::sqrt(se / r.validWithBar);
+        r.planarRmsMm = std::sqrt(sep / r.validWithBar);
+    }
+    if (r.pairs) r.measureMs = msSum / r.pairs;
+    r.totalS = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return r;
+}
+
+inline GeometryResult runGeometry(const Geometry& g, const measure::MeasureOptions& options, IntrinsicsCache* cache) {
+    return runGeometry(g, options, cache, [](int, const PairOutcome&) {});
+}
+
+}  // namespace hotgauge::measuretest
