@@ -1,5 +1,6 @@
 // `hotgauge measure`: diameters of a whole recording, one CSV row per frame pair.
 #include <cstdio>
+#include <filesystem>
 
 #include "config/calibration_file.h"
 #include "config/config.h"
@@ -39,6 +40,8 @@ int runMeasure(const std::vector<std::string>& args) {
     } else {
         cfg = std::make_shared<const config::Config>(config::defaultConfig());
     }
+    if (std::error_code ec; !std::filesystem::is_regular_file(calibrationPath, ec))
+        return ap.fail(kExitNoInput, calibrationPath + ": no such calibration file (make one with 'hotgauge calibrate')");
     const config::CalibrationResult cal = config::loadCalibrationFile(calibrationPath);
     if (!cal.ok()) return ap.fail(kExitDataErr, cal.error);
     io::RecordingReader reader;

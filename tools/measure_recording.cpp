@@ -71,6 +71,7 @@ std::string measureRecording(const measure::MeasurementEngine& engine, io::Recor
         const measure::Measurement m = engine.measure(frames[0], frames[1], track);
         ++s.pairs;
         s.withBar += m.barPresent;
+        if (!m.valid) ++s.invalidReasons[m.invalidReason];
         if (m.valid) {
             ++s.valid;
             sum += m.diameterMm;
@@ -121,6 +122,11 @@ void printSummary(std::FILE* out, const RecordingSummary& s) {
                  static_cast<long long>(s.unpairedLeft), static_cast<long long>(s.unpairedRight));
     if (s.valid)
         std::fprintf(out, "diameter: mean %.3f mm, min %.3f mm, max %.3f mm\n", s.meanMm, s.minMm, s.maxMm);
+    if (!s.invalidReasons.empty()) {
+        std::fprintf(out, "not valid: %lld pairs:", static_cast<long long>(s.pairs - s.valid));
+        for (const auto& [why, n] : s.invalidReasons) std::fprintf(out, " %lld %s;", static_cast<long long>(n), why.c_str());
+        std::fprintf(out, "\n");
+    }
     if (s.compared)
         std::fprintf(out,
                      "against ground truth (%lld pairs): diameter error RMS %.3f mm, max %.3f mm; planar method RMS "

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <functional>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -21,6 +22,7 @@ struct RecordingSummary {
     std::int64_t compared = 0;
     double rmsErrorMm = 0, maxErrorMm = 0, rmsPlanarErrorMm = 0, maxHeightErrorMm = 0;
     std::int64_t validWithoutBar = 0, barWithoutValid = 0;
+    std::map<std::string, std::int64_t> invalidReasons;  // why pairs were not valid, counted
 };
 
 struct PairReport {

@@ -89,6 +89,10 @@ TEST_F(MeasureTool, BadInputsGetClearErrorsAndNoCsv) {
     auto r = runTool("measure --calibration " + cal + " --recording " + quote(dir_ + "/nowhere") + " --csv " + quote(csv));
     EXPECT_EQ(r.exitCode, 66);
     EXPECT_NE(r.err.find("nowhere: recording folder not found"), std::string::npos) << r.err;
+    // No calibration file: 66.
+    r = runTool("measure --calibration " + quote(dir_ + "/none.yaml") + " --recording " + rec + " --csv " + quote(csv));
+    EXPECT_EQ(r.exitCode, 66);
+    EXPECT_NE(r.err.find("none.yaml: no such calibration file"), std::string::npos) << r.err;
     // A damaged calibration: 65, with file:line:column.
     std::ofstream(dir_ + "/broken_cal.yaml") << "format: hotgauge-calibration\nversion: 7\n";
     r = runTool("measure --calibration " + quote(dir_ + "/broken_cal.yaml") + " --recording " + rec + " --csv " + quote(csv));
