@@ -36,8 +36,12 @@ find_package(spdlog REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(YAMLCPP REQUIRED IMPORTED_TARGET yaml-cpp)
 pkg_check_modules(MODBUS REQUIRED IMPORTED_TARGET libmodbus)
+# FFTW (GPL-2.0-or-later): single-precision transforms and their threads library, for core/fusion.
+pkg_check_modules(FFTW3F REQUIRED IMPORTED_TARGET fftw3f)
+find_library(FFTW3F_THREADS_LIB fftw3f_threads REQUIRED HINTS ${FFTW3F_LIBRARY_DIRS})
 
 add_subdirectory(core)
+target_link_libraries(hotgauge_core PUBLIC ${FFTW3F_THREADS_LIB} PkgConfig::FFTW3F)
 add_subdirectory(config)
 add_subdirectory(io)
 add_subdirectory(pipeline)

@@ -1,0 +1,342 @@
+// Daubechies DWT: filter tables, index maps for the two boundary rules, polyphase line and
+// column kernels (contiguous inner loops the compiler vectorises), 1-D and 2-D entry points.
+#include "core/fusion/dwt.h"
+
+#include <algorithm>
+#include <cassert>
+
+#include "core/fusion/dwt_kernels.h"
+
+namespace hotgauge::fusion {
+
+namespace {
+
+// Reconstruction low-pass (scaling) filters h[n], sum sqrt(2), from the Daubechies tables as
+// published (I. Daubechies, Ten Lectures on Wavelets, 1992, Table 6.1) and as printed in
+// PyWavelets' wavelets_coeffs.template.h (see ../shared/data/daubechies.txt). The other three
+// filters follow from the quadrature-mirror relations below.
+constexpr double kDb1[2] = {7.071067811865475244008443621048490392848359376884740365883398e-01,
+                            7.071067811865475244008443621048490392848359376884740365883398e-01};
+constexpr double kDb2[4] = {4.829629131445341433748715998644486838169524195042022752011715e-01,
+                            8.365163037378079055752937809168732034593703883484392934953414e-01,
+                            2.241438680420133810259727622404003554678835181842717613871683e-01,
+                            -1.294095225512603811744494188120241641745344506599652569070016e-01};
+constexpr double kDb8[16] = {5.441584224310400995500940520299935503599554294733050397729280e-02,
+                             3.128715909142999706591623755057177219497319740370229185698712e-01,
+                             6.756307362972898068078007670471831499869115906336364227766759e-01,
+                             5.853546836542067127712655200450981944303266678053369055707175e-01,
+                             -1.582910525634930566738054787646630415774471154502826559735335e-02,
+                             -2.840155429615469265162031323741647324684350124871451793599204e-01,
+                             4.724845739132827703605900098258949861948011288770074644084096e-04,
+                             1.287474266204784588570292875097083843022601575556488795577000e-01,
+                             -1.736930100180754616961614886809598311413086529488394316977315e-02,
+                             -4.408825393079475150676372323896350189751839190110996472750391e-02,
+                             1.398102791739828164872293057263345144239559532934347169146368e-02,
+                             8.746094047405776716382743246475640180402147081140676742686747e-03,
+                             -4.870352993451574310422181557109824016634978512157003764736208e-03,
+                             -3.917403733769470462980803573237762675229350073890493724492694e-04,
+                             6.754494064505693663695475738792991218489630013558432103617077e-04,
+                             -1.174767841247695337306282316988909444086693950311503927620013e-04};
+
+struct FilterBank {
+    int taps;
+    double decLo[16], decHi[16], recLo[16], recHi[16];
+};
+
+// dec_lo[i] = rec_lo[L-1-i]; dec_hi[i] = (-1)^(i+1) rec_lo[i]; rec_hi[i] = dec_hi[L-1-i].
+constexpr FilterBank makeBank(const double* h, int taps) {
+    FilterBank fb{};
+    fb.taps = taps;
+    for (int i = 0; i < taps; ++i) {
+        fb.recLo[i] = h[i];
+        fb.decLo[i] = h[taps - 1 - i];
+        fb.decHi[i] = (i % 2 == 0 ? -1.0 : 1.0) * h[i];
+    }
+    for (int i = 0; i < taps; ++i) fb.recHi[i] = fb.decHi[taps - 1 - i];
+    return fb;
+}
+
+constexpr FilterBank kBanks[3] = {makeBank(kDb1, 2), makeBank(kDb2, 4), makeBank(kDb8, 16)};
+
+const FilterBank& bankOf(Wavelet w) { return kBanks[static_cast<int>(w)]; }
+
+// Sample index of position n (any integer) of the extended signal of length len.
+inline int mapForward(long n, int len, DwtBoundary b) {
+    if (b == DwtBoundary::Symmetric) {
+        const long p = 2L * len;
+        const long m = ((n % p) + p) % p;
+        return static_cast<int>(m < len ? m : p - 1 - m);
+    }
+    const long period = len + (len & 1);
+    const long m = ((n % period) + period) % period;
+    return static_cast<int>(m >= len ? len - 1 : m);
+}
+
+// Coefficient index of position q in the inverse: periodic for periodization; the symmetric
+// inverse never leaves [0, n) (the formula is PyWavelets' "valid" part of the upsampled
+// convolution), so a clamp only guards against bugs.
+inline int mapInverse(long q, int n, DwtBoundary b) {
+    if (b == DwtBoundary::Periodization) return static_cast<int>(((q % n) + n) % n);
+    assert(q >= 0 && q < n);
+    return static_cast<int>(std::clamp<long>(q, 0, n - 1));
+}
+
+// Forward: o[k] = sum_j f[j] x[2k + off - j]; inverse: x[i] = sum_{j : i+j-off even} f[j] c[(i+j-off)/2].
+inline int offsetOf(int taps, DwtBoundary b) { return b == DwtBoundary::Symmetric ? 1 : taps / 2; }
+
+template <typename T>
+void forwardLine(const T* x, int len, int n, const WaveletFilters& f, DwtBoundary b, T* lo, T* hi,
+                 detail::LineScratch<T>& s) {
+    const int L = f.taps, P = L, off = offsetOf(L, b);
+    const int E = len + 2 * P;
+    T* ext = s.ext.data();
+    for (int i = 0; i < P; ++i) ext[i] = x[mapForward(i - P, len, b)];
+    std::copy(x, x + len, ext + P);
+    for (int i = len; i < len + P; ++i) ext[P + i] = x[mapForward(i, len, b)];
+    const int halfE = (E + 1) / 2;
+    T* ev = s.ev.data();
+    T* od = s.od.data();
+    for (int m = 0; m < E / 2; ++m) ev[m] = ext[2 * m], od[m] = ext[2 * m + 1];
+    if (E & 1) ev[halfE - 1] = ext[E - 1], od[halfE - 1] = 0;
+    std::fill(lo, lo + n, T(0));
+    std::fill(hi, hi + n, T(0));
+    for (int j = 0; j < L; ++j) {
+        const int t = P + off - j;
+        const T* src = (t % 2 == 0) ? ev + t / 2 : od + (t - 1) / 2;
+        const T fl = static_cast<T>(f.decLo[j]), fh = static_cast<T>(f.decHi[j]);
+        for (int k = 0; k < n; ++k) {
+            lo[k] += fl * src[k];
+            hi[k] += fh * src[k];
+        }
+    }
+}
+
+// x[0 .. outLen) from cA, cD (n each).
+template <typename T>
+void inverseLine(const T* cA, const T* cD, int n, const WaveletFilters& f, DwtBoundary b, T* x, int outLen,
+                 detail::LineScratch<T>& s) {
+    const int L = f.taps, off = offsetOf(L, b), Q = L / 2 + 1;
+    T* a = s.a.data();
+    T* d = s.d.data();
+    for (int q = -Q; q < n + Q; ++q) {
+        const bool inside = q >= 0 && q < n;
+        const int src = inside ? q : (b == DwtBoundary::Periodization ? mapInverse(q, n, b) : -1);
+        a[Q + q] = src >= 0 ? cA[src] : T(0);
+        d[Q + q] = src >= 0 ? cD[src] : T(0);
+    }
+    for (int p = 0; p < 2; ++p) {
+        const int count = (outLen - p + 1) / 2;  // outputs 2m + p < outLen
+        T* xp = p == 0 ? s.x0.data() : s.x1.data();
+        std::fill(xp, xp + count, T(0));
+        for (int j = 0; j < L; ++j) {
+            if (((p + j - off) % 2 + 2) % 2 != 0) continue;
+            const int sh = (p + j - off) / 2;  // exact: p + j - off is even
+            const T* sa = a + Q + sh;
+            const T* sd = d + Q + sh;
+            const T fl = static_cast<T>(f.decLo[j]), fh = static_cast<T>(f.decHi[j]);
+            for (int m = 0; m < count; ++m) xp[m] += fl * sa[m] + fh * sd[m];
+        }
+    }
+    const T* x0 = s.x0.data();
+    const T* x1 = s.x1.data();
+    for (int i = 0; i + 1 < outLen; i += 2) x[i] = x0[i / 2], x[i + 1] = x1[i / 2];
+    if (outLen & 1) x[outLen - 1] = x0[outLen / 2];
+}
+
+template <typename T>
+int depthOf() {
+    return sizeof(T) == 4 ? CV_32F : CV_64F;
+}
+
+}  // namespace
+
+WaveletFilters waveletFilters(Wavelet w) {
+    const FilterBank& fb = bankOf(w);
+    return {fb.taps, fb.decLo, fb.decHi, fb.recLo, fb.recHi};
+}
+
+int waveletTaps(Wavelet w) { return bankOf(w).taps; }
+
+const char* waveletName(Wavelet w) {
+    switch (w) {
+        case Wavelet::Db1: return "db1";
+        case Wavelet::Db2: return "db2";
+        case Wavelet::Db8: return "db8";
+    }
+    return "?";
+}
+
+int dwtLength(int n, int taps, DwtBoundary b) {
+    return b == DwtBoundary::Symmetric ? (n + taps - 1) / 2 : (n + 1) / 2;
+}
+
+int idwtLength(int coeffs, int taps, DwtBoundary b) {
+    return b == DwtBoundary::Symmetric ? 2 * coeffs - taps + 2 : 2 * coeffs;
+}
+
+namespace detail {
+
+template <typename T>
+void DwtWorkspace<T>::reserve(int maxLen, int taps) {
+    const size_t need = static_cast<size_t>(maxLen + 4 * taps + 8);
+    for (LineScratch<T>& s : lines) {
+        for (std::vector<T>* v : {&s.ext, &s.ev, &s.od, &s.a, &s.d, &s.x0, &s.x1})
+            if (v->size() < need) v->resize(need);
+    }
+}
+
+template <typename T>
+void forwardLevel(const cv::Mat& x, const WaveletFilters& f, DwtBoundary b, Dwt2Bands& out, DwtWorkspace<T>& ws) {
+    CV_Assert(x.channels() == 1 && x.depth() == depthOf<T>());
+    const int R = x.rows, C = x.cols, L = f.taps;
+    const int r = dwtLength(R, L, b), c = dwtLength(C, L, b);
+    ws.reserve(std::max(R, C), L);
+    const int type = depthOf<T>();
+    ws.lo.create(R, c, type);
+    ws.hi.create(R, c, type);
+    for (cv::Mat* m : {&out.cA, &out.cH, &out.cV, &out.cD}) m->create(r, c, type);
+    // Rows (axis 1): each row into its low and high halves.
+    cv::parallel_for_(cv::Range(0, kStripes), [&](const cv::Range& range) {
+        for (int s = range.start; s < range.end; ++s) {
+            const int y0 = R * s / kStripes, y1 = R * (s + 1) / kStripes;
+            for (int y = y0; y < y1; ++y)
+                forwardLine<T>(x.ptr<T>(y), C, c, f, b, ws.lo.template ptr<T>(y), ws.hi.template ptr<T>(y),
+                               ws.lines[s]);
+        }
+    });
+    // Columns (axis 0): whole rows of the intermediate weighted and summed, vectorised along x.
+    const int off = offsetOf(L, b);
+    cv::parallel_for_(cv::Range(0, r), [&](const cv::Range& range) {
+        for (int k = range.start; k < range.end; ++k) {
+            T* oA = out.cA.ptr<T>(k);
+            T* oH = out.cH.ptr<T>(k);
+            T* oV = out.cV.ptr<T>(k);
+            T* oD = out.cD.ptr<T>(k);
+            std::fill(oA, oA + c, T(0));
+            std::fill(oH, oH + c, T(0));
+            std::fill(oV, oV + c, T(0));
+            std::fill(oD, oD + c, T(0));
+            for (int j = 0; j < L; ++j) {
+                const int row = mapForward(2L * k + off - j, R, b);
+                const T* l = ws.lo.template ptr<T>(row);
+                const T* h = ws.hi.template ptr<T>(row);
+                const T fl = static_cast<T>(f.decLo[j]), fh = static_cast<T>(f.decHi[j]);
+                for (int i = 0; i < c; ++i) {
+                    oA[i] += fl * l[i];
+                    oH[i] += fh * l[i];
+                    oV[i] += fl * h[i];
+                    oD[i] += fh * h[i];
+                }
+            }
+        }
+    });
+}
+
+template <typename T>
+void inverseLevel(const Dwt2Bands& in, const WaveletFilters& f, DwtBoundary b, cv::Size crop, cv::Mat& x,
+                  DwtWorkspace<T>& ws) {
+    const int r = in.cA.rows, c = in.cA.cols, L = f.taps;
+    for (const cv::Mat* m : {&in.cH, &in.cV, &in.cD})
+        CV_Assert(m->size() == in.cA.size() && m->type() == in.cA.type());
+    CV_Assert(in.cA.channels() == 1 && in.cA.depth() == depthOf<T>());
+    const int R = std::min(idwtLength(r, L, b), crop.height > 0 ? crop.height : 1 << 30);
+    const int C = std::min(idwtLength(c, L, b), crop.width > 0 ? crop.width : 1 << 30);
+    ws.reserve(std::max(std::max(R, C), std::max(r, c)), L);
+    const int type = depthOf<T>();
+    ws.lo.create(R, c, type);
+    ws.hi.create(R, c, type);
+    x.create(R, C, type);
+    const int off = offsetOf(L, b);
+    // Columns (axis 0): (cA, cH) -> low rows, (cV, cD) -> high rows.
+    cv::parallel_for_(cv::Range(0, R), [&](const cv::Range& range) {
+        for (int i = range.start; i < range.end; ++i) {
+            T* l = ws.lo.template ptr<T>(i);
+            T* h = ws.hi.template ptr<T>(i);
+            std::fill(l, l + c, T(0));
+            std::fill(h, h + c, T(0));
+            for (int j = 0; j < L; ++j) {
+                const int num = i + j - off;
+                if (((num % 2) + 2) % 2 != 0) continue;
+                const int q = mapInverse(num / 2, r, b);
+                const T* pa = in.cA.ptr<T>(q);
+                const T* ph = in.cH.ptr<T>(q);
+                const T* pv = in.cV.ptr<T>(q);
+                const T* pd = in.cD.ptr<T>(q);
+                const T fl = static_cast<T>(f.decLo[j]), fh = static_cast<T>(f.decHi[j]);
+                for (int k = 0; k < c; ++k) {
+                    l[k] += fl * pa[k] + fh * ph[k];
+                    h[k] += fl * pv[k] + fh * pd[k];
+                }
+            }
+        }
+    });
+    // Rows (axis 1).
+    cv::parallel_for_(cv::Range(0, kStripes), [&](const cv::Range& range) {
+        for (int s = range.start; s < range.end; ++s) {
+            const int y0 = R * s / kStripes, y1 = R * (s + 1) / kStripes;
+            for (int y = y0; y < y1; ++y)
+                inverseLine<T>(ws.lo.template ptr<T>(y), ws.hi.template ptr<T>(y), c, f, b, x.ptr<T>(y), C,
+                               ws.lines[s]);
+        }
+    });
+}
+
+template struct DwtWorkspace<float>;
+template struct DwtWorkspace<double>;
+template void forwardLevel<float>(const cv::Mat&, const WaveletFilters&, DwtBoundary, Dwt2Bands&,
+                                  DwtWorkspace<float>&);
+template void forwardLevel<double>(const cv::Mat&, const WaveletFilters&, DwtBoundary, Dwt2Bands&,
+                                   DwtWorkspace<double>&);
+template void inverseLevel<float>(const Dwt2Bands&, const WaveletFilters&, DwtBoundary, cv::Size, cv::Mat&,
+                                  DwtWorkspace<float>&);
+template void inverseLevel<double>(const Dwt2Bands&, const WaveletFilters&, DwtBoundary, cv::Size, cv::Mat&,
+                                   DwtWorkspace<double>&);
+
+}  // namespace detail
+
+void dwt1d(std::span<const double> x, Wavelet w, DwtBoundary b, std::vector<double>& cA, std::vector<double>& cD) {
+    const WaveletFilters f = waveletFilters(w);
+    const int len = static_cast<int>(x.size());
+    const int n = dwtLength(len, f.taps, b);
+    detail::LineScratch<double> s;
+    for (std::vector<double>* v : {&s.ext, &s.ev, &s.od}) v->resize(static_cast<size_t>(len + 4 * f.taps + 8));
+    cA.resize(static_cast<size_t>(n));
+    cD.resize(static_cast<size_t>(n));
+    forwardLine<double>(x.data(), len, n, f, b, cA.data(), cD.data(), s);
+}
+
+void idwt1d(std::span<const double> cA, std::span<const double> cD, Wavelet w, DwtBoundary b,
+            std::vector<double>& x) {
+    CV_Assert(cA.size() == cD.size());
+    const WaveletFilters f = waveletFilters(w);
+    const int n = static_cast<int>(cA.size());
+    const int len = idwtLength(n, f.taps, b);
+    detail::LineScratch<double> s;
+    for (std::vector<double>* v : {&s.a, &s.d, &s.x0, &s.x1}) v->resize(static_cast<size_t>(len + n + 4 * f.taps + 8));
+    x.resize(static_cast<size_t>(std::max(len, 0)));
+    if (len > 0) inverseLine<double>(cA.data(), cD.data(), n, f, b, x.data(), len, s);
+}
+
+void dwt2(const cv::Mat& x, Wavelet w, DwtBoundary b, Dwt2Bands& out) {
+    const WaveletFilters f = waveletFilters(w);
+    if (x.depth() == CV_32F) {
+        detail::DwtWorkspace<float> ws;
+        detail::forwardLevel<float>(x, f, b, out, ws);
+    } else {
+        detail::DwtWorkspace<double> ws;
+        detail::forwardLevel<double>(x, f, b, out, ws);
+    }
+}
+
+void idwt2(const Dwt2Bands& in, Wavelet w, DwtBoundary b, cv::Mat& x) {
+    const WaveletFilters f = waveletFilters(w);
+    if (in.cA.depth() == CV_32F) {
+        detail::DwtWorkspace<float> ws;
+        detail::inverseLevel<float>(in, f, b, cv::Size(), x, ws);
+    } else {
+        detail::DwtWorkspace<double> ws;
+        detail::inverseLevel<double>(in, f, b, cv::Size(), x, ws);
+    }
+}
+
+}  // namespace hotgauge::fusion

@@ -1,0 +1,53 @@
+// FFT fusion with FFTW (the paper's Algorithm 2 on the mirrored extension, as
+// measure::fuseFft does it), planned once per image size and reused.
+#pragma once
+
+#include <opencv2/core.hpp>
+#include <memory>
+#include <string>
+
+namespace hotgauge::fusion {
+
+// How hard FFTW searches for a fast plan. Measure takes seconds on a 2.7K frame the first
+// time; with wisdom imported (importFftWisdom) it is instant.
+enum class FftPlanEffort { Estimate, Measure, Patient };
+
+struct FftFusionOptions {
+    int threads = 2;                        // FFTW's own worker threads for each transform
+    FftPlanEffort effort = FftPlanEffort::Measure;
+};
+
+// Why a DCT: the DFT of the even (mirrored) extension [x | flip x] is, coefficient by
+// coefficient, a fixed phase factor times the DCT-II of x (the factor is the same for both
+// inputs and has modulus 1), and its unique half is exactly the DCT-II. So "keep the larger
+// magnitude (with its phase)" on the mirrored DFT is "keep the larger |coefficient| (with its
+// sign)" on the DCT-II, and the inverse DFT cropped back is the inverse DCT. Same result as
+// measure::fuseFft (to float rounding), on a quarter of the samples and without the mirror copy.
+//
+// Thread-bound: one fuser per thread. Construction plans (FFTW's planner is made thread-safe
+// once per process, so fusers may be built on different threads); fuse() runs the stored
+// plans on preallocated buffers and allocates nothing. FFTW starts `threads` workers of its own.
+class FftFuser {
+public:
+    FftFuser(cv::Size size, const FftFusionOptions& options);
+    ~FftFuser();
+    FftFuser(const FftFuser&) = delete;
+    FftFuser& operator=(const FftFuser&) = delete;
+
+    // a, b: CV_32F, the fuser's size. fused: CV_32F, same size. Returns "" or why not.
+    [[nodiscard]] std::string fuse(const cv::Mat& a, const cv::Mat& b, cv::Mat& fused);
+
+    [[nodiscard]] cv::Size size() const { return size_; }
+
+private:
+    struct Impl;
+    cv::Size size_;
+    std::unique_ptr<Impl> impl_;
+};
+
+// FFTW wisdom (accumulated plans) as text, so a tool can store it and the next start-up plans
+// in milliseconds. The core does no file I/O: callers read and write the text.
+[[nodiscard]] std::string exportFftWisdom();
+[[nodiscard]] bool importFftWisdom(const std::string& wisdom);  // false: not FFTW wisdom
+
+}  // namespace hotgauge::fusion
