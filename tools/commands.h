@@ -27,5 +27,8 @@ int runCheckConfig(const std::vector<std::string>& args);
 int runPrintConfig(const std::vector<std::string>& args);
 int runMeasure(const std::vector<std::string>& args);
 int runDemo(const std::vector<std::string>& args);
+int runFuse(const std::vector<std::string>& args);
+int runMetrics(const std::vector<std::string>& args);
+int runEvaluate(const std::vector<std::string>& args);
 
 }  // namespace hotgauge::tools

@@ -20,6 +20,10 @@ const Command kCommands[] = {
     {"print-config", "print the effective configuration with every default filled in",
      hotgauge::tools::runPrintConfig},
     {"demo", "render the embedded demo scene, calibrate and measure it", hotgauge::tools::runDemo},
+    {"fuse", "fuse two registered images (fft, dwt2, dwt4, dwt16)", hotgauge::tools::runFuse},
+    {"metrics", "no-reference fusion metrics (EN SD SF AG MI FMI SCD) of a fused image", hotgauge::tools::runMetrics},
+    {"evaluate", "fusion study on a recording: every method, every metric, timings, report",
+     hotgauge::tools::runEvaluate},
 };
 
 void printUsage(std::FILE* out) {
