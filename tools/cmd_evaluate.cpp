@@ -107,8 +107,9 @@ int runEvaluate(const std::vector<std::string>& args) {
     } else {
         cfg = std::make_shared<const config::Config>(config::defaultConfig());
     }
+    if (!std::filesystem::exists(calibrationPath)) return ap.fail(kExitNoInput, calibrationPath + ": no such file");
     const config::CalibrationResult cal = config::loadCalibrationFile(calibrationPath);
-    if (!cal.ok()) return ap.fail(cal.error.find("no such") != std::string::npos ? kExitNoInput : kExitDataErr, cal.error);
+    if (!cal.ok()) return ap.fail(kExitDataErr, cal.error);
     io::RecordingReader reader;
     if (const std::string err = reader.open(recordingDir, fps); !err.empty()) return ap.fail(kExitNoInput, err);
     std::error_code ec;
@@ -218,7 +219,7 @@ int runEvaluate(const std::vector<std::string>& args) {
                " pair(s) without a valid measurement skipped); DWT with ", std::to_string(levels),
                " levels, symmetric extension; FMI on pixels, 3x3 windows. Sources of every metric: the left image "
                "(A) and the registered right image (B). Higher is better for every metric; the best value of each "
-               "row is in **bold**.\n\n"});
+               "row is in **bold**. SCD is n/a for an image equal to a source (corr2 of a constant).\n\n"});
     md += "## Table 1: no-reference metrics (mean over the pairs)\n\n|";
     for (const std::string& l : labels) md += " | ", md += l;
     md += " |\n|---";
@@ -226,11 +227,15 @@ int runEvaluate(const std::vector<std::string>& args) {
     md += "|\n";
     for (int i = 0; i < kMetrics; ++i) {
         int best = 0;
-        for (int c = 1; c < columns; ++c)
-            if (sums[static_cast<size_t>(c)][static_cast<size_t>(i)] > sums[static_cast<size_t>(best)][static_cast<size_t>(i)]) best = c;
+        for (int c = 1; c < columns; ++c) {
+            const double v = sums[static_cast<size_t>(c)][static_cast<size_t>(i)];
+            const double bv = sums[static_cast<size_t>(best)][static_cast<size_t>(i)];
+            if (std::isfinite(v) && (!std::isfinite(bv) || v > bv)) best = c;
+        }
         md += std::string("| ") + kMetricNames[i];
         for (int c = 0; c < columns; ++c) {
-            const std::string v = fmt(sums[static_cast<size_t>(c)][static_cast<size_t>(i)] / used);
+            const double x = sums[static_cast<size_t>(c)][static_cast<size_t>(i)] / used;
+            const std::string v = std::isfinite(x) ? fmt(x) : std::string("n/a");
             md += " | ";
             md += c == best ? bold(v) : v;
         }

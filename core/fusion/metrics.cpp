@@ -177,18 +177,26 @@ cv::Mat featureOf(const cv::Mat& im, FmiFeature feature) {
     return out;
 }
 
-double corr2(const cv::Mat& x, const cv::Mat& y) {
-    const cv::Scalar mx = cv::mean(x), my = cv::mean(y);
-    double sxy = 0, sxx = 0, syy = 0;
-    for (int r = 0; r < x.rows; ++r) {
-        const double* px = x.ptr<double>(r);
-        const double* py = y.ptr<double>(r);
-        for (int c = 0; c < x.cols; ++c) {
-            const double a = px[c] - mx[0], b = py[c] - my[0];
-            sxy += a * b, sxx += a * a, syy += b * b;
+// Pearson correlation of x = f - s (the fused image minus one source) with y = o (the other
+// source), from exact integer sums (8-bit inputs: every sum fits in 64 bits for any frame).
+double corrDiff(const cv::Mat& f, const cv::Mat& s, const cv::Mat& o) {
+    std::int64_t sx = 0, sy = 0, sxx = 0, syy = 0, sxy = 0;
+    for (int r = 0; r < f.rows; ++r) {
+        const std::uint8_t* pf = f.ptr<std::uint8_t>(r);
+        const std::uint8_t* ps = s.ptr<std::uint8_t>(r);
+        const std::uint8_t* po = o.ptr<std::uint8_t>(r);
+        std::int64_t a = 0, b = 0, aa = 0, bb = 0, ab = 0;
+        for (int c = 0; c < f.cols; ++c) {
+            const int x = pf[c] - ps[c], y = po[c];
+            a += x, b += y, aa += x * x, bb += y * y, ab += x * y;
         }
+        sx += a, sy += b, sxx += aa, syy += bb, sxy += ab;
     }
-    return sxy / std::sqrt(sxx * syy);
+    const long double n = static_cast<long double>(f.total());
+    const long double cxy = n * sxy - static_cast<long double>(sx) * sy;
+    const long double cxx = n * sxx - static_cast<long double>(sx) * sx;
+    const long double cyy = n * syy - static_cast<long double>(sy) * sy;
+    return static_cast<double>(cxy / std::sqrt(cxx * cyy));  // 0/0 = NaN when one side is constant, as corr2
 }
 
 double pairMi(const cv::Mat& x, const cv::Mat& f) {
@@ -341,12 +349,7 @@ double featureMutualInformation(const cv::Mat& a, const cv::Mat& b, const cv::Ma
 
 double sumOfCorrelationDifferences(const cv::Mat& a, const cv::Mat& b, const cv::Mat& f) {
     CV_Assert(a.type() == CV_8UC1 && b.type() == CV_8UC1 && f.type() == CV_8UC1);
-    cv::Mat da, db, dfl;
-    a.convertTo(da, CV_64F);
-    b.convertTo(db, CV_64F);
-    f.convertTo(dfl, CV_64F);
-    const cv::Mat fb = dfl - db, fa = dfl - da;
-    return corr2(fb, da) + corr2(fa, db);
+    return corrDiff(f, b, a) + corrDiff(f, a, b);
 }
 
 std::string fusionMetrics(const cv::Mat& a, const cv::Mat& b, const cv::Mat& f, FusionMetrics& out,

@@ -32,7 +32,8 @@ struct FusionMetrics {
 // windows (w odd, default 3), the mean of (FMI(A,F) + FMI(B,F)) / 2 over all whole windows.
 [[nodiscard]] double featureMutualInformation(const cv::Mat& a, const cv::Mat& b, const cv::Mat& f,
                                               FmiFeature feature = FmiFeature::Pixels, int window = 3);
-// SCD: corr2(F - B, A) + corr2(F - A, B), Pearson over all pixels, in double.
+// SCD: corr2(F - B, A) + corr2(F - A, B), Pearson over all pixels (exact integer sums, then
+// long double). NaN when F equals a source (corr2 of a constant), as in MATLAB.
 [[nodiscard]] double sumOfCorrelationDifferences(const cv::Mat& a, const cv::Mat& b, const cv::Mat& f);
 
 // Every metric; FMI with `feature` (pixels by default: the FMI column reported). Returns ""
