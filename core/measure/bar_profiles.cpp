@@ -6,20 +6,35 @@
 #include <algorithm>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
+#include <type_traits>
 
 namespace hotgauge::measure {
 
 namespace {
 
+// Reads a pixel as linear radiance: float frames directly, integer frames through the table.
+template <typename T>
+struct PixelReader {
+    const float* lut;
+    float operator()(T v) const { return lut[v]; }
+};
+template <>
+struct PixelReader<float> {
+    const float* lut;
+    float operator()(float v) const { return v; }
+};
+
 // A sample interpolated from a clipped pixel is itself censored (returned at the clip value or
 // above): blended with its unclipped neighbours it would look like a valid reading below the clip
 // and pull the fitted edge outwards on a saturated bar (measured: +0.13 px per edge at gain 1.5).
-float sampleBilinear(const cv::Mat& img, double x, double y, float clipLevel) {
+template <typename T>
+float sampleBilinear(const cv::Mat& img, const PixelReader<T>& rd, double x, double y, float clipLevel) {
     const int x0 = static_cast<int>(std::floor(x)), y0 = static_cast<int>(std::floor(y));
     if (x0 < 0 || y0 < 0 || x0 + 1 >= img.cols || y0 + 1 >= img.rows) return std::nanf("");
     const float fx = static_cast<float>(x - x0), fy = static_cast<float>(y - y0);
-    const float* r0 = img.ptr<float>(y0) + x0;
-    const float* r1 = img.ptr<float>(y0 + 1) + x0;
+    const T* p0 = img.ptr<T>(y0) + x0;
+    const T* p1 = img.ptr<T>(y0 + 1) + x0;
+    const float r0[2] = {rd(p0[0]), rd(p0[1])}, r1[2] = {rd(p1[0]), rd(p1[1])};
     constexpr float kNoWeight = 1e-4f;  // samples on a pixel column have fx ~ 0 or ~ 1
     float top = -1.0f;
     if ((1 - fy) * (1 - fx) > kNoWeight) top = std::max(top, r0[0]);
@@ -28,6 +43,27 @@ float sampleBilinear(const cv::Mat& img, double x, double y, float clipLevel) {
     if (fy * fx > kNoWeight) top = std::max(top, r1[1]);
     if (top >= clipLevel) return top;
     return (1 - fy) * ((1 - fx) * r0[0] + fx * r0[1]) + fy * ((1 - fx) * r1[0] + fx * r1[1]);
+}
+
+// Percentile of an integer image by histogram, as a linear value (the table is monotonic, so the
+// k-th smallest raw value maps to the k-th smallest linear one).
+template <typename T>
+void percentilesRaw(const cv::Mat& img, const float* lut, const double* q, double* out, int nq) {
+    std::vector<int> hist(sizeof(T) == 1 ? 256 : 65536, 0);
+    for (int y = 0; y < img.rows; ++y) {
+        const T* r = img.ptr<T>(y);
+        for (int x = 0; x < img.cols; ++x) ++hist[r[x]];
+    }
+    const size_t total = img.total();
+    for (int iq = 0; iq < nq; ++iq) {
+        const size_t k = std::min(total - 1, static_cast<size_t>(q[iq] * static_cast<double>(total)));
+        size_t acc = 0, v = 0;
+        for (; v + 1 < hist.size(); ++v) {
+            acc += static_cast<size_t>(hist[v]);
+            if (acc > k) break;
+        }
+        out[iq] = lut[v];
+    }
 }
 
 double percentile(const cv::Mat& img, double q) {
@@ -88,18 +124,85 @@ void toLinearFloat(const cv::Mat& frame, double gamma, cv::Mat& out) {
     if (gamma != 1.0) cv::pow(out, gamma, out);
 }
 
-BarObservation observeBar(const cv::Mat& image, const ProfileOptions& opt) {
+std::vector<float> linearisationTable(int depth, double gamma) {
+    CV_Assert(depth == CV_8U || depth == CV_16U);
+    const int n = depth == CV_8U ? 256 : 65536;
+    const double scale = 1.0 / (n - 1);
+    std::vector<float> t(static_cast<size_t>(n));
+    for (int i = 0; i < n; ++i) {
+        const float v = static_cast<float>(i * scale);
+        t[static_cast<size_t>(i)] = gamma != 1.0 ? static_cast<float>(std::pow(v, gamma)) : v;
+    }
+    return t;
+}
+
+void linearRoi(const LinearView& view, const cv::Rect& roi, cv::Mat& out) {
+    const cv::Mat src = view.image(roi);
+    if (src.depth() == CV_32F) {
+        src.copyTo(out);
+        return;
+    }
+    out.create(src.size(), CV_32F);
+    for (int y = 0; y < src.rows; ++y) {
+        float* o = out.ptr<float>(y);
+        if (src.depth() == CV_8U) {
+            const uchar* r = src.ptr<uchar>(y);
+            for (int x = 0; x < src.cols; ++x) o[x] = view.lut[r[x]];
+        } else {
+            const ushort* r = src.ptr<ushort>(y);
+            for (int x = 0; x < src.cols; ++x) o[x] = view.lut[r[x]];
+        }
+    }
+}
+
+namespace {
+
+template <typename T>
+BarObservation observeBarT(const LinearView& view, const ProfileOptions& opt, const ProfileWindow* window) {
     BarObservation obs;
-    CV_Assert(image.type() == CV_32F);
+    const cv::Mat& image = view.image;
+    const PixelReader<T> rd{view.lut};
     const int sc = std::max(1, opt.coarseScale);
+    // The coarse search looks only around the window (aligned to the coarse grid) when the
+    // window is small against the frame: resizing, labelling and scanning the whole 2.7K frame
+    // cost more than the profiles. The crop reaches a bar width beyond the window's ends so blob
+    // ends at the crop's border do not eat into the window (end margin).
+    cv::Rect crop(0, 0, image.cols, image.rows);
+    if (window && window->halfLengthPx > 0 && opt.searchAroundWindow) {
+        const double r = 1.2 * window->halfLengthPx + 64.0;
+        const int x0 = std::max(0, static_cast<int>(std::floor((window->centrePx.x - r) / sc)) * sc);
+        const int y0 = std::max(0, static_cast<int>(std::floor((window->centrePx.y - r) / sc)) * sc);
+        const int x1 = std::min(image.cols, static_cast<int>(std::ceil(window->centrePx.x + r)));
+        const int y1 = std::min(image.rows, static_cast<int>(std::ceil(window->centrePx.y + r)));
+        if (x1 - x0 >= 8 * sc && y1 - y0 >= 8 * sc) crop = cv::Rect(x0, y0, (x1 - x0) / sc * sc, (y1 - y0) / sc * sc);
+    }
+    const cv::Mat searched = image(crop);
     cv::Mat coarse;
-    cv::resize(image, coarse, cv::Size(image.cols / sc, image.rows / sc), 0, 0, cv::INTER_AREA);
-    // A low percentile: in a band cut around the bar, the bar covers most of the pixels.
-    obs.backgroundLevel = percentile(coarse, 0.1);
-    // The bar's level from the brightest fraction of the image a bar of the smallest accepted
-    // area still fills: a thin bar (20 mm is 8 px of 2704) covers only ~0.3 % of the frame, and a
-    // higher fraction would take the floor's glow next to it for the bar (PHYSICS.md, glow).
-    obs.barLevel = percentile(coarse, 1.0 - 0.25 * opt.minAreaFraction);
+    if constexpr (std::is_same_v<T, float>) {
+        cv::resize(searched, coarse, cv::Size(searched.cols / sc, searched.rows / sc), 0, 0, cv::INTER_AREA);
+        // A low percentile: in a band cut around the bar, the bar covers most of the pixels.
+        obs.backgroundLevel = percentile(coarse, 0.1);
+        // The bar's level from the brightest fraction of the image a bar of the smallest accepted
+        // area still fills: a thin bar (20 mm is 8 px of 2704) covers only ~0.3 % of the frame, and a
+        // higher fraction would take the floor's glow next to it for the bar (PHYSICS.md, glow).
+        obs.barLevel = percentile(coarse, 1.0 - 0.25 * opt.minAreaFraction);
+    } else {
+        // The coarse search on the raw frame (the averaged raw value read through the table: with
+        // a gamma curve a slightly different mean, which only moves the detection threshold).
+        cv::Mat raw;
+        cv::resize(searched, raw, cv::Size(searched.cols / sc, searched.rows / sc), 0, 0, cv::INTER_AREA);
+        const double qs[2] = {0.1, 1.0 - 0.25 * opt.minAreaFraction};
+        double levels[2];
+        percentilesRaw<T>(raw, view.lut, qs, levels, 2);
+        obs.backgroundLevel = levels[0];
+        obs.barLevel = levels[1];
+        coarse.create(raw.size(), CV_32F);
+        for (int y = 0; y < raw.rows; ++y) {
+            const T* r = raw.ptr<T>(y);
+            float* o = coarse.ptr<float>(y);
+            for (int x = 0; x < raw.cols; ++x) o[x] = rd(r[x]);
+        }
+    }
     if (obs.barLevel - obs.backgroundLevel < opt.minContrast) {
         obs.why = "no bar: nothing brighter than the background";
         return obs;
@@ -117,11 +220,13 @@ BarObservation observeBar(const cv::Mat& image, const ProfileOptions& opt) {
         obs.why = "no bar: the brightest blob is too small";
         return obs;
     }
-    // Principal axis of the blob.
+    // Principal axis of the blob (scanning its bounding box only).
+    const int bx0 = stats.at<int>(best, cv::CC_STAT_LEFT), by0 = stats.at<int>(best, cv::CC_STAT_TOP);
+    const int bx1 = bx0 + stats.at<int>(best, cv::CC_STAT_WIDTH), by1 = by0 + stats.at<int>(best, cv::CC_STAT_HEIGHT);
     double sx = 0, sy = 0, sxx = 0, syy = 0, sxy = 0;
-    for (int y = 0; y < labels.rows; ++y) {
+    for (int y = by0; y < by1; ++y) {
         const int* l = labels.ptr<int>(y);
-        for (int x = 0; x < labels.cols; ++x)
+        for (int x = bx0; x < bx1; ++x)
             if (l[x] == best) sx += x, sy += y, sxx += double(x) * x, syy += double(y) * y, sxy += double(x) * y;
     }
     const double N = bestArea, mx = sx / N, my = sy / N;
@@ -130,16 +235,16 @@ BarObservation observeBar(const cv::Mat& image, const ProfileOptions& opt) {
     obs.axisDir = {std::cos(ang), std::sin(ang)};
     obs.normalDir = {-obs.axisDir[1], obs.axisDir[0]};
     double smin = 1e300, smax = -1e300;
-    for (int y = 0; y < labels.rows; ++y) {
+    for (int y = by0; y < by1; ++y) {
         const int* l = labels.ptr<int>(y);
-        for (int x = 0; x < labels.cols; ++x)
+        for (int x = bx0; x < bx1; ++x)
             if (l[x] == best) {
                 const double s = (x - mx) * obs.axisDir[0] + (y - my) * obs.axisDir[1];
                 smin = std::min(smin, s), smax = std::max(smax, s);
             }
     }
     const double offset = 0.5 * (sc - 1);  // coarse pixel centre in full-resolution pixels
-    obs.centrePx = {mx * sc + offset, my * sc + offset};
+    obs.centrePx = {mx * sc + offset + crop.x, my * sc + offset + crop.y};
     obs.widthPx = N / std::max(1.0, smax - smin + 1) * sc;
     smin *= sc, smax *= sc;
     if (obs.widthPx < 3.0) {
@@ -148,12 +253,24 @@ BarObservation observeBar(const cv::Mat& image, const ProfileOptions& opt) {
     }
 
     const double margin = opt.endMarginWidths * obs.widthPx + opt.outsidePx;
-    const double s0 = smin + margin, s1 = smax - margin;
+    double s0 = smin + margin, s1 = smax - margin;
     if (s1 <= s0) {
         obs.why = "no bar: too little of it in view";
         return obs;
     }
-    int count = static_cast<int>((s1 - s0) / opt.spacingPx) + 1;
+    double spacing = opt.spacingPx;
+    if (window && window->halfLengthPx > 0) {
+        const cv::Point2d d = window->centrePx - obs.centrePx;
+        const double sw = d.x * obs.axisDir[0] + d.y * obs.axisDir[1];
+        s0 = std::max(s0, sw - window->halfLengthPx);
+        s1 = std::min(s1, sw + window->halfLengthPx);
+        if (s1 <= s0) {
+            obs.why = "no bar at the measuring section";
+            return obs;
+        }
+        if (window->minProfiles > 1) spacing = std::max(2.0, std::min(spacing, (s1 - s0) / (window->minProfiles - 1)));
+    }
+    int count = static_cast<int>((s1 - s0) / spacing) + 1;
     count = std::min(count, opt.maxProfiles);
     const double step = count > 1 ? (s1 - s0) / (count - 1) : 0.0;
     // Samples step one whole pixel along the normal's dominant image axis (pitch 1/|n_d| along
@@ -181,7 +298,7 @@ BarObservation observeBar(const cv::Mat& image, const ProfileOptions& opt) {
         bool inside = true;
         for (int j = 0; j < len && inside; ++j) {
             const double t = tOf(j);
-            prof[j] = sampleBilinear(image, P.x + t * obs.normalDir[0], P.y + t * obs.normalDir[1], clip);
+            prof[j] = sampleBilinear<T>(image, rd, P.x + t * obs.normalDir[0], P.y + t * obs.normalDir[1], clip);
             inside = std::isfinite(prof[j]);
         }
         if (inside) {
@@ -251,6 +368,18 @@ BarObservation observeBar(const cv::Mat& image, const ProfileOptions& opt) {
     obs.found = obs.okCount > 0;
     if (!obs.found) obs.why = "no bar: no profile gave two clean edges";
     return obs;
+}
+
+}  // namespace
+
+BarObservation observeBar(const LinearView& view, const ProfileOptions& opt, const ProfileWindow* window) {
+    switch (view.image.type()) {
+    case CV_32F: return observeBarT<float>(view, opt, window);
+    case CV_8U: CV_Assert(view.lut); return observeBarT<uchar>(view, opt, window);
+    case CV_16U: CV_Assert(view.lut); return observeBarT<ushort>(view, opt, window);
+    default: break;
+    }
+    CV_Error(cv::Error::StsUnsupportedFormat, "observeBar: CV_32F, CV_8U or CV_16U single-channel");
 }
 
 }  // namespace hotgauge::measure

@@ -23,6 +23,7 @@ struct ProfileOptions {
     double clipLevel = 0.995;         // fraction of full scale at which samples are censored
     double maxEdgeDeviationPx = 0.6;  // from the robust line along each edge
     double maxResidualFactor = 4.0;   // fit residual vs the median of the profiles
+    bool searchAroundWindow = true;   // with a window: the coarse search only near it
 };
 
 struct EdgePoint {
@@ -49,8 +50,30 @@ struct BarObservation {
     int okCount = 0;
 };
 
-// `image` is linear, CV_32F, scaled so 1.0 = sensor full scale. Reentrant.
-[[nodiscard]] BarObservation observeBar(const cv::Mat& image, const ProfileOptions& options);
+// The part of the bar worth profiling: the measuring section's neighbourhood. Fitting edges all
+// along a bar that fills the frame costs most of a pair's time and the engine uses only the
+// profiles near the section.
+struct ProfileWindow {
+    cv::Point2d centrePx;       // its projection on the bar's image axis is the window's centre
+    double halfLengthPx = 0.0;  // along the axis; <= 0: the whole bar
+    int minProfiles = 40;       // the spacing shrinks (down to 2 px) so this many fit in the window
+};
+
+// A frame and how to read it as linear radiance: CV_32F already linear (1.0 = full scale), or a
+// single-channel 8/16-bit frame with a table (256 or 65536 entries) from raw value to linear.
+// Sampling through the table avoids converting whole frames that only a few profiles are read from.
+struct LinearView {
+    cv::Mat image;
+    const float* lut = nullptr;  // required for CV_8U / CV_16U
+};
+
+// Reentrant.
+[[nodiscard]] BarObservation observeBar(const LinearView& view, const ProfileOptions& options,
+                                        const ProfileWindow* window = nullptr);
+// `image` is linear, CV_32F, scaled so 1.0 = sensor full scale.
+[[nodiscard]] inline BarObservation observeBar(const cv::Mat& image, const ProfileOptions& options) {
+    return observeBar(LinearView{image, nullptr}, options, nullptr);
+}
 
 // Half the length of the profiles observeBar samples across a bar of this width: an image (or a
 // band) must extend this far on both sides of the bar's centre line for its profiles to fit.
@@ -59,5 +82,11 @@ struct BarObservation {
 // Normalises an 8/16-bit grey or colour frame to linear CV_32F in [0, 1] (gamma = the camera's
 // response exponent; 1 for a linear machine-vision camera).
 void toLinearFloat(const cv::Mat& frame, double gamma, cv::Mat& out);
+
+// The table toLinearFloat applies, for 8-bit (256 entries) or 16-bit (65536) frames.
+[[nodiscard]] std::vector<float> linearisationTable(int depth, double gamma);
+
+// `roi` of a view as linear CV_32F (the roi must lie inside the image).
+void linearRoi(const LinearView& view, const cv::Rect& roi, cv::Mat& out);
 
 }  // namespace hotgauge::measure

@@ -14,7 +14,61 @@ constexpr double kInvSqrt2Pi = 0.39894228040143267794;
 
 double phi(double z) { return kInvSqrt2Pi * std::exp(-0.5 * z * z); }
 double Phi(double z) { return 0.5 * std::erfc(-z / std::sqrt(2.0)); }
-double Phi1(double z) { return z * Phi(z) + phi(z); }  // antiderivative of Phi
+
+// phi, Phi and Phi1 (the antiderivative of Phi) by cubic Hermite interpolation of a table: each
+// is the derivative of the next, so the interpolant uses exact slopes (error ~1e-10), and the fits
+// spend no time in erfc/exp (they were most of it).
+class NormalTable {
+public:
+    static constexpr double kZMax = 10.0;
+    static constexpr int kPerUnit = 64;
+
+    static const NormalTable& get() {
+        static const NormalTable t;
+        return t;
+    }
+
+    // out: phi, Phi, Phi1 at z
+    void eval(double z, double& ph, double& Ph, double& Ph1) const {
+        if (z <= -kZMax) {
+            ph = Ph = Ph1 = 0.0;
+            return;
+        }
+        if (z >= kZMax) {
+            ph = 0.0, Ph = 1.0, Ph1 = z;
+            return;
+        }
+        const double pos = (z + kZMax) * kPerUnit;
+        const int i = std::min(static_cast<int>(pos), n_ - 2);
+        const double t = pos - i, t2 = t * t, t3 = t2 * t;
+        const double h00 = 2 * t3 - 3 * t2 + 1, h10 = (t3 - 2 * t2 + t) * kH, h01 = 3 * t2 - 2 * t3, h11 = (t3 - t2) * kH;
+        const Node& a = nodes_[static_cast<size_t>(i)];
+        const Node& b = nodes_[static_cast<size_t>(i) + 1];
+        ph = h00 * a.ph + h10 * a.dph + h01 * b.ph + h11 * b.dph;
+        Ph = h00 * a.Ph + h10 * a.ph + h01 * b.Ph + h11 * b.ph;
+        Ph1 = h00 * a.Ph1 + h10 * a.Ph + h01 * b.Ph1 + h11 * b.Ph;
+    }
+
+private:
+    static constexpr double kH = 1.0 / kPerUnit;
+    struct Node {
+        double ph, dph, Ph, Ph1;
+    };
+    NormalTable() {
+        n_ = static_cast<int>(2 * kZMax * kPerUnit) + 1;
+        nodes_.resize(static_cast<size_t>(n_));
+        for (int i = 0; i < n_; ++i) {
+            const double z = -kZMax + i * kH;
+            Node& nd = nodes_[static_cast<size_t>(i)];
+            nd.ph = phi(z);
+            nd.dph = -z * nd.ph;
+            nd.Ph = Phi(z);
+            nd.Ph1 = z * nd.Ph + nd.ph;
+        }
+    }
+    int n_ = 0;
+    std::vector<Node> nodes_;
+};
 
 // Tables of the blurred power functions of the edge model, in units of sigma:
 //   P_j(z) = integral_0^inf w^(j + 1/2) phi(z - w) dw   (j = 0..3)
@@ -88,7 +142,8 @@ private:
 // and their derivatives with respect to t.
 struct Basis {
     double step, limb;
-    double dStep, dLimb;
+    double dStep, dLimb;    // d/dt
+    double sStep, sLimb;    // d/dsigma
 };
 
 // invD = 1 / bar width (0 = unknown: the plain sqrt(t) rise).
@@ -98,10 +153,16 @@ Basis basisAt(double t, double sigma, double invD) {
     double pp[kPowers], qp[kPowers], pm[kPowers], qm[kPowers];
     tab.eval(zp, pp, qp);
     tab.eval(zm, pm, qm);
+    const NormalTable& nt = NormalTable::get();
+    double php, Php, P1p, phm, Phm, P1m;
+    nt.eval(zp, php, Php, P1p);
+    nt.eval(zm, phm, Phm, P1m);
     Basis b;
-    b.step = sigma * (Phi1(zp) - Phi1(zm));
-    b.dStep = Phi(zp) - Phi(zm);
-    b.limb = b.dLimb = 0.0;
+    b.step = sigma * (P1p - P1m);
+    b.dStep = Php - Phm;
+    // d/dsigma of sigma (Phi1(z+) - Phi1(z-)) with dz/dsigma = -z/sigma: Phi1 - z Phi = phi.
+    b.sStep = php - phm;
+    b.limb = b.dLimb = b.sLimb = 0.0;
     // Term j in t: sigma^(j+1/2) P_j(t/sigma) after blurring; its pixel average is
     // sigma^(j+3/2) (Q_j(z+) - Q_j(z-)), whose t-derivative is sigma^(j+1/2) (P_j(z+) - P_j(z-)).
     double sPow = std::sqrt(sigma);  // sigma^(j + 1/2)
@@ -110,6 +171,7 @@ Basis basisAt(double t, double sigma, double invD) {
         const double c = kSeries[j] * dPow;
         b.limb += c * sPow * sigma * (qp[j] - qm[j]);
         b.dLimb += c * sPow * (pp[j] - pm[j]);
+        b.sLimb += c * sPow * ((j + 1.5) * (qp[j] - qm[j]) - (zp * pp[j] - zm * pm[j]));
         sPow *= sigma;
         dPow *= invD;
         if (invD == 0.0) break;
@@ -220,12 +282,7 @@ EdgeFit fitEdge(std::span<const float> samples, double x0, int barSide, double e
             J(i, 2) = x - p.e;
             J(i, 3) = b.step;
             J(i, 4) = b.limb;
-            if (fitSigma) {
-                const double h = 1e-4;
-                Params q = p;
-                q.sigma += h;
-                J(i, 5) = (modelAt(x, q, side, invD) - model) / h;
-            }
+            if (fitSigma) J(i, 5) = p.a * b.sStep + p.k * b.sLimb;
         }
         const Eigen::MatrixXd H = J.transpose() * J;
         const Eigen::VectorXd g = J.transpose() * resid;

@@ -7,6 +7,7 @@
 #include <numeric>
 #include <opencv2/imgproc.hpp>
 
+#include "core/image_util.h"
 #include "core/measure/fusion.h"
 #include "core/measure/tangent_geometry.h"
 
@@ -223,15 +224,41 @@ MeasurementEngine::MeasurementEngine(const calib::StationCalibration& calibratio
     const double cx = 0.5 * (cal_.board.innerCornersX - 1) * cal_.board.squareMm;
     const double cy = 0.5 * (cal_.board.innerCornersY - 1) * cal_.board.squareMm;
     stationCentre_ = cal_.boardToWorld(false).toCamera({cx, cy, 0.0});
+    for (int k = 0; k < 2; ++k) {
+        lut8_[k] = linearisationTable(CV_8U, opt_.gamma[k]);
+        lut16_[k] = linearisationTable(CV_16U, opt_.gamma[k]);
+        // The section projected on the low board's plane; the bar runs at some height above it in
+        // an unknown direction, so the window takes the larger image scale of the two horizontal
+        // directions, 25 % for the bar standing nearer the camera and 250 mm for the parallax of
+        // its height along the bar.
+        const cv::Point2d c = cams_[k].project(stationCentre_);
+        double pxPerMm = 0.0;
+        for (const cv::Vec3d& d : {cv::Vec3d(1, 0, 0), cv::Vec3d(0, 1, 0)}) {
+            const cv::Point2d q = cams_[k].project(stationCentre_ + 100.0 * d);
+            if (std::isfinite(q.x) && std::isfinite(c.x)) pxPerMm = std::max(pxPerMm, cv::norm(q - c) / 100.0);
+        }
+        window_[k].centrePx = c;
+        window_[k].halfLengthPx = pxPerMm > 0 ? pxPerMm * (1.25 * opt_.measureHalfLengthMm + 250.0) : 0.0;
+        window_[k].minProfiles = 40;
+    }
 }
 
 Measurement MeasurementEngine::measure(const cv::Mat& leftFrame, const cv::Mat& rightFrame, TrackState& track) const {
     Measurement m;
-    cv::Mat lin[2];
-    toLinearFloat(leftFrame, opt_.gamma[0], lin[0]);
-    toLinearFloat(rightFrame, opt_.gamma[1], lin[1]);
+    // Frames are read through the linearisation tables where profiles and the band need them:
+    // converting whole 2.7K frames to float cost more than everything else together.
+    cv::Mat owned[2];
+    LinearView view[2];
+    for (int k = 0; k < 2; ++k) {
+        const cv::Mat& frame = k == 0 ? leftFrame : rightFrame;
+        cv::Mat grey = frame;
+        if (frame.channels() != 1) toGrey(frame, owned[k]), grey = owned[k];
+        if (grey.depth() == CV_8U) view[k] = {grey, lut8_[k].data()};
+        else if (grey.depth() == CV_16U) view[k] = {grey, lut16_[k].data()};
+        else toLinearFloat(grey, opt_.gamma[k], owned[k]), view[k] = {owned[k], nullptr};
+    }
     BarObservation obs[2];
-    for (int k = 0; k < 2; ++k) obs[k] = observeBar(lin[k], opt_.profiles);
+    for (int k = 0; k < 2; ++k) obs[k] = observeBar(view[k], opt_.profiles, &window_[k]);
     if (!obs[0].found && !obs[1].found) return invalid(m, obs[0].why);
     m.barPresent = true;
     for (int k = 0; k < 2; ++k)
@@ -249,14 +276,24 @@ Measurement MeasurementEngine::measure(const cv::Mat& leftFrame, const cv::Mat& 
     int used = 0;
     for (int k = 0; k < 2; ++k) {
         int n = 0;
+        double sLo = 1e300, sHi = -1e300;
         for (size_t i = 0; i < rays[k].mid.size(); ++i) {
             const double s = axialOf(rays[k].centre, rays[k].mid[i], first.axisPoint, first.axisDirection) - sStation;
             axial[k].push_back(s);
             sel[k][i] = std::abs(s) <= opt_.measureHalfLengthMm;
             n += sel[k][i];
+            if (sel[k][i]) sLo = std::min(sLo, s), sHi = std::max(sHi, s);
         }
         if (n < opt_.minProfilesPerCamera)
             return invalid(m, std::string(k == 0 ? "left" : "right") + " camera: too few clean profiles at the measuring section");
+        // The section must lie inside the profiled stretch or close to its end: with the head
+        // short of the section the profiles all lie on one side and the head's shape spoils the
+        // cylinder (measured: +2.2 mm with the nearest profile 312 mm short; the registration's
+        // test band caught this before, it no longer decides validity). 0.4 x 400 mm keeps the
+        // pairs that were valid with the head 114 mm past the section.
+        const double reach = 0.4 * opt_.measureHalfLengthMm;
+        if (sLo > reach || sHi < -reach)
+            return invalid(m, std::string(k == 0 ? "left" : "right") + " camera: the bar does not reach the measuring section");
         used += n;
     }
     const CylinderFit fit = cylinderOver(rays, sel, stationCentre_, minRays);
@@ -309,6 +346,16 @@ Measurement MeasurementEngine::measure(const cv::Mat& leftFrame, const cv::Mat& 
         if (lo.ok && hi.ok && hi.offsetPx > lo.offsetPx) n = -n;
     }
     auto qrAt = [&](const VirtualBoard& vb) { return evalQr(leftUnd, rightUnd, vb, u, n, opt_.testBandHalfPx); };
+    // The registration only serves the planar diameter: when it fails the pair stays valid (the
+    // tangent planes do not use it) and the planar diameter is NaN.
+    auto validity = [&](Measurement mm) {
+        if (fit.radiusSensitivity > opt_.maxRadiusSensitivity)
+            return invalid(mm, "the cameras' geometry cannot separate size from distance (baseline along the bar?)");
+        if (fit.residualMm > opt_.maxResidualMm) return invalid(mm, "the two cameras' silhouettes disagree");
+        mm.valid = true;
+        return mm;
+    };
+    const double kNaN = std::nan("");
     const int nb = boards_.size();
     int i = 0;
     if (track.haveLambda) {
@@ -334,8 +381,11 @@ Measurement MeasurementEngine::measure(const cv::Mat& leftFrame, const cv::Mat& 
         i = next;
         qi = qn;
     }
-    if (!qi.ok) return invalid(m, "registration: the bar is not inside the test band");
-    if (j < 0) return invalid(m, "registration: the bar lies outside the virtual boards' height range");
+    m.diameterPlanarMm = kNaN;
+    if (!qi.ok || j < 0) {  // the bar not inside the test band, or outside the boards' height range
+        m.qr = qi.ok ? qi.qr : 0.0;
+        return validity(m);
+    }
     // Continuous refinement between the bracketing boards (regula falsi on the signed offset).
     double la = boards_.lambdaOf(i), lb = boards_.lambdaOf(j), fa = qi.offsetPx, fb = qj.offsetPx;
     VirtualBoard best = boards_.interpolate(la);
@@ -354,11 +404,15 @@ Measurement MeasurementEngine::measure(const cv::Mat& leftFrame, const cv::Mat& 
     m.registrationHeightMm = best.heightMm + cal_.plantDatumMm();
     track.haveLambda = true;
     track.lambda = best.lambda;
+    if (std::abs(m.qr) < opt_.minAbsQr) return validity(m);
 
     // Fused band around the board's middle point, rectified along the left bar axis.
     const double widthPx = std::abs((leftLines[1].p - leftLines[0].p).x * n[0] + (leftLines[1].p - leftLines[0].p).y * n[1]);
     const int bandW = opt_.bandLengthPx;
-    const int bandH = static_cast<int>(std::ceil(2.0 * profileHalfLengthPx(widthPx, opt_.profiles) + 2.0 * opt_.bandMarginPx));
+    // Fusion mirrors the band to twice its height before the DFT: a few rows more so that size
+    // has small prime factors (236 = 4 x 59 took 3 ms per pair in the DFTs alone).
+    int bandH = static_cast<int>(std::ceil(2.0 * profileHalfLengthPx(widthPx, opt_.profiles) + 2.0 * opt_.bandMarginPx));
+    while (cv::getOptimalDFTSize(2 * bandH) != 2 * bandH) ++bandH;
     const cv::Point2d mid = 0.5 * (leftLines[0].p + leftLines[1].p);
     const cv::Point2d mq = best.middleLeftPx - mid;
     const double along = mq.x * u[0] + mq.y * u[1];
@@ -377,9 +431,38 @@ Measurement MeasurementEngine::measure(const cv::Mat& leftFrame, const cv::Mat& 
             pr[x] = cv::Vec2f(static_cast<float>(b.x), static_cast<float>(b.y));
         }
     }
-    cv::Mat bandL, bandR, fused;
-    cv::remap(lin[0], bandL, mapL, cv::noArray(), cv::INTER_LINEAR, cv::BORDER_REPLICATE);
-    cv::remap(lin[1], bandR, mapR, cv::noArray(), cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+    cv::Mat band[2], fused;
+    {
+        cv::Mat* maps[2] = {&mapL, &mapR};
+        for (int k = 0; k < 2; ++k) {
+            // Only the band's neighbourhood is linearised; clipped to the frame, so the border
+            // replicated is the frame's own.
+            cv::Mat& map = *maps[k];
+            float x0 = 1e30f, y0 = 1e30f, x1 = -1e30f, y1 = -1e30f;
+            for (int y = 0; y < map.rows; ++y) {
+                const cv::Vec2f* r = map.ptr<cv::Vec2f>(y);
+                for (int x = 0; x < map.cols; ++x)
+                    if (std::isfinite(r[x][0]) && std::isfinite(r[x][1]))
+                        x0 = std::min(x0, r[x][0]), x1 = std::max(x1, r[x][0]), y0 = std::min(y0, r[x][1]),
+                        y1 = std::max(y1, r[x][1]);
+            }
+            const cv::Size sz = view[k].image.size();
+            cv::Rect roi(0, 0, sz.width, sz.height);
+            if (x0 <= x1 && y0 <= y1) {
+                const int ax = std::clamp(static_cast<int>(std::floor(x0)) - 2, 0, sz.width - 1);
+                const int ay = std::clamp(static_cast<int>(std::floor(y0)) - 2, 0, sz.height - 1);
+                const int bx = std::clamp(static_cast<int>(std::ceil(x1)) + 2, ax, sz.width - 1);
+                const int by = std::clamp(static_cast<int>(std::ceil(y1)) + 2, ay, sz.height - 1);
+                roi = cv::Rect(ax, ay, bx - ax + 1, by - ay + 1);
+            }
+            cv::Mat lin;
+            linearRoi(view[k], roi, lin);
+            map -= cv::Scalar(roi.x, roi.y);
+            cv::remap(lin, band[k], map, cv::noArray(), cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+        }
+    }
+    const cv::Mat& bandL = band[0];
+    const cv::Mat& bandR = band[1];
     fuseFft(bandL, bandR, fused);
     ProfileOptions po = opt_.profiles;
     po.coarseScale = 1;
@@ -405,13 +488,7 @@ Measurement MeasurementEngine::measure(const cv::Mat& leftFrame, const cv::Mat& 
         }
     }
 
-    // ---- Validity -----------------------------------------------------------------------------------
-    if (fit.radiusSensitivity > opt_.maxRadiusSensitivity)
-        return invalid(m, "the cameras' geometry cannot separate size from distance (baseline along the bar?)");
-    if (fit.residualMm > opt_.maxResidualMm) return invalid(m, "the two cameras' silhouettes disagree");
-    if (std::abs(m.qr) < opt_.minAbsQr) return invalid(m, "registration quality too low");
-    m.valid = true;
-    return m;
+    return validity(m);
 }
 
 }  // namespace hotgauge::measure

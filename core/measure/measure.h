@@ -5,6 +5,7 @@
 
 #include <opencv2/core.hpp>
 #include <string>
+#include <vector>
 
 #include "core/calibration.h"
 #include "core/measure/bar_profiles.h"
@@ -37,7 +38,9 @@ struct Measurement {
     bool valid = false;
     std::string invalidReason;     // empty when valid
     double diameterMm = 0.0;       // true diameter (tangent planes of both cameras)
-    double diameterPlanarMm = 0.0; // the paper's planar method
+    // The paper's planar method; NaN when its registration failed (Q_R too low, no bracketing
+    // board): validity does not depend on it, the true diameter does not use the registration.
+    double diameterPlanarMm = 0.0;
     double heightMm = 0.0;         // axis height above the low board's surface (+ plant datum)
     double qr = 0.0;               // registration quality at the chosen board, -100..100
     double lambda = 0.0;           // chosen virtual board (0 low, 1 high)
@@ -71,6 +74,8 @@ private:
     CameraModel cams_[2];
     VirtualBoardSet boards_;
     cv::Vec3d stationCentre_;
+    std::vector<float> lut8_[2], lut16_[2];  // raw value -> linear, per camera (its gamma)
+    ProfileWindow window_[2];                // the measuring section's neighbourhood in each image
 };
 
 }  // namespace hotgauge::measure

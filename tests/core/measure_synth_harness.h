@@ -37,7 +37,8 @@ struct GeometryResult {
     int validWithBar = 0;
     int validWithoutBar = 0;       // must stay 0
     double rmsMm = 0, maxMm = 0;   // true diameter error over valid pairs with a bar
-    double planarRmsMm = 0;        // the paper's planar method, same pairs
+    double planarRmsMm = 0;        // the paper's planar method, same pairs where it gave a number
+    int planarNaN = 0;             // valid pairs with a bar whose planar diameter is NaN (registration failed)
     double heightMaxMm = 0;
     double measureMs = 0;          // mean wall time of one measure() call
     double calibrationS = 0, totalS = 0;
@@ -174,7 +175,8 @@ GeometryResult runGeometry(const Geometry& g, const measure::MeasureOptions& opt
             ++r.validWithBar;
             const double e = o.m.diameterMm - t.diameterMm, ep = o.m.diameterPlanarMm - t.diameterMm;
             se += e * e;
-            sep += ep * ep;
+            if (std::isfinite(ep)) sep += ep * ep;
+            else ++r.planarNaN;
             r.maxMm = std::max(r.maxMm, std::abs(e));
             r.heightMaxMm = std::max(r.heightMaxMm, std::abs(o.m.heightMm - o.truthHeightMm));
         }
@@ -182,7 +184,7 @@ GeometryResult runGeometry(const Geometry& g, const measure::MeasureOptions& opt
     }
     if (r.validWithBar) {
         r.rmsMm = std::sqrt(se / r.validWithBar);
-        r.planarRmsMm = std::sqrt(sep / r.validWithBar);
+        r.planarRmsMm = r.validWithBar > r.planarNaN ? std::sqrt(sep / (r.validWithBar - r.planarNaN)) : std::nan("");
     }
     if (r.pairs) r.measureMs = msSum / r.pairs;
     r.totalS = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
