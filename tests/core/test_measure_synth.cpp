@@ -3,6 +3,8 @@
 // baseline along the bar flagged invalid, frames without a bar and broken frames invalid.
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "tests/core/measure_synth_harness.h"
 
 namespace hotgauge {
@@ -92,6 +94,29 @@ TEST(MeasureSynth, SteamAndTheHeadEntering) {
     EXPECT_EQ(r.validWithoutBar, 0);
     EXPECT_GE(r.validWithBar, 1);
     EXPECT_LE(r.maxMm, kMaxTolMm);
+}
+
+// The true diameter does not use the registration: a pair whose Q_R is too low (here: no Q_R
+// can pass) stays valid on the tangent-plane checks, with the planar diameter NaN and Q_R kept.
+TEST(MeasureSynth, RegistrationDoesNotDecideValidity) {
+    Geometry g;
+    g.name = "across, Q_R never enough";
+    g.spec = measuretest::scaledScene(kScale);
+    g.pairs = 2;
+    measure::MeasureOptions options;
+    options.minAbsQr = 101.0;
+    int checked = 0;
+    const GeometryResult r = measuretest::runGeometry(g, options, &cache(), [&](int, const measuretest::PairOutcome& o) {
+        if (!o.truthPresent) return;
+        EXPECT_TRUE(o.m.valid) << o.m.invalidReason;
+        EXPECT_TRUE(std::isnan(o.m.diameterPlanarMm));
+        EXPECT_GT(std::abs(o.m.qr), 0.0) << "Q_R as computed";
+        ++checked;
+    });
+    ASSERT_TRUE(r.error.empty()) << r.error;
+    EXPECT_EQ(checked, r.withBar);
+    EXPECT_EQ(r.planarNaN, r.validWithBar);
+    expectTargets(r);
 }
 
 TEST(MeasureSynth, AlongTheBarIsFlaggedInvalid) {
