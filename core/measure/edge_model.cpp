@@ -262,35 +262,39 @@ EdgeFit fitEdge(std::span<const float> samples, double x0, int barSide, double e
     solveLinear(p);
     double c = cost(p);
     double lambda = 1e-3;
-    Eigen::VectorXd resid(n + nc);
-    Eigen::MatrixXd J(n + nc, nParams);
+    // Normal equations accumulated directly (fixed 6x6: no per-fit heap matrices); without
+    // sigma the 6th row and column stay zero and the 5x5 block is solved.
+    using Vec6 = Eigen::Matrix<double, 6, 1>;
+    using Mat6 = Eigen::Matrix<double, 6, 6>;
     for (int it = 0; it < options.maxIterations; ++it) {
+        Mat6 H = Mat6::Zero();
+        Vec6 g = Vec6::Zero();
         for (int i = 0; i < n + nc; ++i) {
             Basis b{};
             const bool censored = i >= n;
             const double x = censored ? xc[i - n] : xs[i];
             const double model = modelAt(x, p, side, invD, &b);
-            if (censored && model >= clip) {  // above the clip: consistent, no residual, no pull
-                resid[i] = 0.0;
-                J.row(i).setZero();
-                continue;
-            }
-            resid[i] = (censored ? clip : ys[i]) - model;
+            if (censored && model >= clip) continue;  // above the clip: consistent, no residual, no pull
+            const double resid = (censored ? clip : ys[i]) - model;
             const double dModel_dt = p.a * b.dStep + p.k * b.dLimb;
-            J(i, 0) = -p.b1 - side * dModel_dt;  // d/de
-            J(i, 1) = 1.0;
-            J(i, 2) = x - p.e;
-            J(i, 3) = b.step;
-            J(i, 4) = b.limb;
-            if (fitSigma) J(i, 5) = p.a * b.sStep + p.k * b.sLimb;
+            Vec6 row;
+            row << -p.b1 - side * dModel_dt, 1.0, x - p.e, b.step, b.limb,
+                fitSigma ? p.a * b.sStep + p.k * b.sLimb : 0.0;
+            H.noalias() += row * row.transpose();
+            g.noalias() += row * resid;
         }
-        const Eigen::MatrixXd H = J.transpose() * J;
-        const Eigen::VectorXd g = J.transpose() * resid;
         bool improved = false;
         for (int tries = 0; tries < 8 && !improved; ++tries) {
-            Eigen::MatrixXd Hd = H;
-            for (int j = 0; j < nParams; ++j) Hd(j, j) *= (1.0 + lambda);
-            const Eigen::VectorXd d = Hd.ldlt().solve(g);
+            Vec6 d = Vec6::Zero();
+            if (fitSigma) {
+                Mat6 Hd = H;
+                for (int j = 0; j < 6; ++j) Hd(j, j) *= (1.0 + lambda);
+                d = Hd.ldlt().solve(g);
+            } else {
+                Eigen::Matrix<double, 5, 5> Hd = H.topLeftCorner<5, 5>();
+                for (int j = 0; j < 5; ++j) Hd(j, j) *= (1.0 + lambda);
+                d.head<5>() = Hd.ldlt().solve(g.head<5>());
+            }
             Params q = p;
             q.e += std::clamp(d[0], -1.0, 1.0);
             q.b0 += d[1];

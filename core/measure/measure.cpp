@@ -420,16 +420,34 @@ Measurement MeasurementEngine::measure(const cv::Mat& leftFrame, const cv::Mat& 
     const cv::Point2d origin = centre - cv::Point2d(0.5 * bandW * u[0] + 0.5 * bandH * n[0], 0.5 * bandW * u[1] + 0.5 * bandH * n[1]);
     cv::Mat mapL(bandH, bandW, CV_32FC2), mapR(bandH, bandW, CV_32FC2);
     const cv::Matx33d leftToRight = best.rightToLeft.inv();
+    // Exact at every kGrid-th column, linear in between: distortion and the homography are
+    // smooth (over 8 px the interpolation is off by ~1e-4 px), and computing them per pixel cost
+    // several ms per pair.
+    constexpr int kGrid = 8;
     for (int y = 0; y < bandH; ++y) {
         cv::Vec2f* pl = mapL.ptr<cv::Vec2f>(y);
         cv::Vec2f* pr = mapR.ptr<cv::Vec2f>(y);
-        for (int x = 0; x < bandW; ++x) {
+        auto exact = [&](int x, cv::Point2d& a, cv::Point2d& b) {
             const cv::Point2d p = origin + cv::Point2d(x * u[0] + y * n[0], x * u[1] + y * n[1]);
-            const cv::Point2d a = distortIdeal(cams_[0], p);
-            const cv::Point2d b = distortIdeal(cams_[1], applyH(leftToRight, p));
-            pl[x] = cv::Vec2f(static_cast<float>(a.x), static_cast<float>(a.y));
-            pr[x] = cv::Vec2f(static_cast<float>(b.x), static_cast<float>(b.y));
+            a = distortIdeal(cams_[0], p);
+            b = distortIdeal(cams_[1], applyH(leftToRight, p));
+        };
+        cv::Point2d a0, b0, a1, b1;
+        exact(0, a0, b0);
+        for (int x0 = 0; x0 < bandW - 1; x0 += kGrid) {
+            const int x1 = std::min(x0 + kGrid, bandW - 1);
+            exact(x1, a1, b1);
+            const double inv = 1.0 / (x1 - x0);
+            for (int x = x0; x < x1; ++x) {
+                const double f = (x - x0) * inv;
+                const cv::Point2d a = a0 + f * (a1 - a0), b = b0 + f * (b1 - b0);
+                pl[x] = cv::Vec2f(static_cast<float>(a.x), static_cast<float>(a.y));
+                pr[x] = cv::Vec2f(static_cast<float>(b.x), static_cast<float>(b.y));
+            }
+            a0 = a1, b0 = b1;
         }
+        pl[bandW - 1] = cv::Vec2f(static_cast<float>(a0.x), static_cast<float>(a0.y));
+        pr[bandW - 1] = cv::Vec2f(static_cast<float>(b0.x), static_cast<float>(b0.y));
     }
     cv::Mat band[2], fused;
     {
