@@ -68,7 +68,11 @@ TEST(CalibIntrinsics, TooFewViewsStatesTheMinimum) {
     cam.pose = Pose{};
     const std::vector<Pose> poses = handHeldPoses(cam, board, 4, 2200.0);
     std::vector<calib::NamedCorners> views;
-    for (size_t i = 0; i < poses.size(); ++i) views.push_back({"v" + std::to_string(i), projectBoard(cam, poses[i], board)});
+    for (size_t i = 0; i < poses.size(); ++i) {
+        std::string name = "v";  // appended: `"v" + std::string` trips GCC 12's -Wrestrict (PR 105329)
+        name += std::to_string(i);
+        views.push_back({name, projectBoard(cam, poses[i], board)});
+    }
     views.push_back({"short.png", {}});
     const calib::IntrinsicsResult r = calib::calibrateIntrinsics(views, cam.intrinsics.imageSize, board);
     EXPECT_FALSE(r.ok);
