@@ -264,6 +264,18 @@ Measurement MeasurementEngine::measure(const cv::Mat& leftFrame, const cv::Mat& 
     for (int k = 0; k < 2; ++k)
         if (!obs[k].found) return invalid(m, std::string(k == 0 ? "left" : "right") + " camera: " + obs[k].why);
 
+    // A silhouette only a few pixels wide leaves no room for both edges' windows: the fits then
+    // share samples and are biased (1920x1080, 20 mm = 5.7 px: 0.9 mm RMS, 1.3 mm max), which no
+    // later check sees. Measured across the fitted edges, median over the clean profiles.
+    for (int k = 0; k < 2; ++k) {
+        std::vector<double> w;
+        for (const BarProfile& p : obs[k].profiles)
+            if (p.ok) w.push_back(cv::norm(p.edge[1].px - p.edge[0].px));
+        std::nth_element(w.begin(), w.begin() + static_cast<std::ptrdiff_t>(w.size() / 2), w.end());
+        if (!w.empty() && w[w.size() / 2] < opt_.minBarWidthPx)
+            return invalid(m, std::string(k == 0 ? "left" : "right") + " camera: the bar is too thin in the image to size");
+    }
+
     // ---- True diameter: tangent planes of both cameras ------------------------------------------
     CameraRays rays[2] = {raysOf(cams_[0], obs[0]), raysOf(cams_[1], obs[1])};
     std::vector<char> sel[2];

@@ -25,6 +25,7 @@ struct MeasureOptions {
     double measureHalfLengthMm = 400.0; // profiles used: within this distance of the measuring section
     int segments = 4;                   // sub-sections for the spread
     int minProfilesPerCamera = 8;
+    double minBarWidthPx = 6.8;         // narrower silhouettes: the edge windows overlap, edges biased
     double maxResidualMm = 0.8;         // tangency residual above which the views disagree
     double maxRadiusSensitivity = 5.0;  // mm of radius per mm of plane error: degenerate geometry
     double minAbsQr = 20.0;
