@@ -346,6 +346,11 @@ Config defaultConfig() {
     return config;
 }
 
+ConfigResult loadConfigOrDefaults(const std::string& path) {
+    if (!path.empty()) return loadConfigFile(path);
+    return {std::make_shared<const Config>(defaultConfig()), {}};
+}
+
 measure::MeasureOptions measureOptions(const Config& c) {
     measure::MeasureOptions o;
     const MeasurementConfig& m = c.measurement;

@@ -88,6 +88,8 @@ struct ConfigResult {
 // Reads, parses and validates a file. Never throws.
 [[nodiscard]] ConfigResult loadConfigFile(const std::string& path);
 // As loadConfigFile, for text already in memory; `name` stands for the file in messages.
+// loadConfigFile, or the defaults when `path` is empty (a command's optional --config).
+[[nodiscard]] ConfigResult loadConfigOrDefaults(const std::string& path);
 [[nodiscard]] ConfigResult loadConfigString(const std::string& text, const std::string& name);
 
 // Every key at its default (what an empty `version: 1` file gives).

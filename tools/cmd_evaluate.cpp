@@ -99,14 +99,9 @@ int runEvaluate(const std::vector<std::string>& args) {
     ap.text("--wisdom", "FILE", &wisdom, "FFTW wisdom file (default ~/.cache/hotgauge/fftw-wisdom)");
     if (const int rc = ap.parse(args); rc >= 0) return rc;
 
-    std::shared_ptr<const config::Config> cfg;
-    if (!configPath.empty()) {
-        const config::ConfigResult cr = config::loadConfigFile(configPath);
-        if (!cr.ok()) return ap.fail(kExitConfig, cr.error);
-        cfg = cr.config;
-    } else {
-        cfg = std::make_shared<const config::Config>(config::defaultConfig());
-    }
+    const config::ConfigResult loaded = config::loadConfigOrDefaults(configPath);
+    if (!loaded.ok()) return ap.fail(kExitConfig, loaded.error);
+    const std::shared_ptr<const config::Config> cfg = loaded.config;
     if (!std::filesystem::exists(calibrationPath)) return ap.fail(kExitNoInput, calibrationPath + ": no such file");
     const config::CalibrationResult cal = config::loadCalibrationFile(calibrationPath);
     if (!cal.ok()) return ap.fail(kExitDataErr, cal.error);

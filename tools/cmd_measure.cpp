@@ -32,14 +32,9 @@ int runMeasure(const std::vector<std::string>& args) {
     ap.flag("--quiet", &quiet, "no progress line");
     if (const int rc = ap.parse(args); rc >= 0) return rc;
 
-    std::shared_ptr<const config::Config> cfg;
-    if (!configPath.empty()) {
-        const config::ConfigResult cr = config::loadConfigFile(configPath);
-        if (!cr.ok()) return ap.fail(kExitConfig, cr.error);
-        cfg = cr.config;
-    } else {
-        cfg = std::make_shared<const config::Config>(config::defaultConfig());
-    }
+    const config::ConfigResult loaded = config::loadConfigOrDefaults(configPath);
+    if (!loaded.ok()) return ap.fail(kExitConfig, loaded.error);
+    const std::shared_ptr<const config::Config> cfg = loaded.config;
     if (std::error_code ec; !std::filesystem::is_regular_file(calibrationPath, ec))
         return ap.fail(kExitNoInput, calibrationPath + ": no such calibration file (make one with 'hotgauge calibrate')");
     const config::CalibrationResult cal = config::loadCalibrationFile(calibrationPath);
