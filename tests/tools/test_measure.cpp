@@ -8,6 +8,8 @@
 #include <sstream>
 #include <vector>
 
+#include <unistd.h>
+
 #include "tests/support/tool_run.h"
 
 namespace hotgauge {
@@ -37,7 +39,8 @@ protected:
     // One small scene for the suite: 1352x760 cameras (focal scaled), 6 frames, a config that
     // drops a frame now and then so pairing has work to do.
     static void SetUpTestSuite() {
-        dir_ = ::testing::TempDir() + "hotgauge_measure_tool";
+        // One folder per process: ctest runs each test case as its own process, in parallel.
+        dir_ = ::testing::TempDir() + "hotgauge_measure_tool_" + std::to_string(::getpid());
         fs::remove_all(dir_);
         fs::create_directories(dir_);
         std::ofstream(dir_ + "/scene.yaml") << "version: 1\nsynthetic:\n  timing:\n    drop_fraction: 0.15\n";
