@@ -50,6 +50,7 @@ protected:
         const auto cal = runTool("calibrate --shots " + quote(dir_ + "/shots") + " --out " + quote(dir_ + "/cal.yaml"));
         ASSERT_EQ(cal.exitCode, 0) << cal.err;
     }
+    static void TearDownTestSuite() { fs::remove_all(dir_); }
     static std::string dir_;
 };
 std::string MeasureTool::dir_;
