@@ -8,6 +8,7 @@
 #include "core/calibration.h"
 #include "core/calibration_shots.h"
 #include "core/synth/scene.h"
+#include "tests/core/measure_synth_harness.h"
 
 namespace hotgauge {
 namespace {
@@ -43,31 +44,9 @@ SceneSpec sceneOf(cv::Size size, double focalPx) {
 SynthRun runOn(const SceneSpec& spec) {
     SynthRun run;
     const auto t0 = std::chrono::steady_clock::now();
-    calib::ShotSet shots;
-    for (Side s : {Side::Left, Side::Right}) {
-        const size_t k = static_cast<size_t>(sideIndex(s));
-        run.truth[k] = synth::trueCamera(spec, s);
-        auto rendered = std::make_shared<std::vector<cv::Mat>>(synth::renderIntrinsicShots(spec, s));
-        for (size_t i = 0; i < rendered->size(); ++i)
-            shots.intrinsics[k].push_back({std::string(sideName(s)) + std::to_string(i), "", [rendered, i](cv::Mat& m) {
-                                               m = (*rendered)[i];
-                                               return std::string();
-                                           }});
-        for (bool high : {false, true}) {
-            calib::ShotImage shot;
-            shot.name = high ? "high" : "low";
-            shot.load = [spec, high, s](cv::Mat& m) {
-                m = synth::renderBoardShot(spec, high, s);
-                return std::string();
-            };
-            (high ? shots.high[k] : shots.low[k]) = std::move(shot);
-        }
-    }
-    calib::ShotOptions opt;
-    opt.board = spec.board;
-    opt.givenLowHeightMm = spec.calibration.lowBoardZMm;
-    opt.givenHighHeightMm = spec.calibration.highBoardZMm;
-    const calib::ShotCalibration sc = calib::calibrateShots(shots, opt);
+    for (Side s : {Side::Left, Side::Right}) run.truth[static_cast<size_t>(sideIndex(s))] = synth::trueCamera(spec, s);
+    synth::Renderer renderer(spec);
+    const calib::ShotCalibration sc = measuretest::calibrateRendered(spec, renderer, nullptr);
     if (!sc.ok()) {
         run.error = sc.error;
         return run;
