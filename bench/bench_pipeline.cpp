@@ -35,12 +35,13 @@ using Clock = std::chrono::steady_clock;
 
 namespace {
 
-double rssMiB() {
-    std::ifstream in("/proc/self/status");
-    std::string line;
-    while (std::getline(in, line))
-        if (line.rfind("VmRSS:", 0) == 0) return std::atof(line.c_str() + 6) / 1024.0;
-    return 0;
+double rssMiB() { return pipeline::memoryFigures().rss; }
+
+void printMemoryLine(double minutes) {
+    const pipeline::MemoryFigures m = pipeline::memoryFigures();
+    std::printf("   %5.1f min: RSS %.2f MiB (anonymous %.2f); malloc in use %.2f, heaps hold %.2f, mmap'd %.2f\n",
+                minutes, m.rss, m.rssAnon, m.heapInUse, m.heapHeld, m.heapMmapped);
+    std::fflush(stdout);
 }
 
 struct Station {
@@ -126,7 +127,9 @@ RunResult runPipeline(const Station& st, const std::string& rec, bool maxPace, d
     RunResult r;
     const pipeline::PipelineStats s0 = pipe.stats();
     r.rssStartMiB = rssMiB();
+    if (sampleRss) printMemoryLine(0);
     const auto t0 = Clock::now();
+    int minutesPrinted = 0;
     while (std::chrono::duration<double>(Clock::now() - t0).count() < seconds) {
         std::this_thread::sleep_for(std::chrono::milliseconds(sampleRss ? 1000 : 100));
         const pipeline::PipelineStats s = pipe.stats();
@@ -134,6 +137,8 @@ RunResult runPipeline(const Station& st, const std::string& rec, bool maxPace, d
         if (sampleRss) {
             const double m = rssMiB();
             r.rssMinMiB = std::min(r.rssMinMiB, m), r.rssMaxMiB = std::max(r.rssMaxMiB, m);
+            const double minutes = std::chrono::duration<double>(Clock::now() - t0).count() / 60.0;
+            if (minutes >= minutesPrinted + 1) printMemoryLine(++minutesPrinted);
         }
     }
     const double elapsed = std::chrono::duration<double>(Clock::now() - t0).count();

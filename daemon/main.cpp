@@ -52,10 +52,11 @@ std::string summaryLine(const pipeline::PipelineStats& s, const pipeline::Publis
     char buf[640];
     std::snprintf(buf, sizeof buf,
                   "%s; alarms%s (%lld raised); %.1f pairs/s, %lld published (%lld valid); latency p99 %.1f ms; cameras: "
-                  "left %s (%lld dropped), right %s (%lld dropped); pairing error p99 %.2f ms",
+                  "left %s (%lld dropped), right %s (%lld dropped); pairing error p99 %.2f ms; resident %.1f MiB",
                   diameter, a.empty() ? " none" : a.c_str(), static_cast<long long>(alarms.raisedCount), s.pairRateHz, static_cast<long long>(s.published), static_cast<long long>(s.valid),
                   s.latency.p99Ms, s.camera[0].up ? "up" : "DOWN", static_cast<long long>(s.camera[0].dropped),
-                  s.camera[1].up ? "up" : "DOWN", static_cast<long long>(s.camera[1].dropped), s.pairSkew.p99Ms);
+                  s.camera[1].up ? "up" : "DOWN", static_cast<long long>(s.camera[1].dropped), s.pairSkew.p99Ms,
+                  pipeline::memoryFigures().rss);
     return buf;
 }
 

@@ -28,7 +28,11 @@ public:
 
     FramePool(const io::FrameFormat& format, int count) : slots_(static_cast<size_t>(count)) {
         CV_Assert(count > 0 && count <= kMaxSlots);
-        for (FrameSlot& s : slots_) s.image.create(format.size, format.type);
+        // Every slot written once now: a buffer only allocated is not resident until first
+        // touched, and acquire() hands out the lowest free slot, so the highest slots are first
+        // used minutes or days later, when a stall fills the rings — resident memory would then
+        // step up by a frame per camera (bench_pipeline saw +7.8 MiB steps at 2704x1520).
+        for (FrameSlot& s : slots_) s.image.create(format.size, format.type), s.image.setTo(cv::Scalar::all(0));
         free_.store(count == kMaxSlots ? ~std::uint64_t{0} : (std::uint64_t{1} << count) - 1);
     }
     FramePool(const FramePool&) = delete;

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numbers>
 
 #include "core/synth/geometry.h"
 
@@ -12,8 +13,8 @@ namespace hotgauge::synth {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979324;
-constexpr double kDeg = kPi / 180.0;
+using std::numbers::pi;
+constexpr double kDeg = pi / 180.0;
 
 // Tags that keep the random streams of different purposes apart.
 enum Stream : std::uint64_t {
@@ -33,9 +34,9 @@ double smoothJitter(std::uint64_t seed, std::uint64_t channel, double timeS, dou
     for (std::uint64_t k = 0; k < 3; ++k) {
         const std::uint64_t h = hashKey(seed, kJitterStream, channel, k);
         const double freq = (0.6 + 0.8 * hashUnit(h)) / period;
-        const double phase = 2.0 * kPi * hashUnit(mixHash(h));
+        const double phase = 2.0 * pi * hashUnit(mixHash(h));
         const double w = 0.5 + hashUnit(mixHash(h + 1));
-        value += w * std::sin(2.0 * kPi * freq * timeS + phase);
+        value += w * std::sin(2.0 * pi * freq * timeS + phase);
         weights += w;
     }
     return value / weights;
@@ -44,7 +45,7 @@ double smoothJitter(std::uint64_t seed, std::uint64_t channel, double timeS, dou
 double gaussianFromHash(std::uint64_t h) {
     const double u1 = std::max(hashUnit(h), 1e-300);
     const double u2 = hashUnit(mixHash(h));
-    return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * kPi * u2);
+    return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * pi * u2);
 }
 
 cv::Vec3d barDirection(const BarSpec& b) {
@@ -154,7 +155,7 @@ std::vector<Pose> intrinsicBoardPoses(const SceneSpec& spec, Side side) {
         const double tx = k < 9 ? kTargets[k][0] : uniform(1, -1.0, 1.0);
         const double ty = k < 9 ? kTargets[k][1] : uniform(2, -1.0, 1.0);
         const double tiltMag = (k == 0 ? 12.0 : uniform(3, 15.0, 38.0)) * kDeg;
-        const double tiltDir = uniform(4, 0.0, 2.0 * kPi);
+        const double tiltDir = uniform(4, 0.0, 2.0 * pi);
         const double spin = uniform(5, -20.0, 20.0) * kDeg;
         double dist = spec.calibration.intrinsicDistanceMm * uniform(6, 0.9, 1.1);
         const cv::Matx33d tilt = rotZ(spin) * rotX(tiltMag * std::cos(tiltDir)) * rotY(tiltMag * std::sin(tiltDir));

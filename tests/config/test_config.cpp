@@ -9,13 +9,14 @@
 
 #include "config/config.h"
 #include "config/schema.h"
+#include "tests/support/tool_run.h"
 
 namespace hotgauge::config {
 namespace {
 
 namespace fs = std::filesystem;
 
-const std::string kSourceDir = HOTGAUGE_SOURCE_DIR;
+using testsupport::kSourceDir;
 
 std::string readText(const std::string& path) {
     std::ifstream in(path, std::ios::binary);

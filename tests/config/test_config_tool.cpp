@@ -12,7 +12,7 @@
 namespace hotgauge::config {
 namespace {
 
-const std::string kSourceDir = HOTGAUGE_SOURCE_DIR;
+using testsupport::kSourceDir;
 
 using testsupport::quote;
 using testsupport::runTool;

@@ -8,11 +8,11 @@
 namespace hotgauge::measure {
 namespace {
 
-struct Station {
+struct TangentStation {
     cv::Vec3d left, right;
 };
 
-CylinderFit solve(const Station& s, const cv::Vec3d& axisPoint, const cv::Vec3d& dir, double r, double noiseMm,
+CylinderFit solve(const TangentStation& s, const cv::Vec3d& axisPoint, const cv::Vec3d& dir, double r, double noiseMm,
                   unsigned seed) {
     std::mt19937 rng(seed);
     std::normal_distribution<double> g(0.0, noiseMm);
@@ -29,7 +29,7 @@ CylinderFit solve(const Station& s, const cv::Vec3d& axisPoint, const cv::Vec3d&
 }
 
 TEST(TangentGeometry, RecoversRadiusAndAxisExactlyForTheAcrossBaseline) {
-    const Station s{{-1250, 0, 5000}, {1250, 0, 5000}};
+    const TangentStation s{{-1250, 0, 5000}, {1250, 0, 5000}};
     const cv::Vec3d axisPoint(37.0, 0.0, 250.0), dir = cv::normalize(cv::Vec3d(0.05, 1.0, 0.0));
     const CylinderFit f = solve(s, axisPoint, dir, 95.0, 0.0, 1);
     ASSERT_TRUE(f.ok);
@@ -57,7 +57,7 @@ TEST(TangentGeometry, PlanarWidthIsInflatedByTheViewingAngleButTheFitIsNot) {
 }
 
 TEST(TangentGeometry, NoiseGivesProportionateErrors) {
-    const Station s{{-1250, 0, 5000}, {1250, 300, 4600}};
+    const TangentStation s{{-1250, 0, 5000}, {1250, 300, 4600}};
     double sum = 0, sum2 = 0;
     const int n = 200;
     for (int i = 0; i < n; ++i) {
@@ -74,8 +74,8 @@ TEST(TangentGeometry, NoiseGivesProportionateErrors) {
 }
 
 TEST(TangentGeometry, BaselineAlongTheBarIsFlaggedAsIllConditioned) {
-    const Station across{{-1250, 0, 5000}, {1250, 0, 5000}};
-    const Station along{{0, -1250, 5000}, {0, 1250, 5000}};
+    const TangentStation across{{-1250, 0, 5000}, {1250, 0, 5000}};
+    const TangentStation along{{0, -1250, 5000}, {0, 1250, 5000}};
     const CylinderFit good = solve(across, {0, 0, 250}, {0, 1, 0}, 95.0, 0.0, 1);
     const CylinderFit bad = solve(along, {0, 0, 250}, {0, 1, 0}, 95.0, 0.0, 1);
     ASSERT_TRUE(good.ok);

@@ -12,14 +12,14 @@ using calibtest::boardLyingAt;
 using calibtest::projectBoard;
 using calibtest::stationCamera;
 
-struct Station {
+struct BoardsStation {
     BoardSpec board;
     CameraModel cams[2] = {stationCamera(false), stationCamera(true)};
     Pose low = boardLyingAt(0.0, 10.0, {30, -40, 0}, board);
     Pose high = boardLyingAt(500.0, 10.0, {-20, 10, 0}, board);
     calib::StationCalibration cal;
 
-    Station() {
+    BoardsStation() {
         calib::StationInput in;
         in.board = board;
         for (int s = 0; s < 2; ++s) {
@@ -57,7 +57,7 @@ cv::Point2d apply(const cv::Matx33d& H, const cv::Point2d& p) {
 }
 
 TEST(VirtualBoards, ExactModeReproducesTheProjectedTruthAtEveryHeight) {
-    const Station st;
+    const BoardsStation st;
     for (double lambda : {0.0, 0.25, 0.5, 0.8, 1.0}) {
         const VirtualBoard vb = makeVirtualBoard(st.cal, lambda, BoardInterpolation::Exact);
         for (int s = 0; s < 2; ++s) EXPECT_LT(maxDistance(vb.cornersPx[s], st.truthAt(lambda, s)), 1e-3) << lambda;
@@ -66,7 +66,7 @@ TEST(VirtualBoards, ExactModeReproducesTheProjectedTruthAtEveryHeight) {
 }
 
 TEST(VirtualBoards, ImageSpaceInterpolationIsExactAtTheEndsAndOffBetween) {
-    const Station st;
+    const BoardsStation st;
     double worstMid = 0;
     for (double lambda : {0.0, 0.5, 1.0}) {
         const VirtualBoard vb = makeVirtualBoard(st.cal, lambda, BoardInterpolation::Image);
@@ -82,7 +82,7 @@ TEST(VirtualBoards, ImageSpaceInterpolationIsExactAtTheEndsAndOffBetween) {
 }
 
 TEST(VirtualBoards, HomographiesMapCornersBetweenImagesAndToMillimetres) {
-    const Station st;
+    const BoardsStation st;
     const VirtualBoard vb = makeVirtualBoard(st.cal, 0.4, BoardInterpolation::Exact);
     const std::vector<cv::Point3f> obj = calib::boardObjectPoints(st.board);
     for (size_t i = 0; i < obj.size(); ++i) {
@@ -92,7 +92,7 @@ TEST(VirtualBoards, HomographiesMapCornersBetweenImagesAndToMillimetres) {
 }
 
 TEST(VirtualBoards, CachedBoardsInterpolateWithoutReEstimation) {
-    const Station st;
+    const BoardsStation st;
     const VirtualBoardSet set(st.cal, 41, -0.2, 1.2, BoardInterpolation::Exact);
     ASSERT_EQ(set.size(), 41);
     for (double lambda : {0.013, 0.5123, 0.97}) {

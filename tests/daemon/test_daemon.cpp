@@ -3,12 +3,15 @@
 // fake device of docs/cameras.md) with one pulled out and put back.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -193,39 +196,55 @@ TEST_F(Daemon, BadInputGetsItsExitCodeAndAClearMessage) {
     EXPECT_EQ(usage.wait(60), 64);
 }
 
+// hotgauged on two fake V4L2 cameras (1352x760 GREY at 10 Hz, playing the recording), driven
+// through the control file `ctl` ("unplug /dev/video1", "replug /dev/video1").
+struct FakeCameraDaemon {
+    std::string ctl, err, csv;
+    std::unique_ptr<DaemonProcess> process;
+
+    explicit FakeCameraDaemon(const std::string& dir) : ctl(dir + "/cams.ctl"), err(dir + "/live.err"), csv(dir + "/live.csv") {
+        const std::string conf = dir + "/cams.conf";
+        std::ofstream(conf) << "/dev/video0 1352x760 GREY 10 images=" << dir << "/recording/left\n"
+                            << "/dev/video1 1352x760 GREY 10 images=" << dir << "/recording/right\n";
+        std::ofstream(ctl) << "";
+        std::ofstream(dir + "/live.yaml") << "version: 1\nsource: {camera_mode: v4l2}\n"
+                                             "station: {calibration_file: " << dir << "/cal.yaml}\n"
+                                             "cameras:\n"
+                                             "  left: {width_px: 1352, height_px: 760, device_path: /dev/video0, frame_rate_hz: 10}\n"
+                                             "  right: {width_px: 1352, height_px: 760, device_path: /dev/video1, frame_rate_hz: 10}\n"
+                                             "output: {csv_file: " << csv << "}\n";
+        process = std::make_unique<DaemonProcess>(
+            std::vector<std::string>{"--config", dir + "/live.yaml"},
+            std::vector<std::string>{std::string("LD_PRELOAD=") + HOTGAUGE_FAKE_V4L2_PRELOAD,
+                                     "HOTGAUGE_FAKE_V4L2=" + conf, "HOTGAUGE_FAKE_V4L2_CONTROL=" + ctl},
+            err);
+    }
+    void command(const std::string& line) const { std::ofstream(ctl, std::ios::app) << line << "\n"; }
+    // Valid CSV rows with a left timestamp after `ns`.
+    [[nodiscard]] int validRowsAfter(std::int64_t ns) const {
+        int n = 0;
+        for (const auto& r : readCsv(csv))
+            if (r.size() == 10 && r[0] != "timestamp_ns" && r[9] == "1" && std::stoll(r[0]) > ns) ++n;
+        return n;
+    }
+};
+
 // Two live cameras (the fake V4L2 device playing the recording's frames at 10 fps), the right
 // one unplugged for 2 s: the daemon says so once, keeps running, says when it is back, and
 // measures validly again within 5 s of the replug; SIGTERM then stops it with exit 0.
 TEST_F(Daemon, ACameraUnpluggedAndPluggedBackIsReportedOnceAndMeasuredAgain) {
-    const std::string conf = dir_ + "/cams.conf", ctl = dir_ + "/cams.ctl";
-    std::ofstream(conf) << "/dev/video0 1352x760 GREY 10 images=" << dir_ << "/recording/left\n"
-                        << "/dev/video1 1352x760 GREY 10 images=" << dir_ << "/recording/right\n";
-    std::ofstream(ctl) << "";
-    std::ofstream(dir_ + "/live.yaml") << "version: 1\nsource: {camera_mode: v4l2}\n"
-                                          "station: {calibration_file: " << dir_ << "/cal.yaml}\n"
-                                          "cameras:\n"
-                                          "  left: {width_px: 1352, height_px: 760, device_path: /dev/video0, frame_rate_hz: 10}\n"
-                                          "  right: {width_px: 1352, height_px: 760, device_path: /dev/video1, frame_rate_hz: 10}\n"
-                                          "output: {csv_file: " << dir_ << "/live.csv}\n";
-    const std::string err = dir_ + "/live.err";
-    DaemonProcess d({"--config", dir_ + "/live.yaml"},
-                    {std::string("LD_PRELOAD=") + HOTGAUGE_FAKE_V4L2_PRELOAD, "HOTGAUGE_FAKE_V4L2=" + conf,
-                     "HOTGAUGE_FAKE_V4L2_CONTROL=" + ctl},
-                    err);
-    auto validRowsAfter = [&](std::int64_t ns) {
-        int n = 0;
-        for (const auto& r : readCsv(dir_ + "/live.csv"))
-            if (r.size() == 10 && r[0] != "timestamp_ns" && r[9] == "1" && std::stoll(r[0]) > ns) ++n;
-        return n;
-    };
+    FakeCameraDaemon cams(dir_);
+    DaemonProcess& d = *cams.process;
+    const std::string& err = cams.err;
+    auto validRowsAfter = [&](std::int64_t ns) { return cams.validRowsAfter(ns); };
     // Measuring: valid rows appear (generous waits: the machine is shared).
     for (int i = 0; i < 600 && validRowsAfter(0) < 5; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
     ASSERT_GE(validRowsAfter(0), 5) << readText(err);
 
-    std::ofstream(ctl, std::ios::app) << "unplug /dev/video1\n";
+    cams.command("unplug /dev/video1");
     std::this_thread::sleep_for(std::chrono::milliseconds(2000));
     const std::int64_t replugNs = monoNowNs();
-    std::ofstream(ctl, std::ios::app) << "replug /dev/video1\n";
+    cams.command("replug /dev/video1");
     // Valid again within 5 s of the camera returning (stamps are the kernel's CLOCK_MONOTONIC).
     int after = 0;
     for (int i = 0; i < 100 && after < 3; ++i) {
@@ -234,7 +253,7 @@ TEST_F(Daemon, ACameraUnpluggedAndPluggedBackIsReportedOnceAndMeasuredAgain) {
     }
     EXPECT_GE(after, 3) << readText(err);
     int within5s = 0;
-    for (const auto& r : readCsv(dir_ + "/live.csv"))
+    for (const auto& r : readCsv(cams.csv))
         if (r.size() == 10 && r[0] != "timestamp_ns" && r[9] == "1") {
             const std::int64_t t = std::stoll(r[0]);
             within5s += t > replugNs && t < replugNs + 5'000'000'000LL;
@@ -246,6 +265,78 @@ TEST_F(Daemon, ACameraUnpluggedAndPluggedBackIsReportedOnceAndMeasuredAgain) {
     EXPECT_EQ(countOf(log, "/dev/video1[right] is back"), 1) << log;
     EXPECT_EQ(countOf(log, "/dev/video0[left] lost"), 0) << log;
     EXPECT_NE(log.find("SIGTERM: stopping"), std::string::npos) << log;
+}
+
+// What the daemon holds of the system: open descriptors, threads, resident KiB (/proc/PID).
+struct ProcessHoldings {
+    int fds = 0, threads = 0;
+    long rssKiB = 0;
+    std::string fdTargets;  // what each descriptor is, for the failure message
+};
+ProcessHoldings holdings(pid_t pid) {
+    ProcessHoldings h;
+    const std::string proc = "/proc/" + std::to_string(pid);
+    for (const auto& e : fs::directory_iterator(proc + "/fd")) {
+        ++h.fds;
+        std::error_code ec;
+        h.fdTargets += e.path().filename().string() + " -> " + fs::read_symlink(e.path(), ec).string() + "\n";
+    }
+    for ([[maybe_unused]] const auto& e : fs::directory_iterator(proc + "/task")) ++h.threads;
+    std::ifstream in(proc + "/status");
+    for (std::string line; std::getline(in, line);)
+        if (line.rfind("VmRSS:", 0) == 0) h.rssKiB = std::atol(line.c_str() + 6);
+    return h;
+}
+
+// The 100 unplug/replug cycles on the real daemon: each outage logged once and each
+// return once, and afterwards the same descriptors and threads as after the first cycle, and
+// resident memory within 2 MiB (a camera's frame pool alone is 10 MiB; under ASan, whose
+// quarantine keeps freed memory, LeakSanitizer at exit stands in for the memory check).
+TEST_F(Daemon, AHundredUnplugsLeaveNoDescriptorThreadOrMemoryBehind) {
+    FakeCameraDaemon cams(dir_);
+    DaemonProcess& d = *cams.process;
+    for (int i = 0; i < 600 && cams.validRowsAfter(0) < 3; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    ASSERT_GE(cams.validRowsAfter(0), 3) << readText(cams.err);
+    // Waits until the log holds `n` lines with `what` (20 s at most: the machine is shared).
+    auto waitForLog = [&](const std::string& what, int n) {
+        for (int i = 0; i < 1000 && countOf(readText(cams.err), what) < n; ++i)
+            std::this_thread::sleep_for(std::chrono::milliseconds(20));
+        return countOf(readText(cams.err), what);
+    };
+    // The same state each time the holdings are taken: both cameras streaming, measuring again.
+    auto measuringAgain = [&] {
+        const std::int64_t ns = monoNowNs();
+        for (int i = 0; i < 100 && cams.validRowsAfter(ns) < 3; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+        EXPECT_GE(cams.validRowsAfter(ns), 3) << readText(cams.err);
+        // The least of ten looks 50 ms apart: a pair in flight maps and unmaps a few MiB of band
+        // images and the fake device opens its control file now and then; a leak stays.
+        ProcessHoldings least = holdings(d.pid());
+        for (int k = 0; k < 9; ++k) {
+            std::this_thread::sleep_for(std::chrono::milliseconds(50));
+            const ProcessHoldings h = holdings(d.pid());
+            if (h.fds < least.fds) least.fds = h.fds, least.fdTargets = h.fdTargets;
+            least.threads = std::min(least.threads, h.threads);
+            least.rssKiB = std::min(least.rssKiB, h.rssKiB);
+        }
+        return least;
+    };
+    ProcessHoldings before;
+    constexpr int kCycles = 101;  // the first one warms up (the reconnect path's first allocations)
+    for (int i = 1; i <= kCycles; ++i) {
+        cams.command("unplug /dev/video1");
+        ASSERT_EQ(waitForLog("/dev/video1[right] lost", i), i) << "cycle " << i << "\n" << readText(cams.err);
+        cams.command("replug /dev/video1");
+        ASSERT_EQ(waitForLog("/dev/video1[right] is back", i), i) << "cycle " << i << "\n" << readText(cams.err);
+        if (i == 1) before = measuringAgain();
+    }
+    const ProcessHoldings after = measuringAgain();
+    EXPECT_EQ(after.fds, before.fds) << "before:\n" << before.fdTargets << "after:\n" << after.fdTargets;
+    EXPECT_EQ(after.threads, before.threads);
+#if !defined(__SANITIZE_ADDRESS__)
+    EXPECT_LT(after.rssKiB - before.rssKiB, 2048) << "resident " << before.rssKiB << " -> " << after.rssKiB << " KiB";
+#endif
+    EXPECT_EQ(d.terminate(), 0) << readText(cams.err);
+    EXPECT_EQ(countOf(readText(cams.err), "/dev/video0[left] lost"), 0);
 }
 
 // ---- as a systemd service: the notify protocol through a NOTIFY_SOCKET this test owns -----------

@@ -12,6 +12,9 @@
 
 namespace hotgauge::testsupport {
 
+// The project's source tree (tests read config/, tests/ data in place).
+inline const std::string kSourceDir = HOTGAUGE_SOURCE_DIR;
+
 struct ToolRun {
     int exitCode = -1;
     std::string out;

@@ -30,7 +30,7 @@ SceneSpec smallScene() {
 using testsupport::readText;
 using testsupport::ToolRun;
 
-ToolRun runTool(const std::string& args) {
+ToolRun runCalibrate(const std::string& args) {
     return testsupport::runTool("calibrate " + args);
 }
 
@@ -84,7 +84,7 @@ std::string* CalibrateTool::root_ = nullptr;
 
 TEST_F(CalibrateTool, CalibratesRenderedShotsAndWritesAValidFile) {
     const std::string out = dir_ + "/cal.yaml";
-    const ToolRun r = runTool("--shots '" + shots() + "' --out '" + out + "' --low-height-mm 800 --high-height-mm 1300");
+    const ToolRun r = runCalibrate("--shots '" + shots() + "' --out '" + out + "' --low-height-mm 800 --high-height-mm 1300");
     ASSERT_EQ(r.exitCode, 0) << r.err << r.out;
     EXPECT_NE(r.out.find("reprojection RMS"), std::string::npos) << r.out;
     EXPECT_NE(r.out.find("rejected intrinsics/left/999999.png: checkerboard of 9 x 6 inner corners not found"),
@@ -116,7 +116,7 @@ TEST_F(CalibrateTool, CalibratesRenderedShotsAndWritesAValidFile) {
 
 TEST_F(CalibrateTool, WarnsWhenTheGivenSeparationDisagrees) {
     const std::string out = dir_ + "/cal.yaml";
-    const ToolRun r = runTool("--shots '" + shots() + "' --out '" + out + "' --low-height-mm 0 --high-height-mm 520");
+    const ToolRun r = runCalibrate("--shots '" + shots() + "' --out '" + out + "' --low-height-mm 0 --high-height-mm 520");
     ASSERT_EQ(r.exitCode, 0) << r.err;
     EXPECT_NE(r.err.find("WARNING: the measured low->high board separation"), std::string::npos) << r.err;
     const config::CalibrationResult cr = config::loadCalibrationFile(out);
@@ -139,7 +139,7 @@ TEST_F(CalibrateTool, IntrinsicsFromTheConfigMakeIntrinsicsShotsOptional) {
     }
     cfg.close();
     const std::string out = dir_ + "/cal.yaml";
-    const ToolRun r = runTool("--shots '" + s + "' --out '" + out + "' --config '" + dir_ + "/station.yaml'");
+    const ToolRun r = runCalibrate("--shots '" + s + "' --out '" + out + "' --config '" + dir_ + "/station.yaml'");
     ASSERT_EQ(r.exitCode, 0) << r.err;
     const config::CalibrationResult cr = config::loadCalibrationFile(out);
     ASSERT_TRUE(cr.ok()) << cr.error;
@@ -152,7 +152,7 @@ TEST_F(CalibrateTool, IntrinsicsFromTheConfigMakeIntrinsicsShotsOptional) {
     std::string text = readText(dir_ + "/station.yaml");
     text.replace(text.find("width_px: 1352"), 14, "width_px: 1600");
     std::ofstream(dir_ + "/other.yaml") << text;
-    const ToolRun bad = runTool("--shots '" + s + "' --out '" + out + ".2' --config '" + dir_ + "/other.yaml'");
+    const ToolRun bad = runCalibrate("--shots '" + s + "' --out '" + out + ".2' --config '" + dir_ + "/other.yaml'");
     EXPECT_EQ(bad.exitCode, 65) << bad.err;
     EXPECT_NE(bad.err.find("boards/low/left.png: image is 1352 x 760 px"), std::string::npos) << bad.err;
     EXPECT_FALSE(fs::exists(out + ".2"));
@@ -161,7 +161,7 @@ TEST_F(CalibrateTool, IntrinsicsFromTheConfigMakeIntrinsicsShotsOptional) {
 TEST_F(CalibrateTool, MissingBoardShotIsNamed) {
     const std::string s = copyShots();
     fs::remove(io::shotsBoardPath(s, true, Side::Right));
-    const ToolRun r = runTool("--shots '" + s + "' --out '" + dir_ + "/cal.yaml'");
+    const ToolRun r = runCalibrate("--shots '" + s + "' --out '" + dir_ + "/cal.yaml'");
     EXPECT_EQ(r.exitCode, 66);
     EXPECT_NE(r.err.find(io::shotsBoardPath(s, true, Side::Right) + ": missing"), std::string::npos) << r.err;
     EXPECT_FALSE(fs::exists(dir_ + "/cal.yaml"));
@@ -173,7 +173,7 @@ TEST_F(CalibrateTool, BlankBoardShotIsNamedAndNothingIsWritten) {
     ASSERT_EQ(io::writeImage(blank, cv::Mat(760, 1352, CV_8UC1, cv::Scalar(200))), "");
     const std::string out = dir_ + "/cal.yaml";
     std::ofstream(out) << "previous calibration\n";
-    const ToolRun r = runTool("--shots '" + s + "' --out '" + out + "'");
+    const ToolRun r = runCalibrate("--shots '" + s + "' --out '" + out + "'");
     EXPECT_EQ(r.exitCode, 1);
     EXPECT_NE(r.err.find(blank + ": checkerboard of 9 x 6 inner corners not found"), std::string::npos) << r.err;
     EXPECT_EQ(readText(out), "previous calibration\n");  // untouched
@@ -183,7 +183,7 @@ TEST_F(CalibrateTool, TooFewViewsStatesTheMinimum) {
     const std::string s = copyShots();
     const std::vector<std::string> views = io::listImages(io::shotsIntrinsicsDir(s, Side::Right));
     for (size_t i = 4; i < views.size(); ++i) fs::remove(views[i]);
-    const ToolRun r = runTool("--shots '" + s + "' --out '" + dir_ + "/cal.yaml'");
+    const ToolRun r = runCalibrate("--shots '" + s + "' --out '" + dir_ + "/cal.yaml'");
     EXPECT_EQ(r.exitCode, 1);
     EXPECT_NE(r.err.find("right camera: too few views for the intrinsics: 4"), std::string::npos) << r.err;
     EXPECT_NE(r.err.find("at least 5"), std::string::npos) << r.err;
@@ -197,31 +197,31 @@ TEST_F(CalibrateTool, MismatchedImageSizeIsNamed) {
     ASSERT_EQ(io::readImage(victim, img), "");
     cv::resize(img, img, cv::Size(1280, 720));
     ASSERT_EQ(io::writeImage(victim, img), "");
-    const ToolRun r = runTool("--shots '" + s + "' --out '" + dir_ + "/cal.yaml'");
+    const ToolRun r = runCalibrate("--shots '" + s + "' --out '" + dir_ + "/cal.yaml'");
     EXPECT_EQ(r.exitCode, 65);
     EXPECT_NE(r.err.find(victim + ": image is 1280 x 720 px"), std::string::npos) << r.err;
     EXPECT_FALSE(fs::exists(dir_ + "/cal.yaml"));
 }
 
 TEST_F(CalibrateTool, CommandLineConfigAndOutputErrors) {
-    ToolRun r = runTool("--out x.yaml");
+    ToolRun r = runCalibrate("--out x.yaml");
     EXPECT_EQ(r.exitCode, 64);
     EXPECT_NE(r.err.find("--shots DIR is required"), std::string::npos) << r.err;
-    r = runTool("--shots a --out b --frobnicate 1");
+    r = runCalibrate("--shots a --out b --frobnicate 1");
     EXPECT_EQ(r.exitCode, 64);
-    r = runTool("--shots a --out b --board 9by6");
+    r = runCalibrate("--shots a --out b --board 9by6");
     EXPECT_EQ(r.exitCode, 64);
-    r = runTool("--shots '" + dir_ + "/nowhere' --out '" + dir_ + "/cal.yaml'");
+    r = runCalibrate("--shots '" + dir_ + "/nowhere' --out '" + dir_ + "/cal.yaml'");
     EXPECT_EQ(r.exitCode, 66);
     EXPECT_NE(r.err.find("nowhere: no such shots folder"), std::string::npos) << r.err;
     std::ofstream(dir_ + "/broken.yaml") << "version: 1\nstation: [\n";
-    r = runTool("--shots '" + shots() + "' --out '" + dir_ + "/cal.yaml' --config '" + dir_ + "/broken.yaml'");
+    r = runCalibrate("--shots '" + shots() + "' --out '" + dir_ + "/cal.yaml' --config '" + dir_ + "/broken.yaml'");
     EXPECT_EQ(r.exitCode, 78);
     EXPECT_NE(r.err.find("broken.yaml"), std::string::npos) << r.err;
-    r = runTool("--shots '" + shots() + "' --out '" + dir_ + "/no/such/dir/cal.yaml'");
+    r = runCalibrate("--shots '" + shots() + "' --out '" + dir_ + "/no/such/dir/cal.yaml'");
     EXPECT_EQ(r.exitCode, 73) << r.err;
     EXPECT_NE(r.err.find("no/such/dir/cal.yaml"), std::string::npos) << r.err;
-    r = runTool("--help");
+    r = runCalibrate("--help");
     EXPECT_EQ(r.exitCode, 0);
     EXPECT_NE(r.out.find("--low-height-mm"), std::string::npos);
 }
