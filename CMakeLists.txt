@@ -26,8 +26,14 @@ elseif(HOTGAUGE_SANITIZE STREQUAL "thread")
 elseif(NOT HOTGAUGE_SANITIZE STREQUAL "")
   message(FATAL_ERROR "HOTGAUGE_SANITIZE must be empty, 'address' or 'thread', not '${HOTGAUGE_SANITIZE}'")
 endif()
-# RelWithDebInfo defaults to -O2; the renderer and the measurement want vectorised loops.
-string(REPLACE "-O2" "-O3" CMAKE_CXX_FLAGS_RELWITHDEBINFO "${CMAKE_CXX_FLAGS_RELWITHDEBINFO}")
+if(HOTGAUGE_SANITIZE STREQUAL "")
+  # RelWithDebInfo defaults to -O2; the renderer and the measurement want vectorised loops.
+  string(REPLACE "-O2" "-O3" CMAKE_CXX_FLAGS_RELWITHDEBINFO "${CMAKE_CXX_FLAGS_RELWITHDEBINFO}")
+else()
+  # Sanitizer builds: -O1 and line tables only, as the sanitizers' documentation suggests. With
+  # -O3 -g, ASan+UBSan took 180 s of CPU for edge_model.cpp alone (68 s like this, 38 s unsanitized).
+  string(REPLACE "-O2 -g" "-O1 -g1" CMAKE_CXX_FLAGS_RELWITHDEBINFO "${CMAKE_CXX_FLAGS_RELWITHDEBINFO}")
+endif()
 
 include(GNUInstallDirs)
 
