@@ -7,7 +7,10 @@
 //   4. resident memory over a run after warm-up (--rss-minutes, 10 for the figure).
 //
 //   bench_pipeline [--seconds S] [--rss-minutes M]
+#include <atomic>
+#include <cerrno>
 #include <chrono>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -29,6 +32,38 @@
 #include "pipeline/pipeline.h"
 #include "pipeline/sinks.h"
 
+// ---- heap allocations per thread: glibc's malloc family interposed (the executable's definitions
+// win over libc's for every library), counted by thread id, forwarded to glibc's own entry points.
+extern "C" {
+void* __libc_malloc(size_t);
+void* __libc_calloc(size_t, size_t);
+void* __libc_realloc(void*, size_t);
+void* __libc_memalign(size_t, size_t);
+}
+namespace {
+constexpr int kTidSlots = 4096;
+std::atomic<std::uint64_t> gAllocations[kTidSlots];
+std::atomic<bool> gCounting{false};
+inline void countAllocation() {
+    if (gCounting.load(std::memory_order_relaxed))
+        gAllocations[static_cast<unsigned>(::gettid()) % kTidSlots].fetch_add(1, std::memory_order_relaxed);
+}
+}  // namespace
+extern "C" {
+void* malloc(size_t n) { return countAllocation(), __libc_malloc(n); }
+void* calloc(size_t k, size_t n) { return countAllocation(), __libc_calloc(k, n); }
+void* realloc(void* p, size_t n) { return countAllocation(), __libc_realloc(p, n); }
+void* memalign(size_t a, size_t n) { return countAllocation(), __libc_memalign(a, n); }
+void* aligned_alloc(size_t a, size_t n) { return countAllocation(), __libc_memalign(a, n); }
+int posix_memalign(void** out, size_t a, size_t n) {
+    countAllocation();
+    void* p = __libc_memalign(a, n);
+    if (!p && n) return ENOMEM;
+    *out = p;
+    return 0;
+}
+}
+
 using namespace hotgauge;
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
@@ -36,6 +71,27 @@ using Clock = std::chrono::steady_clock;
 namespace {
 
 double rssMiB() { return pipeline::memoryFigures().rss; }
+
+// Heap allocations per published pair by each of the pipeline's threads (named hg-*), counted
+// while the run was measured; the bench's own sampling thread is left out.
+void printAllocationsPerPair(std::int64_t pairs) {
+    std::string line;
+    double total = 0;
+    for (const auto& e : fs::directory_iterator("/proc/self/task")) {
+        const int tid = std::atoi(e.path().filename().c_str());
+        std::ifstream in(e.path() / "comm");
+        std::string name;
+        std::getline(in, name);
+        if (name.rfind("hg-", 0) != 0) continue;
+        const double perPair = static_cast<double>(gAllocations[static_cast<unsigned>(tid) % kTidSlots].load()) /
+                               static_cast<double>(std::max<std::int64_t>(pairs, 1));
+        total += perPair;
+        char buf[64];
+        std::snprintf(buf, sizeof buf, "%s%s %.1f", line.empty() ? "" : ", ", name.c_str() + 3, perPair);
+        line += buf;
+    }
+    std::printf("   heap allocations per pair: %.1f (target 0) — by stage thread: %s\n", total, line.c_str());
+}
 
 void printMemoryLine(double minutes) {
     const pipeline::MemoryFigures m = pipeline::memoryFigures();
@@ -128,6 +184,10 @@ RunResult runPipeline(const Station& st, const std::string& rec, bool maxPace, d
     const pipeline::PipelineStats s0 = pipe.stats();
     r.rssStartMiB = rssMiB();
     if (sampleRss) printMemoryLine(0);
+    if (sampleRss) {
+        for (auto& a : gAllocations) a.store(0);
+        gCounting = true;
+    }
     const auto t0 = Clock::now();
     int minutesPrinted = 0;
     while (std::chrono::duration<double>(Clock::now() - t0).count() < seconds) {
@@ -142,8 +202,10 @@ RunResult runPipeline(const Station& st, const std::string& rec, bool maxPace, d
         }
     }
     const double elapsed = std::chrono::duration<double>(Clock::now() - t0).count();
+    gCounting = false;
     r.stats = pipe.stats();
     r.rssEndMiB = rssMiB();
+    if (sampleRss) printAllocationsPerPair(r.stats.published - s0.published);
     pipe.stop();
     r.stats = pipe.stats();
     r.pairsPerSecond = static_cast<double>(r.stats.published - s0.published) / elapsed;

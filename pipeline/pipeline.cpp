@@ -6,6 +6,8 @@
 // gives it back to the pair stage through the free-job ring. Every hand-off is an SPSC ring.
 #include "pipeline/pipeline.h"
 
+#include <pthread.h>
+
 #include <algorithm>
 #include <cmath>
 #include <condition_variable>
@@ -443,13 +445,21 @@ Pipeline::~Pipeline() { stop(); }
 void Pipeline::start() {
     Impl& d = *impl_;
     if (d.running.exchange(true)) return;
-    d.threads.emplace_back([&d] { d.capture(0); });
-    d.threads.emplace_back([&d] { d.capture(1); });
-    d.threads.emplace_back([&d] { d.pair(); });
-    d.threads.emplace_back([&d] { d.registerStage(); });
-    d.threads.emplace_back([&d] { d.fuseStage(); });
-    d.threads.emplace_back([&d] { d.sizeStage(); });
-    d.threads.emplace_back([&d] { d.publishStage(); });
+    // Each thread named after its stage (≤ 15 characters): `top -H -p PID`, `ps -L` and gdb show
+    // which stage is busy.
+    auto run = [&d](const char* name, auto stage) {
+        d.threads.emplace_back([name, stage] {
+            ::pthread_setname_np(::pthread_self(), name);
+            stage();
+        });
+    };
+    run("hg-capture-L", [&d] { d.capture(0); });
+    run("hg-capture-R", [&d] { d.capture(1); });
+    run("hg-pair", [&d] { d.pair(); });
+    run("hg-register", [&d] { d.registerStage(); });
+    run("hg-fuse", [&d] { d.fuseStage(); });
+    run("hg-size", [&d] { d.sizeStage(); });
+    run("hg-publish", [&d] { d.publishStage(); });
 }
 
 void Pipeline::stop() {
