@@ -21,13 +21,14 @@ struct ProfileOptions {
     // Separate edge fits need at least this much of the plateau inside each edge (half the width
     // minus 2 sigma + 1 px); a narrower bar is fitted whole, both edges in one model
     // (fitBarProfile). 2.5: whole below 7 px at sigma 1 (separate fits: 0.05 mm RMS on 8 px,
-    // biased on 5.7 px; the whole fit's -0.05 px limb residue costs 0.2 mm on 8 px). 0 = never.
+    // biased on 5.7 px; the whole fit cost 0.2 mm on 8 px against the renderer's old blur order,
+    // not re-measured since). 0 = never.
     double minSeparateInsidePx = 2.5;
     // The blur of a bar fitted whole. false: sigmaGuessPx, the lens blur as configured (as for a
     // saturated edge); true: the one the bar's own profiles agree on (a weighted median of their
-    // fits). A thin bar fixes its blur only loosely: on a 6-px render it came out 0.93 for 1.0
-    // without noise (edges 0.13 px outwards) and moved from pair to pair by a few hundredths
-    // with noise (+-0.3 mm on 20 mm), docs/accuracy.md.
+    // fits). A thin bar fixes its blur only loosely: on a 6-px render the edges come out within
+    // 0.02 px without noise but 0.07 px inwards with 8-bit noise (the shared blur biased by it),
+    // tests/core/test_synth_edges.cpp.
     bool thinBarFitsBlur = false;
     double endMarginWidths = 1.0;     // no profiles within this many bar widths of a blob end (head)
     double sigmaGuessPx = 1.0;

@@ -6,6 +6,7 @@
 #include <atomic>
 #include <cmath>
 #include <limits>
+#include <mutex>
 #include <opencv2/imgproc.hpp>
 
 #include "core/synth/geometry.h"
@@ -19,6 +20,9 @@ constexpr std::uint32_t kIdFloor = 1, kIdRoller = 2, kIdBarSide = 3, kIdHead = 4
                         kIdWhite = 7;
 constexpr int kMaxSteamBits = 23;         // id bits 8..30
 constexpr double kNearLimbCos = 0.3;      // limb darkening is strongly non-linear below this
+// What a pixel's mean may be off by when it is taken from its corners inside a darkened limb
+// (fraction of full scale): beyond it the pixel is supersampled (makeContext, limbCurvature).
+constexpr double kLimbCornerTolerance = 2.5e-4;
 constexpr double kTableHalfWidthMm = 1500.0;
 // Calibration lighting: reflectances of the board's inks, the floor plates and the rollers.
 constexpr double kBlackInk = 0.06, kFloorAlbedo = 0.3, kRollerAlbedo = 0.45;
@@ -35,6 +39,13 @@ struct TraceContext {
     double barL0 = 0, limbU = 0, contrast = 0, scaleSizeMm = 25;
     std::uint64_t textureSeed = 0;
     bool flagLimb = false;
+    // Across a cylinder's image the emission cosine is sqrt(1 - (y / rho)^2), y the distance from
+    // the axis' image and rho the apparent radius (px): L'' = -u L0 / (rho^2 cos^3), and the mean
+    // of a pixel's four corners misses its mean by about |L''| / 12. A ray is flagged near the limb
+    // when that exceeds kLimbCornerTolerance: cos^3 rho^2 < limbCurvature = u L0 / (12 tol). On a
+    // bar of 6 px that is every pixel of it (their corner means were up to 0.025 too dark at
+    // u 0.6); on 190 mm at 2.7K the outer ~10 % of each half. pxPerRadian 0: cos < kNearLimbCos only.
+    double limbCurvature = 0, pxPerRadian = 0;
     // board
     bool board = false;
     cv::Matx33d worldToBoard;
@@ -72,6 +83,7 @@ TraceContext makeContext(const SceneSpec& spec, const Exposure& ex, const cv::Ve
     c.scaleSizeMm = spec.bar.scaleSizeMm;
     c.textureSeed = mixHash(spec.seed ^ 0x5CA1Eull);
     c.flagLimb = c.limbU > 0.0;
+    c.limbCurvature = c.limbU * c.barL0 / (12.0 * kLimbCornerTolerance);
     c.board = ex.hasBoard;
     if (c.board) {
         c.worldToBoard = ex.boardToWorld.R.t();
@@ -137,6 +149,13 @@ double barRadiance(const TraceContext& c, const BarHit& h) {
     return limbRadiance(c.barL0, c.limbU, h.cosEmission) * (1.0 + c.contrast * tex);
 }
 
+// The corner-mean criterion of TraceContext::limbCurvature at one bar hit.
+bool limbCurved(const TraceContext& c, const BarHit& h, const cv::Vec3d& d) {
+    const double rho = c.pxPerRadian * 0.5 * c.barState.diameterAt(h.axialMm) / (h.t * std::sqrt(d.dot(d)));
+    const double cs = std::max(h.cosEmission, 0.0);
+    return cs * cs * cs * rho * rho < c.limbCurvature;
+}
+
 // What a tile of rays can hit (conservative): the bar, and which steam blobs.
 struct TileMask {
     bool bar = true;
@@ -155,7 +174,8 @@ RaySample trace(const TraceContext& c, const cv::Vec3d& d, const TileMask& mask 
             tHit = h.t;
             L = barRadiance(c, h);
             id = h.part == BarPart::Side ? kIdBarSide : h.part == BarPart::Head ? kIdHead : kIdTail;
-            if (c.flagLimb && h.cosEmission < kNearLimbCos) id |= kNearLimbBit;
+            if (c.flagLimb && (h.cosEmission < kNearLimbCos || (c.pxPerRadian > 0.0 && limbCurved(c, h, d))))
+                id |= kNearLimbBit;
         }
     }
     if (c.board) {
@@ -421,7 +441,8 @@ cv::Mat Renderer::radiance(Side side, const Exposure& exposure) {
 void Renderer::radianceInto(Side side, const Exposure& exposure, cv::Mat& out) {
     const cv::Mat& rays = rayTable(side);
     const CameraModel& cam = camera(side);
-    const TraceContext ctx = makeContext(spec_, exposure, cam.centreWorld());
+    TraceContext ctx = makeContext(spec_, exposure, cam.centreWorld());
+    ctx.pxPerRadian = cam.intrinsics.fxPx;
     const cv::Matx33d camToWorld = cam.pose.R.t();
     const int w = rays.cols - 1, h = rays.rows - 1;
     // Tile (tx, ty) covers corners [kTile tx, kTile tx + kTile] (clipped): every pixel's four
@@ -463,9 +484,17 @@ void Renderer::radianceInto(Side side, const Exposure& exposure, cv::Mat& out) {
     std::vector<cv::Point2d> subsamples(n), limbSamples(nLimb);
     for (int k = 0; k < n; ++k) subsamples[k] = subsamplePosition(k, n);
     for (int k = 0; k < nLimb; ++k) limbSamples[k] = subsamplePosition(k, nLimb);
+    // Which quarter of the pixel each sub-pixel sample falls in (x half + 2 y half), for the
+    // half-pixel grid the optics blur near sharp radiance runs on (image()).
+    std::vector<int> subQuarter(n), limbQuarter(nLimb);
+    for (int k = 0; k < n; ++k) subQuarter[k] = (subsamples[k].x >= 0.5) + 2 * (subsamples[k].y >= 0.5);
+    for (int k = 0; k < nLimb; ++k) limbQuarter[k] = (limbSamples[k].x >= 0.5) + 2 * (limbSamples[k].y >= 0.5);
     std::atomic<std::int64_t> mixed{0};
+    std::mutex mixedLock;
+    mixed_.clear();
     cv::parallel_for_(cv::Range(0, h), [&](const cv::Range& r) {
         std::int64_t localMixed = 0;
+        std::vector<MixedPixel> local;
         for (int j = r.start; j < r.end; ++j) {
             const auto* ray0 = rays.ptr<cv::Vec2f>(j);
             const auto* ray1 = rays.ptr<cv::Vec2f>(j + 1);
@@ -487,22 +516,112 @@ void Renderer::radianceInto(Side side, const Exposure& exposure, cv::Mat& out) {
                 const cv::Vec2d ex = c10 - c00, ey = c01 - c00, exy = c11 - c10 - c01 + c00;
                 const bool sameSurface = id0[i] == id0[i + 1] && id0[i] == id1[i] && id0[i] == id1[i + 1];
                 const std::vector<cv::Point2d>& pattern = sameSurface ? limbSamples : subsamples;
-                double sum = 0.0;
-                for (const cv::Point2d& f : pattern) {
+                const std::vector<int>& quarterOf = sameSurface ? limbQuarter : subQuarter;
+                double sum = 0.0, quarterSum[4] = {0, 0, 0, 0};
+                int quarterCount[4] = {0, 0, 0, 0};
+                for (size_t k = 0; k < pattern.size(); ++k) {
+                    const cv::Point2d& f = pattern[k];
                     const cv::Vec2d q = c00 + f.x * ex + f.y * ey + (f.x * f.y) * exy;
-                    sum += trace(ctx, cornerDirection(camToWorld, q[0], q[1]), mask).radiance;
+                    const double L = trace(ctx, cornerDirection(camToWorld, q[0], q[1]), mask).radiance;
+                    sum += L;
+                    quarterSum[quarterOf[k]] += L;
+                    ++quarterCount[quarterOf[k]];
                 }
                 dst[i] = static_cast<float>(sum / static_cast<double>(pattern.size()));
+                MixedPixel mp{j * w + i, {}};
+                for (int q = 0; q < 4; ++q)
+                    mp.quarter[q] = quarterCount[q] ? static_cast<float>(quarterSum[q] / quarterCount[q]) : dst[i];
+                local.push_back(mp);
             }
         }
         mixed += localMixed;
+        const std::lock_guard<std::mutex> lock(mixedLock);
+        mixed_.insert(mixed_.end(), local.begin(), local.end());
     });
     supersampled_ = mixed.load();
+    std::sort(mixed_.begin(), mixed_.end(), [](const MixedPixel& a, const MixedPixel& b) { return a.index < b.index; });
+    mixedWidth_ = w;
+    mixedRowStart_.assign(static_cast<size_t>(h) + 1, 0);
+    for (const MixedPixel& mp : mixed_) ++mixedRowStart_[static_cast<size_t>(mp.index / w) + 1];
+    for (int j = 0; j < h; ++j) mixedRowStart_[static_cast<size_t>(j) + 1] += mixedRowStart_[static_cast<size_t>(j)];
+}
+
+// Physically the optics blur the continuous radiance and the pixel then integrates the blurred
+// field. Blurring the pixel means with a sampled Gaussian (applyOpticsBlur) treats each pixel's
+// light as if it sat at the pixel's centre: exact for radiance smooth across pixels, but not
+// where a silhouette or a limb crosses a pixel. There the edge comes out where the sub-pixel
+// position of the light says it should not: a 5.7-px limb-darkened bar rendered that way gives
+// edges 0.06 px inside the silhouette (tests/core/test_synth_limb_pixels.cpp). Near every
+// supersampled pixel the blur is therefore redone on a half-pixel grid (quarter means from the
+// sub-pixel samples, bilinear quarters from the corner rays elsewhere), then averaged back over
+// each pixel's four quarters: the same chain, quadrature at half the pitch (0.06 -> < 0.01 px).
+void Renderer::refineBlurNearSharpRadiance(double sigmaPx, cv::Mat& blurred) const {
+    if (sigmaPx <= 0.0 || mixed_.empty()) return;
+    const int w = blurred.cols, h = blurred.rows;
+    CV_Assert(w == mixedWidth_ && static_cast<int>(mixedRowStart_.size()) == h + 1);
+    // Reach of the blur in pixels (cv::GaussianBlur's kernel radius is ~4 sigma at either pitch).
+    const int reach = static_cast<int>(std::ceil(4.0 * sigmaPx)) + 1;
+    constexpr int kBlock = 32;
+    const int bx = (w + kBlock - 1) / kBlock, by = (h + kBlock - 1) / kBlock;
+    std::vector<char> active(static_cast<size_t>(bx) * by, 0);
+    for (const MixedPixel& mp : mixed_) {
+        const int x = mp.index % w, y = mp.index / w;
+        for (int j = std::max(0, y - reach) / kBlock; j <= std::min(h - 1, y + reach) / kBlock; ++j)
+            for (int i = std::max(0, x - reach) / kBlock; i <= std::min(w - 1, x + reach) / kBlock; ++i)
+                active[static_cast<size_t>(j) * bx + i] = 1;
+    }
+    std::vector<int> blocks;
+    for (int b = 0; b < bx * by; ++b)
+        if (active[static_cast<size_t>(b)]) blocks.push_back(b);
+    cv::parallel_for_(cv::Range(0, static_cast<int>(blocks.size())), [&](const cv::Range& r) {
+        cv::Mat cells, cellsBlurred;
+        for (int b = r.start; b < r.end; ++b) {
+            const cv::Rect block((blocks[b] % bx) * kBlock, (blocks[b] / bx) * kBlock, kBlock, kBlock);
+            const cv::Rect out = block & cv::Rect(0, 0, w, h);
+            const cv::Rect reg = cv::Rect(out.x - reach, out.y - reach, out.width + 2 * reach, out.height + 2 * reach) &
+                                 cv::Rect(0, 0, w, h);
+            cells.create(2 * reg.height, 2 * reg.width, CV_32F);
+            for (int y = reg.y; y < reg.y + reg.height; ++y) {
+                const float* c0 = cornerRadiance_.ptr<float>(y);
+                const float* c1 = cornerRadiance_.ptr<float>(y + 1);
+                float* q0 = cells.ptr<float>(2 * (y - reg.y));
+                float* q1 = cells.ptr<float>(2 * (y - reg.y) + 1);
+                const MixedPixel* m = mixed_.data() + mixedRowStart_[static_cast<size_t>(y)];
+                const MixedPixel* mEnd = mixed_.data() + mixedRowStart_[static_cast<size_t>(y) + 1];
+                while (m != mEnd && m->index % w < reg.x) ++m;
+                for (int x = reg.x; x < reg.x + reg.width; ++x) {
+                    const int cx = 2 * (x - reg.x);
+                    if (m != mEnd && m->index % w == x) {
+                        q0[cx] = m->quarter[0], q0[cx + 1] = m->quarter[1];
+                        q1[cx] = m->quarter[2], q1[cx + 1] = m->quarter[3];
+                        ++m;
+                        continue;
+                    }
+                    // Smooth across the pixel: the bilinear interpolant of its corners, whose
+                    // mean is the pixel's value.
+                    const float a = c0[x], bb = c0[x + 1], c = c1[x], d = c1[x + 1];
+                    q0[cx] = (9 * a + 3 * bb + 3 * c + d) / 16, q0[cx + 1] = (3 * a + 9 * bb + c + 3 * d) / 16;
+                    q1[cx] = (3 * a + bb + 9 * c + 3 * d) / 16, q1[cx + 1] = (a + 3 * bb + 3 * c + 9 * d) / 16;
+                }
+            }
+            cv::GaussianBlur(cells, cellsBlurred, cv::Size(0, 0), 2.0 * sigmaPx, 2.0 * sigmaPx, cv::BORDER_REFLECT);
+            for (int y = out.y; y < out.y + out.height; ++y) {
+                const float* s0 = cellsBlurred.ptr<float>(2 * (y - reg.y));
+                const float* s1 = cellsBlurred.ptr<float>(2 * (y - reg.y) + 1);
+                float* dst = blurred.ptr<float>(y);
+                for (int x = out.x; x < out.x + out.width; ++x) {
+                    const int cx = 2 * (x - reg.x);
+                    dst[x] = 0.25f * (s0[cx] + s0[cx + 1] + s1[cx] + s1[cx + 1]);
+                }
+            }
+        }
+    });
 }
 
 cv::Mat Renderer::image(Side side, const Exposure& exposure, std::uint64_t noiseKey) {
     radianceInto(side, exposure, radiance_);
     applyOpticsBlur(radiance_, spec_.sensor.blurSigmaPx, blurred_);
+    refineBlurNearSharpRadiance(spec_.sensor.blurSigmaPx, blurred_);
     return applySensor(blurred_, spec_.sensor, noiseKey);
 }
 

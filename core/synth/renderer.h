@@ -59,7 +59,9 @@ public:
     // mean of its four corner rays, or of supersampling^2 sub-pixel rays when a silhouette
     // crosses it (a quarter of that, at least 4, inside a darkened limb).
     [[nodiscard]] cv::Mat radiance(Side side, const Exposure& exposure);
-    // radiance -> applyOpticsBlur -> applySensor.
+    // radiance -> optics -> applySensor. The optics: applyOpticsBlur, redone on a half-pixel grid
+    // near the pixels radiance() supersampled (the blur acts on the radiance before the pixel
+    // integrates it; renderer.cpp, refineBlurNearSharpRadiance).
     [[nodiscard]] cv::Mat image(Side side, const Exposure& exposure, std::uint64_t noiseKey);
     // One recording frame at its own exposure time (noise keyed by seed, side and index).
     [[nodiscard]] cv::Mat frame(Side side, const FrameTime& when);
@@ -72,6 +74,14 @@ public:
 private:
     const cv::Mat& rayTable(Side side);
     void radianceInto(Side side, const Exposure& exposure, cv::Mat& out);
+    void refineBlurNearSharpRadiance(double sigmaPx, cv::Mat& blurred) const;
+
+    // A supersampled pixel of the last radiance() call: the means of its sub-pixel samples per
+    // quarter (x half + 2 y half), sorted by index = y * width + x.
+    struct MixedPixel {
+        int index;
+        float quarter[4];
+    };
 
     SceneSpec spec_;
     CameraModel cameras_[2];
@@ -80,6 +90,9 @@ private:
     cv::Mat cornerId_;         // CV_32S,   (h + 1) x (w + 1)
     cv::Mat radiance_, blurred_;  // CV_32F, h x w: image()'s intermediates, reused
     std::int64_t supersampled_ = 0;
+    std::vector<MixedPixel> mixed_;
+    std::vector<int> mixedRowStart_;  // mixed_ of row y: [mixedRowStart_[y], mixedRowStart_[y + 1])
+    int mixedWidth_ = 0;
 };
 
 }  // namespace hotgauge::synth
