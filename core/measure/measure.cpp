@@ -329,14 +329,16 @@ void MeasurementEngine::registerPair(const cv::Mat& leftFrame, const cv::Mat& ri
         }
         if (n < opt_.minProfilesPerCamera)
             return refuse(std::string(k == 0 ? "left" : "right") + " camera: too few clean profiles at the measuring section");
-        // The section must lie inside the profiled stretch or close to its end: with the head
-        // short of the section the profiles all lie on one side and the head's shape spoils the
-        // cylinder (measured: +2.2 mm with the nearest profile 312 mm short; the registration's
-        // test band caught this before, it no longer decides validity). 0.4 x 400 mm keeps the
-        // pairs that were valid with the head 114 mm past the section.
-        const double reach = 0.4 * opt_.measureHalfLengthMm;
-        if (sLo > reach || sHi < -reach)
-            return refuse(std::string(k == 0 ? "left" : "right") + " camera: the bar does not reach the measuring section");
+        // The tangent planes are fitted to the profiled stretch: where the section lies at or
+        // beyond an end of it (the head just past the section), the planes are extrapolated and
+        // small systematic trends of the edges along the bar grow with the overhang. Measured on
+        // the default station with no head at all, profiles cut at s_max past the section:
+        // s_max -100 mm 0.35 mm RMS (0.53 max), +10 mm 0.17 (0.24), +100 mm 0.06 (0.11), +200 mm
+        // 0.06 (0.12), both sides (+400) 0.03 (0.05). So the profiles must reach minBracketMm past
+        // the section on both sides (docs/accuracy.md, head entering).
+        if (sLo > -opt_.minBracketMm || sHi < opt_.minBracketMm)
+            return refuse(std::string(k == 0 ? "left" : "right") +
+                          " camera: the profiles do not reach past the measuring section on both sides");
         used += n;
     }
     const CylinderFit fit = cylinderOver(rays, sel, stationCentre_, minRays);

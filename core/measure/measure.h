@@ -29,6 +29,10 @@ struct MeasureOptions {
     double measureHalfLengthMm = 400.0; // profiles used: within this distance of the measuring section
     int segments = 4;                   // sub-sections for the spread
     int minProfilesPerCamera = 8;
+    // The section must be bracketed: in each camera, profiles within measureHalfLengthMm on both
+    // sides of it reaching at least this far past it (a head just past the section leaves the
+    // planes extrapolated; measure.cpp has the figures).
+    double minBracketMm = 100.0;
     // Narrower silhouettes are not sized: thin bars are fitted whole (edge_model.h, fitBarProfile),
     // unbiased to < 0.05 px per edge from 5 px up; below, width and blur trade off and the bias
     // under noise grows (tests/core/test_edge_model.cpp, BarModel).

@@ -89,14 +89,21 @@ TEST(MeasureSynth, PartlySaturatedBar) {
 TEST(MeasureSynth, SteamAndTheHeadEntering) {
     // Above the target at half size (0.53 mm RMS measured): steam spoils whole profiles there.
     expectTargets(run("steam", [](SceneSpec& s) { s.steam.blobsPerFrame = 3; }), 2.0);
-    // The head reaches the measuring section after a few frames: before that no valid pair, and
-    // while the head is within ~0.4 m past the section too few profiles are left (not valid yet:
-    // a known gap, docs/accuracy.md). Every valid pair must be right.
-    const GeometryResult r = run("head", [](SceneSpec& s) { s.bar.headStartMm = -400, s.bar.speedMmPerS = 4000; }, 6);
+    // The head reaches the measuring section after a few frames (133 mm per frame): before that
+    // no valid pair, and until the profiles reach MeasureOptions::minBracketMm past the section
+    // (the head ~0.3 m past it: the end margin is a bar width) the pair is refused, not sized
+    // from extrapolated tangent planes (0.87 mm off at full size before). Every valid pair must
+    // be right, the first ones too, in diameter and in height.
+    const GeometryResult r = run("head", [](SceneSpec& s) { s.bar.headStartMm = -400, s.bar.speedMmPerS = 4000; }, 8);
     EXPECT_LT(r.withBar, r.pairs) << "the scene should start without the bar at the section";
     EXPECT_EQ(r.validWithoutBar, 0);
-    EXPECT_GE(r.validWithBar, 1);
+    EXPECT_GE(r.validWithBar, 2);
+    int unbracketed = 0;
+    for (const auto& [why, n] : r.invalidReasons)
+        if (why.find("do not reach past the measuring section on both sides") != std::string::npos) unbracketed += n;
+    EXPECT_GE(unbracketed, 1) << "a pair with the head just past the section is refused";
     EXPECT_LE(r.maxMm, kMaxTolMm);
+    EXPECT_LE(r.heightMaxMm, kHeightTolMm);
 }
 
 // The true diameter does not use the registration: a pair whose Q_R is too low (here: no Q_R
