@@ -334,9 +334,10 @@ void MeasurementEngine::registerPair(const cv::Mat& leftFrame, const cv::Mat& ri
         // small systematic trends of the edges along the bar grow with the overhang. Measured on
         // the default station with no head at all, profiles cut at s_max past the section:
         // s_max -100 mm 0.35 mm RMS (0.53 max), +10 mm 0.17 (0.24), +100 mm 0.06 (0.11), +200 mm
-        // 0.06 (0.12), both sides (+400) 0.03 (0.05). So the profiles must reach minBracketMm past
-        // the section on both sides (docs/accuracy.md, head entering).
-        if (sLo > -opt_.minBracketMm || sHi < opt_.minBracketMm)
+        // 0.06 (0.12), both sides (+400) 0.03 (0.05). So the profiles must reach a quarter of the
+        // window past the section on both sides (docs/accuracy.md, head entering).
+        const double bracket = opt_.minBracketFraction * opt_.measureHalfLengthMm;
+        if (sLo > -bracket || sHi < bracket)
             return refuse(std::string(k == 0 ? "left" : "right") +
                           " camera: the profiles do not reach past the measuring section on both sides");
         used += n;

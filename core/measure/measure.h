@@ -30,9 +30,10 @@ struct MeasureOptions {
     int segments = 4;                   // sub-sections for the spread
     int minProfilesPerCamera = 8;
     // The section must be bracketed: in each camera, profiles within measureHalfLengthMm on both
-    // sides of it reaching at least this far past it (a head just past the section leaves the
-    // planes extrapolated; measure.cpp has the figures).
-    double minBracketMm = 100.0;
+    // sides of it reaching at least this fraction of measureHalfLengthMm past it (100 mm of 400:
+    // a head just past the section leaves the planes extrapolated; measure.cpp has the figures).
+    // A fraction, so that a shorter configured window still leaves valid pairs.
+    double minBracketFraction = 0.25;
     // Narrower silhouettes are not sized: thin bars are fitted whole (edge_model.h, fitBarProfile),
     // unbiased to < 0.05 px per edge from 5 px up; below, width and blur trade off and the bias
     // under noise grows (tests/core/test_edge_model.cpp, BarModel).

@@ -90,7 +90,7 @@ TEST(MeasureSynth, SteamAndTheHeadEntering) {
     // Above the target at half size (0.53 mm RMS measured): steam spoils whole profiles there.
     expectTargets(run("steam", [](SceneSpec& s) { s.steam.blobsPerFrame = 3; }), 2.0);
     // The head reaches the measuring section after a few frames (133 mm per frame): before that
-    // no valid pair, and until the profiles reach MeasureOptions::minBracketMm past the section
+    // no valid pair, and until the profiles reach MeasureOptions::minBracketFraction x 400 mm past the section
     // (the head ~0.3 m past it: the end margin is a bar width) the pair is refused, not sized
     // from extrapolated tangent planes (0.87 mm off at full size before). Every valid pair must
     // be right, the first ones too, in diameter and in height.
