@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cassert>
+#include <cstring>
 
 #include "core/fusion/dwt_kernels.h"
 #include "core/fusion/simd_clones.h"
@@ -85,41 +86,119 @@ inline int mapInverse(long q, int n, DwtBoundary b) {
 // Forward: o[k] = sum_j f[j] x[2k + off - j]; inverse: x[i] = sum_{j : i+j-off even} f[j] c[(i+j-off)/2].
 inline int offsetOf(int taps, DwtBoundary b) { return b == DwtBoundary::Symmetric ? 1 : taps / 2; }
 
-// Multiply-accumulate kernels on contiguous runs; Set: the first tap stores instead of adding
-// (no zero fill: std::fill became a memset call per line that cost ~18 % of DWT16).
-// restrict: outputs never overlap inputs, and without it GCC versions or unroll-and-jams these
-// loops into scalar code.
-template <bool Set, typename T>
-inline void mac2(T* __restrict lo, T* __restrict hi, const T* __restrict src, T fl, T fh, int n) {
-    for (int k = 0; k < n; ++k) {
-        lo[k] = (Set ? T(0) : lo[k]) + fl * src[k];
-        hi[k] = (Set ? T(0) : hi[k]) + fh * src[k];
+// The filter kernels: every output is a sum over the taps of a coefficient times a source run
+// (a shifted even/odd half-line, or a whole row). They go block by block of one 64-byte vector
+// (16 floats, 8 doubles; one AVX-512 register, two AVX2 ones), keeping the block's accumulators
+// in registers over all taps and storing each output once. The previous form, a multiply-add
+// over the whole run per tap, read and wrote every output once per tap: 16 times for db8.
+// The sums run over the taps in ascending order, as before. Always inlined: so they are
+// compiled into each AVX clone of their callers instead of as baseline code.
+// The vector type only passes between always-inline functions of this file, so GCC's note that
+// its by-value ABI differs between targets does not apply.
+#pragma GCC diagnostic ignored "-Wpsabi"
+
+template <typename T>
+struct Lanes {
+    typedef T V __attribute__((vector_size(64)));
+    static constexpr int n = 64 / sizeof(T);
+};
+
+template <typename T>
+[[gnu::always_inline]] inline typename Lanes<T>::V loadV(const T* p) {
+    typename Lanes<T>::V v;
+    std::memcpy(&v, p, sizeof v);
+    return v;
+}
+
+template <typename T>
+[[gnu::always_inline]] inline void storeV(T* p, const typename Lanes<T>::V& v) {
+    std::memcpy(p, &v, sizeof v);
+}
+
+constexpr int kMaxTaps = 16;
+
+// lo[k] = sum_j fl[j] src[j][k], hi[k] = sum_j fh[j] src[j][k].
+template <typename T>
+[[gnu::always_inline]] inline void firPair(T* __restrict lo, T* __restrict hi, const T* const* src, const T* fl,
+                                           const T* fh, int taps, int n) {
+    using V = typename Lanes<T>::V;
+    constexpr int W = Lanes<T>::n;
+    int k = 0;
+    for (; k + W <= n; k += W) {
+        V a = {}, b = {};
+        for (int j = 0; j < taps; ++j) {
+            const V x = loadV(src[j] + k);
+            a += fl[j] * x;
+            b += fh[j] * x;
+        }
+        storeV(lo + k, a);
+        storeV(hi + k, b);
+    }
+    for (; k < n; ++k) {
+        T a = 0, b = 0;
+        for (int j = 0; j < taps; ++j) a += fl[j] * src[j][k], b += fh[j] * src[j][k];
+        lo[k] = a, hi[k] = b;
     }
 }
 
-template <bool Set, typename T>
-inline void mac4(T* __restrict oA, T* __restrict oH, T* __restrict oV, T* __restrict oD, const T* __restrict l,
-                 const T* __restrict h, T fl, T fh, int n) {
-    for (int i = 0; i < n; ++i) {
-        oA[i] = (Set ? T(0) : oA[i]) + fl * l[i];
-        oH[i] = (Set ? T(0) : oH[i]) + fh * l[i];
-        oV[i] = (Set ? T(0) : oV[i]) + fl * h[i];
-        oD[i] = (Set ? T(0) : oD[i]) + fh * h[i];
+// The four bands of one forward column step: A = sum fl l_j, H = sum fh l_j, V = sum fl h_j,
+// D = sum fh h_j.
+template <typename T>
+[[gnu::always_inline]] inline void firQuad(T* __restrict oA, T* __restrict oH, T* __restrict oV, T* __restrict oD,
+                                           const T* const* l, const T* const* h, const T* fl, const T* fh, int taps,
+                                           int n) {
+    using V = typename Lanes<T>::V;
+    constexpr int W = Lanes<T>::n;
+    int k = 0;
+    for (; k + W <= n; k += W) {
+        V a = {}, b = {}, c = {}, d = {};
+        for (int j = 0; j < taps; ++j) {
+            const V x = loadV(l[j] + k), y = loadV(h[j] + k);
+            a += fl[j] * x;
+            b += fh[j] * x;
+            c += fl[j] * y;
+            d += fh[j] * y;
+        }
+        storeV(oA + k, a);
+        storeV(oH + k, b);
+        storeV(oV + k, c);
+        storeV(oD + k, d);
+    }
+    for (; k < n; ++k) {
+        T a = 0, b = 0, c = 0, d = 0;
+        for (int j = 0; j < taps; ++j) {
+            a += fl[j] * l[j][k], b += fh[j] * l[j][k];
+            c += fl[j] * h[j][k], d += fh[j] * h[j][k];
+        }
+        oA[k] = a, oH[k] = b, oV[k] = c, oD[k] = d;
     }
 }
 
-template <bool Set, typename T>
-inline void macInv(T* __restrict l, T* __restrict h, const T* __restrict pa, const T* __restrict ph,
-                   const T* __restrict pv, const T* __restrict pd, T fl, T fh, int n) {
-    for (int k = 0; k < n; ++k) {
-        l[k] = (Set ? T(0) : l[k]) + (fl * pa[k] + fh * ph[k]);
-        h[k] = (Set ? T(0) : h[k]) + (fl * pv[k] + fh * pd[k]);
+// x[k] = sum_j (fl[j] p[j][k] + fh[j] q[j][k]); with y the same over r and s (nullptr: none).
+template <typename T>
+[[gnu::always_inline]] inline void firSum(T* __restrict x, T* __restrict y, const T* const* p, const T* const* q,
+                                          const T* const* r, const T* const* s, const T* fl, const T* fh, int taps,
+                                          int n) {
+    using V = typename Lanes<T>::V;
+    constexpr int W = Lanes<T>::n;
+    int k = 0;
+    for (; k + W <= n; k += W) {
+        V a = {}, b = {};
+        for (int j = 0; j < taps; ++j) a += fl[j] * loadV(p[j] + k) + fh[j] * loadV(q[j] + k);
+        if (y)
+            for (int j = 0; j < taps; ++j) b += fl[j] * loadV(r[j] + k) + fh[j] * loadV(s[j] + k);
+        storeV(x + k, a);
+        if (y) storeV(y + k, b);
     }
-}
-
-template <bool Set, typename T>
-inline void macPair(T* __restrict x, const T* __restrict sa, const T* __restrict sd, T fl, T fh, int n) {
-    for (int m = 0; m < n; ++m) x[m] = (Set ? T(0) : x[m]) + (fl * sa[m] + fh * sd[m]);
+    for (; k < n; ++k) {
+        T a = 0, b = 0;
+        for (int j = 0; j < taps; ++j) a += fl[j] * p[j][k] + fh[j] * q[j][k];
+        x[k] = a;
+        if (y) {
+            for (int j = 0; j < taps; ++j) b += fl[j] * r[j][k] + fh[j] * s[j][k];
+            y[k] = b;
+        }
+    }
 }
 
 template <typename T>
@@ -136,13 +215,14 @@ HOTGAUGE_SIMD_CLONES void forwardLine(const T* x, int len, int n, const WaveletF
     T* od = s.od.data();
     for (int m = 0; m < E / 2; ++m) ev[m] = ext[2 * m], od[m] = ext[2 * m + 1];
     if (E & 1) ev[halfE - 1] = ext[E - 1], od[halfE - 1] = 0;
+    const T* src[kMaxTaps];
+    T fl[kMaxTaps], fh[kMaxTaps];
     for (int j = 0; j < L; ++j) {
         const int t = P + off - j;
-        const T* src = (t % 2 == 0) ? ev + t / 2 : od + (t - 1) / 2;
-        const T fl = static_cast<T>(f.decLo[j]), fh = static_cast<T>(f.decHi[j]);
-        if (j == 0) mac2<true>(lo, hi, src, fl, fh, n);
-        else mac2<false>(lo, hi, src, fl, fh, n);
+        src[j] = (t % 2 == 0) ? ev + t / 2 : od + (t - 1) / 2;
+        fl[j] = static_cast<T>(f.decLo[j]), fh[j] = static_cast<T>(f.decHi[j]);
     }
+    firPair<T>(lo, hi, src, fl, fh, L, n);
 }
 
 // x[0 .. outLen) from cA, cD (n each).
@@ -161,17 +241,19 @@ HOTGAUGE_SIMD_CLONES void inverseLine(const T* cA, const T* cD, int n, const Wav
     for (int p = 0; p < 2; ++p) {
         const int count = (outLen - p + 1) / 2;  // outputs 2m + p < outLen
         T* xp = p == 0 ? s.x0.data() : s.x1.data();
-        bool first = true;
+        const T* sa[kMaxTaps];
+        const T* sd[kMaxTaps];
+        T fl[kMaxTaps], fh[kMaxTaps];
+        int taps = 0;
         for (int j = 0; j < L; ++j) {
             if (((p + j - off) % 2 + 2) % 2 != 0) continue;
             const int sh = (p + j - off) / 2;  // exact: p + j - off is even
-            const T* sa = a + Q + sh;
-            const T* sd = d + Q + sh;
-            const T fl = static_cast<T>(f.decLo[j]), fh = static_cast<T>(f.decHi[j]);
-            if (first) macPair<true>(xp, sa, sd, fl, fh, count);
-            else macPair<false>(xp, sa, sd, fl, fh, count);
-            first = false;
+            sa[taps] = a + Q + sh;
+            sd[taps] = d + Q + sh;
+            fl[taps] = static_cast<T>(f.decLo[j]), fh[taps] = static_cast<T>(f.decHi[j]);
+            ++taps;
         }
+        firSum<T>(xp, nullptr, sa, sd, nullptr, nullptr, fl, fh, taps, count);
     }
     const T* x0 = s.x0.data();
     const T* x1 = s.x1.data();
@@ -189,12 +271,15 @@ HOTGAUGE_SIMD_CLONES void forwardColumnRow(const cv::Mat& lo, const cv::Mat& hi,
     T* oH = out.cH.ptr<T>(k);
     T* oV = out.cV.ptr<T>(k);
     T* oD = out.cD.ptr<T>(k);
+    const T* l[kMaxTaps];
+    const T* h[kMaxTaps];
+    T fl[kMaxTaps], fh[kMaxTaps];
     for (int j = 0; j < L; ++j) {
         const int row = mapForward(2L * k + off - j, R, b);
-        const T fl = static_cast<T>(f.decLo[j]), fh = static_cast<T>(f.decHi[j]);
-        if (j == 0) mac4<true>(oA, oH, oV, oD, lo.ptr<T>(row), hi.ptr<T>(row), fl, fh, c);
-        else mac4<false>(oA, oH, oV, oD, lo.ptr<T>(row), hi.ptr<T>(row), fl, fh, c);
+        l[j] = lo.ptr<T>(row), h[j] = hi.ptr<T>(row);
+        fl[j] = static_cast<T>(f.decLo[j]), fh[j] = static_cast<T>(f.decHi[j]);
     }
+    firQuad<T>(oA, oH, oV, oD, l, h, fl, fh, L, c);
 }
 
 // One output row i of the inverse column pass: (cA, cH) -> low row, (cV, cD) -> high row.
@@ -202,18 +287,22 @@ template <typename T>
 HOTGAUGE_SIMD_CLONES void inverseColumnRow(const Dwt2Bands& in, int i, const WaveletFilters& f, DwtBoundary b,
                                            cv::Mat& lo, cv::Mat& hi) {
     const int r = in.cA.rows, c = in.cA.cols, L = f.taps, off = offsetOf(L, b);
-    T* l = lo.ptr<T>(i);
-    T* h = hi.ptr<T>(i);
-    bool first = true;
+    const T* pa[kMaxTaps];
+    const T* ph[kMaxTaps];
+    const T* pv[kMaxTaps];
+    const T* pd[kMaxTaps];
+    T fl[kMaxTaps], fh[kMaxTaps];
+    int taps = 0;
     for (int j = 0; j < L; ++j) {
         const int num = i + j - off;
         if (((num % 2) + 2) % 2 != 0) continue;
         const int q = mapInverse(num / 2, r, b);
-        const T fl = static_cast<T>(f.decLo[j]), fh = static_cast<T>(f.decHi[j]);
-        if (first) macInv<true>(l, h, in.cA.ptr<T>(q), in.cH.ptr<T>(q), in.cV.ptr<T>(q), in.cD.ptr<T>(q), fl, fh, c);
-        else macInv<false>(l, h, in.cA.ptr<T>(q), in.cH.ptr<T>(q), in.cV.ptr<T>(q), in.cD.ptr<T>(q), fl, fh, c);
-        first = false;
+        pa[taps] = in.cA.ptr<T>(q), ph[taps] = in.cH.ptr<T>(q), pv[taps] = in.cV.ptr<T>(q), pd[taps] = in.cD.ptr<T>(q);
+        fl[taps] = static_cast<T>(f.decLo[j]), fh[taps] = static_cast<T>(f.decHi[j]);
+        ++taps;
     }
+    // (cA, cH) -> low row, (cV, cD) -> high row.
+    firSum<T>(lo.ptr<T>(i), hi.ptr<T>(i), pa, ph, pv, pd, fl, fh, taps, c);
 }
 
 template <typename T>
