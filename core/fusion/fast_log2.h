@@ -1,48 +1,65 @@
-// Internal to core/fusion: log2 of a positive double from a 128-entry table and a short series,
-// for FMI's per-cell entropies (branch-free, inlinable, ~3x cheaper than a libm call here).
+// Internal to core/fusion: FMI's lane vectors (GCC vector extensions, 8 doubles) and a
+// branch-free, table-free log2 on them, for the per-cell entropies of FMI.
 #pragma once
 
-#include <array>
 #include <bit>
-#include <cmath>
 #include <cstdint>
+
+// The lane types are only ever passed between always-inline functions of one translation unit,
+// so the note that their by-value ABI differs between targets does not apply (it would be
+// printed for every helper in the baseline clone).
+#pragma GCC diagnostic ignored "-Wpsabi"
 
 namespace hotgauge::fusion::detail {
 
-// x = 2^e m, m in [1, 2); c = the centre of m's 1/128 interval, r = m / c - 1 (|r| < 2^-8);
-// log2 x = e + log2 c + ln(1 + r) / ln 2, the series to r^6 (truncation < r^7/7 < 2e-18).
-// The rounding of m * (1/c) puts ~2.2e-16 on r, and the final sum rounds to the result's ulp:
-// |fastLog2(x) - log2(x)| < 2e-15 + 4e-16 |log2 x| for every normal positive x (checked on
-// random arguments in tests/core/test_fusion_metrics.cpp). FMI's cells are probabilities
-// above ~1e-12, so its logarithms are off by < 2e-14, far inside the 1e-9 agreement tested.
-// Zero, subnormal, infinite and NaN arguments go to std::log2.
-struct Log2Table {
-    std::array<double, 128> invC{}, log2C{};
-    Log2Table() {
-        for (int i = 0; i < 128; ++i) {
-            const double c = 1.0 + (i + 0.5) / 128.0;
-            invC[static_cast<size_t>(i)] = 1.0 / c;
-            log2C[static_cast<size_t>(i)] = std::log2(c);
-        }
-    }
-};
+// Eight lanes: one AVX-512 register in the x86-64-v4 clone, two AVX2 or four SSE2 registers in
+// the others (GCC splits the operations; the source stays one portable piece of code).
+inline constexpr int kLanes = 8;
+typedef double VecD __attribute__((vector_size(8 * kLanes)));
+typedef std::int64_t VecI __attribute__((vector_size(8 * kLanes)));  // lane masks: -1 true, 0 false
 
-inline const Log2Table& log2Table128() {
-    static const Log2Table t;
-    return t;
+[[gnu::always_inline]] inline VecD splat(double x) { return VecD{} + x; }
+
+// log2 of each lane, for positive normal arguments (other lanes give garbage, no trap; callers
+// select them away). x = 2^e m with m in [sqrt(1/2), sqrt(2)); s = (m - 1) / (m + 1), |s| <=
+// 3 - 2 sqrt(2) = 0.1716; ln m = 2 atanh s = 2 (s + s^3/3 + ... + s^19/19), the first omitted
+// term 2 s^21 / 21 < 1e-17 (Abramowitz & Stegun 4.5.64's series for atanh). m - 1 is exact
+// (Sterbenz), m + 1 and the quotient round once each (2.2e-16 relative on s, so ~8e-17 on ln m),
+// the series and the final e + ln m / ln 2 round to the result's ulp: |vlog2(x) - log2(x)| <
+// 4e-16 + 2.5e-16 |log2 x| (checked against std::log2 on random arguments in
+// tests/core/test_fusion_metrics.cpp).
+[[gnu::always_inline]] inline VecD vlog2(const VecD& x) {
+    const VecI bits = std::bit_cast<VecI>(x);
+    VecI e = ((bits >> 52) & 0x7ff) - 1023;
+    const VecI mantissa = (bits & 0x000fffffffffffffLL) | 0x3ff0000000000000LL;
+    VecD m = std::bit_cast<VecD>(mantissa);  // [1, 2)
+    const VecI big = m > splat(1.41421356237309504880);
+    m = big ? m * 0.5 : m;
+    e -= big;  // true is -1
+    // e to double without an int64 conversion instruction (AVX2 has none): 1.5 * 2^52 + e has
+    // e in its low mantissa bits for |e| < 2^51.
+    const VecI eBits = e + 0x4338000000000000LL;
+    const VecD ed = std::bit_cast<VecD>(eBits) - 6755399441055744.0;
+    const VecD s = (m - 1.0) / (m + 1.0);
+    const VecD s2 = s * s;
+    VecD p = splat(1.0 / 19.0);
+    p = p * s2 + 1.0 / 17.0;
+    p = p * s2 + 1.0 / 15.0;
+    p = p * s2 + 1.0 / 13.0;
+    p = p * s2 + 1.0 / 11.0;
+    p = p * s2 + 1.0 / 9.0;
+    p = p * s2 + 1.0 / 7.0;
+    p = p * s2 + 1.0 / 5.0;
+    p = p * s2 + 1.0 / 3.0;
+    p = p * s2 + 1.0;
+    constexpr double k2InvLn2 = 2.8853900817779268147;  // 2 / ln 2
+    return ed + (s * k2InvLn2) * p;
 }
 
-inline double fastLog2(double x, const Log2Table& t) {
-    const std::uint64_t bits = std::bit_cast<std::uint64_t>(x);
-    const int biased = static_cast<int>(bits >> 52);  // sign bit is 0 for x > 0
-    if (biased == 0 || biased >= 0x7ff) return std::log2(x);
-    const int i = static_cast<int>((bits >> 45) & 127);
-    const double m = std::bit_cast<double>((bits & 0x000fffffffffffffULL) | 0x3ff0000000000000ULL);
-    const double r = m * t.invC[static_cast<size_t>(i)] - 1.0;
-    const double ln1p =
-        r * (1.0 + r * (-0.5 + r * (1.0 / 3.0 + r * (-0.25 + r * (0.2 + r * (-1.0 / 6.0))))));
-    constexpr double kInvLn2 = 1.4426950408889634074;
-    return static_cast<double>(biased - 1023) + t.log2C[static_cast<size_t>(i)] + ln1p * kInvLn2;
+// One argument through the lane code (tests).
+inline double fastLog2(double x) {
+    const VecD v = vlog2(splat(x));
+    return v[0];
 }
 
 }  // namespace hotgauge::fusion::detail

@@ -8,6 +8,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <vector>
 
 #include "core/fusion/fast_log2.h"
@@ -18,12 +19,16 @@ namespace hotgauge::fusion {
 namespace {
 
 constexpr int kMaxWindow = 7;
-constexpr int kMaxCells = kMaxWindow * kMaxWindow;
-constexpr int kMaxFeature = 1020;                  // gradient features doubled: 0 .. 2 * 510
-constexpr int kLutSize = kMaxCells * kMaxFeature + 1;
+constexpr int kMaxFeature = 1020;  // gradient features doubled: 0 .. 2 * 510
+constexpr int kLutSize = kMaxWindow * kMaxWindow * kMaxFeature + 1;
+
+using detail::kLanes;
+using detail::splat;
+using detail::VecD;
+using detail::VecI;
 
 // log2 of the integers 0 .. kLutSize-1 (entry 0 unused): a window's PDF entries are d / D
-// with integer d and D, so the marginal entropies need no transcendental call.
+// with integer d and D, so the marginal entropies need no logarithm of their own.
 const std::vector<double>& log2Table() {
     static const std::vector<double> table = [] {
         std::vector<double> t(kLutSize, 0.0);
@@ -33,179 +38,227 @@ const std::vector<double>& log2Table() {
     return table;
 }
 
-double plogp(double p, const detail::Log2Table& t) {
-    return p != 0.0 ? -p * detail::fastLog2(std::abs(p), t) : 0.0;
+[[gnu::always_inline]] inline VecD vmin(const VecD& a, const VecD& b) { return a < b ? a : b; }
+[[gnu::always_inline]] inline VecD vmax(const VecD& a, const VecD& b) { return a > b ? a : b; }
+[[gnu::always_inline]] inline VecD vabs(const VecD& a) { return a < 0.0 ? -a : a; }
+
+// Table entries at integer-valued lanes (GCC has no portable gather; 8 scalar loads).
+[[gnu::always_inline]] inline VecD lookup(const double* t, const VecD& idx) {
+    VecD r;
+    for (int i = 0; i < kLanes; ++i) r[i] = t[static_cast<int>(idx[i])];
+    return r;
 }
 
-// One window of one image's feature, normalised: d_i = x_i - min (all 1 when constant), in
-// MATLAB's column-major order, with D = sum d and integer CDF numerators.
-struct WindowPdf {
-    int l = 0;
-    std::int64_t d[kMaxCells];
-    std::int64_t cdf[kMaxCells + 1];  // cdf[0] = 0, cdf[i] = d_1 + ... + d_i
-    std::int64_t D = 0;
-    double entropy = 0;               // bits
-    double log2p[kMaxCells];          // log2(d_i / D), 0 where d_i = 0
-    double sd = 0;                    // population SD of the index under the PDF (MATLAB's aSd)
-    std::int64_t centred[kMaxCells];  // l d_i - D: l D (p_i - 1/l), exact
+[[gnu::always_inline]] inline VecD vsqrt(const VecD& x) {  // lanes >= 0 by construction
+    VecD r;
+    for (int i = 0; i < kLanes; ++i) r[i] = __builtin_sqrt(x[i]);
+    return r;
+}
+
+// One window of one image's feature at kLanes consecutive positions, normalised: d_i = x_i - min
+// (all 1 when constant), in MATLAB's column-major order, D = sum d. Every quantity is an exact
+// integer in double (D <= 49 * 1020, D * s2 < 2^53).
+template <int L>
+struct PdfLanes {
+    VecD x[L];         // the raw feature values (window equality)
+    VecD d[L];
+    VecD cdf[L + 1];   // cdf[0] = 0, cdf[i] = d_1 + ... + d_i
+    VecD lp[L];        // log2(d_i / D), 0 where d_i = 0
+    VecD centred[L];   // L d_i - D: L D (p_i - 1/L), exact
+    VecD D, entropy;   // entropy in bits
+    VecD centredSq;    // sum centred^2
+    VecD var;          // D^2 times the variance of the index under the PDF (MATLAB's aSd^2)
 };
 
-[[gnu::always_inline]] inline void makePdf(const int* x, int l, WindowPdf& w) {
-    const std::vector<double>& lg = log2Table();
-    w.l = l;
-    int mn = x[0], mx = x[0];
-    for (int i = 1; i < l; ++i) mn = std::min(mn, x[i]), mx = std::max(mx, x[i]);
-    w.D = 0;
-    w.cdf[0] = 0;
-    for (int i = 0; i < l; ++i) {
-        w.d[i] = mx == mn ? 1 : x[i] - mn;
-        w.D += w.d[i];
-        w.cdf[i + 1] = w.D;
+template <int L>
+[[gnu::always_inline]] inline void makePdf(const int* const* rows, int q0, const double* lg, PdfLanes<L>& w) {
+    constexpr int window = L == 1 ? 1 : L == 9 ? 3 : L == 25 ? 5 : 7;
+    static_assert(window * window == L);
+    int k = 0;
+    for (int dc = 0; dc < window; ++dc)  // column-major, as MATLAB's sub(:)
+        for (int dr = 0; dr < window; ++dr, ++k) {
+            typedef int VecI32 __attribute__((vector_size(4 * kLanes)));
+            VecI32 v;
+            std::memcpy(&v, rows[dr] + q0 + dc, sizeof v);
+            w.x[k] = __builtin_convertvector(v, VecD);
+        }
+    VecD mn = w.x[0], mx = w.x[0];
+    for (int i = 1; i < L; ++i) mn = vmin(mn, w.x[i]), mx = vmax(mx, w.x[i]);
+    const VecI flat = mn == mx;
+    VecD D = splat(0.0), s1 = splat(0.0), s2 = splat(0.0), dlg = splat(0.0);
+    VecD lgd[L];
+    w.cdf[0] = splat(0.0);
+    for (int i = 0; i < L; ++i) {
+        w.d[i] = flat ? splat(1.0) : w.x[i] - mn;
+        D += w.d[i];
+        w.cdf[i + 1] = D;
+        s1 += static_cast<double>(i + 1) * w.d[i];
+        s2 += static_cast<double>((i + 1) * (i + 1)) * w.d[i];
+        lgd[i] = lookup(lg, w.d[i]);  // 0 for d = 0
+        dlg += w.d[i] * lgd[i];
     }
-    const double lgD = lg[static_cast<size_t>(w.D)];
-    double h = 0;
-    std::int64_t s1 = 0, s2 = 0;
-    const double invD = 1.0 / static_cast<double>(w.D);
-    for (int i = 0; i < l; ++i) {
-        const std::int64_t di = w.d[i];
-        w.log2p[i] = di ? lg[static_cast<size_t>(di)] - lgD : 0.0;
-        h -= static_cast<double>(di) * invD * w.log2p[i];
-        s1 += (i + 1) * di;
-        s2 += static_cast<std::int64_t>(i + 1) * (i + 1) * di;
-        w.centred[i] = l * di - w.D;
+    const VecD lgD = lookup(lg, D);
+    w.D = D;
+    // H = -sum (d/D) log2(d/D) = log2 D - sum d log2 d / D
+    w.entropy = lgD - dlg / D;
+    VecD cc = splat(0.0);
+    for (int i = 0; i < L; ++i) {
+        w.lp[i] = w.d[i] != 0.0 ? lgd[i] - lgD : splat(0.0);
+        w.centred[i] = static_cast<double>(L) * w.d[i] - D;
+        cc += w.centred[i] * w.centred[i];
     }
-    w.entropy = h;
-    // var = (D s2 - s1^2) / D^2, exactly zero when only one entry carries mass.
-    const double num = static_cast<double>(w.D) * static_cast<double>(s2) - static_cast<double>(s1) * static_cast<double>(s1);
-    w.sd = num > 0 ? std::sqrt(num) / static_cast<double>(w.D) : 0.0;
+    w.centredSq = cc;
+    w.var = D * s2 - s1 * s1;  // exactly zero when only one entry carries mass
 }
 
-// Normalised FMI of one window pair (source s, fused f). Always inlined: so it is compiled into
-// each AVX clone of fmiRow instead of being called as baseline code.
-[[gnu::always_inline]] inline double windowFmi(const WindowPdf& s, const WindowPdf& f, const detail::Log2Table& lt) {
-    const int l = s.l;
-    // Pearson correlation of the two PDFs (as vectors of l samples).
-    double num = 0, ss = 0, ff = 0;
-    for (int i = 0; i < l; ++i) {
-        num += static_cast<double>(s.centred[i]) * static_cast<double>(f.centred[i]);
-        ss += static_cast<double>(s.centred[i]) * static_cast<double>(s.centred[i]);
-        ff += static_cast<double>(f.centred[i]) * static_cast<double>(f.centred[i]);
-    }
-    const double c = num == 0 ? 0.0 : num / std::sqrt(ss * ff);
+// Normalised FMI of one window pair (source s, fused f) in every lane, without a branch or a
+// data-dependent index. Nelsen's joint PDF is mix * bound + (1 - mix) q p. Its product part
+// over all L^2 cells has a closed form in the marginal entropies; the bound (the Frechet upper
+// bound min(F, S) for c >= 0, the lower bound max(F + S - 1, 0) for c < 0) has mass only on
+// the cells where the two CDFs' partitions of (0, 1] overlap: <= 2L - 1 cells, one per
+// elementary interval of the merged partition, i.e. one ending at each F_i and one at each S_j
+// that is no F_i. The lower bound is the upper bound of F against the source reversed
+// (G_k = 1 - S_{L-k}), so both cases share the code; lanes pick their source order by select.
+template <int L>
+[[gnu::always_inline]] inline VecD windowFmi(const PdfLanes<L>& s, const PdfLanes<L>& f) {
+    // Pearson correlation of the two PDFs (as vectors of L samples).
+    VecD num = splat(0.0);
+    for (int i = 0; i < L; ++i) num += s.centred[i] * f.centred[i];
+    const VecI upper = num >= 0.0;
     // CDFs on a common integer scale: F_i = f.cdf[i] * s.D, S_j = s.cdf[j] * f.D, total T.
-    const std::int64_t T = s.D * f.D;
-    std::int64_t F[kMaxCells + 1], S[kMaxCells + 1];
-    for (int i = 0; i <= l; ++i) F[i] = f.cdf[i] * s.D, S[i] = s.cdf[i] * f.D;
-    const double invT = 1.0 / static_cast<double>(T);
-    const bool upper = c >= 0;
-    // Hoeffding covariance of the bound distribution, sum_ij (Bound(F_i, S_j) - F_i S_j):
-    // both CDFs ascend, so each row's sum is a prefix sum (two pointers).
-    double mix = 0;  // phi (upper) or theta (lower)
-    if (!(upper && c == 0) && s.sd != 0 && f.sd != 0) {
-        double boundSum = 0;  // in units of T
-        double prodF = 0, prodS = 0;
-        for (int i = 1; i <= l; ++i) prodF += static_cast<double>(F[i]), prodS += static_cast<double>(S[i]);
-        if (upper) {
-            // sum_j min(F_i, S_j)
-            int j = 1;
-            double prefix = 0;
-            for (int i = 1; i <= l; ++i) {
-                while (j <= l && S[j] <= F[i]) prefix += static_cast<double>(S[j]), ++j;
-                boundSum += prefix + static_cast<double>(F[i]) * (l - j + 1);
-            }
-        } else {
-            // sum_j max(F_i + S_j - T, 0): S_j > T - F_i, from the top
-            for (int i = 1; i <= l; ++i) {
-                for (int j = l; j >= 1 && S[j] + F[i] > T; --j) boundSum += static_cast<double>(F[i] + S[j] - T);
-            }
-        }
-        const double cov = boundSum * invT - prodF * invT * prodS * invT;
-        const double corrBound = cov / (f.sd * s.sd);
-        mix = c / corrBound;
+    const VecD T = s.D * f.D;
+    VecD F[L + 1], G[L + 1], dg[L], lpg[L];
+    VecD sumF = splat(0.0), sumS = splat(0.0);
+    for (int i = 0; i <= L; ++i) {
+        F[i] = f.cdf[i] * s.D;
+        sumF += F[i];
+        sumS += s.cdf[i] * f.D;
+        G[i] = upper ? s.cdf[i] * f.D : T - s.cdf[L - i] * f.D;
     }
-    // Joint entropy of jpdf_ij = mix * bound_ij + (1 - mix) q_i p_j. The product part over all
-    // cells has a closed form; the <= 2l - 1 cells where the bound has mass are corrected.
-    const double keep = 1.0 - mix;
-    double h = 0, logKeep = 0;
-    if (keep != 0) {
-        logKeep = detail::fastLog2(std::abs(keep), lt);
-        h = keep * (-logKeep + f.entropy + s.entropy);
+    for (int j = 0; j < L; ++j) {
+        dg[j] = upper ? s.d[j] : s.d[L - 1 - j];
+        lpg[j] = upper ? s.lp[j] : s.lp[L - 1 - j];
     }
-    const double qScale = keep / static_cast<double>(T);  // keep q_i p_j = qScale d_i d_j
-    auto cell = [&](int i, int j, std::int64_t mass) {  // i over f, j over s (0-based), mass in T units
-        const double prod = qScale * static_cast<double>(f.d[i] * s.d[j]);
-        if (prod != 0) h += prod * (logKeep + f.log2p[i] + s.log2p[j]);
-        h += plogp(mix * static_cast<double>(mass) * invT + prod, lt);
+    // Sum of the bound over all cells (Hoeffding's covariance of the bound distribution):
+    // upper: U = sum_ij min(F_i, G_j); lower: sum_ij max(F_i + S_j - T, 0) = (L + 1) sum F - U.
+    // F_L = G_L = T, so the last row and column are sums of the other list.
+    VecD U = sumF;  // row i = L: sum_j G_j = T + sum_{j<L} G_j; column j = L, i < L: sumF - T
+    for (int j = 1; j < L; ++j) U += G[j];
+    for (int i = 1; i < L; ++i)
+        for (int j = 1; j < L; ++j) U += vmin(F[i], G[j]);
+    const VecD boundSum = upper ? U : static_cast<double>(L + 1) * sumF - U;
+    const VecD invT = 1.0 / T;
+    const VecD cov = boundSum * invT - sumF * invT * (sumS * invT);
+    // mix = c / corrBound, c = num / sqrt(ss ff), corrBound = cov / (sd_f sd_s): one square root.
+    // active: c != 0 (a zero c means upper, and no mix) and both index SDs non-zero. One
+    // comparison on a product of exact non-zero integers (GCC 12 scalarises `==` masks that are
+    // combined with `&` in the AVX-512 clone, so masks here are single comparisons).
+    const VecI active = num * s.var * f.var != 0.0;
+    const VecD sdRatio = vsqrt(active ? (f.var * s.var) / (f.D * f.D * s.D * s.D * s.centredSq * f.centredSq)
+                                      : splat(1.0));
+    const VecD mix = active ? num * sdRatio / cov : splat(0.0);
+    const VecD keep = 1.0 - mix;
+    const VecI keepNonZero = keep != 0.0;
+    const VecD logKeep = keepNonZero ? detail::vlog2(vabs(keep)) : splat(0.0);
+    VecD h = keepNonZero ? keep * (f.entropy + s.entropy - logKeep) : splat(0.0);
+    const VecD qScale = keep * invT;  // keep q_i p_j = qScale d_i d_j
+    VecD corr = splat(0.0);
+    auto cell = [&](const VecD& mass, const VecD& df, const VecD& dgc, const VecD& lpf, const VecD& lpgc) {
+        const VecD prod = qScale * (df * dgc);
+        const VecD undo = prod != 0.0 ? prod * (logKeep + lpf + lpgc) : splat(0.0);
+        const VecD pc = mix * mass * invT + prod;
+        const VecD add = pc != 0.0 ? undo - pc * detail::vlog2(vabs(pc)) : undo;
+        corr += mass * mix != 0.0 ? add : splat(0.0);  // mass >= 0: cells with bound mass, if mixed
     };
-    if (mix != 0) {
-        if (upper) {
-            // Overlaps of (F_{i-1}, F_i] with (S_{j-1}, S_j], walking both partitions of (0, T].
-            int i = 1, j = 1;
-            while (i <= l && j <= l) {
-                const std::int64_t lo = std::max(F[i - 1], S[j - 1]), hi = std::min(F[i], S[j]);
-                if (hi > lo) cell(i - 1, j - 1, hi - lo);
-                if (F[i] < S[j]) ++i;
-                else if (S[j] < F[i]) ++j;
-                else ++i, ++j;
-            }
-        } else {
-            // Lower bound: (F_{i-1}, F_i] against (T - S_j, T - S_{j-1}], j descending.
-            int i = 1, j = l;
-            while (i <= l && j >= 1) {
-                const std::int64_t lo = std::max(F[i - 1], T - S[j]), hi = std::min(F[i], T - S[j - 1]);
-                if (hi > lo) cell(i - 1, j - 1, hi - lo);
-                if (F[i] < T - S[j - 1]) ++i;
-                else if (T - S[j - 1] < F[i]) --j;
-                else ++i, --j;
-            }
+    // Interval ending at F_i: (max(F_{i-1}, G_{j-1}), F_i] for the j with G_{j-1} < F_i <= G_j.
+    for (int i = 1; i <= L; ++i) {
+        VecD gPrev = splat(0.0), dgc = dg[0], lpgc = lpg[0];
+        for (int j = 2; j <= L; ++j) {
+            const VecI below = G[j - 1] < F[i];
+            gPrev = below ? G[j - 1] : gPrev;
+            dgc = below ? dg[j - 1] : dgc;
+            lpgc = below ? lpg[j - 1] : lpgc;
         }
+        cell(F[i] - vmax(F[i - 1], gPrev), f.d[i - 1], dgc, f.lp[i - 1], lpgc);
     }
-    const double mi = s.entropy + f.entropy - h;
-    if (mi == 0) return 0.0;
-    const double denom = s.entropy + f.entropy;
-    return denom != 0 ? 2.0 * mi / denom : 0.0;
+    // Interval ending at G_j, j < L (G_L = F_L = T), for the i with F_{i-1} < G_j <= F_i,
+    // unless G_j = F_i (then it is the interval counted at F_i).
+    for (int j = 1; j < L; ++j) {
+        VecD fPrev = splat(0.0), dfc = f.d[0], lpfc = f.lp[0];
+        for (int i = 2; i <= L; ++i) {
+            const VecI below = F[i - 1] < G[j];
+            fPrev = below ? F[i - 1] : fPrev;
+            dfc = below ? f.d[i - 1] : dfc;
+            lpfc = below ? f.lp[i - 1] : lpfc;
+        }
+        const VecI tie = G[j] == fPrev + dfc * s.D;
+        cell(tie ? splat(0.0) : G[j] - vmax(G[j - 1], fPrev), dfc, dg[j - 1], lpfc, lpg[j - 1]);
+    }
+    h += corr;
+    const VecD denom = s.entropy + f.entropy;
+    const VecD mi = denom - h;
+    const VecD v = mi * denom != 0.0 ? 2.0 * mi / denom : splat(0.0);  // |mi|, denom >> 1e-300
+    VecD differ = splat(0.0);  // identical windows score 1
+    for (int i = 0; i < L; ++i) differ += vabs(s.x[i] - f.x[i]);
+    return differ == 0.0 ? splat(1.0) : v;
 }
 
-// Integer feature image: pixels, or twice MATLAB's horizontal gradient (an exact integer;
-// FMI's min-max normalisation makes the factor irrelevant).
-cv::Mat featureOf(const cv::Mat& im, FmiFeature feature) {
-    cv::Mat out(im.size(), CV_32S);
-    for (int y = 0; y < im.rows; ++y) {
-        const std::uint8_t* p = im.ptr<std::uint8_t>(y);
-        int* o = out.ptr<int>(y);
-        const int n = im.cols;
-        if (feature == FmiFeature::Pixels || n < 2) {
-            for (int x = 0; x < n; ++x) o[x] = p[x];
-            if (feature == FmiFeature::Gradient) o[0] = 0;
-            continue;
-        }
+// One row of the integer feature: pixels, or twice MATLAB's horizontal gradient (an exact
+// integer; FMI's min-max normalisation makes the factor irrelevant). o has `cols` >= n entries:
+// past n the last value is repeated, so a lane block of windows can always be loaded.
+void featureRow(const std::uint8_t* p, int n, FmiFeature feature, int* o, int cols) {
+    if (feature == FmiFeature::Pixels || n < 2) {
+        for (int x = 0; x < n; ++x) o[x] = p[x];
+        if (feature == FmiFeature::Gradient) o[0] = 0;
+    } else {
         o[0] = 2 * (p[1] - p[0]);
         for (int x = 1; x + 1 < n; ++x) o[x] = p[x + 1] - p[x - 1];
         o[n - 1] = 2 * (p[n - 1] - p[n - 2]);
     }
-    return out;
+    for (int x = n; x < cols; ++x) o[x] = o[n - 1];
+}
+
+// Exact integer sums of one row for corrDiff: x = f - s, y = o. Per row they fit in 32 bits
+// (|x|, y <= 255, so |x y| and x^2 < 2^16, times <= 2^15 columns), which the vector units
+// multiply directly; cloned for AVX-512 / AVX2.
+struct CorrSums {
+    std::int64_t x = 0, y = 0, xx = 0, yy = 0, xy = 0;
+};
+
+HOTGAUGE_SIMD_CLONES
+void corrRow(const std::uint8_t* pf, const std::uint8_t* ps, const std::uint8_t* po, int n, CorrSums& out) {
+    std::int32_t a = 0, b = 0, aa = 0, bb = 0, ab = 0;
+    for (int c = 0; c < n; ++c) {
+        const std::int32_t x = pf[c] - ps[c], y = po[c];
+        a += x, b += y, aa += x * x, bb += y * y, ab += x * y;
+    }
+    out.x += a, out.y += b, out.xx += aa, out.yy += bb, out.xy += ab;
 }
 
 // Pearson correlation of x = f - s (the fused image minus one source) with y = o (the other
 // source), from exact integer sums (8-bit inputs: every sum fits in 64 bits for any frame).
 double corrDiff(const cv::Mat& f, const cv::Mat& s, const cv::Mat& o) {
-    std::int64_t sx = 0, sy = 0, sxx = 0, syy = 0, sxy = 0;
-    for (int r = 0; r < f.rows; ++r) {
-        const std::uint8_t* pf = f.ptr<std::uint8_t>(r);
-        const std::uint8_t* ps = s.ptr<std::uint8_t>(r);
-        const std::uint8_t* po = o.ptr<std::uint8_t>(r);
-        std::int64_t a = 0, b = 0, aa = 0, bb = 0, ab = 0;
-        for (int c = 0; c < f.cols; ++c) {
-            const int x = pf[c] - ps[c], y = po[c];
-            a += x, b += y, aa += x * x, bb += y * y, ab += x * y;
-        }
-        sx += a, sy += b, sxx += aa, syy += bb, sxy += ab;
-    }
+    CV_Assert(f.cols < (1 << 15));  // the 32-bit row sums of corrRow
+    CorrSums t;
+    for (int r = 0; r < f.rows; ++r) corrRow(f.ptr<std::uint8_t>(r), s.ptr<std::uint8_t>(r), o.ptr<std::uint8_t>(r), f.cols, t);
+    const std::int64_t sx = t.x, sy = t.y, sxx = t.xx, syy = t.yy, sxy = t.xy;
     const long double n = static_cast<long double>(f.total());
     const long double cxy = n * sxy - static_cast<long double>(sx) * sy;
     const long double cxx = n * sxx - static_cast<long double>(sx) * sx;
     const long double cyy = n * syy - static_cast<long double>(sy) * sy;
     return static_cast<double>(cxy / std::sqrt(cxx * cyy));  // 0/0 = NaN when one side is constant, as corr2
+}
+
+// AG's sum over one row: gx, gy as MATLAB's gradient; the two border columns apart, so the
+// interior loop has no branch (it stays scalar: an in-order double sum, and sqrt with errno).
+double agRow(const std::uint8_t* p, const std::uint8_t* up, const std::uint8_t* dn, double sy, int N) {
+    auto term = [&](double gx, int c) {
+        const double gy = sy * (dn[c] - up[c]);
+        return std::sqrt(0.5 * (gx * gx + gy * gy));
+    };
+    double s = term(p[1] - p[0], 0);
+    for (int c = 1; c + 1 < N; ++c) s += term(0.5 * (p[c + 1] - p[c - 1]), c);
+    return s + term(p[N - 1] - p[N - 2], N - 1);
 }
 
 double pairMi(const cv::Mat& x, const cv::Mat& f) {
@@ -231,42 +284,37 @@ double pairMi(const cv::Mat& x, const cv::Mat& f) {
     return mi;
 }
 
-// Sum over the whole windows centred on row p of (FMI(A,F) + FMI(B,F)) / 2. Cloned for AVX:
-// most of it is the scalar double arithmetic of windowFmi, which the wider targets schedule
-// with FMA.
-HOTGAUGE_SIMD_CLONES
-double fmiRow(const cv::Mat& fa, const cv::Mat& fb, const cv::Mat& ff, int p, int w) {
-    const int N = fa.cols, window = 2 * w + 1, l = window * window;
-    const detail::Log2Table& lt = detail::log2Table128();
-    const int* ra[kMaxWindow];
-    const int* rb[kMaxWindow];
-    const int* rf[kMaxWindow];
-    for (int dr = -w; dr <= w; ++dr) {
-        ra[dr + w] = fa.ptr<int>(p + dr);
-        rb[dr + w] = fb.ptr<int>(p + dr);
-        rf[dr + w] = ff.ptr<int>(p + dr);
-    }
-    int xa[kMaxCells], xb[kMaxCells], xf[kMaxCells];
-    WindowPdf pa, pb, pf;
+// Sum over the whole windows centred on row p of (FMI(A,F) + FMI(B,F)) / 2, kLanes windows at
+// a time. Cloned for AVX-512 / AVX2: the lane code is written for 512-bit registers.
+template <int L>
+HOTGAUGE_SIMD_CLONES double fmiRow(const int* const* ra, const int* const* rb, const int* const* rf, int w, int N) {
+    const double* lg = log2Table().data();
+    PdfLanes<L> pa, pb, pf;
+    const int count = N - 2 * w;  // window positions q = w .. N - w - 1; lane block starts at q0 - w
     double s = 0;
-    for (int q = w; q < N - w; ++q) {
-        int k = 0;
-        for (int dc = -w; dc <= w; ++dc)  // column-major, as MATLAB's sub(:)
-            for (int dr = 0; dr < window; ++dr, ++k) {
-                xa[k] = ra[dr][q + dc];
-                xb[k] = rb[dr][q + dc];
-                xf[k] = rf[dr][q + dc];
-            }
-        const bool eqA = std::equal(xa, xa + l, xf), eqB = std::equal(xb, xb + l, xf);
-        if (!eqA || !eqB) makePdf(xf, l, pf);
-        double v = 0;
-        if (eqA) v += 1.0;
-        else makePdf(xa, l, pa), v += windowFmi(pa, pf, lt);
-        if (eqB) v += 1.0;
-        else makePdf(xb, l, pb), v += windowFmi(pb, pf, lt);
-        s += 0.5 * v;
+    for (int b0 = 0; b0 < count; b0 += kLanes) {
+        // The last block is shifted back to stay inside the row and its repeated lanes skipped;
+        // rows of fewer than kLanes windows are padded (featureRow) and the padding skipped.
+        const int start = std::max(0, std::min(b0, count - kLanes));
+        const int end = std::min(kLanes, count - start);
+        makePdf<L>(rf, start, lg, pf);
+        makePdf<L>(ra, start, lg, pa);
+        makePdf<L>(rb, start, lg, pb);
+        const VecD v = 0.5 * (windowFmi<L>(pa, pf) + windowFmi<L>(pb, pf));
+        for (int i = b0 - start; i < end; ++i) s += v[i];
     }
     return s;
+}
+
+// The feature rows of the window rows around one row (ra[dr]: row p - w + dr); N: the image's
+// width (the rows are padded wider).
+double fmiRowSum(const int* const* ra, const int* const* rb, const int* const* rf, int w, int N) {
+    switch (w) {
+        case 0: return fmiRow<1>(ra, rb, rf, w, N);
+        case 1: return fmiRow<9>(ra, rb, rf, w, N);
+        case 2: return fmiRow<25>(ra, rb, rf, w, N);
+        default: return fmiRow<49>(ra, rb, rf, w, N);
+    }
 }
 
 }  // namespace
@@ -332,16 +380,7 @@ double averageGradient(const cv::Mat& f) {
             const std::uint8_t* up = f.ptr<std::uint8_t>(r == 0 ? 0 : r - 1);
             const std::uint8_t* dn = f.ptr<std::uint8_t>(r == M - 1 ? M - 1 : r + 1);
             const double sy = (r == 0 || r == M - 1) ? 1.0 : 0.5;  // one-sided at the borders
-            double s = 0;
-            for (int c = 0; c < N; ++c) {
-                double gx;
-                if (c == 0) gx = p[1] - p[0];
-                else if (c == N - 1) gx = p[N - 1] - p[N - 2];
-                else gx = 0.5 * (p[c + 1] - p[c - 1]);
-                const double gy = sy * (dn[c] - up[c]);
-                s += std::sqrt(0.5 * (gx * gx + gy * gy));
-            }
-            rowSum[static_cast<size_t>(r)] = s;
+            rowSum[static_cast<size_t>(r)] = agRow(p, up, dn, sy, N);
         }
     });
     double s = 0;
@@ -361,12 +400,28 @@ double featureMutualInformation(const cv::Mat& a, const cv::Mat& b, const cv::Ma
     const int w = window / 2;
     const int M = a.rows, N = a.cols;
     if (M < window || N < window) return 0.0;
-    const cv::Mat fa = featureOf(a, feature), fb = featureOf(b, feature), ff = featureOf(f, feature);
+    const int cols = std::max(N, kLanes + 2 * w);
     (void)log2Table();  // built once, before the workers read it
-    (void)detail::log2Table128();
     std::vector<double> rowSum(static_cast<size_t>(M - 2 * w), 0.0);
-    cv::parallel_for_(cv::Range(w, M - w), [&](const cv::Range& range) {
-        for (int p = range.start; p < range.end; ++p) rowSum[static_cast<size_t>(p - w)] = fmiRow(fa, fb, ff, p, w);
+    // Stripes of rows; each keeps the feature rows of its current window rows in a small ring
+    // (whole feature images were 3 x 16 MB at 2.7K, and their page faults cost ~20 % of FMI).
+    constexpr int kStripes = 16;
+    cv::parallel_for_(cv::Range(0, kStripes), [&](const cv::Range& range) {
+        std::vector<int> ring(static_cast<size_t>(3 * window * cols));
+        const cv::Mat* src[3] = {&a, &b, &f};
+        auto slot = [&](int image, int y) { return ring.data() + (static_cast<size_t>(image) * window + y % window) * cols; };
+        for (int stripe = range.start; stripe < range.end; ++stripe) {
+            const int p0 = w + (M - 2 * w) * stripe / kStripes, p1 = w + (M - 2 * w) * (stripe + 1) / kStripes;
+            for (int p = p0; p < p1; ++p) {
+                for (int y = p == p0 ? p - w : p + w; y <= p + w; ++y)
+                    for (int image = 0; image < 3; ++image)
+                        featureRow(src[image]->ptr<std::uint8_t>(y), N, feature, slot(image, y), cols);
+                const int* rows[3][kMaxWindow];
+                for (int image = 0; image < 3; ++image)
+                    for (int dr = 0; dr < window; ++dr) rows[image][dr] = slot(image, p - w + dr);
+                rowSum[static_cast<size_t>(p - w)] = fmiRowSum(rows[0], rows[1], rows[2], w, N);
+            }
+        }
     });
     double s = 0;
     for (double v : rowSum) s += v;

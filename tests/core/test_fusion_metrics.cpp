@@ -8,6 +8,7 @@
 #include <fstream>
 #include <map>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -84,6 +85,22 @@ TEST_F(Tno08, PublishedEnAgScdSfAndMi) {
     }
 }
 
+TEST_F(Tno08, FmiKeepsItsValues) {
+    // No FMI is published for this pair. These are the values of the previous, scalar Fast-FMI
+    // (per-window two-pointer staircase, itself checked against the definition at 1e-9), pinned
+    // so that a restructuring of the sums cannot move them (the lane code gives them to 1e-15).
+    struct Pin {
+        const char* method;
+        double pixels, gradient;
+    };
+    for (const Pin& pin : {Pin{"SeAFusion", 0.532072981114415, 0.488098062941806},
+                           Pin{"DenseFuse", 0.580607245070080, 0.549509203462593}}) {
+        const cv::Mat f = fused(pin.method);
+        EXPECT_NEAR(featureMutualInformation(a_, b_, f, FmiFeature::Pixels), pin.pixels, 1e-12) << pin.method;
+        EXPECT_NEAR(featureMutualInformation(a_, b_, f, FmiFeature::Gradient), pin.gradient, 1e-12) << pin.method;
+    }
+}
+
 TEST_F(Tno08, StandardDeviationIsThePopulationOne) {
     // The published SD column is not a standard deviation (README); compare with OpenCV's.
     const cv::Mat f = fused("SeAFusion");
@@ -148,7 +165,7 @@ double directWindow(const std::vector<double>& xs, const std::vector<double>& xf
     return std::abs(mi) < 1e-300 ? 0.0 : 2 * mi / (ha + hf);
 }
 
-double directFmi(const cv::Mat& a, const cv::Mat& b, const cv::Mat& f, bool gradient) {
+double directFmi(const cv::Mat& a, const cv::Mat& b, const cv::Mat& f, bool gradient, int window = 3) {
     auto feat = [&](const cv::Mat& m) {
         cv::Mat o(m.size(), CV_64F);
         for (int r = 0; r < m.rows; ++r)
@@ -162,13 +179,14 @@ double directFmi(const cv::Mat& a, const cv::Mat& b, const cv::Mat& f, bool grad
         return o;
     };
     const cv::Mat fa = feat(a), fb = feat(b), ff = feat(f);
+    const int w = window / 2;
     double s = 0;
     int n = 0;
-    for (int p = 1; p + 1 < a.rows; ++p)
-        for (int q = 1; q + 1 < a.cols; ++q) {
+    for (int p = w; p + w < a.rows; ++p)
+        for (int q = w; q + w < a.cols; ++q) {
             std::vector<double> wa, wb, wf;
-            for (int dc = -1; dc <= 1; ++dc)
-                for (int dr = -1; dr <= 1; ++dr) {
+            for (int dc = -w; dc <= w; ++dc)
+                for (int dr = -w; dr <= w; ++dr) {
                     wa.push_back(fa.at<double>(p + dr, q + dc));
                     wb.push_back(fb.at<double>(p + dr, q + dc));
                     wf.push_back(ff.at<double>(p + dr, q + dc));
@@ -198,20 +216,53 @@ TEST(Fmi, FastFormEqualsTheCellByCellDefinition) {
     }
 }
 
+// Structured scenes: saturated (0 and 255) and flat regions, binary edges, a fused image equal
+// to a source in parts, widths that are no multiple of the 8 lanes, and the larger windows.
+TEST(Fmi, FastFormEqualsTheDefinitionOnStructuredImages) {
+    cv::RNG rng(23);
+    struct Case {
+        int rows, cols, window;
+    };
+    for (const Case c : {Case{21, 29, 3}, Case{9, 11, 3}, Case{3, 3, 3}, Case{14, 17, 5}, Case{12, 15, 7}, Case{5, 9, 1}}) {
+        cv::Mat a(c.rows, c.cols, CV_8U), b(c.rows, c.cols, CV_8U), f(c.rows, c.cols, CV_8U);
+        rng.fill(a, cv::RNG::UNIFORM, 0, 256);
+        rng.fill(b, cv::RNG::UNIFORM, 0, 4);  // few grey levels: many ties in the CDFs
+        a(cv::Rect(0, 0, c.cols / 2, c.rows / 2)).setTo(255);            // saturated
+        b(cv::Rect(c.cols / 3, 0, c.cols / 3 + 1, c.rows)).setTo(0);     // saturated dark
+        cv::threshold(a, f, 127, 255, cv::THRESH_BINARY);                 // binary edges
+        f(cv::Rect(0, c.rows / 2, c.cols / 2, c.rows - c.rows / 2)).setTo(128);  // flat
+        a(cv::Rect(c.cols / 2, c.rows / 2, c.cols - c.cols / 2, c.rows - c.rows / 2))
+            .copyTo(f(cv::Rect(c.cols / 2, c.rows / 2, c.cols - c.cols / 2, c.rows - c.rows / 2)));  // equal to A
+        for (bool gradient : {false, true}) {
+            const FmiFeature feature = gradient ? FmiFeature::Gradient : FmiFeature::Pixels;
+            const std::string what = std::to_string(c.rows) + "x" + std::to_string(c.cols) + " window " +
+                                     std::to_string(c.window) + (gradient ? " gradient" : " pixels");
+            EXPECT_NEAR(featureMutualInformation(a, b, f, feature, c.window), directFmi(a, b, f, gradient, c.window),
+                        1e-9)
+                << what;
+            // Every flavour of degenerate window at once: all three images flat.
+            const cv::Mat flat(c.rows, c.cols, CV_8U, cv::Scalar(255)), flat2(c.rows, c.cols, CV_8U, cv::Scalar(3));
+            EXPECT_NEAR(featureMutualInformation(flat, flat2, flat2, feature, c.window),
+                        directFmi(flat, flat2, flat2, gradient, c.window), 1e-9)
+                << what << " flat";
+        }
+    }
+}
+
 TEST(Fmi, FastLog2IsWithinItsStatedBound) {
-    const detail::Log2Table& t = detail::log2Table128();
     cv::RNG rng(5);
-    // The bound of fast_log2.h: 2e-15 + 4e-16 |log2 x| (the last term: rounding the sum e + ...).
-    auto bound = [](double x) { return 2e-15 + 4e-16 * std::abs(std::log2(x)); };
+    // The bound of fast_log2.h: 4e-16 + 2.5e-16 |log2 x| (the last term: rounding e + ln m / ln 2).
+    auto bound = [](double x) { return 4e-16 + 2.5e-16 * std::abs(std::log2(x)); };
     double worst = 0;  // in units of the bound
     for (int i = 0; i < 200000; ++i) {
         // log-uniform over 1e-300 .. 1e300, and the ratios of integers FMI's cells produce
         const double x = i % 2 ? std::exp(rng.uniform(-690.0, 690.0)) : rng.uniform(1, 1 << 20) / 1040.0;
-        worst = std::max(worst, std::abs(detail::fastLog2(x, t) - std::log2(x)) / bound(x));
+        worst = std::max(worst, std::abs(detail::fastLog2(x) - std::log2(x)) / bound(x));
     }
     EXPECT_LT(worst, 1.0);
-    for (double x : {1.0, 2.0, 0.5, 1024.0, 1.0 + 1e-16, 0x1p-1022, 0x1p-1060, 5e-324})
-        EXPECT_NEAR(detail::fastLog2(x, t), std::log2(x), bound(x)) << x;
+    for (double x : {1.0, 2.0, 0.5, 1024.0, 1.0 + 1e-16, 1.0 - 1e-16, 1.4142135623730951, 0.70710678118654746,
+                     0x1p-1022, 1e300})
+        EXPECT_NEAR(detail::fastLog2(x), std::log2(x), bound(x)) << x;
 }
 
 TEST(Fmi, AFusedImageEqualToBothSourcesScoresOne) {
