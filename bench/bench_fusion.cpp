@@ -1,8 +1,11 @@
 // Benchmark of the fusion study at full frame (2704x1520): FFT fusion (DCT form, FFTW) against
 // its target, the paper's MATLAB figure and a naive cv::dft baseline run here (the engine's
-// measure::fuseFft: complex-free CCS DFT of the mirrored images); DWT fusion; all metrics.
+// measure::fuseFft: complex-free CCS DFT of the mirrored images); DWT fusion; all metrics, FMI
+// against the definition evaluated cell by cell.
 #include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <fstream>
 #include <functional>
@@ -60,6 +63,75 @@ void line(const char* what, double ms, double targetMs, double paperMs) {
                 ms <= targetMs ? "[met]   " : "[MISSED]", paperMs, paperMs / ms);
 }
 
+// The baseline for FMI: the definition in its plainest form, every cell of Nelsen's joint PDF
+// summed with std::log2 (l^2 = 81 logarithms per window pair), scalar, one thread; the same
+// transcription as the tests' reference (tests/core/test_fusion_metrics.cpp), allocation-free.
+double referenceWindow(const int* xs, const int* xf) {
+    constexpr int l = 9;
+    if (std::equal(xs, xs + l, xf)) return 1.0;
+    auto norm = [](const int* v, double* o) {
+        const int mn = *std::min_element(v, v + l), mx = *std::max_element(v, v + l);
+        double s = 0;
+        for (int i = 0; i < l; ++i) o[i] = mx == mn ? 1.0 : double(v[i] - mn) / (mx - mn), s += o[i];
+        for (int i = 0; i < l; ++i) o[i] /= s;
+    };
+    double a[l], f[l], A[l], F[l];
+    norm(xs, a), norm(xf, f);
+    double ca = 0, cf = 0, num = 0, saa = 0, sff = 0;
+    for (int i = 0; i < l; ++i) {
+        ca += a[i], cf += f[i], A[i] = ca, F[i] = cf;
+        const double u = a[i] - 1.0 / l, v = f[i] - 1.0 / l;
+        num += u * v, saa += u * u, sff += v * v;
+    }
+    const double c = num == 0 ? 0 : num / std::sqrt(saa * sff);
+    auto sdOf = [](const double* p) {
+        double e = 0, e2 = 0;
+        for (int i = 0; i < l; ++i) e += (i + 1) * p[i], e2 += (i + 1.0) * (i + 1.0) * p[i];
+        return std::sqrt(std::max(0.0, e2 - e * e));
+    };
+    const double sa = sdOf(a), sf = sdOf(f);
+    const bool upper = c >= 0;
+    auto bound = [upper](double x, double y) { return upper ? std::min(x, y) : std::max(x + y - 1.0, 0.0); };
+    double mix = 0;
+    if (!(upper && c == 0) && sa > 1e-12 && sf > 1e-12) {
+        double cov = 0;
+        for (int i = 0; i < l; ++i)
+            for (int j = 0; j < l; ++j) cov += bound(F[i], A[j]) - F[i] * A[j];
+        mix = c / (cov / (sf * sa));
+    }
+    double h = 0, ha = 0, hf = 0;
+    for (int i = 0; i < l; ++i)
+        for (int j = 0; j < l; ++j) {
+            const double Fm = i ? F[i - 1] : 0, Am = j ? A[j - 1] : 0;
+            const double mass = bound(F[i], A[j]) - bound(Fm, A[j]) - bound(F[i], Am) + bound(Fm, Am);
+            const double p = mix * mass + (1 - mix) * f[i] * a[j];
+            if (std::abs(p) > 1e-300) h -= p * std::log2(std::abs(p));
+        }
+    for (int i = 0; i < l; ++i) {
+        if (a[i] > 0) ha -= a[i] * std::log2(a[i]);
+        if (f[i] > 0) hf -= f[i] * std::log2(f[i]);
+    }
+    const double mi = ha + hf - h;
+    return std::abs(mi) < 1e-300 ? 0.0 : 2 * mi / (ha + hf);
+}
+
+// Pixel FMI over the whole windows centred on rows [r0, r1): sum and count.
+void referenceFmi(const cv::Mat& a, const cv::Mat& b, const cv::Mat& f, int r0, int r1, double& sum, long& n) {
+    sum = 0, n = 0;
+    for (int p = std::max(r0, 1); p < std::min(r1, a.rows - 1); ++p)
+        for (int q = 1; q + 1 < a.cols; ++q) {
+            int wa[9], wb[9], wf[9], k = 0;
+            for (int dc = -1; dc <= 1; ++dc)
+                for (int dr = -1; dr <= 1; ++dr, ++k) {
+                    wa[k] = a.at<std::uint8_t>(p + dr, q + dc);
+                    wb[k] = b.at<std::uint8_t>(p + dr, q + dc);
+                    wf[k] = f.at<std::uint8_t>(p + dr, q + dc);
+                }
+            sum += 0.5 * (referenceWindow(wa, wf) + referenceWindow(wb, wf));
+            ++n;
+        }
+}
+
 }  // namespace
 
 int main() {
@@ -110,11 +182,11 @@ int main() {
     fusion::toMetricImage(a, a8);
     fusion::toMetricImage(b, b8);
     fusion::toMetricImage(fused, f8);
-    double total = 0;
+    double total = 0, lastMs = 0;
     auto metric = [&](const char* name, const std::function<double()>& f) {
         double v = 0;
         const double ms = medianMs(3, [&] { v = f(); });
-        total += ms;
+        total += ms, lastMs = ms;
         std::printf("  %-4s %10.4f   %7.1f ms\n", name, v, ms);
     };
     metric("EN", [&] { return fusion::entropyBits(f8); });
@@ -123,9 +195,26 @@ int main() {
     metric("AG", [&] { return fusion::averageGradient(f8); });
     metric("MI", [&] { return fusion::mutualInformation(a8, b8, f8); });
     metric("FMI", [&] { return fusion::featureMutualInformation(a8, b8, f8); });
+    const double fmiMs = lastMs;
     metric("SCD", [&] { return fusion::sumOfCorrelationDifferences(a8, b8, f8); });
     std::printf("  %-34s %8.1f ms   target <= %5.0f ms %s\n", "all metrics", total, 150.0,
                 total <= 150 ? "[met]" : "[MISSED]");
+    // Baseline: FMI by the definition (cell by cell), on a band of rows, scaled to the frame.
+    const int bandRows = size.height / 16;
+    double refSum = 0, mineOnBand = 0;
+    long refN = 0;
+    const auto r0 = Clock::now();
+    referenceFmi(a8, b8, f8, size.height / 2 - bandRows / 2, size.height / 2 + bandRows / 2, refSum, refN);
+    const double refMs = std::chrono::duration<double, std::milli>(Clock::now() - r0).count() *
+                         static_cast<double>(size.height - 2) / static_cast<double>(refN / (size.width - 2));
+    {
+        const cv::Rect band(0, size.height / 2 - bandRows / 2 - 1, size.width, bandRows + 2);
+        mineOnBand = fusion::featureMutualInformation(a8(band), b8(band), f8(band));
+    }
+    std::printf("  baseline FMI, the definition cell by cell (std::log2, 1 thread; %d rows timed, scaled to the "
+                "frame): %.0f ms; FMI x%.0f faster, all metrics x%.0f\n",
+                bandRows, refMs, refMs / fmiMs, (refMs + total - fmiMs) / total);
+    std::printf("  on those rows: reference FMI %.12f, ours %.12f\n", refSum / static_cast<double>(refN), mineOnBand);
     std::printf("load average at the end: %s\n", loadAverage().c_str());
     return 0;
 }
