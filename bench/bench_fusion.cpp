@@ -204,11 +204,12 @@ int main() {
     double refSum = 0, mineOnBand = 0;
     long refN = 0;
     const auto r0 = Clock::now();
-    referenceFmi(a8, b8, f8, size.height / 2 - bandRows / 2, size.height / 2 + bandRows / 2, refSum, refN);
+    const int band0 = size.height / 2 - bandRows / 2;  // windows centred on rows band0 .. band0 + bandRows - 1
+    referenceFmi(a8, b8, f8, band0, band0 + bandRows, refSum, refN);
     const double refMs = std::chrono::duration<double, std::milli>(Clock::now() - r0).count() *
                          static_cast<double>(size.height - 2) / static_cast<double>(refN / (size.width - 2));
     {
-        const cv::Rect band(0, size.height / 2 - bandRows / 2 - 1, size.width, bandRows + 2);
+        const cv::Rect band(0, band0 - 1, size.width, bandRows + 2);
         mineOnBand = fusion::featureMutualInformation(a8(band), b8(band), f8(band));
     }
     std::printf("  baseline FMI, the definition cell by cell (std::log2, 1 thread; %d rows timed, scaled to the "
