@@ -1,11 +1,11 @@
 // Fusion metrics. FMI follows the definition of Haghighat & Razian's Fast-FMI (window PDFs
 // from min-max normalised features, CDFs, Nelsen's simplified joint PDF between the independent
 // and the Frechet bound distribution); the sums are reorganised so each window needs only the
-// logarithms of the cells where the Frechet bound has mass (a staircase of <= 2l - 1 cells).
+// logarithms of the cells where the Frechet bound has mass (a staircase of <= 2l - 1 cells),
+// and are evaluated for 8 windows at once without a branch (docs/fusion.md, "How FMI is computed").
 #include "core/fusion/metrics.h"
 
 #include <algorithm>
-#include <array>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
