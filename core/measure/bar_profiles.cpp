@@ -48,8 +48,9 @@ float sampleBilinear(const cv::Mat& img, const PixelReader<T>& rd, double x, dou
 // Percentile of an integer image by histogram, as a linear value (the table is monotonic, so the
 // k-th smallest raw value maps to the k-th smallest linear one).
 template <typename T>
-void percentilesRaw(const cv::Mat& img, const float* lut, const double* q, double* out, int nq) {
-    std::vector<int> hist(sizeof(T) == 1 ? 256 : 65536, 0);
+void percentilesRaw(const cv::Mat& img, const float* lut, const double* q, double* out, int nq,
+                    std::vector<int>& hist) {
+    hist.assign(sizeof(T) == 1 ? 256 : 65536, 0);
     for (int y = 0; y < img.rows; ++y) {
         const T* r = img.ptr<T>(y);
         for (int x = 0; x < img.cols; ++x) ++hist[r[x]];
@@ -66,14 +67,16 @@ void percentilesRaw(const cv::Mat& img, const float* lut, const double* q, doubl
     }
 }
 
-double percentile(const cv::Mat& img, double q) {
-    std::vector<float> v(img.begin<float>(), img.end<float>());
+double percentile(const cv::Mat& img, double q, std::vector<float>& v) {
+    v.assign(img.begin<float>(), img.end<float>());
     const size_t k = std::min(v.size() - 1, static_cast<size_t>(q * static_cast<double>(v.size())));
     std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
     return v[k];
 }
 
-double median(std::vector<double> v) {
+// The median of `values`, through `v` (a copy: nth_element reorders).
+double median(const std::vector<double>& values, std::vector<double>& v) {
+    v.assign(values.begin(), values.end());
     if (v.empty()) return 0;
     const size_t k = v.size() / 2;
     std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
@@ -83,7 +86,8 @@ double median(std::vector<double> v) {
 // Quadratic t(s) through the edge offsets of the profiles (t = offset along the normal) with
 // rounds of rejection: the edges of a straight bar are straight in the image up to lens
 // distortion (a gentle curve). Clears `ok` of the profiles off the curve.
-void rejectOffCurve(std::vector<BarProfile>& profiles, const std::vector<double>& t, double maxDev) {
+void rejectOffCurve(std::vector<BarProfile>& profiles, const std::vector<double>& t, double maxDev,
+                    ProfileScratch& scratch) {
     auto at = [](const cv::Vec3d& c, double s) { return c[0] + c[1] * s + c[2] * s * s; };
     for (int round = 0; round < 3; ++round) {
         cv::Matx33d A = cv::Matx33d::zeros();
@@ -99,11 +103,12 @@ void rejectOffCurve(std::vector<BarProfile>& profiles, const std::vector<double>
         }
         if (n < 4) return;
         const cv::Vec3d c = A.solve(b, cv::DECOMP_SVD);
-        std::vector<double> dev;
+        std::vector<double>& dev = scratch.deviations;
+        dev.clear();
         for (size_t i = 0; i < profiles.size(); ++i)
             if (profiles[i].ok) dev.push_back(std::abs(t[i] - at(c, profiles[i].alongPx * 1e-3)));
         // Early rounds keep a robust margin so a cluster of spoiled profiles cannot drag the curve.
-        const double limit = round < 2 ? std::max(maxDev, 4.0 * 1.4826 * median(dev)) : maxDev;
+        const double limit = round < 2 ? std::max(maxDev, 4.0 * 1.4826 * median(dev, scratch.medianCopy)) : maxDev;
         for (size_t i = 0; i < profiles.size(); ++i)
             if (profiles[i].ok && std::abs(t[i] - at(c, profiles[i].alongPx * 1e-3)) > limit) profiles[i].ok = false;
     }
@@ -157,9 +162,23 @@ void linearRoi(const LinearView& view, const cv::Rect& roi, cv::Mat& out) {
 
 namespace {
 
+// A size x type header into `buf`, which grows only when too small: the coarse search's crop
+// changes size from frame to frame with the tracked bar.
+cv::Mat sized(cv::Mat& buf, cv::Size size, int type) {
+    if (buf.type() != type || buf.cols < size.width || buf.rows < size.height)
+        buf.create(std::max(buf.rows, size.height), std::max(buf.cols, size.width), type);
+    return buf(cv::Rect(0, 0, size.width, size.height));
+}
+
 template <typename T>
-BarObservation observeBarT(const LinearView& view, const ProfileOptions& opt, const ProfileWindow* window) {
-    BarObservation obs;
+void observeBarT(const LinearView& view, const ProfileOptions& opt, const ProfileWindow* window, BarObservation& obs,
+                 ProfileScratch& scratch) {
+    {
+        std::vector<BarProfile> kept = std::move(obs.profiles);  // for its capacity
+        kept.clear();
+        obs = BarObservation{};
+        obs.profiles = std::move(kept);
+    }
     const cv::Mat& image = view.image;
     const PixelReader<T> rd{view.lut};
     const int sc = std::max(1, opt.coarseScale);
@@ -179,26 +198,26 @@ BarObservation observeBarT(const LinearView& view, const ProfileOptions& opt, co
         if (x1 - x0 >= 8 * sc && y1 - y0 >= 8 * sc) crop = cv::Rect(x0, y0, (x1 - x0) / sc * sc, (y1 - y0) / sc * sc);
     }
     const cv::Mat searched = image(crop);
-    cv::Mat coarse;
+    const cv::Size coarseSize(searched.cols / sc, searched.rows / sc);
+    cv::Mat coarse = sized(scratch.coarse, coarseSize, CV_32F);
     if constexpr (std::is_same_v<T, float>) {
-        cv::resize(searched, coarse, cv::Size(searched.cols / sc, searched.rows / sc), 0, 0, cv::INTER_AREA);
+        cv::resize(searched, coarse, coarseSize, 0, 0, cv::INTER_AREA);
         // A low percentile: in a band cut around the bar, the bar covers most of the pixels.
-        obs.backgroundLevel = percentile(coarse, 0.1);
+        obs.backgroundLevel = percentile(coarse, 0.1, scratch.sorted);
         // The bar's level from the brightest fraction of the image a bar of the smallest accepted
         // area still fills: a thin bar (20 mm is 8 px of 2704) covers only ~0.3 % of the frame, and a
         // higher fraction would take the floor's glow next to it for the bar (PHYSICS.md, glow).
-        obs.barLevel = percentile(coarse, 1.0 - 0.25 * opt.minAreaFraction);
+        obs.barLevel = percentile(coarse, 1.0 - 0.25 * opt.minAreaFraction, scratch.sorted);
     } else {
         // The coarse search on the raw frame (the averaged raw value read through the table: with
         // a gamma curve a slightly different mean, which only moves the detection threshold).
-        cv::Mat raw;
-        cv::resize(searched, raw, cv::Size(searched.cols / sc, searched.rows / sc), 0, 0, cv::INTER_AREA);
+        cv::Mat raw = sized(scratch.raw, coarseSize, searched.type());
+        cv::resize(searched, raw, coarseSize, 0, 0, cv::INTER_AREA);
         const double qs[2] = {0.1, 1.0 - 0.25 * opt.minAreaFraction};
         double levels[2];
-        percentilesRaw<T>(raw, view.lut, qs, levels, 2);
+        percentilesRaw<T>(raw, view.lut, qs, levels, 2, scratch.histogram);
         obs.backgroundLevel = levels[0];
         obs.barLevel = levels[1];
-        coarse.create(raw.size(), CV_32F);
         for (int y = 0; y < raw.rows; ++y) {
             const T* r = raw.ptr<T>(y);
             float* o = coarse.ptr<float>(y);
@@ -207,12 +226,14 @@ BarObservation observeBarT(const LinearView& view, const ProfileOptions& opt, co
     }
     if (obs.barLevel - obs.backgroundLevel < opt.minContrast) {
         obs.why = "no bar: nothing brighter than the background";
-        return obs;
+        return;
     }
     const double level = obs.backgroundLevel + 0.5 * (obs.barLevel - obs.backgroundLevel);
-    cv::Mat mask = coarse > level;
-    cv::Mat labels, stats, centroids;
-    const int n = cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S);
+    cv::Mat mask = sized(scratch.mask, coarseSize, CV_8U);
+    cv::compare(coarse, level, mask, cv::CMP_GT);
+    cv::Mat labels = sized(scratch.labels, coarseSize, CV_32S);
+    const cv::Mat& stats = scratch.stats;
+    const int n = cv::connectedComponentsWithStats(mask, labels, scratch.stats, scratch.centroids, 8, CV_32S);
     int best = 0, bestArea = 0;
     for (int i = 1; i < n; ++i) {
         const int a = stats.at<int>(i, cv::CC_STAT_AREA);
@@ -220,7 +241,7 @@ BarObservation observeBarT(const LinearView& view, const ProfileOptions& opt, co
     }
     if (best == 0 || bestArea < opt.minAreaFraction * coarse.total()) {
         obs.why = "no bar: the brightest blob is too small";
-        return obs;
+        return;
     }
     // Principal axis of the blob (scanning its bounding box only).
     const int bx0 = stats.at<int>(best, cv::CC_STAT_LEFT), by0 = stats.at<int>(best, cv::CC_STAT_TOP);
@@ -251,14 +272,14 @@ BarObservation observeBarT(const LinearView& view, const ProfileOptions& opt, co
     smin *= sc, smax *= sc;
     if (obs.widthPx < 3.0) {
         obs.why = "no bar: the blob is thinner than 3 pixels";
-        return obs;
+        return;
     }
 
     const double margin = opt.endMarginWidths * obs.widthPx + opt.outsidePx;
     double s0 = smin + margin, s1 = smax - margin;
     if (s1 <= s0) {
         obs.why = "no bar: too little of it in view";
-        return obs;
+        return;
     }
     double spacing = opt.spacingPx;
     if (window && window->halfLengthPx > 0) {
@@ -268,7 +289,7 @@ BarObservation observeBarT(const LinearView& view, const ProfileOptions& opt, co
         s1 = std::min(s1, sw + window->halfLengthPx);
         if (s1 <= s0) {
             obs.why = "no bar at the measuring section";
-            return obs;
+            return;
         }
         if (window->minProfiles > 1) spacing = std::max(2.0, std::min(spacing, (s1 - s0) / (window->minProfiles - 1)));
     }
@@ -286,10 +307,12 @@ BarObservation observeBarT(const LinearView& view, const ProfileOptions& opt, co
     const double halfLen = std::ceil(profileHalfLengthPx(obs.widthPx, opt) / pitch) * pitch;
     const int len = static_cast<int>(std::lround(2 * halfLen / pitch)) + 1;
     auto tOf = [&](double j) { return -halfLen + j * pitch; };
-    std::vector<float> prof(static_cast<size_t>(len));
+    std::vector<float>& prof = scratch.samples;
+    prof.assign(static_cast<size_t>(len), 0.0f);
     const float clip = static_cast<float>(std::min(opt.clipLevel, 1e30));
     obs.profiles.reserve(static_cast<size_t>(count));
-    std::vector<double> resid;
+    std::vector<double>& resid = scratch.residuals;
+    resid.clear();
     // A profile across a thin bar, kept for the fits after the loop.
     struct ThinProfile {
         size_t index = 0;
@@ -423,34 +446,42 @@ BarObservation observeBarT(const LinearView& view, const ProfileOptions& opt, co
     }
     // Spoiled profiles (steam, scale, the head): a fit much worse than the others, or an edge
     // off the line the other profiles draw.
-    const double medRes = median(resid);
+    const double medRes = median(resid, scratch.medianCopy);
     for (BarProfile& p : obs.profiles)
         if (p.ok && std::max(p.edge[0].residual, p.edge[1].residual) > opt.maxResidualFactor * medRes + 1e-3)
             p.ok = false;
     for (int side = 0; side < 2; ++side) {
-        std::vector<double> t(obs.profiles.size());
+        std::vector<double>& t = scratch.offsets;
+        t.assign(obs.profiles.size(), 0.0);
         for (size_t i = 0; i < t.size(); ++i) {
             const cv::Point2d d = obs.profiles[i].edge[side].px - obs.centrePx;
             t[i] = d.x * obs.normalDir[0] + d.y * obs.normalDir[1];
         }
-        rejectOffCurve(obs.profiles, t, opt.maxEdgeDeviationPx);
+        rejectOffCurve(obs.profiles, t, opt.maxEdgeDeviationPx, scratch);
     }
     for (const BarProfile& p : obs.profiles) obs.okCount += p.ok ? 1 : 0;
     obs.found = obs.okCount > 0;
     if (!obs.found) obs.why = "no bar: no profile gave two clean edges";
-    return obs;
 }
 
 }  // namespace
 
-BarObservation observeBar(const LinearView& view, const ProfileOptions& opt, const ProfileWindow* window) {
+void observeBar(const LinearView& view, const ProfileOptions& opt, const ProfileWindow* window, BarObservation& out,
+                ProfileScratch& scratch) {
     switch (view.image.type()) {
-    case CV_32F: return observeBarT<float>(view, opt, window);
-    case CV_8U: CV_Assert(view.lut); return observeBarT<uchar>(view, opt, window);
-    case CV_16U: CV_Assert(view.lut); return observeBarT<ushort>(view, opt, window);
+    case CV_32F: return observeBarT<float>(view, opt, window, out, scratch);
+    case CV_8U: CV_Assert(view.lut); return observeBarT<uchar>(view, opt, window, out, scratch);
+    case CV_16U: CV_Assert(view.lut); return observeBarT<ushort>(view, opt, window, out, scratch);
     default: break;
     }
     CV_Error(cv::Error::StsUnsupportedFormat, "observeBar: CV_32F, CV_8U or CV_16U single-channel");
+}
+
+BarObservation observeBar(const LinearView& view, const ProfileOptions& opt, const ProfileWindow* window) {
+    ProfileScratch scratch;
+    BarObservation out;
+    observeBar(view, opt, window, out, scratch);
+    return out;
 }
 
 }  // namespace hotgauge::measure

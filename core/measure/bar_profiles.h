@@ -82,7 +82,19 @@ struct LinearView {
     const float* lut = nullptr;  // required for CV_8U / CV_16U
 };
 
-// Reentrant.
+// observeBar's working buffers, for a caller that observes frame after frame: kept, they keep
+// their capacity and a steady stream of frames allocates none of them again.
+struct ProfileScratch {
+    cv::Mat raw, coarse, mask, labels, stats, centroids;  // the coarse search (crops grow only)
+    std::vector<float> samples, sorted;                  // one profile; a percentile's copy
+    std::vector<int> histogram;
+    std::vector<double> residuals, offsets, deviations, medianCopy;
+};
+
+// Reentrant. `out` is overwritten (its profiles keep their capacity).
+void observeBar(const LinearView& view, const ProfileOptions& options, const ProfileWindow* window,
+                BarObservation& out, ProfileScratch& scratch);
+// The same with buffers of its own, for a one-off observation.
 [[nodiscard]] BarObservation observeBar(const LinearView& view, const ProfileOptions& options,
                                         const ProfileWindow* window = nullptr);
 // `image` is linear, CV_32F, scaled so 1.0 = sensor full scale.

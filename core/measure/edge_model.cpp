@@ -202,22 +202,22 @@ EdgeFit fitEdge(std::span<const float> samples, double x0, int barSide, double e
     EdgeFit out;
     const int side = barSide >= 0 ? 1 : -1;
     const double invD = options.barWidthPx > 0 ? 1.0 / options.barWidthPx : 0.0;
-    std::vector<double> xs, ys, xc;  // xc: positions of clipped (censored) samples
-    xs.reserve(samples.size());
-    ys.reserve(samples.size());
-    for (size_t i = 0; i < samples.size(); ++i) {
-        const double v = samples[i];
-        if (!std::isfinite(v)) continue;
-        if (v >= options.clipLevel) {
-            ++out.samplesClipped;
-            xc.push_back(x0 + options.samplePitchPx * static_cast<double>(i));
-            continue;
+    // The samples are read in place (no copies: a pair fits a few hundred edges): the unclipped
+    // ones in order, then the clipped (censored) ones, each at x = x0 + i * pitch.
+    auto forSamples = [&](bool clipped, auto&& body) {
+        for (size_t i = 0; i < samples.size(); ++i) {
+            const double v = samples[i];
+            if (!std::isfinite(v) || (v >= options.clipLevel) != clipped) continue;
+            body(x0 + options.samplePitchPx * static_cast<double>(i), v);
         }
-        xs.push_back(x0 + options.samplePitchPx * static_cast<double>(i));
-        ys.push_back(v);
-    }
-    const int n = static_cast<int>(xs.size());
-    const int nc = static_cast<int>(xc.size());
+    };
+    int n = 0;
+    double lo = 0.0, hi = 0.0;  // first and last unclipped positions
+    forSamples(false, [&](double x, double) {
+        if (n++ == 0) lo = x;
+        hi = x;
+    });
+    forSamples(true, [&](double, double) { ++out.samplesClipped; });
     // A clipped sample still says something: the blurred radiance there reached the clip level.
     // Without that one-sided term the fit may lower the step and push the edge outwards, since
     // nothing above the ramp's last unclipped sample holds the model up (PHYSICS.md, saturation).
@@ -234,12 +234,12 @@ EdgeFit fitEdge(std::span<const float> samples, double x0, int barSide, double e
     auto solveLinear = [&](Params& q) {
         Eigen::Matrix4d A = Eigen::Matrix4d::Zero();
         Eigen::Vector4d r = Eigen::Vector4d::Zero();
-        for (int i = 0; i < n; ++i) {
-            const Basis b = basisAt(side * (xs[i] - q.e), q.sigma, invD);
-            const Eigen::Vector4d g(1.0, xs[i] - q.e, b.step, b.limb);
+        forSamples(false, [&](double x, double y) {
+            const Basis b = basisAt(side * (x - q.e), q.sigma, invD);
+            const Eigen::Vector4d g(1.0, x - q.e, b.step, b.limb);
             A += g * g.transpose();
-            r += g * ys[i];
-        }
+            r += g * y;
+        });
         const Eigen::Vector4d c = A.ldlt().solve(r);
         q.b0 = c[0];
         q.b1 = c[1];
@@ -248,14 +248,14 @@ EdgeFit fitEdge(std::span<const float> samples, double x0, int barSide, double e
     };
     auto cost = [&](const Params& q) {
         double s = 0;
-        for (int i = 0; i < n; ++i) {
-            const double d = modelAt(xs[i], q, side, invD) - ys[i];
+        forSamples(false, [&](double x, double y) {
+            const double d = modelAt(x, q, side, invD) - y;
             s += d * d;
-        }
-        for (int i = 0; i < nc; ++i) {
-            const double d = clip - modelAt(xc[i], q, side, invD);
+        });
+        forSamples(true, [&](double x, double) {
+            const double d = clip - modelAt(x, q, side, invD);
             if (d > 0) s += d * d;
-        }
+        });
         return s;
     };
 
@@ -269,20 +269,20 @@ EdgeFit fitEdge(std::span<const float> samples, double x0, int barSide, double e
     for (int it = 0; it < options.maxIterations; ++it) {
         Mat6 H = Mat6::Zero();
         Vec6 g = Vec6::Zero();
-        for (int i = 0; i < n + nc; ++i) {
+        auto accumulate = [&](double x, double y, bool censored) {
             Basis b{};
-            const bool censored = i >= n;
-            const double x = censored ? xc[i - n] : xs[i];
             const double model = modelAt(x, p, side, invD, &b);
-            if (censored && model >= clip) continue;  // above the clip: consistent, no residual, no pull
-            const double resid = (censored ? clip : ys[i]) - model;
+            if (censored && model >= clip) return;  // above the clip: consistent, no residual, no pull
+            const double resid = (censored ? clip : y) - model;
             const double dModel_dt = p.a * b.dStep + p.k * b.dLimb;
             Vec6 row;
             row << -p.b1 - side * dModel_dt, 1.0, x - p.e, b.step, b.limb,
                 fitSigma ? p.a * b.sStep + p.k * b.sLimb : 0.0;
             H.noalias() += row * row.transpose();
             g.noalias() += row * resid;
-        }
+        };
+        forSamples(false, [&](double x, double y) { accumulate(x, y, false); });
+        forSamples(true, [&](double x, double) { accumulate(x, 0.0, true); });
         bool improved = false;
         for (int tries = 0; tries < 8 && !improved; ++tries) {
             Vec6 d = Vec6::Zero();
@@ -323,7 +323,6 @@ EdgeFit fitEdge(std::span<const float> samples, double x0, int barSide, double e
     out.background = p.b0;
     out.rmsResidual = std::sqrt(c / n);
     out.samplesUsed = n;
-    const double lo = xs.front(), hi = xs.back();
     out.ok = std::isfinite(p.e) && p.e > lo && p.e < hi && p.a > 0.0;
     return out;
 }

@@ -3,6 +3,7 @@
 #include "core/measure/measure.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <numeric>
 #include <opencv2/imgproc.hpp>
@@ -43,17 +44,13 @@ double distanceToLine(const Line2& l, const cv::Point2d& p) {
     return std::abs(q.x * l.d[1] - q.y * l.d[0]);
 }
 
-// Both silhouette edges of one camera, undistorted, over the ok profiles.
-struct EdgeSet {
-    std::vector<cv::Point2d> raw[2];
-};
-
-EdgeSet edgesOf(const BarObservation& obs) {
-    EdgeSet e;
-    for (const BarProfile& p : obs.profiles)
-        if (p.ok)
-            for (int s = 0; s < 2; ++s) e.raw[s].push_back(p.edge[s].px);
-    return e;
+// Both silhouette edges of one camera over the ok profiles, undistorted, into und[side].
+void undistortedEdges(const CameraModel& cam, const BarObservation& obs, std::vector<cv::Point2d> und[2]) {
+    for (int s = 0; s < 2; ++s) {
+        und[s].clear();
+        for (const BarProfile& p : obs.profiles)
+            if (p.ok) und[s].push_back(undistortIdeal(cam, p.edge[s].px));
+    }
 }
 
 // ---- The paper's registration quality (Algorithm 1) -------------------------------------------
@@ -63,8 +60,10 @@ struct QrEval {
     double offsetPx = 0.0;  // (centroid of P_r - centroid of P_l) . n
 };
 
-std::vector<cv::Point2f> bandPolygon(const Line2 edge[2], const cv::Point2d& m, const cv::Vec2d& u, double half) {
-    std::vector<cv::Point2f> poly;
+using Quad = std::array<cv::Point2f, 4>;
+
+Quad bandPolygon(const Line2 edge[2], const cv::Point2d& m, const cv::Vec2d& u, double half) {
+    Quad poly;
     const double ss[2] = {-half, half};
     for (int k = 0; k < 4; ++k) {
         const int e = k < 2 ? 0 : 1;
@@ -72,8 +71,8 @@ std::vector<cv::Point2f> bandPolygon(const Line2 edge[2], const cv::Point2d& m, 
         const cv::Point2d q = edge[e].p - m;
         const double du = edge[e].d[0] * u[0] + edge[e].d[1] * u[1];
         const double t = (s - (q.x * u[0] + q.y * u[1])) / du;
-        poly.emplace_back(static_cast<float>(edge[e].p.x + t * edge[e].d[0]),
-                          static_cast<float>(edge[e].p.y + t * edge[e].d[1]));
+        poly[static_cast<size_t>(k)] = {static_cast<float>(edge[e].p.x + t * edge[e].d[0]),
+                                         static_cast<float>(edge[e].p.y + t * edge[e].d[1])};
     }
     return poly;
 }
@@ -81,9 +80,9 @@ std::vector<cv::Point2f> bandPolygon(const Line2 edge[2], const cv::Point2d& m, 
 // Edge lines near the band only: the silhouette is not in the board's plane, so the right edges
 // mapped by the board's homography are straight and parallel to the left ones only locally.
 bool bandLines(const std::vector<cv::Point2d> pts[2], const cv::Point2d& m, const cv::Vec2d& u, double reach,
-               Line2 out[2]) {
+               Line2 out[2], std::vector<cv::Point2d>& near) {
     for (int s = 0; s < 2; ++s) {
-        std::vector<cv::Point2d> near;
+        near.clear();
         for (const auto& p : pts[s]) {
             const cv::Point2d q = p - m;
             if (std::abs(q.x * u[0] + q.y * u[1]) <= reach) near.push_back(p);
@@ -94,29 +93,29 @@ bool bandLines(const std::vector<cv::Point2d> pts[2], const cv::Point2d& m, cons
     return true;
 }
 
-QrEval evalQr(const std::vector<cv::Point2d> leftUnd[2], const std::vector<cv::Point2d> rightUnd[2],
-              const VirtualBoard& vb, const cv::Vec2d& u, const cv::Vec2d& n, double half) {
+// leftUnd, rightUnd: the undistorted edge points of both cameras (s.leftUnd, s.rightUnd).
+QrEval evalQr(const VirtualBoard& vb, const cv::Vec2d& u, const cv::Vec2d& n, double half, PairScratch& s) {
     QrEval q;
     const double reach = half + 40.0;
-    std::vector<cv::Point2d> mapped[2];
-    for (int s = 0; s < 2; ++s) {
-        mapped[s].reserve(rightUnd[s].size());
-        for (const auto& p : rightUnd[s]) mapped[s].push_back(applyH(vb.rightToLeft, p));
+    for (int k = 0; k < 2; ++k) {
+        s.mapped[k].clear();
+        for (const auto& p : s.rightUnd[k]) s.mapped[k].push_back(applyH(vb.rightToLeft, p));
     }
     Line2 left[2], right[2];
-    if (!bandLines(leftUnd, vb.middleLeftPx, u, reach, left) || !bandLines(mapped, vb.middleLeftPx, u, reach, right))
+    if (!bandLines(s.leftUnd, vb.middleLeftPx, u, reach, left, s.near) ||
+        !bandLines(s.mapped, vb.middleLeftPx, u, reach, right, s.near))
         return q;
-    std::vector<cv::Point2f> pl = bandPolygon(left, vb.middleLeftPx, u, half);
-    std::vector<cv::Point2f> pr = bandPolygon(right, vb.middleLeftPx, u, half);
+    const Quad pl = bandPolygon(left, vb.middleLeftPx, u, half);
+    const Quad pr = bandPolygon(right, vb.middleLeftPx, u, half);
     // Make both convex polygons counter-clockwise, whatever order the edges came in.
-    std::vector<cv::Point2f> hl, hr;
+    std::vector<cv::Point2f>& hl = s.hull[0];
+    std::vector<cv::Point2f>& hr = s.hull[1];
     cv::convexHull(pl, hl);
     cv::convexHull(pr, hr);
     const double areaL = std::abs(cv::contourArea(hl));
     if (areaL <= 0) return q;
-    std::vector<cv::Point2f> inter;
-    const double areaI = std::abs(cv::intersectConvexConvex(hl, hr, inter, true));
-    auto centroid = [](const std::vector<cv::Point2f>& p) {
+    const double areaI = std::abs(cv::intersectConvexConvex(hl, hr, s.overlap, true));
+    auto centroid = [](const Quad& p) {
         cv::Point2d c(0, 0);
         for (const auto& x : p) c += cv::Point2d(x.x, x.y);
         return c * (1.0 / static_cast<double>(p.size()));
@@ -129,50 +128,51 @@ QrEval evalQr(const std::vector<cv::Point2d> leftUnd[2], const std::vector<cv::P
 }
 
 // ---- tangent planes ------------------------------------------------------------------------------
-struct CameraRays {
-    cv::Vec3d centre;
-    std::vector<cv::Vec3d> edge[2];
-    std::vector<cv::Vec3d> mid;
-};
-
-CameraRays raysOf(const CameraModel& cam, const BarObservation& obs) {
-    CameraRays r;
-    r.centre = cam.centreWorld();
+// The rays of one camera through both edges and the centre line of its ok profiles, into
+// s.rayEdge[k][side] and s.rayMid[k].
+void raysOf(const CameraModel& cam, const BarObservation& obs, int k, PairScratch& s) {
+    for (auto& e : s.rayEdge[k]) e.clear();
+    s.rayMid[k].clear();
     for (const BarProfile& p : obs.profiles) {
         if (!p.ok) continue;
-        for (int s = 0; s < 2; ++s) r.edge[s].push_back(cam.rayWorld(p.edge[s].px));
-        r.mid.push_back(cam.rayWorld(0.5 * (p.edge[0].px + p.edge[1].px)));
+        for (int side = 0; side < 2; ++side) s.rayEdge[k][side].push_back(cam.rayWorld(p.edge[side].px));
+        s.rayMid[k].push_back(cam.rayWorld(0.5 * (p.edge[0].px + p.edge[1].px)));
     }
-    return r;
 }
 
 // Plane fit with rejection of rays that stray from it (a spoiled profile the 2-D checks missed).
-TangentPlane robustPlane(const cv::Vec3d& centre, const std::vector<cv::Vec3d>& rays, const cv::Vec3d& inside) {
+TangentPlane robustPlane(const cv::Vec3d& centre, const std::vector<cv::Vec3d>& rays, const cv::Vec3d& inside,
+                         PairScratch& s) {
     TangentPlane p = fitTangentPlane(centre, rays, inside);
-    std::vector<double> dev;
+    std::vector<double>& dev = s.deviation;
+    dev.clear();
     for (const auto& d : rays) dev.push_back(std::abs(p.normal.dot(cv::normalize(d))));
-    std::vector<double> sorted = dev;
+    std::vector<double>& sorted = s.sortedDeviation;
+    sorted.assign(dev.begin(), dev.end());
     std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2), sorted.end());
     const double limit = std::max(4.0 * 1.4826 * sorted[sorted.size() / 2], 2e-5);
-    std::vector<cv::Vec3d> kept;
+    std::vector<cv::Vec3d>& kept = s.keptRays;
+    kept.clear();
     for (size_t i = 0; i < rays.size(); ++i)
         if (dev[i] <= limit) kept.push_back(rays[i]);
     if (kept.size() >= 3 && kept.size() < rays.size()) p = fitTangentPlane(centre, kept, inside);
     return p;
 }
 
-// Cylinder over a subset of profiles (selected[k][i] says whether ray i of camera k is used).
-CylinderFit cylinderOver(const CameraRays cams[2], const std::vector<char> selected[2], const cv::Vec3d& ref,
-                         int minRays) {
-    std::vector<TangentPlane> planes;
+// Cylinder over a subset of the rays in `s` (selected[k][i] says whether ray i of camera k is
+// used); centre[k]: camera k's centre.
+CylinderFit cylinderOver(const cv::Vec3d centre[2], const std::vector<char> selected[2], const cv::Vec3d& ref,
+                         int minRays, PairScratch& s) {
+    std::array<TangentPlane, 4> planes;  // both cameras, both edges
     for (int k = 0; k < 2; ++k) {
-        for (int s = 0; s < 2; ++s) {
-            std::vector<cv::Vec3d> rays;
+        for (int side = 0; side < 2; ++side) {
+            std::vector<cv::Vec3d>& rays = s.planeRays;
+            rays.clear();
             cv::Vec3d inside(0, 0, 0);
-            for (size_t i = 0; i < cams[k].edge[s].size(); ++i)
-                if (selected[k][i]) rays.push_back(cams[k].edge[s][i]), inside += cams[k].mid[i];
+            for (size_t i = 0; i < s.rayEdge[k][side].size(); ++i)
+                if (selected[k][i]) rays.push_back(s.rayEdge[k][side][i]), inside += s.rayMid[k][i];
             if (static_cast<int>(rays.size()) < minRays) return {};
-            planes.push_back(robustPlane(cams[k].centre, rays, inside));
+            planes[static_cast<size_t>(2 * k + side)] = robustPlane(centre[k], rays, inside, s);
         }
     }
     return fitCylinderToTangentPlanes(planes, ref);
@@ -186,7 +186,8 @@ double axialOf(const cv::Vec3d& c, const cv::Vec3d& d, const cv::Vec3d& a0, cons
     return den > 1e-12 ? (e - b * dd) / den : e;
 }
 
-double trimmedMean(std::vector<double> v, double trim) {
+// Sorts v.
+double trimmedMean(std::vector<double>& v, double trim) {
     if (v.empty()) return std::nan("");
     std::sort(v.begin(), v.end());
     const size_t cut = static_cast<size_t>(trim * static_cast<double>(v.size()));
@@ -226,7 +227,8 @@ MeasurementEngine::MeasurementEngine(const calib::StationCalibration& calibratio
     }
 }
 
-BarObservation MeasurementEngine::observeTracked(const LinearView& view, int k, TrackState& track) const {
+void MeasurementEngine::observeTracked(const LinearView& view, int k, TrackState& track, BarObservation& obs,
+                                       ProfileScratch& scratch) const {
     BarTrack& t = track.bar[k];
     if (t.found && window_[k].halfLengthPx > 0) {
         // The stretch of the previous axis the full search would look at, widened across the bar
@@ -243,17 +245,16 @@ BarObservation MeasurementEngine::observeTracked(const LinearView& view, int k, 
         const double hy = std::abs(a[1]) * along + std::abs(nn[1]) * across;
         tracked.searchPx = cv::Rect(static_cast<int>(std::floor(c.x - hx)), static_cast<int>(std::floor(c.y - hy)),
                                     static_cast<int>(std::ceil(2 * hx)), static_cast<int>(std::ceil(2 * hy)));
-        BarObservation obs = observeBar(view, opt_.profiles, &tracked);
+        observeBar(view, opt_.profiles, &tracked, obs, scratch);
         ++track.trackedSearches;
         if (obs.found) {
             t = {true, obs.centrePx, obs.axisDir, obs.widthPx};
-            return obs;
+            return;
         }
     }
-    BarObservation obs = observeBar(view, opt_.profiles, &window_[k]);
+    observeBar(view, opt_.profiles, &window_[k], obs, scratch);
     ++track.fullSearches;
     t = obs.found ? BarTrack{true, obs.centrePx, obs.axisDir, obs.widthPx} : BarTrack{};
-    return obs;
 }
 
 Measurement MeasurementEngine::measure(const cv::Mat& leftFrame, const cv::Mat& rightFrame, TrackState& track) const {
@@ -288,8 +289,9 @@ void MeasurementEngine::registerPair(const cv::Mat& leftFrame, const cv::Mat& ri
         else if (grey.depth() == CV_16U) view[k] = {grey, lut16_[k].data()};
         else toLinearFloat(grey, opt_.gamma[k], owned[k]), view[k] = {owned[k], nullptr};
     }
-    BarObservation obs[2];
-    for (int k = 0; k < 2; ++k) obs[k] = observeTracked(view[k], k, track);
+    PairScratch& sc = w.scratch;
+    BarObservation* obs = sc.obs;
+    for (int k = 0; k < 2; ++k) observeTracked(view[k], k, track, obs[k], sc.profiles);
     if (!obs[0].found && !obs[1].found) return refuse(obs[0].why);
     m.barPresent = true;
     for (int k = 0; k < 2; ++k)
@@ -299,7 +301,8 @@ void MeasurementEngine::registerPair(const cv::Mat& leftFrame, const cv::Mat& ri
     // below a few pixels width and blur trade off and noise biases the edges outwards or inwards,
     // which no later check sees. Measured across the fitted edges, median over the clean profiles.
     for (int k = 0; k < 2; ++k) {
-        std::vector<double> widths;
+        std::vector<double>& widths = sc.values;
+        widths.clear();
         for (const BarProfile& p : obs[k].profiles)
             if (p.ok) widths.push_back(cv::norm(p.edge[1].px - p.edge[0].px));
         std::nth_element(widths.begin(), widths.begin() + static_cast<std::ptrdiff_t>(widths.size() / 2), widths.end());
@@ -308,20 +311,24 @@ void MeasurementEngine::registerPair(const cv::Mat& leftFrame, const cv::Mat& ri
     }
 
     // ---- True diameter: tangent planes of both cameras ------------------------------------------
-    CameraRays rays[2] = {raysOf(cams_[0], obs[0]), raysOf(cams_[1], obs[1])};
-    std::vector<char> sel[2];
-    for (int k = 0; k < 2; ++k) sel[k].assign(rays[k].mid.size(), 1);
+    const cv::Vec3d centres[2] = {cams_[0].centreWorld(), cams_[1].centreWorld()};
+    std::vector<char>* sel = sc.selected;
+    std::vector<double>* axial = sc.axial;
+    for (int k = 0; k < 2; ++k) {
+        raysOf(cams_[k], obs[k], k, sc);
+        sel[k].assign(sc.rayMid[k].size(), 1);
+        axial[k].clear();
+    }
     const int minRays = std::max(3, opt_.minProfilesPerCamera / 2);
-    const CylinderFit first = cylinderOver(rays, sel, stationCentre_, minRays);
+    const CylinderFit first = cylinderOver(centres, sel, stationCentre_, minRays, sc);
     if (!first.ok) return refuse("the silhouettes give no consistent cylinder");
     const double sStation = (stationCentre_ - first.axisPoint).dot(first.axisDirection);
-    std::vector<double> axial[2];
     int used = 0;
     for (int k = 0; k < 2; ++k) {
         int n = 0;
         double sLo = 1e300, sHi = -1e300;
-        for (size_t i = 0; i < rays[k].mid.size(); ++i) {
-            const double s = axialOf(rays[k].centre, rays[k].mid[i], first.axisPoint, first.axisDirection) - sStation;
+        for (size_t i = 0; i < sc.rayMid[k].size(); ++i) {
+            const double s = axialOf(centres[k], sc.rayMid[k][i], first.axisPoint, first.axisDirection) - sStation;
             axial[k].push_back(s);
             sel[k][i] = std::abs(s) <= opt_.measureHalfLengthMm;
             n += sel[k][i];
@@ -342,7 +349,7 @@ void MeasurementEngine::registerPair(const cv::Mat& leftFrame, const cv::Mat& ri
                           " camera: the profiles do not reach past the measuring section on both sides");
         used += n;
     }
-    const CylinderFit fit = cylinderOver(rays, sel, stationCentre_, minRays);
+    const CylinderFit fit = cylinderOver(centres, sel, stationCentre_, minRays, sc);
     if (!fit.ok) return refuse("the silhouettes give no consistent cylinder");
     m.profiles = used;
     m.diameterMm = 2.0 * fit.radiusMm;
@@ -352,10 +359,11 @@ void MeasurementEngine::registerPair(const cv::Mat& leftFrame, const cv::Mat& ri
     m.radiusSensitivity = fit.radiusSensitivity;
     // Spread over sub-sections.
     if (opt_.segments > 1) {
-        std::vector<double> ds;
+        std::vector<double>& ds = sc.values;
+        ds.clear();
         const double segMm = 2.0 * opt_.measureHalfLengthMm / opt_.segments;
         for (int g = 0; g < opt_.segments; ++g) {
-            std::vector<char> sub[2];
+            std::vector<char>* sub = sc.subset;
             for (int k = 0; k < 2; ++k) {
                 sub[k].assign(sel[k].size(), 0);
                 for (size_t i = 0; i < sel[k].size(); ++i) {
@@ -363,7 +371,7 @@ void MeasurementEngine::registerPair(const cv::Mat& leftFrame, const cv::Mat& ri
                     sub[k][i] = sel[k][i] && s >= g * segMm && s < (g + 1) * segMm;
                 }
             }
-            const CylinderFit f = cylinderOver(rays, sub, stationCentre_, 3);
+            const CylinderFit f = cylinderOver(centres, sub, stationCentre_, 3, sc);
             if (f.ok) ds.push_back(2.0 * f.radiusMm);
         }
         if (ds.size() >= 2) {
@@ -375,23 +383,19 @@ void MeasurementEngine::registerPair(const cv::Mat& leftFrame, const cv::Mat& ri
     }
 
     // ---- The paper's method: adaptive board search on Q_R, fusion, planar sizing -----------------
-    const EdgeSet le = edgesOf(obs[0]), re = edgesOf(obs[1]);
+    undistortedEdges(cams_[0], obs[0], sc.leftUnd);
+    undistortedEdges(cams_[1], obs[1], sc.rightUnd);
     Line2 leftLines[2];
-    std::vector<cv::Point2d> leftUnd[2], rightUnd[2];
-    for (int s = 0; s < 2; ++s) {
-        for (const auto& p : le.raw[s]) leftUnd[s].push_back(undistortIdeal(cams_[0], p));
-        leftLines[s] = fitLine2(leftUnd[s]);
-        for (const auto& p : re.raw[s]) rightUnd[s].push_back(undistortIdeal(cams_[1], p));
-    }
+    for (int s = 0; s < 2; ++s) leftLines[s] = fitLine2(sc.leftUnd[s]);
     cv::Vec2d u = leftLines[0].d;
     cv::Vec2d n(-u[1], u[0]);
     // Orient n so that a positive Q_R asks for a higher board (the paper's convention).
     {
-        const QrEval lo = evalQr(leftUnd, rightUnd, boards_[0], u, n, opt_.testBandHalfPx);
-        const QrEval hi = evalQr(leftUnd, rightUnd, boards_[boards_.size() - 1], u, n, opt_.testBandHalfPx);
+        const QrEval lo = evalQr(boards_[0], u, n, opt_.testBandHalfPx, sc);
+        const QrEval hi = evalQr(boards_[boards_.size() - 1], u, n, opt_.testBandHalfPx, sc);
         if (lo.ok && hi.ok && hi.offsetPx > lo.offsetPx) n = -n;
     }
-    auto qrAt = [&](const VirtualBoard& vb) { return evalQr(leftUnd, rightUnd, vb, u, n, opt_.testBandHalfPx); };
+    auto qrAt = [&](const VirtualBoard& vb) { return evalQr(vb, u, n, opt_.testBandHalfPx, sc); };
     // The registration only serves the planar diameter: when it fails the pair stays valid (the
     // tangent planes do not use it) and the planar diameter is NaN (sizePair decides validity).
     const double kNaN = std::nan("");
@@ -523,7 +527,9 @@ void MeasurementEngine::sizePair(PairWork& w) const {
     ProfileOptions po = opt_.profiles;
     po.coarseScale = 1;
     po.endMarginWidths = 0.0;
-    BarObservation fo = w.haveBand ? observeBar(w.fused, po) : BarObservation{};
+    BarObservation& fo = w.scratch.fusedObs;
+    if (w.haveBand) observeBar(LinearView{w.fused, nullptr}, po, nullptr, fo, w.scratch.profiles);
+    else fo = BarObservation{};
     if (fo.found && opt_.edgeMap) {
         // The paper's edge step: the forest sees the fused band (in [0, 1], what it was trained
         // on); the fitted edges only say where along each profile to look for the map's peak.
@@ -533,8 +539,8 @@ void MeasurementEngine::sizePair(PairWork& w) const {
         relocateEdgesOnMap(fo, w.strength, opt_.edgeMapSearchPx);
     }
     if (fo.found) {
-        std::vector<cv::Point2d> mm[2];
-        std::vector<int> idx;
+        std::vector<cv::Point2d>* mm = w.scratch.planarMm;
+        for (int s = 0; s < 2; ++s) mm[s].clear();
         for (const BarProfile& p : fo.profiles) {
             if (!p.ok) continue;
             for (int s = 0; s < 2; ++s) {
@@ -545,7 +551,8 @@ void MeasurementEngine::sizePair(PairWork& w) const {
         }
         if (mm[0].size() >= 3) {
             const Line2 l0 = fitLine2(mm[0]), l1 = fitLine2(mm[1]);
-            std::vector<double> ds;
+            std::vector<double>& ds = w.scratch.values;
+            ds.clear();
             for (size_t k = 0; k < mm[0].size(); ++k)
                 ds.push_back(0.5 * (distanceToLine(l1, mm[0][k]) + distanceToLine(l0, mm[1][k])));
             m.diameterPlanarMm = trimmedMean(ds, opt_.trimFraction);

@@ -87,6 +87,25 @@ struct TrackState {
     std::int64_t trackedSearches = 0, fullSearches = 0;  // coarse searches in the tracked ROI / the window
 };
 
+// The steps' working vectors, kept in PairWork for their capacity only: nothing in them outlives
+// a step, they are cleared and refilled, so a reused PairWork allocates none of them again.
+struct PairScratch {
+    BarObservation obs[2];                        // registerPair: the bar in each camera
+    BarObservation fusedObs;                      // sizePair: the bar in the fused band
+    ProfileScratch profiles;                      // observeBar's own
+    std::vector<double> values;                   // widths, sub-section diameters, planar diameters
+    std::vector<double> axial[2];                 // profiles' positions along the fitted axis
+    std::vector<char> selected[2], subset[2];     // profiles used, per camera
+    std::vector<cv::Vec3d> rayEdge[2][2];         // [camera][side]: rays through the edges
+    std::vector<cv::Vec3d> rayMid[2];             // and through the bar's centre line
+    std::vector<cv::Vec3d> planeRays, keptRays;   // one tangent plane's rays, and the ones it keeps
+    std::vector<double> deviation, sortedDeviation;
+    std::vector<cv::Point2d> leftUnd[2], rightUnd[2];  // undistorted edge points, per side
+    std::vector<cv::Point2d> mapped[2], near;     // Q_R: right edges on the left image; near the band
+    std::vector<cv::Point2f> hull[2], overlap;    // Q_R: the bands' polygons and their intersection
+    std::vector<cv::Point2d> planarMm[2];         // sizePair: fused edges on the board, per side
+};
+
 // One pair between the steps of the measurement (the daemon runs each step on its own thread and
 // hands this over; `measure()` runs them in a row). Preallocate one per pair in flight and reuse
 // it: its images keep their buffers from pair to pair.
@@ -108,6 +127,7 @@ struct PairWork {
     // in flight. FftFuser is thread-bound: a PairWork is in one step at a time, whichever thread
     // runs it, and the hand-over between steps orders the accesses.
     std::unique_ptr<fusion::FftFuser> fuser;
+    PairScratch scratch;
 };
 
 class MeasurementEngine {
@@ -133,7 +153,8 @@ public:
 private:
     // observeBar in the band around the bar of the previous pair, and in the whole measuring
     // window when that finds nothing (the bar lost, or none before); updates track.bar[camera].
-    [[nodiscard]] BarObservation observeTracked(const LinearView& view, int camera, TrackState& track) const;
+    void observeTracked(const LinearView& view, int camera, TrackState& track, BarObservation& obs,
+                        ProfileScratch& scratch) const;
 
     calib::StationCalibration cal_;
     MeasureOptions opt_;
