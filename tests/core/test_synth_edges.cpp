@@ -12,6 +12,7 @@
 #include "core/measure/bar_profiles.h"
 #include "core/synth/renderer.h"
 #include "core/synth/scene.h"
+#include "tests/support/synth_scenes.h"
 
 namespace hotgauge::synth {
 namespace {
@@ -21,13 +22,7 @@ SceneSpec cleanScene() {
     SceneSpec s;
     synth::resizeCameras(s, 1352, 760);
     s.bar.limbDarkening = 0;
-    s.bar.scaleContrast = 0;
-    s.floor.glow = 0;
-    s.floor.rollerWidthMm = 0;
-    s.steam.blobsPerFrame = 0;
-    s.sensor.fullWellElectrons = 0;
-    s.sensor.readNoiseFraction = 0;
-    s.sensor.bitDepth = 16;
+    testsupport::keepOnlyTheBar(s);
     s.sensor.blurSigmaPx = 1.0;
     s.sensor.gamma = 1.0;
     return s;

@@ -14,6 +14,7 @@
 #include "core/measure/edge_model.h"
 #include "core/synth/renderer.h"
 #include "core/synth/scene.h"
+#include "tests/support/synth_scenes.h"
 
 namespace hotgauge::synth {
 namespace {
@@ -26,13 +27,7 @@ SceneSpec thinLimbScene(double limbDarkening, double axisXMm) {
     s.bar.diameterMm = 20;
     s.bar.limbDarkening = limbDarkening;
     s.bar.axisXMm = axisXMm;  // the silhouette's sub-pixel phase (0.26 px per mm here)
-    s.bar.scaleContrast = 0;
-    s.floor.glow = 0;
-    s.floor.rollerWidthMm = 0;
-    s.steam.blobsPerFrame = 0;
-    s.sensor.fullWellElectrons = 0;
-    s.sensor.readNoiseFraction = 0;
-    s.sensor.bitDepth = 16;
+    testsupport::keepOnlyTheBar(s);
     return s;
 }
 
