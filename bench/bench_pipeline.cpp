@@ -183,8 +183,8 @@ RunResult runPipeline(const Station& st, const std::string& rec, bool maxPace, d
     RunResult r;
     const pipeline::PipelineStats s0 = pipe.stats();
     r.rssStartMiB = rssMiB();
-    if (sampleRss) printMemoryLine(0);
     if (sampleRss) {
+        printMemoryLine(0);
         for (auto& a : gAllocations) a.store(0);
         gCounting = true;
     }

@@ -140,7 +140,8 @@ struct Pipeline::Impl {
         const std::int64_t period = static_cast<std::int64_t>(1e9 / (fmt.nominalFps > 0 ? fmt.nominalFps : 30.0));
         const std::int64_t stallNs = std::max<std::int64_t>(opt.stallMinMs * 1'000'000LL, opt.stallPeriods * period);
         const int grabTimeoutMs = static_cast<int>(std::min<std::int64_t>(100, stallNs / 1'000'000));
-        cv::Mat scratch = cv::Mat::zeros(fmt.size, fmt.type);  // a frame with no free buffer goes here and is dropped (touched now, as the pool)
+        // A frame with no free buffer goes here and is dropped; written now, as the pool's slots.
+        cv::Mat scratch = cv::Mat::zeros(fmt.size, fmt.type);
         std::int64_t backoffMs = opt.reconnectMinMs, nextOpenNs = 0, lastFrameNs = monoNowNs();
         bool everOpened = false, failingToOpen = false;
         std::string detail;

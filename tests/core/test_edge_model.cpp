@@ -72,6 +72,15 @@ struct EdgeErrors {
     int failures = 0;
 };
 
+// `base` with a bar `width` px wide whose first edge lies `phasePx` (0..1) past pixel 20, and
+// 22 px of background beyond the second.
+ProfileSpec placed(ProfileSpec base, double width, double phasePx) {
+    base.e1 = 20.0 + phasePx;
+    base.e2 = base.e1 + width;
+    base.length = static_cast<int>(base.e2) + 22;
+    return base;
+}
+
 // Fits both edges of `trials` profiles with random subpixel placement; returns the errors.
 // minInsidePx: the least window inside the bar (the engine's profiles keep 2 px).
 EdgeErrors measure(ProfileSpec base, double width, int trials, bool useSigmaGuess = true, int minInsidePx = 0) {
@@ -80,10 +89,7 @@ EdgeErrors measure(ProfileSpec base, double width, int trials, bool useSigmaGues
     EdgeErrors err;
     int count = 0;
     for (int t = 0; t < trials; ++t) {
-        ProfileSpec s = base;
-        s.e1 = 20.0 + frac(rng);
-        s.e2 = s.e1 + width;
-        s.length = static_cast<int>(s.e2) + 22;
+        const ProfileSpec s = placed(base, width, frac(rng));
         const std::vector<float> prof = renderProfile(s, rng);
         EdgeFitOptions opt;
         opt.sigmaGuessPx = useSigmaGuess ? s.sigma : 1.0;
@@ -207,10 +213,7 @@ BarErrors measureBar(ProfileSpec base, double width, int trials, bool fitSigma =
     std::uniform_real_distribution<double> frac(0.0, 1.0);
     BarErrors err;
     for (int t = 0; t < trials; ++t) {
-        ProfileSpec s = base;
-        s.e1 = 20.0 + frac(rng);
-        s.e2 = s.e1 + width;
-        s.length = static_cast<int>(s.e2) + 22;
+        const ProfileSpec s = placed(base, width, frac(rng));
         const std::vector<float> prof = renderProfile(s, rng);
         EdgeFitOptions opt;
         opt.sigmaGuessPx = fitSigma ? 1.0 : s.sigma;

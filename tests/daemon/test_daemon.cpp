@@ -235,11 +235,9 @@ struct FakeCameraDaemon {
 TEST_F(Daemon, ACameraUnpluggedAndPluggedBackIsReportedOnceAndMeasuredAgain) {
     FakeCameraDaemon cams(dir_);
     DaemonProcess& d = *cams.process;
-    const std::string& err = cams.err;
-    auto validRowsAfter = [&](std::int64_t ns) { return cams.validRowsAfter(ns); };
     // Measuring: valid rows appear (generous waits: the machine is shared).
-    for (int i = 0; i < 600 && validRowsAfter(0) < 5; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
-    ASSERT_GE(validRowsAfter(0), 5) << readText(err);
+    for (int i = 0; i < 600 && cams.validRowsAfter(0) < 5; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    ASSERT_GE(cams.validRowsAfter(0), 5) << readText(cams.err);
 
     cams.command("unplug /dev/video1");
     std::this_thread::sleep_for(std::chrono::milliseconds(2000));
@@ -249,9 +247,9 @@ TEST_F(Daemon, ACameraUnpluggedAndPluggedBackIsReportedOnceAndMeasuredAgain) {
     int after = 0;
     for (int i = 0; i < 100 && after < 3; ++i) {
         std::this_thread::sleep_for(std::chrono::milliseconds(100));
-        after = validRowsAfter(replugNs);
+        after = cams.validRowsAfter(replugNs);
     }
-    EXPECT_GE(after, 3) << readText(err);
+    EXPECT_GE(after, 3) << readText(cams.err);
     int within5s = 0;
     for (const auto& r : readCsv(cams.csv))
         if (r.size() == 10 && r[0] != "timestamp_ns" && r[9] == "1") {
@@ -259,8 +257,8 @@ TEST_F(Daemon, ACameraUnpluggedAndPluggedBackIsReportedOnceAndMeasuredAgain) {
             within5s += t > replugNs && t < replugNs + 5'000'000'000LL;
         }
     EXPECT_GE(within5s, 1);
-    EXPECT_EQ(d.terminate(), 0) << readText(err);
-    const std::string log = readText(err);
+    EXPECT_EQ(d.terminate(), 0) << readText(cams.err);
+    const std::string log = readText(cams.err);
     EXPECT_EQ(countOf(log, "/dev/video1[right] lost"), 1) << log;
     EXPECT_EQ(countOf(log, "/dev/video1[right] is back"), 1) << log;
     EXPECT_EQ(countOf(log, "/dev/video0[left] lost"), 0) << log;
