@@ -36,6 +36,9 @@ struct PairJob {
 
 struct CameraState {
     std::atomic<bool> up{false};
+    // Lost, or could not be opened: its partner's frames are then decided without waiting. Not
+    // set while the camera is still being opened at start (a partner's first frames wait for it).
+    std::atomic<bool> down{false};
     std::atomic<bool> ended{false};
     std::atomic<std::int64_t> frames{0}, droppedBySource{0}, droppedEvicted{0}, droppedNoBuffer{0}, droppedBusy{0},
         errorFrames{0}, unpaired{0}, reconnects{0}, losses{0};
@@ -122,6 +125,7 @@ struct Pipeline::Impl {
 
     void cameraDown(int k, const std::string& why) {
         io::FrameSource& src = *sources[static_cast<size_t>(k)];
+        cams[k].down.store(true);
         if (cams[k].up.exchange(false)) {
             ++cams[k].losses;
             log->warn("{} lost: {}; measurements are not valid until it is back", src.name(), why);
@@ -161,6 +165,7 @@ struct Pipeline::Impl {
                     failingToOpen = true;
                     setProblem(k, err);
                     cams[k].up.store(false);
+                    cams[k].down.store(true);
                     nextOpenNs = monoNowNs() + backoffMs * 1'000'000LL;
                     backoffMs = std::min<std::int64_t>(2 * backoffMs, opt.reconnectMaxMs);
                     continue;
@@ -176,6 +181,7 @@ struct Pipeline::Impl {
                 failingToOpen = false;
                 backoffMs = opt.reconnectMinMs;
                 lastFrameNs = monoNowNs();
+                cams[k].down.store(false);
                 cams[k].up.store(true);
                 setProblem(k, "");
             }
@@ -307,7 +313,7 @@ struct Pipeline::Impl {
             }
             pairer.expire(maxWaitNs);
             // A camera that is down delivers nothing: the other's frames are decided now.
-            const bool oneDown = !cams[0].up.load() || !cams[1].up.load();
+            const bool oneDown = cams[0].down.load() || cams[1].down.load();
             while (auto p = pairer.next(oneDown)) {
                 if (!sendPair(*p, live)) return;
             }
