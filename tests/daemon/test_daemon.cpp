@@ -154,8 +154,9 @@ TEST_F(Daemon, ReplayAtMaxPaceWritesTheSameCsvAsMeasure) {
     const auto m = runTool("measure --calibration " + quote(dir_ + "/cal.yaml") + " --recording " +
                            quote(dir_ + "/recording") + " --csv " + quote(dir_ + "/measure.csv"));
     ASSERT_EQ(m.exitCode, 0) << m.err;
+    // Each daemon of the suite serves its own port: ctest runs the cases side by side.
     DaemonProcess d({"--calibration", dir_ + "/cal.yaml", "--replay", dir_ + "/recording", "--pace", "max", "--csv",
-                     dir_ + "/daemon.csv"},
+                     dir_ + "/daemon.csv", "--modbus-bind", "127.0.0.1:" + std::to_string(freePort())},
                     {}, dir_ + "/replay.err");
     ASSERT_EQ(d.wait(300), 0) << readText(dir_ + "/replay.err");
     const std::string want = readText(dir_ + "/measure.csv");
@@ -214,7 +215,8 @@ struct FakeCameraDaemon {
                                              "  right: {width_px: 1352, height_px: 760, device_path: /dev/video1, frame_rate_hz: 10}\n"
                                              "output: {csv_file: " << csv << "}\n";
         process = std::make_unique<DaemonProcess>(
-            std::vector<std::string>{"--config", dir + "/live.yaml"},
+            std::vector<std::string>{"--config", dir + "/live.yaml", "--modbus-bind",
+                                     "127.0.0.1:" + std::to_string(freePort())},
             std::vector<std::string>{std::string("LD_PRELOAD=") + HOTGAUGE_FAKE_V4L2_PRELOAD,
                                      "HOTGAUGE_FAKE_V4L2=" + conf, "HOTGAUGE_FAKE_V4L2_CONTROL=" + ctl},
             err);
@@ -306,10 +308,11 @@ TEST_F(Daemon, AHundredUnplugsLeaveNoDescriptorThreadOrMemoryBehind) {
         const std::int64_t ns = monoNowNs();
         for (int i = 0; i < 100 && cams.validRowsAfter(ns) < 3; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
         EXPECT_GE(cams.validRowsAfter(ns), 3) << readText(cams.err);
-        // The least of ten looks 50 ms apart: a pair in flight maps and unmaps a few MiB of band
-        // images and the fake device opens its control file now and then; a leak stays.
+        // The least of forty looks 50 ms apart (2 s, some 20 pairs): a pair in flight maps and
+        // unmaps a few MiB of band images — more of them at once on a loaded machine — and the
+        // fake device opens its control file now and then; a leak stays.
         ProcessHoldings least = holdings(d.pid());
-        for (int k = 0; k < 9; ++k) {
+        for (int k = 0; k < 39; ++k) {
             std::this_thread::sleep_for(std::chrono::milliseconds(50));
             const ProcessHoldings h = holdings(d.pid());
             if (h.fds < least.fds) least.fds = h.fds, least.fdTargets = h.fdTargets;
