@@ -64,10 +64,9 @@ struct PdfLanes {
     VecI32 x[L];       // the raw feature values (window equality)
     VecD d[L];
     VecD cdf[L + 1];   // cdf[0] = 0, cdf[i] = d_1 + ... + d_i
-    VecD lp[L];        // log2(d_i / D), 0 where d_i = 0
-    VecD centred[L];   // L d_i - D: L D (p_i - 1/L), exact
     VecD D, entropy;   // entropy in bits
-    VecD centredSq;    // sum centred^2
+    VecD sumCdf;       // cdf[1] + ... + cdf[L]
+    VecD centredSq;    // sum (L d_i - D)^2: L^2 D^2 times the PDF's squared deviation from 1/L
     VecD var;          // D^2 times the variance of the index under the PDF (MATLAB's aSd^2)
 };
 
@@ -85,120 +84,130 @@ template <int L>
     for (int i = 1; i < L; ++i) mn = xi[i] < mn ? xi[i] : mn, mx = xi[i] > mx ? xi[i] : mx;
     const VecI32 flat = mn == mx;
     VecI32 Di = VecI32{} + 0;
-    VecD s1 = splat(0.0), s2 = splat(0.0), dlg = splat(0.0);
-    VecD lgd[L];
+    // Two partial sums each (even and odd entries), so the additions of one window need not wait
+    // for each other (the integer sums do not depend on the order).
+    VecD s1[2] = {splat(0.0), splat(0.0)}, s2[2] = {splat(0.0), splat(0.0)}, sq[2] = {splat(0.0), splat(0.0)},
+         dlg[2] = {splat(0.0), splat(0.0)};
     w.cdf[0] = splat(0.0);
     for (int i = 0; i < L; ++i) {
         const VecI32 di = flat ? VecI32{} + 1 : xi[i] - mn;
         Di += di;
-        w.d[i] = __builtin_convertvector(di, VecD);
+        const VecD d = __builtin_convertvector(di, VecD);
+        w.d[i] = d;
         w.cdf[i + 1] = __builtin_convertvector(Di, VecD);
-        s1 += static_cast<double>(i + 1) * w.d[i];
-        s2 += static_cast<double>((i + 1) * (i + 1)) * w.d[i];
-        lgd[i] = lookup(lg, di);  // 0 for d = 0
-        dlg += w.d[i] * lgd[i];
+        s1[i % 2] += static_cast<double>(i + 1) * d;
+        s2[i % 2] += static_cast<double>((i + 1) * (i + 1)) * d;
+        sq[i % 2] += d * d;
+        dlg[i % 2] += d * lookup(lg, di);  // 0 for d = 0
     }
-    const VecD D = w.cdf[L];
-    const VecD lgD = lookup(lg, Di);
+    const VecD D = w.cdf[L], S1 = s1[0] + s1[1];
     w.D = D;
     // H = -sum (d/D) log2(d/D) = log2 D - sum d log2 d / D
-    w.entropy = lgD - dlg / D;
-    VecD cc = splat(0.0);
-    for (int i = 0; i < L; ++i) {
-        w.lp[i] = w.d[i] != 0.0 ? lgd[i] - lgD : splat(0.0);
-        w.centred[i] = static_cast<double>(L) * w.d[i] - D;
-        cc += w.centred[i] * w.centred[i];
-    }
-    w.centredSq = cc;
-    w.var = D * s2 - s1 * s1;  // exactly zero when only one entry carries mass
+    w.entropy = lookup(lg, Di) - (dlg[0] + dlg[1]) / D;
+    w.sumCdf = static_cast<double>(L + 1) * D - S1;  // sum_i cdf_i = sum_i (L + 1 - i) d_i
+    w.centredSq = static_cast<double>(L) * (static_cast<double>(L) * (sq[0] + sq[1]) - D * D);  // sum (L d_i - D)^2
+    w.var = D * (s2[0] + s2[1]) - S1 * S1;  // exactly zero when only one entry carries mass
 }
 
 // Normalised FMI of one window pair (source s, fused f) in every lane, without a branch or a
-// data-dependent index. Nelsen's joint PDF is mix * bound + (1 - mix) q p. Its product part
-// over all L^2 cells has a closed form in the marginal entropies; the bound (the Frechet upper
-// bound min(F, S) for c >= 0, the lower bound max(F + S - 1, 0) for c < 0) has mass only on
-// the cells where the two CDFs' partitions of (0, 1] overlap: <= 2L - 1 cells, one per
-// elementary interval of the merged partition, i.e. one ending at each F_i and one at each S_j
-// that is no F_i. The lower bound is the upper bound of F against the source reversed
-// (G_k = 1 - S_{L-k}), so both cases share the code; lanes pick their source order by select.
+// data-dependent index. Nelsen's joint PDF is mix * bound + keep * q p (keep = 1 - mix), the
+// bound being the Frechet upper bound min(F, S) for c >= 0, the lower bound max(F + S - 1, 0)
+// for c < 0. Off the bound's cells the joint PDF is keep q_i p_j, so with g = keep (1 when keep
+// is 0) MI = sum_cells pc log2(pc / (q p)) is
+//     MI = log2|g| + sum over the bound's cells k of pc_k log2|pc_k / (g q_i p_j)|
+// (the cells of each row i of the bound carry F_i - F_{i-1} in all, those of each column
+// p_j's share, which turns the product part's sums into the marginal entropies, and they cancel
+// against H_A + H_F). On the common integer scale of the CDFs (F_i = cdf_f * D_s, S_j = cdf_s * D_f,
+// T = D_s D_f) a cell with bound mass m and steps d_i, d_j has pc = (mix m + keep d_i d_j) / T and
+// q_i p_j = d_i d_j / T: only integers and one logarithm per cell. The bound has mass only on
+// the <= 2L - 1 elementary intervals of the merged partition of (0, T] by the two CDFs, one
+// ending at each F_i and one at each S_j that is no F_i. The lower bound is the upper bound of F
+// against the source reversed (G_k = T - S_{L-k}), so both cases share the code.
 template <int L>
 [[gnu::always_inline]] inline VecD windowFmi(const PdfLanes<L>& s, const PdfLanes<L>& f) {
     // Pearson correlation of the two PDFs (as vectors of L samples).
-    VecD num = splat(0.0);
-    for (int i = 0; i < L; ++i) num += s.centred[i] * f.centred[i];
-    const VecI upper = num >= 0.0;
-    // CDFs on a common integer scale: F_i = f.cdf[i] * s.D, S_j = s.cdf[j] * f.D, total T.
+    // num = sum (L d_s - D_s)(L d_f - D_f) = L (L sum d_s d_f - D_s D_f), exact.
+    VecD sd[2] = {splat(0.0), splat(0.0)};
+    for (int i = 0; i < L; ++i) sd[i % 2] += s.d[i] * f.d[i];
     const VecD T = s.D * f.D;
-    VecD F[L + 1], G[L + 1], dg[L], lpg[L];
-    VecD sumF = splat(0.0), sumS = splat(0.0);
+    const VecD num = static_cast<double>(L) * (static_cast<double>(L) * (sd[0] + sd[1]) - T);
+    const VecI upper = num >= 0.0;
+    VecD F[L + 1], G[L + 1], dg[L];
+    const VecD sumF = f.sumCdf * s.D, sumS = s.sumCdf * f.D;
     for (int i = 0; i <= L; ++i) {
         F[i] = f.cdf[i] * s.D;
-        sumF += F[i];
-        sumS += s.cdf[i] * f.D;
         G[i] = upper ? s.cdf[i] * f.D : T - s.cdf[L - i] * f.D;
     }
-    for (int j = 0; j < L; ++j) {
-        dg[j] = upper ? s.d[j] : s.d[L - 1 - j];
-        lpg[j] = upper ? s.lp[j] : s.lp[L - 1 - j];
-    }
+    for (int j = 0; j < L; ++j) dg[j] = upper ? s.d[j] : s.d[L - 1 - j];
     // Sum of the bound over all cells (Hoeffding's covariance of the bound distribution):
     // upper: U = sum_ij min(F_i, G_j); lower: sum_ij max(F_i + S_j - T, 0) = (L + 1) sum F - U.
     // F_L = G_L = T, so the last row and column are sums of the other list.
-    VecD U = sumF;  // row i = L: sum_j G_j = T + sum_{j<L} G_j; column j = L, i < L: sumF - T
+    VecD U = sumF;
     for (int j = 1; j < L; ++j) U += G[j];
-    for (int i = 1; i < L; ++i)
-        for (int j = 1; j < L; ++j) U += vmin(F[i], G[j]);
+    // Four partial sums, so the L^2 additions need not wait for each other (exact integers: the
+    // order does not matter).
+    {
+        VecD part[4] = {splat(0.0), splat(0.0), splat(0.0), splat(0.0)};
+        int k = 0;
+        for (int i = 1; i < L; ++i)
+            for (int j = 1; j < L; ++j, ++k) part[k % 4] += vmin(F[i], G[j]);
+        U += (part[0] + part[1]) + (part[2] + part[3]);
+    }
     const VecD boundSum = upper ? U : static_cast<double>(L + 1) * sumF - U;
     const VecD invT = 1.0 / T;
     const VecD cov = boundSum * invT - sumF * invT * (sumS * invT);
     // mix = c / corrBound, c = num / sqrt(ss ff), corrBound = cov / (sd_f sd_s): one square root.
-    // active: c != 0 (a zero c means upper, and no mix) and both index SDs non-zero. One
-    // comparison on a product of exact non-zero integers (GCC 12 scalarises `==` masks that are
-    // combined with `&` in the AVX-512 clone, so masks here are single comparisons).
+    // active: c != 0 and both index SDs non-zero (one comparison on a product of exact integers:
+    // GCC 12 scalarises `==` masks combined with `&` in the AVX-512 clone).
     const VecI active = num * s.var * f.var != 0.0;
     const VecD sdRatio = vsqrt(active ? (f.var * s.var) / (f.D * f.D * s.D * s.D * s.centredSq * f.centredSq)
                                       : splat(1.0));
     const VecD mix = active ? num * sdRatio / cov : splat(0.0);
     const VecD keep = 1.0 - mix;
-    const VecI keepNonZero = keep != 0.0;
-    const VecD logKeep = keepNonZero ? detail::vlog2(vabs(keep)) : splat(0.0);
-    VecD h = keepNonZero ? keep * (f.entropy + s.entropy - logKeep) : splat(0.0);
-    const VecD qScale = keep * invT;  // keep q_i p_j = qScale d_i d_j
-    VecD corr = splat(0.0);
-    auto cell = [&](const VecD& mass, const VecD& df, const VecD& dgc, const VecD& lpf, const VecD& lpgc) {
-        const VecD prod = qScale * (df * dgc);
-        const VecD undo = prod != 0.0 ? prod * (logKeep + lpf + lpgc) : splat(0.0);
-        const VecD pc = mix * mass * invT + prod;
-        const VecD add = pc != 0.0 ? undo - pc * detail::vlog2(vabs(pc)) : undo;
-        corr += mass * mix != 0.0 ? add : splat(0.0);  // mass >= 0: cells with bound mass, if mixed
+    const VecD g = keep != 0.0 ? keep : splat(1.0);
+    // Sum over cells of (mix m + keep dd) log2|(mix m + keep dd) / (g dd)|, in four partial sums
+    // (the cells are independent; one chain would serialise them).
+    VecD part[4] = {splat(0.0), splat(0.0), splat(0.0), splat(0.0)};
+    int cells = 0;
+    auto cell = [&](const VecD& mass, const VecD& dd) {
+        VecD& sum = part[cells++ % 4];
+        const VecD x = mix * mass + keep * dd;
+        const VecD ratio = x != 0.0 ? vabs(x / (g * dd)) : splat(1.0);  // x != 0: dd != 0 (mass > 0 needs both steps)
+        sum += x * detail::vlog2(ratio);
     };
+    // The sweeps below find, for each cell, the step of the other CDF that contains it: its start
+    // and its d. Both go in one exact double, start * K + d (d < K = 1024; start K + d < 2^42), so one
+    // comparison and one select per candidate step suffice: start < F_i iff start K + d < F_i K.
+    constexpr double K = 1024.0;
+    auto unpack = [](const VecD& p, VecD& start, VecD& d) {
+        const VecD magic = splat(6755399441055744.0);  // 1.5 * 2^52: adding it rounds to an integer
+        start = (p * (1.0 / K) - (K - 1.0) / (2.0 * K) + magic) - magic;  // d / K - 0.4995 rounds to 0
+        d = p - K * start;
+    };
+    VecD PG[L], PF[L];
+    for (int j = 0; j < L; ++j) PG[j] = G[j] * K + dg[j], PF[j] = F[j] * K + f.d[j];
     // Interval ending at F_i: (max(F_{i-1}, G_{j-1}), F_i] for the j with G_{j-1} < F_i <= G_j.
     for (int i = 1; i <= L; ++i) {
-        VecD gPrev = splat(0.0), dgc = dg[0], lpgc = lpg[0];
-        for (int j = 2; j <= L; ++j) {
-            const VecI below = G[j - 1] < F[i];
-            gPrev = below ? G[j - 1] : gPrev;
-            dgc = below ? dg[j - 1] : dgc;
-            lpgc = below ? lpg[j - 1] : lpgc;
-        }
-        cell(F[i] - vmax(F[i - 1], gPrev), f.d[i - 1], dgc, f.lp[i - 1], lpgc);
+        const VecD FK = F[i] * K;
+        VecD pk = PG[0];
+        for (int j = 1; j < L; ++j) pk = PG[j] < FK ? PG[j] : pk;
+        VecD gPrev, dgc;
+        unpack(pk, gPrev, dgc);
+        cell(F[i] - vmax(F[i - 1], gPrev), f.d[i - 1] * dgc);
     }
     // Interval ending at G_j, j < L (G_L = F_L = T), for the i with F_{i-1} < G_j <= F_i,
     // unless G_j = F_i (then it is the interval counted at F_i).
     for (int j = 1; j < L; ++j) {
-        VecD fPrev = splat(0.0), dfc = f.d[0], lpfc = f.lp[0];
-        for (int i = 2; i <= L; ++i) {
-            const VecI below = F[i - 1] < G[j];
-            fPrev = below ? F[i - 1] : fPrev;
-            dfc = below ? f.d[i - 1] : dfc;
-            lpfc = below ? f.lp[i - 1] : lpfc;
-        }
+        const VecD GK = G[j] * K;
+        VecD pk = PF[0];
+        for (int i = 1; i < L; ++i) pk = PF[i] < GK ? PF[i] : pk;
+        VecD fPrev, dfc;
+        unpack(pk, fPrev, dfc);
         const VecI tie = G[j] == fPrev + dfc * s.D;
-        cell(tie ? splat(0.0) : G[j] - vmax(G[j - 1], fPrev), dfc, dg[j - 1], lpfc, lpg[j - 1]);
+        cell(tie ? splat(0.0) : G[j] - vmax(G[j - 1], fPrev), dfc * dg[j - 1]);
     }
-    h += corr;
+    const VecD mi = detail::vlog2(vabs(g)) + ((part[0] + part[1]) + (part[2] + part[3])) * invT;
     const VecD denom = s.entropy + f.entropy;
-    const VecD mi = denom - h;
     const VecD v = mi * denom != 0.0 ? 2.0 * mi / denom : splat(0.0);  // |mi|, denom >> 1e-300
     VecI32 differ = s.x[0] ^ f.x[0];  // identical windows score 1
     for (int i = 1; i < L; ++i) differ |= s.x[i] ^ f.x[i];
