@@ -77,7 +77,10 @@ inline SceneSpec scaledScene(double scale) {
 class IntrinsicsCache {
 public:
     std::map<std::string, Intrinsics> byKey;
-    std::string dir = std::getenv("HOTGAUGE_TEST_INTRINSICS") ? std::getenv("HOTGAUGE_TEST_INTRINSICS") : "";
+    std::string dir = [] {
+        const char* d = std::getenv("HOTGAUGE_TEST_INTRINSICS");
+        return std::string(d ? d : "");
+    }();
 
     // By side too: a geometry given its cameras' intrinsics from here measures exactly as if it had
     // calibrated them itself (each camera's intrinsics come from its own views only).

@@ -10,21 +10,14 @@
 #include <cctype>
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
 #include <sstream>
 #include <string>
 
 #include "io/log.h"
+#include "tests/support/tool_run.h"
 
 namespace hotgauge::io {
 namespace {
-
-std::string readAll(const std::string& path) {
-    std::ifstream in(path);
-    std::stringstream s;
-    s << in.rdbuf();
-    return s.str();
-}
 
 // Logs three lines in a child process whose stderr is `path`, with JOURNAL_STREAM naming `stream`
 // ("" = unset; "self" = the dev:inode of `path` itself, as systemd sets it). The decision is made
@@ -56,7 +49,7 @@ std::string logInChild(const std::string& path, const std::string& stream) {
     int status = 0;
     ::waitpid(pid, &status, 0);
     EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
-    return readAll(path);
+    return testsupport::readText(path);
 }
 
 const std::string kPath = ::testing::TempDir() + "hotgauge_log_" + std::to_string(::getpid()) + ".txt";
