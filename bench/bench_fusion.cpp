@@ -15,6 +15,7 @@
 
 #include "core/fusion/dwt_fusion.h"
 #include "core/fusion/fft_fusion.h"
+#include "core/fusion/fmi_kernel.h"
 #include "core/fusion/metrics.h"
 #include "core/measure/fusion.h"
 
@@ -194,7 +195,8 @@ int main() {
     metric("SF", [&] { return fusion::spatialFrequency(f8); });
     metric("AG", [&] { return fusion::averageGradient(f8); });
     metric("MI", [&] { return fusion::mutualInformation(a8, b8, f8); });
-    metric("FMI", [&] { return fusion::featureMutualInformation(a8, b8, f8); });
+    double fmiValue = 0;
+    metric("FMI", [&] { return fmiValue = fusion::featureMutualInformation(a8, b8, f8); });
     const double fmiMs = lastMs;
     metric("SCD", [&] { return fusion::sumOfCorrelationDifferences(a8, b8, f8); });
     std::printf("  %-34s %8.1f ms   target <= %5.0f ms %s\n", "all metrics", total, 150.0,
@@ -216,6 +218,20 @@ int main() {
                 "frame): %.0f ms; FMI x%.0f faster, all metrics x%.0f\n",
                 bandRows, refMs, refMs / fmiMs, (refMs + total - fmiMs) / total);
     std::printf("  on those rows: reference FMI %.12f, ours %.12f\n", refSum / static_cast<double>(refN), mineOnBand);
+    // FMI's kernel is built per instruction set and the widest the CPU has is used: how a PC
+    // without AVX-512 (or without AVX2) would fare, with the same threads.
+    std::printf("  FMI by kernel build (used: %s):", fusion::detail::fmiKernel().isa);
+    for (const fusion::detail::FmiKernel& k : fusion::detail::fmiKernels()) {
+        if (!k.runsHere()) {
+            std::printf("  %s not on this CPU;", k.isa);
+            continue;
+        }
+        double v = 0;
+        const double ms = medianMs(1, [&] { v = fusion::detail::featureMutualInformationWith(k, a8, b8, f8,
+                                                                                           fusion::FmiFeature::Pixels, 3); });
+        std::printf("  %s (%d lanes) %.1f ms%s;", k.isa, k.lanes, ms, v == fmiValue ? "" : " (another value!)");
+    }
+    std::printf("\n");
     std::printf("load average at the end: %s\n", loadAverage().c_str());
     return 0;
 }

@@ -1,20 +1,31 @@
-// Internal to core/fusion: FMI's lane vectors (GCC vector extensions, 8 doubles) and a
-// branch-free, table-free log2 on them, for the per-cell entropies of FMI.
+// Internal to core/fusion: FMI's lane vectors (GCC vector extensions, HOTGAUGE_FMI_LANES doubles:
+// 8 unless the including file says otherwise) and a branch-free, table-free log2 on them, for the
+// per-cell entropies of FMI. Each of FMI's kernel builds (core/fusion/fmi_kernel.inc) names its
+// own namespace HOTGAUGE_FMI_ISA, so builds for different instruction sets and lane counts never
+// share an inline function.
 #pragma once
 
-#include <bit>
 #include <cstdint>
 
 // The lane types are only ever passed between always-inline functions of one translation unit,
 // so the note that their by-value ABI differs between targets does not apply (it would be
-// printed for every helper in the baseline clone).
+// printed for every helper of the narrower builds).
 #pragma GCC diagnostic ignored "-Wpsabi"
 
-namespace hotgauge::fusion::detail {
+#ifndef HOTGAUGE_FMI_LANES
+#define HOTGAUGE_FMI_LANES 8
+#endif
+#ifndef HOTGAUGE_FMI_ISA
+#define HOTGAUGE_FMI_ISA generic
+#endif
 
-// Eight lanes: one AVX-512 register in the x86-64-v4 clone, two AVX2 or four SSE2 registers in
-// the others (GCC splits the operations; the source stays one portable piece of code).
-inline constexpr int kLanes = 8;
+namespace hotgauge::fusion::detail {
+inline namespace HOTGAUGE_FMI_ISA {
+
+// The lanes of one vector: a whole register of the instruction set the file is built for (8 for
+// AVX-512, 4 for AVX2, 2 for SSE2); GCC splits wider vectors, and for 8 lanes on AVX2 it lowered
+// the selects to scalar compares.
+inline constexpr int kLanes = HOTGAUGE_FMI_LANES;
 typedef double VecD __attribute__((vector_size(8 * kLanes)));
 typedef std::int64_t VecI __attribute__((vector_size(8 * kLanes)));  // lane masks: -1 true, 0 false
 
@@ -29,17 +40,17 @@ typedef std::int64_t VecI __attribute__((vector_size(8 * kLanes)));  // lane mas
 // 4e-16 + 2.5e-16 |log2 x| (checked against std::log2 on random arguments in
 // tests/core/test_fusion_metrics.cpp).
 [[gnu::always_inline]] inline VecD vlog2(const VecD& x) {
-    const VecI bits = std::bit_cast<VecI>(x);
+    const VecI bits = __builtin_bit_cast(VecI, x);
     VecI e = ((bits >> 52) & 0x7ff) - 1023;
     const VecI mantissa = (bits & 0x000fffffffffffffLL) | 0x3ff0000000000000LL;
-    VecD m = std::bit_cast<VecD>(mantissa);  // [1, 2)
+    VecD m = __builtin_bit_cast(VecD, mantissa);  // [1, 2)
     const VecI big = m > splat(1.41421356237309504880);
     m = big ? m * 0.5 : m;
     e -= big;  // true is -1
     // e to double without an int64 conversion instruction (AVX2 has none): 1.5 * 2^52 + e has
     // e in its low mantissa bits for |e| < 2^51.
     const VecI eBits = e + 0x4338000000000000LL;
-    const VecD ed = std::bit_cast<VecD>(eBits) - 6755399441055744.0;
+    const VecD ed = __builtin_bit_cast(VecD, eBits) - 6755399441055744.0;
     const VecD s = (m - 1.0) / (m + 1.0);
     const VecD s2 = s * s;
     // Estrin's scheme in s^2: a dependency chain of depth 4 instead of Horner's 10 (FMI takes
@@ -59,4 +70,5 @@ inline double fastLog2(double x) {
     return v[0];
 }
 
+}  // namespace HOTGAUGE_FMI_ISA
 }  // namespace hotgauge::fusion::detail

@@ -11,7 +11,7 @@
 #include <cstring>
 #include <vector>
 
-#include "core/fusion/fast_log2.h"
+#include "core/fusion/fmi_kernel.h"
 #include "core/fusion/simd_clones.h"
 
 namespace hotgauge::fusion {
@@ -22,11 +22,6 @@ constexpr int kMaxWindow = 7;
 constexpr int kMaxFeature = 1020;  // gradient features doubled: 0 .. 2 * 510
 constexpr int kLutSize = kMaxWindow * kMaxWindow * kMaxFeature + 1;
 
-using detail::kLanes;
-using detail::splat;
-using detail::VecD;
-using detail::VecI;
-
 // log2 of the integers 0 .. kLutSize-1 (entry 0 unused): a window's PDF entries are d / D
 // with integer d and D, so the marginal entropies need no logarithm of their own.
 const std::vector<double>& log2Table() {
@@ -36,182 +31,6 @@ const std::vector<double>& log2Table() {
         return t;
     }();
     return table;
-}
-
-[[gnu::always_inline]] inline VecD vmin(const VecD& a, const VecD& b) { return a < b ? a : b; }
-[[gnu::always_inline]] inline VecD vmax(const VecD& a, const VecD& b) { return a > b ? a : b; }
-[[gnu::always_inline]] inline VecD vabs(const VecD& a) { return a < 0.0 ? -a : a; }
-
-// Table entries at integer lanes (GCC has no portable gather; 8 scalar loads).
-typedef std::int32_t VecI32 __attribute__((vector_size(4 * kLanes)));
-[[gnu::always_inline]] inline VecD lookup(const double* t, const VecI32& idx) {
-    VecD r;
-    for (int i = 0; i < kLanes; ++i) r[i] = t[idx[i]];
-    return r;
-}
-
-[[gnu::always_inline]] inline VecD vsqrt(const VecD& x) {  // lanes >= 0 by construction
-    VecD r;
-    for (int i = 0; i < kLanes; ++i) r[i] = __builtin_sqrt(x[i]);
-    return r;
-}
-
-// One window of one image's feature at kLanes consecutive positions, normalised: d_i = x_i - min
-// (all 1 when constant), in MATLAB's column-major order, D = sum d. Every quantity is an exact
-// integer in double (D <= 49 * 1020, D * s2 < 2^53).
-template <int L>
-struct PdfLanes {
-    VecI32 x[L];       // the raw feature values (window equality)
-    VecD d[L];
-    VecD cdf[L + 1];   // cdf[0] = 0, cdf[i] = d_1 + ... + d_i
-    VecD D, entropy;   // entropy in bits
-    VecD sumCdf;       // cdf[1] + ... + cdf[L]
-    VecD centredSq;    // sum (L d_i - D)^2: L^2 D^2 times the PDF's squared deviation from 1/L
-    VecD var;          // D^2 times the variance of the index under the PDF (MATLAB's aSd^2)
-};
-
-template <int L>
-[[gnu::always_inline]] inline void makePdf(const int* const* rows, int q0, const double* lg, PdfLanes<L>& w) {
-    constexpr int window = L == 1 ? 1 : L == 9 ? 3 : L == 25 ? 5 : 7;
-    static_assert(window * window == L);
-    // The normalisation in 32-bit integer lanes: the table indices need no conversion from
-    // double (one per lane and entry before), and window equality is a bitwise test.
-    VecI32* xi = w.x;
-    int k = 0;
-    for (int dc = 0; dc < window; ++dc)  // column-major, as MATLAB's sub(:)
-        for (int dr = 0; dr < window; ++dr, ++k) std::memcpy(&xi[k], rows[dr] + q0 + dc, sizeof xi[k]);
-    VecI32 mn = xi[0], mx = xi[0];
-    for (int i = 1; i < L; ++i) mn = xi[i] < mn ? xi[i] : mn, mx = xi[i] > mx ? xi[i] : mx;
-    const VecI32 flat = mn == mx;
-    VecI32 Di = VecI32{} + 0;
-    // Two partial sums each (even and odd entries), so the additions of one window need not wait
-    // for each other (the integer sums do not depend on the order).
-    VecD s1[2] = {splat(0.0), splat(0.0)}, s2[2] = {splat(0.0), splat(0.0)}, sq[2] = {splat(0.0), splat(0.0)},
-         dlg[2] = {splat(0.0), splat(0.0)};
-    w.cdf[0] = splat(0.0);
-    for (int i = 0; i < L; ++i) {
-        const VecI32 di = flat ? VecI32{} + 1 : xi[i] - mn;
-        Di += di;
-        const VecD d = __builtin_convertvector(di, VecD);
-        w.d[i] = d;
-        w.cdf[i + 1] = __builtin_convertvector(Di, VecD);
-        s1[i % 2] += static_cast<double>(i + 1) * d;
-        s2[i % 2] += static_cast<double>((i + 1) * (i + 1)) * d;
-        sq[i % 2] += d * d;
-        dlg[i % 2] += d * lookup(lg, di);  // 0 for d = 0
-    }
-    const VecD D = w.cdf[L], S1 = s1[0] + s1[1];
-    w.D = D;
-    // H = -sum (d/D) log2(d/D) = log2 D - sum d log2 d / D
-    w.entropy = lookup(lg, Di) - (dlg[0] + dlg[1]) / D;
-    w.sumCdf = static_cast<double>(L + 1) * D - S1;  // sum_i cdf_i = sum_i (L + 1 - i) d_i
-    w.centredSq = static_cast<double>(L) * (static_cast<double>(L) * (sq[0] + sq[1]) - D * D);  // sum (L d_i - D)^2
-    w.var = D * (s2[0] + s2[1]) - S1 * S1;  // exactly zero when only one entry carries mass
-}
-
-// Normalised FMI of one window pair (source s, fused f) in every lane, without a branch or a
-// data-dependent index. Nelsen's joint PDF is mix * bound + keep * q p (keep = 1 - mix), the
-// bound being the Frechet upper bound min(F, S) for c >= 0, the lower bound max(F + S - 1, 0)
-// for c < 0. Off the bound's cells the joint PDF is keep q_i p_j, so with g = keep (1 when keep
-// is 0) MI = sum_cells pc log2(pc / (q p)) is
-//     MI = log2|g| + sum over the bound's cells k of pc_k log2|pc_k / (g q_i p_j)|
-// (the cells of each row i of the bound carry F_i - F_{i-1} in all, those of each column
-// p_j's share, which turns the product part's sums into the marginal entropies, and they cancel
-// against H_A + H_F). On the common integer scale of the CDFs (F_i = cdf_f * D_s, S_j = cdf_s * D_f,
-// T = D_s D_f) a cell with bound mass m and steps d_i, d_j has pc = (mix m + keep d_i d_j) / T and
-// q_i p_j = d_i d_j / T: only integers and one logarithm per cell. The bound has mass only on
-// the <= 2L - 1 elementary intervals of the merged partition of (0, T] by the two CDFs, one
-// ending at each F_i and one at each S_j that is no F_i. The lower bound is the upper bound of F
-// against the source reversed (G_k = T - S_{L-k}), so both cases share the code.
-template <int L>
-[[gnu::always_inline]] inline VecD windowFmi(const PdfLanes<L>& s, const PdfLanes<L>& f) {
-    // Pearson correlation of the two PDFs (as vectors of L samples).
-    // num = sum (L d_s - D_s)(L d_f - D_f) = L (L sum d_s d_f - D_s D_f), exact.
-    VecD sd[2] = {splat(0.0), splat(0.0)};
-    for (int i = 0; i < L; ++i) sd[i % 2] += s.d[i] * f.d[i];
-    const VecD T = s.D * f.D;
-    const VecD num = static_cast<double>(L) * (static_cast<double>(L) * (sd[0] + sd[1]) - T);
-    const VecI upper = num >= 0.0;
-    VecD F[L + 1], G[L + 1], dg[L];
-    const VecD sumF = f.sumCdf * s.D, sumS = s.sumCdf * f.D;
-    for (int i = 0; i <= L; ++i) {
-        F[i] = f.cdf[i] * s.D;
-        G[i] = upper ? s.cdf[i] * f.D : T - s.cdf[L - i] * f.D;
-    }
-    for (int j = 0; j < L; ++j) dg[j] = upper ? s.d[j] : s.d[L - 1 - j];
-    // Sum of the bound over all cells (Hoeffding's covariance of the bound distribution):
-    // upper: U = sum_ij min(F_i, G_j); lower: sum_ij max(F_i + S_j - T, 0) = (L + 1) sum F - U.
-    // F_L = G_L = T, so the last row and column are sums of the other list.
-    VecD U = sumF;
-    for (int j = 1; j < L; ++j) U += G[j];
-    // Four partial sums, so the L^2 additions need not wait for each other (exact integers: the
-    // order does not matter).
-    {
-        VecD part[4] = {splat(0.0), splat(0.0), splat(0.0), splat(0.0)};
-        int k = 0;
-        for (int i = 1; i < L; ++i)
-            for (int j = 1; j < L; ++j, ++k) part[k % 4] += vmin(F[i], G[j]);
-        U += (part[0] + part[1]) + (part[2] + part[3]);
-    }
-    const VecD boundSum = upper ? U : static_cast<double>(L + 1) * sumF - U;
-    const VecD invT = 1.0 / T;
-    const VecD cov = boundSum * invT - sumF * invT * (sumS * invT);
-    // mix = c / corrBound, c = num / sqrt(ss ff), corrBound = cov / (sd_f sd_s): one square root.
-    // active: c != 0 and both index SDs non-zero (one comparison on a product of exact integers:
-    // GCC 12 scalarises `==` masks combined with `&` in the AVX-512 clone).
-    const VecI active = num * s.var * f.var != 0.0;
-    const VecD sdRatio = vsqrt(active ? (f.var * s.var) / (f.D * f.D * s.D * s.D * s.centredSq * f.centredSq)
-                                      : splat(1.0));
-    const VecD mix = active ? num * sdRatio / cov : splat(0.0);
-    const VecD keep = 1.0 - mix;
-    const VecD g = keep != 0.0 ? keep : splat(1.0);
-    // Sum over cells of (mix m + keep dd) log2|(mix m + keep dd) / (g dd)|, in four partial sums
-    // (the cells are independent; one chain would serialise them).
-    VecD part[4] = {splat(0.0), splat(0.0), splat(0.0), splat(0.0)};
-    int cells = 0;
-    auto cell = [&](const VecD& mass, const VecD& dd) {
-        VecD& sum = part[cells++ % 4];
-        const VecD x = mix * mass + keep * dd;
-        const VecD ratio = x != 0.0 ? vabs(x / (g * dd)) : splat(1.0);  // x != 0: dd != 0 (mass > 0 needs both steps)
-        sum += x * detail::vlog2(ratio);
-    };
-    // The sweeps below find, for each cell, the step of the other CDF that contains it: its start
-    // and its d. Both go in one exact double, start * K + d (d < K = 1024; start K + d < 2^42), so one
-    // comparison and one select per candidate step suffice: start < F_i iff start K + d < F_i K.
-    constexpr double K = 1024.0;
-    auto unpack = [](const VecD& p, VecD& start, VecD& d) {
-        const VecD magic = splat(6755399441055744.0);  // 1.5 * 2^52: adding it rounds to an integer
-        start = (p * (1.0 / K) - (K - 1.0) / (2.0 * K) + magic) - magic;  // d / K - 0.4995 rounds to 0
-        d = p - K * start;
-    };
-    VecD PG[L], PF[L];
-    for (int j = 0; j < L; ++j) PG[j] = G[j] * K + dg[j], PF[j] = F[j] * K + f.d[j];
-    // Interval ending at F_i: (max(F_{i-1}, G_{j-1}), F_i] for the j with G_{j-1} < F_i <= G_j.
-    for (int i = 1; i <= L; ++i) {
-        const VecD FK = F[i] * K;
-        VecD pk = PG[0];
-        for (int j = 1; j < L; ++j) pk = PG[j] < FK ? PG[j] : pk;
-        VecD gPrev, dgc;
-        unpack(pk, gPrev, dgc);
-        cell(F[i] - vmax(F[i - 1], gPrev), f.d[i - 1] * dgc);
-    }
-    // Interval ending at G_j, j < L (G_L = F_L = T), for the i with F_{i-1} < G_j <= F_i,
-    // unless G_j = F_i (then it is the interval counted at F_i).
-    for (int j = 1; j < L; ++j) {
-        const VecD GK = G[j] * K;
-        VecD pk = PF[0];
-        for (int i = 1; i < L; ++i) pk = PF[i] < GK ? PF[i] : pk;
-        VecD fPrev, dfc;
-        unpack(pk, fPrev, dfc);
-        const VecI tie = G[j] == fPrev + dfc * s.D;
-        cell(tie ? splat(0.0) : G[j] - vmax(G[j - 1], fPrev), dfc * dg[j - 1]);
-    }
-    const VecD mi = detail::vlog2(vabs(g)) + ((part[0] + part[1]) + (part[2] + part[3])) * invT;
-    const VecD denom = s.entropy + f.entropy;
-    const VecD v = mi * denom != 0.0 ? 2.0 * mi / denom : splat(0.0);  // |mi|, denom >> 1e-300
-    VecI32 differ = s.x[0] ^ f.x[0];  // identical windows score 1
-    for (int i = 1; i < L; ++i) differ |= s.x[i] ^ f.x[i];
-    return __builtin_convertvector(differ, VecD) == 0.0 ? splat(1.0) : v;
 }
 
 // One row of the integer feature: pixels, or twice MATLAB's horizontal gradient (an exact
@@ -296,40 +115,34 @@ double pairMi(const cv::Mat& x, const cv::Mat& f) {
     return mi;
 }
 
-// Sum over the whole windows centred on row p of (FMI(A,F) + FMI(B,F)) / 2, kLanes windows at
-// a time. Cloned for AVX-512 / AVX2: the lane code is written for 512-bit registers.
-template <int L>
-HOTGAUGE_SIMD_CLONES double fmiRow(const int* const* ra, const int* const* rb, const int* const* rf, int w, int N) {
-    const double* lg = log2Table().data();
-    PdfLanes<L> pa, pb, pf;
-    const int count = N - 2 * w;  // window positions q = w .. N - w - 1; lane block starts at q0 - w
-    double s = 0;
-    for (int b0 = 0; b0 < count; b0 += kLanes) {
-        // The last block is shifted back to stay inside the row and its repeated lanes skipped;
-        // rows of fewer than kLanes windows are padded (featureRow) and the padding skipped.
-        const int start = std::max(0, std::min(b0, count - kLanes));
-        const int end = std::min(kLanes, count - start);
-        makePdf<L>(rf, start, lg, pf);
-        makePdf<L>(ra, start, lg, pa);
-        makePdf<L>(rb, start, lg, pb);
-        const VecD v = 0.5 * (windowFmi<L>(pa, pf) + windowFmi<L>(pb, pf));
-        for (int i = b0 - start; i < end; ++i) s += v[i];
-    }
-    return s;
-}
-
-// The feature rows of the window rows around one row (ra[dr]: row p - w + dr); N: the image's
-// width (the rows are padded wider).
-double fmiRowSum(const int* const* ra, const int* const* rb, const int* const* rf, int w, int N) {
-    switch (w) {
-        case 0: return fmiRow<1>(ra, rb, rf, w, N);
-        case 1: return fmiRow<9>(ra, rb, rf, w, N);
-        case 2: return fmiRow<25>(ra, rb, rf, w, N);
-        default: return fmiRow<49>(ra, rb, rf, w, N);
-    }
-}
-
 }  // namespace
+
+namespace detail {
+
+std::span<const FmiKernel> fmiKernels() {
+    static const FmiKernel kernels[] = {
+#if HOTGAUGE_FMI_DISPATCH  // GCC on x86-64 (core/CMakeLists.txt): one build per instruction set
+        {"x86-64-v4", 8, fmiRowSumV4, [] { return __builtin_cpu_supports("x86-64-v4") > 0; }},
+        {"x86-64-v3", 4, fmiRowSumV3, [] { return __builtin_cpu_supports("x86-64-v3") > 0; }},
+#endif
+        {"baseline", 2, fmiRowSumBase, [] { return true; }},
+    };
+    return kernels;
+}
+
+const FmiKernel& fmiKernel() {
+    static const FmiKernel& chosen = [] () -> const FmiKernel& {
+#if HOTGAUGE_FMI_DISPATCH
+        __builtin_cpu_init();
+#endif
+        for (const FmiKernel& k : fmiKernels())
+            if (k.runsHere()) return k;
+        return fmiKernels().back();
+    }();
+    return chosen;
+}
+
+}  // namespace detail
 
 double entropyBits(const cv::Mat& f) {
     CV_Assert(f.type() == CV_8UC1);
@@ -407,13 +220,19 @@ double mutualInformation(const cv::Mat& a, const cv::Mat& b, const cv::Mat& f) {
 
 double featureMutualInformation(const cv::Mat& a, const cv::Mat& b, const cv::Mat& f, FmiFeature feature,
                                 int window) {
+    return detail::featureMutualInformationWith(detail::fmiKernel(), a, b, f, feature, window);
+}
+
+double detail::featureMutualInformationWith(const FmiKernel& kernel, const cv::Mat& a, const cv::Mat& b,
+                                            const cv::Mat& f, FmiFeature feature, int window) {
     CV_Assert(a.type() == CV_8UC1 && b.type() == CV_8UC1 && f.type() == CV_8UC1);
     CV_Assert(window % 2 == 1 && window >= 1 && window <= kMaxWindow);
     const int w = window / 2;
     const int M = a.rows, N = a.cols;
     if (M < window || N < window) return 0.0;
-    const int cols = std::max(N, kLanes + 2 * w);
-    (void)log2Table();  // built once, before the workers read it
+    const int cols = std::max(N, detail::kFmiRowPadding + 2 * w);
+    const double* lg = log2Table().data();  // built once, before the workers read it
+    const detail::FmiRowSum rowSumOf = kernel.rowSum;
     std::vector<double> rowSum(static_cast<size_t>(M - 2 * w), 0.0);
     // Stripes of rows; each keeps the feature rows of its current window rows in a small ring
     // (whole feature images were 3 x 16 MB at 2.7K, and their page faults cost ~20 % of FMI).
@@ -431,7 +250,7 @@ double featureMutualInformation(const cv::Mat& a, const cv::Mat& b, const cv::Ma
                 const int* rows[3][kMaxWindow];
                 for (int image = 0; image < 3; ++image)
                     for (int dr = 0; dr < window; ++dr) rows[image][dr] = slot(image, p - w + dr);
-                rowSum[static_cast<size_t>(p - w)] = fmiRowSum(rows[0], rows[1], rows[2], w, N);
+                rowSum[static_cast<size_t>(p - w)] = rowSumOf(rows[0], rows[1], rows[2], w, N, lg);
             }
         }
     });

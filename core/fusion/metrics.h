@@ -44,4 +44,12 @@ struct FusionMetrics {
 // Float image (grey levels 0..255) to 8 bits as a PNG writer would store it: rounded, saturated.
 void toMetricImage(const cv::Mat& image, cv::Mat& out8);
 
+namespace detail {
+struct FmiKernel;  // core/fusion/fmi_kernel.h
+// FMI by one given build of its window kernel (featureMutualInformation uses the widest this CPU
+// runs); for the tests, which hold every build that runs here to the definition.
+[[nodiscard]] double featureMutualInformationWith(const FmiKernel& kernel, const cv::Mat& a, const cv::Mat& b,
+                                                  const cv::Mat& f, FmiFeature feature, int window);
+}  // namespace detail
+
 }  // namespace hotgauge::fusion

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -14,6 +15,7 @@
 #include <vector>
 
 #include "core/fusion/fast_log2.h"
+#include "core/fusion/fmi_kernel.h"
 #include "core/fusion/metrics.h"
 
 namespace hotgauge::fusion {
@@ -197,6 +199,23 @@ double directFmi(const cv::Mat& a, const cv::Mat& b, const cv::Mat& f, bool grad
     return s / n;
 }
 
+// Every build of FMI's window kernel that runs on this CPU (AVX-512, AVX2, baseline here).
+std::vector<const detail::FmiKernel*> kernelsHere() {
+    std::vector<const detail::FmiKernel*> out;
+    for (const detail::FmiKernel& k : detail::fmiKernels())
+        if (k.runsHere()) out.push_back(&k);
+    return out;
+}
+
+TEST(Fmi, TheWidestKernelThatRunsHereIsUsed) {
+    const auto here = kernelsHere();
+    ASSERT_FALSE(here.empty());
+    EXPECT_EQ(&detail::fmiKernel(), here.front());
+    EXPECT_STREQ(detail::fmiKernels().back().isa, "baseline");  // always built, always runs
+    EXPECT_TRUE(detail::fmiKernels().back().runsHere());
+    for (const detail::FmiKernel* k : here) std::printf("FMI kernel runs here: %s (%d lanes)\n", k->isa, k->lanes);
+}
+
 TEST(Fmi, FastFormEqualsTheCellByCellDefinition) {
     cv::RNG rng(7);
     cv::Mat a(23, 19, CV_8U), b(23, 19, CV_8U), f(23, 19, CV_8U);
@@ -208,16 +227,21 @@ TEST(Fmi, FastFormEqualsTheCellByCellDefinition) {
     a(cv::Rect(2, 2, 6, 6)).setTo(90);
     f(cv::Rect(10, 12, 5, 5)).copyTo(b(cv::Rect(10, 12, 5, 5)));
     for (bool gradient : {false, true}) {
-        const double fast = featureMutualInformation(a, b, f, gradient ? FmiFeature::Gradient : FmiFeature::Pixels);
+        const FmiFeature feature = gradient ? FmiFeature::Gradient : FmiFeature::Pixels;
         const double direct = directFmi(a, b, f, gradient);
-        EXPECT_NEAR(fast, direct, 1e-9) << (gradient ? "gradient" : "pixels");
-        EXPECT_GT(fast, 0.0);
-        EXPECT_LT(fast, 1.0);
+        EXPECT_NEAR(featureMutualInformation(a, b, f, feature), direct, 1e-9) << (gradient ? "gradient" : "pixels");
+        for (const detail::FmiKernel* k : kernelsHere()) {
+            const double fast = detail::featureMutualInformationWith(*k, a, b, f, feature, 3);
+            EXPECT_NEAR(fast, direct, 1e-9) << k->isa << (gradient ? " gradient" : " pixels");
+            EXPECT_GT(fast, 0.0);
+            EXPECT_LT(fast, 1.0);
+        }
     }
 }
 
 // Structured scenes: saturated (0 and 255) and flat regions, binary edges, a fused image equal
-// to a source in parts, widths that are no multiple of the 8 lanes, and the larger windows.
+// to a source in parts, widths that are no multiple of the lanes, and the larger windows; every
+// kernel build that runs here, each against the definition and all against each other.
 TEST(Fmi, FastFormEqualsTheDefinitionOnStructuredImages) {
     cv::RNG rng(23);
     struct Case {
@@ -237,14 +261,19 @@ TEST(Fmi, FastFormEqualsTheDefinitionOnStructuredImages) {
             const FmiFeature feature = gradient ? FmiFeature::Gradient : FmiFeature::Pixels;
             const std::string what = std::to_string(c.rows) + "x" + std::to_string(c.cols) + " window " +
                                      std::to_string(c.window) + (gradient ? " gradient" : " pixels");
-            EXPECT_NEAR(featureMutualInformation(a, b, f, feature, c.window), directFmi(a, b, f, gradient, c.window),
-                        1e-9)
-                << what;
+            const double direct = directFmi(a, b, f, gradient, c.window);
             // Every flavour of degenerate window at once: all three images flat.
             const cv::Mat flat(c.rows, c.cols, CV_8U, cv::Scalar(255)), flat2(c.rows, c.cols, CV_8U, cv::Scalar(3));
-            EXPECT_NEAR(featureMutualInformation(flat, flat2, flat2, feature, c.window),
-                        directFmi(flat, flat2, flat2, gradient, c.window), 1e-9)
-                << what << " flat";
+            const double directFlat = directFmi(flat, flat2, flat2, gradient, c.window);
+            const double widest = featureMutualInformation(a, b, f, feature, c.window);
+            for (const detail::FmiKernel* k : kernelsHere()) {
+                const double fast = detail::featureMutualInformationWith(*k, a, b, f, feature, c.window);
+                EXPECT_NEAR(fast, direct, 1e-9) << what << ' ' << k->isa;
+                EXPECT_NEAR(fast, widest, 1e-13) << what << ' ' << k->isa;  // the same sums, other lanes
+                EXPECT_NEAR(detail::featureMutualInformationWith(*k, flat, flat2, flat2, feature, c.window), directFlat,
+                            1e-9)
+                    << what << " flat " << k->isa;
+            }
         }
     }
 }
