@@ -97,10 +97,14 @@ inline int offsetOf(int taps, DwtBoundary b) { return b == DwtBoundary::Symmetri
 // its by-value ABI differs between targets does not apply.
 #pragma GCC diagnostic ignored "-Wpsabi"
 
+// 32 bytes: one AVX2 register, two SSE2 ones, half an AVX-512 one. With 64-byte vectors the AVX2
+// clone ran 6x slower (bench_fusion built for x86-64-v3 without clones: DWT16 121.7 -> 19.2 ms,
+// DWT2 24.0 -> 11.2 ms), as GCC 12 lowers the halves badly; on AVX-512 the two widths measured
+// the same within the noise (DWT16 17.9-21.9 ms at 64, 19.3-20.1 ms at 32, runs alternated).
 template <typename T>
 struct Lanes {
-    typedef T V __attribute__((vector_size(64)));
-    static constexpr int n = 64 / sizeof(T);
+    typedef T V __attribute__((vector_size(32)));
+    static constexpr int n = 32 / sizeof(T);
 };
 
 template <typename T>
