@@ -26,9 +26,10 @@ if(NOT HOTGAUGE_SANITIZE STREQUAL "")
   file(GLOB HOTGAUGE_SYNTH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/synth/*.cpp)
   set_source_files_properties(${HOTGAUGE_SYNTH_SOURCES} PROPERTIES COMPILE_OPTIONS -O3)
 endif()
-# FMI's lane kernel (its three files above; metrics.cpp for the rest) takes a square root per lane of every window pair; with errno semantics each
-# is a compare and a possible libm call, and around that call GCC kept the kernel's vector state
-# in memory (the AVX-512 clone's loop: 2347 -> 1696 stack references without). sqrt is
-# correctly rounded either way and no other libm result changes: the values stay bit-identical.
+# -fno-math-errno on FMI's kernel files (above) and metrics.cpp: the kernel takes a square root
+# per lane of every window pair, AG one per pixel; with errno semantics each is a compare and a
+# possible libm call, and around that call GCC kept the kernel's vector state in memory (the
+# AVX-512 loop: 2347 -> 1696 stack references without). sqrt is correctly rounded either way and
+# no other libm result changes: the values stay bit-identical.
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/fusion/metrics.cpp PROPERTIES COMPILE_OPTIONS -fno-math-errno
                             COMPILE_DEFINITIONS HOTGAUGE_FMI_DISPATCH=${HOTGAUGE_FMI_DISPATCH})

@@ -233,6 +233,4 @@ double HOTGAUGE_FMI_ENTRY(const int* const* ra, const int* const* rb, const int*
     }
 }
 
-
-
 }  // namespace hotgauge::fusion::detail

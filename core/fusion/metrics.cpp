@@ -2,13 +2,14 @@
 // from min-max normalised features, CDFs, Nelsen's simplified joint PDF between the independent
 // and the Frechet bound distribution); the sums are reorganised so each window needs only the
 // logarithms of the cells where the Frechet bound has mass (a staircase of <= 2l - 1 cells),
-// and are evaluated for 8 windows at once without a branch (docs/fusion.md, "How FMI is computed").
+// and are evaluated a register of windows at a time without a branch, in the window kernel
+// (core/fusion/fmi_kernel.inc, one build per instruction set, chosen here at run time;
+// docs/fusion.md, "How FMI is computed"). This file makes the feature rows and sums the rows.
 #include "core/fusion/metrics.h"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <cstring>
 #include <vector>
 
 #include "core/fusion/fmi_kernel.h"
@@ -230,9 +231,9 @@ double detail::featureMutualInformationWith(const FmiKernel& kernel, const cv::M
     const int w = window / 2;
     const int M = a.rows, N = a.cols;
     if (M < window || N < window) return 0.0;
-    const int cols = std::max(N, detail::kFmiRowPadding + 2 * w);
+    const int cols = std::max(N, kFmiRowPadding + 2 * w);
     const double* lg = log2Table().data();  // built once, before the workers read it
-    const detail::FmiRowSum rowSumOf = kernel.rowSum;
+    const FmiRowSum rowSumOf = kernel.rowSum;
     std::vector<double> rowSum(static_cast<size_t>(M - 2 * w), 0.0);
     // Stripes of rows; each keeps the feature rows of its current window rows in a small ring
     // (whole feature images were 3 x 16 MB at 2.7K, and their page faults cost ~20 % of FMI).
