@@ -229,7 +229,11 @@ int main() {
         double v = 0;
         const double ms = medianMs(1, [&] { v = fusion::detail::featureMutualInformationWith(k, a8, b8, f8,
                                                                                            fusion::FmiFeature::Pixels, 3); });
-        std::printf("  %s (%d lanes) %.1f ms%s;", k.isa, k.lanes, ms, v == fmiValue ? "" : " (another value!)");
+        // The builds differ only in their logarithm's last bits (docs/fusion.md): 1e-13 is what
+        // the tests hold them to.
+        const double diff = v - fmiValue;
+        if (std::abs(diff) <= 1e-13) std::printf("  %s (%d lanes) %.1f ms, value %+.0e;", k.isa, k.lanes, ms, diff);
+        else std::printf("  %s (%d lanes) %.1f ms, ANOTHER VALUE %.15f;", k.isa, k.lanes, ms, v);
     }
     std::printf("\n");
     std::printf("load average at the end: %s\n", loadAverage().c_str());

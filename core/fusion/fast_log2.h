@@ -1,16 +1,11 @@
 // Internal to core/fusion: FMI's lane vectors (GCC vector extensions, HOTGAUGE_FMI_LANES doubles:
-// 8 unless the including file says otherwise) and a branch-free, table-free log2 on them, for the
-// per-cell entropies of FMI. Each of FMI's kernel builds (core/fusion/fmi_kernel.inc) names its
-// own namespace HOTGAUGE_FMI_ISA, so builds for different instruction sets and lane counts never
+// 8 unless the including file says otherwise) and a branch-free log2 on them, for the per-cell
+// entropies of FMI. Each of FMI's kernel builds (core/fusion/fmi_kernel.inc) names its own
+// namespace HOTGAUGE_FMI_ISA, so builds for different instruction sets and lane counts never
 // share an inline function.
 #pragma once
 
 #include <cstdint>
-
-// The lane types are only ever passed between always-inline functions of one translation unit,
-// so the note that their by-value ABI differs between targets does not apply (it would be
-// printed for every helper of the narrower builds).
-#pragma GCC diagnostic ignored "-Wpsabi"
 
 #ifndef HOTGAUGE_FMI_LANES
 #define HOTGAUGE_FMI_LANES 8
@@ -18,6 +13,19 @@
 #ifndef HOTGAUGE_FMI_ISA
 #define HOTGAUGE_FMI_ISA generic
 #endif
+// The AVX-512 build's logarithm uses its exponent, mantissa and two-register permute
+// instructions (below); the others use only arithmetic and bit operations.
+#if HOTGAUGE_FMI_LANES == 8 && defined(__AVX512F__)
+#define HOTGAUGE_FMI_AVX512 1
+#include <immintrin.h>
+#else
+#define HOTGAUGE_FMI_AVX512 0
+#endif
+
+// The lane types are only ever passed between always-inline functions of one translation unit,
+// so the note that their by-value ABI differs between targets does not apply (it would be
+// printed for every helper of the narrower builds).
+#pragma GCC diagnostic ignored "-Wpsabi"
 
 namespace hotgauge::fusion::detail {
 inline namespace HOTGAUGE_FMI_ISA {
@@ -31,14 +39,66 @@ typedef std::int64_t VecI __attribute__((vector_size(8 * kLanes)));  // lane mas
 
 [[gnu::always_inline]] inline VecD splat(double x) { return VecD{} + x; }
 
-// log2 of each lane, for positive normal arguments (other lanes give garbage, no trap; callers
-// select them away). x = 2^e m with m in [sqrt(1/2), sqrt(2)); s = (m - 1) / (m + 1), |s| <=
-// 3 - 2 sqrt(2) = 0.1716; ln m = 2 atanh s = 2 (s + s^3/3 + ... + s^19/19), the first omitted
-// term 2 s^21 / 21 < 1e-17 (Abramowitz & Stegun 4.5.64's series for atanh). m - 1 is exact
-// (Sterbenz), m + 1 and the quotient round once each (2.2e-16 relative on s, so ~8e-17 on ln m),
-// the series and the final e + ln m / ln 2 round to the result's ulp: |vlog2(x) - log2(x)| <
-// 4e-16 + 2.5e-16 |log2 x| (checked against std::log2 on random arguments in
-// tests/core/test_fusion_metrics.cpp).
+// Every build's log2 meets |vlog2(x) - log2(x)| < 4e-16 + 2.5e-16 |log2 x| for positive normal
+// x, and vlog2Quotient(x, y) (log2 |x / y|) 6e-16 + 2.5e-16 |log2 |x / y||; other lanes give
+// garbage, never a trap, and callers select them away. Both are checked against the C library
+// for each build (tests/core/test_fusion_metrics.cpp, through fmi_kernel.h).
+#if HOTGAUGE_FMI_AVX512
+
+// x = 2^e m, m in [1, 2) (VGETEXPPD, VGETMANTPD); the top 4 bits of m's fraction pick one of 16
+// cells of width 1/16, held in two registers and looked up by VPERMT2PD: c the cell's centre,
+// inv = RN(1 / c), lc = log2(1 / inv) correctly rounded (GCC folds __builtin_log2 with MPFR).
+// Then log2 x = e + lc + log2(1 + r), r = m inv - 1 in one FMA, |r| <= 1/33 (a rounding of
+// 2^-53 |r|), and log2(1 + r) = (r - r^2/2 + ... - r^10/10) / ln 2, the first omitted term
+// |r|^11 / 11 / ln 2 < 3e-18. The errors: lc's rounding <= 5.6e-17, the series' evaluation
+// ~2e-17, lc + r p rounds at its own scale (< 1), adding e last half an ulp of the result. No
+// division: the atanh form below needs one per logarithm, and a 512-bit division has the
+// throughput of ~12 FMAs on this machine's AMD EPYC.
+namespace log2cells {
+constexpr double centre(int k) { return 1.0 + (k + 0.5) / 16.0; }
+constexpr double inv(int k) { return 1.0 / centre(k); }
+constexpr double lc(int k) { return -__builtin_log2(inv(k)); }
+constexpr double coeff(int k) { return (k % 2 ? -1.0 : 1.0) / (k + 1) / 0.693147180559945309417232121458176568; }
+}  // namespace log2cells
+
+[[gnu::always_inline]] inline VecD vlog2(const VecD& x) {
+    using namespace log2cells;
+    const __m512d m = _mm512_maskz_getmant_pd(0xff, x, _MM_MANT_NORM_1_2, _MM_MANT_SIGN_zero);
+    const VecD e = _mm512_maskz_getexp_pd(0xff, x);
+    // VPERMT2PD reads the low 4 bits of each index: the fraction's top 4 bits after this shift.
+    const __m512i cell = _mm512_maskz_srli_epi64(0xff, _mm512_castpd_si512(m), 48);
+    const __m512d invLo = _mm512_setr_pd(inv(0), inv(1), inv(2), inv(3), inv(4), inv(5), inv(6), inv(7));
+    const __m512d invHi = _mm512_setr_pd(inv(8), inv(9), inv(10), inv(11), inv(12), inv(13), inv(14), inv(15));
+    const __m512d lcLo = _mm512_setr_pd(lc(0), lc(1), lc(2), lc(3), lc(4), lc(5), lc(6), lc(7));
+    const __m512d lcHi = _mm512_setr_pd(lc(8), lc(9), lc(10), lc(11), lc(12), lc(13), lc(14), lc(15));
+    const VecD r = _mm512_fmsub_pd(m, _mm512_permutex2var_pd(invLo, cell, invHi), _mm512_set1_pd(1.0));
+    const VecD lcell = _mm512_permutex2var_pd(lcLo, cell, lcHi);
+    // Estrin's scheme: a dependency chain of depth 4 instead of Horner's 9.
+    const VecD r2 = r * r, r4 = r2 * r2, r8 = r4 * r4;
+    const VecD p01 = coeff(0) + r * coeff(1), p23 = coeff(2) + r * coeff(3), p45 = coeff(4) + r * coeff(5),
+               p67 = coeff(6) + r * coeff(7), p89 = coeff(8) + r * coeff(9);
+    const VecD p = ((p01 + r2 * p23) + r4 * (p45 + r2 * p67)) + r8 * p89;
+    return e + (lcell + r * p);  // e last: one rounding at the result's scale
+}
+
+// log2 |x / y| without a division: r0 = 1/y to 14 bits (VRCP14PD, relative error < 2^-14),
+// q = x r0 (one rounding: 1.6e-16 on the logarithm), y r0 = 1 + eps exactly in one FMA, and
+// log2 |x / y| = log2 |q| - log2(1 + eps), the latter (eps - eps^2/2 + eps^3/3) / ln 2 to 2e-18.
+[[gnu::always_inline]] inline VecD vlog2Quotient(const VecD& x, const VecD& y) {
+    const VecD r0 = _mm512_maskz_rcp14_pd(0xff, y);
+    const VecD eps = y * r0 - 1.0;
+    constexpr double k = 1.44269504088896340736;  // 1 / ln 2
+    return vlog2(x * r0) - eps * (k + eps * (-0.5 * k + eps * (k / 3.0)));
+}
+
+#else
+
+// x = 2^e m with m in [sqrt(1/2), sqrt(2)); s = (m - 1) / (m + 1), |s| <= 3 - 2 sqrt(2) =
+// 0.1716; ln m = 2 atanh s = 2 (s + s^3/3 + ... + s^19/19), the first omitted term 2 s^21 / 21
+// < 1e-17 (Abramowitz & Stegun 4.5.64's series for atanh). m - 1 is exact (Sterbenz), m + 1 and
+// the quotient round once each (2.2e-16 relative on s, so ~8e-17 on ln m), the series and the
+// final e + ln m / ln 2 round to the result's ulp. Only arithmetic and bit operations, for every
+// instruction set.
 [[gnu::always_inline]] inline VecD vlog2(const VecD& x) {
     const VecI bits = __builtin_bit_cast(VecI, x);
     VecI e = ((bits >> 52) & 0x7ff) - 1023;
@@ -53,8 +113,7 @@ typedef std::int64_t VecI __attribute__((vector_size(8 * kLanes)));  // lane mas
     const VecD ed = __builtin_bit_cast(VecD, eBits) - 6755399441055744.0;
     const VecD s = (m - 1.0) / (m + 1.0);
     const VecD s2 = s * s;
-    // Estrin's scheme in s^2: a dependency chain of depth 4 instead of Horner's 10 (FMI takes
-    // 34 of these per 8 window positions; same error bound, checked by the same test).
+    // Estrin's scheme in s^2: a dependency chain of depth 4 instead of Horner's 10.
     const VecD s4 = s2 * s2, s8 = s4 * s4;
     const VecD q0 = 1.0 + s2 * (1.0 / 3.0), q1 = 1.0 / 5.0 + s2 * (1.0 / 7.0), q2 = 1.0 / 9.0 + s2 * (1.0 / 11.0),
                q3 = 1.0 / 13.0 + s2 * (1.0 / 15.0), q4 = 1.0 / 17.0 + s2 * (1.0 / 19.0);
@@ -64,11 +123,13 @@ typedef std::int64_t VecI __attribute__((vector_size(8 * kLanes)));  // lane mas
     return ed + (s * k2InvLn2) * p;
 }
 
-// One argument through the lane code (tests).
-inline double fastLog2(double x) {
-    const VecD v = vlog2(splat(x));
-    return v[0];
+// log2 |x / y|: the quotient rounds once (1.6e-16 on the logarithm).
+[[gnu::always_inline]] inline VecD vlog2Quotient(const VecD& x, const VecD& y) {
+    const VecD q = x / y;
+    return vlog2(q < 0.0 ? -q : q);
 }
+
+#endif
 
 }  // namespace HOTGAUGE_FMI_ISA
 }  // namespace hotgauge::fusion::detail

@@ -19,6 +19,8 @@ struct FmiKernel {
     const char* isa;   // "x86-64-v4", "x86-64-v3", "baseline"
     int lanes;         // doubles per lane vector
     FmiRowSum rowSum;
+    double (*log2)(double x);                    // the build's lane log2, on one argument (tests)
+    double (*log2Quotient)(double x, double y);  // its log2 |x / y| (tests)
     bool (*runsHere)();
 };
 
@@ -27,9 +29,11 @@ std::span<const FmiKernel> fmiKernels();
 // The widest one this CPU runs.
 const FmiKernel& fmiKernel();
 
-// The entry points (one per translation unit).
+// The entry points (three per translation unit).
 double fmiRowSumV4(const int* const*, const int* const*, const int* const*, int, int, const double*);
 double fmiRowSumV3(const int* const*, const int* const*, const int* const*, int, int, const double*);
 double fmiRowSumBase(const int* const*, const int* const*, const int* const*, int, int, const double*);
+double fmiLog2V4(double), fmiLog2V3(double), fmiLog2Base(double);
+double fmiLog2QuotientV4(double, double), fmiLog2QuotientV3(double, double), fmiLog2QuotientBase(double, double);
 
 }  // namespace hotgauge::fusion::detail

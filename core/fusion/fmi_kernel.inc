@@ -2,11 +2,15 @@
 // per instruction set: core/fusion/fmi_kernel_{v4,v3,base}.cpp define HOTGAUGE_FMI_LANES (the
 // doubles per lane vector: 8 = one AVX-512 register, 4 = one AVX2 register, 2 = SSE2),
 // HOTGAUGE_FMI_ISA (the namespace of the lane helpers, so the three builds never share an
-// inline function) and HOTGAUGE_FMI_ENTRY, and include this file. Written for whole native
-// registers: GCC 12 lowered 8-lane selects to scalar compares on AVX2 and SSE2, ~10x slower.
+// inline function) and HOTGAUGE_FMI_SUFFIX (V4, V3, Base: the entry points' names in
+// fmi_kernel.h), and include this file. Written for whole native registers: GCC 12 lowered
+// 8-lane selects to scalar compares on AVX2 and SSE2, ~10x slower.
 // Nothing from the standard library is instantiated here (the linker could keep this file's
 // AVX-512 copy of a shared template for everyone).
 #include <cstdint>
+#if defined(__AVX2__)
+#include <immintrin.h>  // the gathers
+#endif
 
 #include "core/fusion/fast_log2.h"
 #include "core/fusion/fmi_kernel.h"
@@ -28,12 +32,30 @@ namespace lanes = HOTGAUGE_FMI_ISA;
 [[gnu::always_inline]] inline VecD vmax(const VecD& a, const VecD& b) { return a > b ? a : b; }
 [[gnu::always_inline]] inline VecD vabs(const VecD& a) { return a < 0.0 ? -a : a; }
 
-// Table entries at integer lanes (GCC has no portable gather; kLanes scalar loads).
+// Table entries at integer lanes: one gather instruction on AVX-512 and AVX2 (8 % less time for
+// all of FMI than kLanes scalar loads on AVX-512), scalar loads elsewhere (GCC has no portable
+// gather).
 typedef std::int32_t VecI32 __attribute__((vector_size(4 * kLanes)));
 [[gnu::always_inline]] inline VecD lookup(const double* t, const VecI32& idx) {
+#if HOTGAUGE_FMI_AVX512
+    return _mm512_mask_i32gather_pd(_mm512_setzero_pd(), 0xff, __m256i(idx), t, 8);
+#elif HOTGAUGE_FMI_LANES == 4 && defined(__AVX2__)
+    return _mm256_mask_i32gather_pd(_mm256_setzero_pd(), t, __m128i(idx), _mm256_castsi256_pd(_mm256_set1_epi64x(-1)),
+                                    8);
+#else
     VecD r;
     for (int i = 0; i < kLanes; ++i) r[i] = t[idx[i]];
     return r;
+#endif
+}
+
+// Integer lanes to double: GCC 12 splits the AVX-512 conversion of 8 int32 into two halves.
+[[gnu::always_inline]] inline VecD toDouble(const VecI32& v) {
+#if HOTGAUGE_FMI_AVX512
+    return _mm512_maskz_cvtepi32_pd(0xff, __m256i(v));
+#else
+    return __builtin_convertvector(v, VecD);
+#endif
 }
 
 [[gnu::always_inline]] inline VecD vsqrt(const VecD& x) {  // lanes >= 0 by construction
@@ -78,9 +100,9 @@ template <int L>
     for (int i = 0; i < L; ++i) {
         const VecI32 di = flat ? VecI32{} + 1 : xi[i] - mn;
         Di += di;
-        const VecD d = __builtin_convertvector(di, VecD);
+        const VecD d = toDouble(di);
         w.d[i] = d;
-        w.cdf[i + 1] = __builtin_convertvector(Di, VecD);
+        w.cdf[i + 1] = toDouble(Di);
         s1[i % 2] += static_cast<double>(i + 1) * d;
         s2[i % 2] += static_cast<double>((i + 1) * (i + 1)) * d;
         sq[i % 2] += d * d;
@@ -107,7 +129,8 @@ template <int L>
 // T = D_s D_f) a cell with bound mass m and steps d_i, d_j has pc = (mix m + keep d_i d_j) / T and
 // q_i p_j = d_i d_j / T: only integers and one logarithm per cell. The bound has mass only on
 // the <= 2L - 1 elementary intervals of the merged partition of (0, T] by the two CDFs, one
-// ending at each F_i and one at each S_j that is no F_i. The lower bound is the upper bound of F
+// ending at each F_i and one at each S_j (a tie S_j = F_i is counted at S_j, the interval
+// ending at F_i then being empty). The lower bound is the upper bound of F
 // against the source reversed (G_k = T - S_{L-k}), so both cases share the code.
 template <int L>
 [[gnu::always_inline]] inline VecD windowFmi(const PdfLanes<L>& s, const PdfLanes<L>& f) {
@@ -158,46 +181,58 @@ template <int L>
     auto cell = [&](const VecD& mass, const VecD& dd) {
         VecD& sum = part[cells++ % 4];
         const VecD x = mix * mass + keep * dd;
-        const VecD ratio = x != 0.0 ? vabs(x / (g * dd)) : splat(1.0);  // x != 0: dd != 0 (mass > 0 needs both steps)
-        sum += x * lanes::vlog2(ratio);
+        // x != 0 means dd != 0 (mass > 0 needs both steps); other lanes give garbage, not added.
+        sum = x != 0.0 ? sum + x * lanes::vlog2Quotient(x, g * dd) : sum;
     };
-    // The sweeps below find, for each cell, the step of the other CDF that contains it: its start
-    // and its d. Both go in one exact double, start * K + d (d < K = 1024; start K + d < 2^42), so one
-    // comparison and one select per candidate step suffice: start < F_i iff start K + d < F_i K.
-    constexpr double K = 1024.0;
-    auto unpack = [](const VecD& p, VecD& start, VecD& d) {
-        const VecD magic = splat(6755399441055744.0);  // 1.5 * 2^52: adding it rounds to an integer
-        start = (p * (1.0 / K) - (K - 1.0) / (2.0 * K) + magic) - magic;  // d / K - 0.4995 rounds to 0
-        d = p - K * start;
+    // Each cell lies in one step of F (row i) and one of G (column j); two sweeps find, for each
+    // cell, the step of the other CDF that contains its end: its start and its d, packed in one
+    // exact double. The keys put G's points before F's at a tie, PG_j = 2K G_j + d^G_{j+1} and
+    // PF_i = 2K F_i + K + d^F_{i+1} (d < K = 1024; all < 2^43), so PG_j < PF_i iff G_j <= F_i and
+    // PF_i < PG_j iff F_i < G_j: one comparison per (i, j) serves both sweeps (two comparisons
+    // before, and a tie test per cell; 11 % of FMI's time on AVX-512). A tie G_j = F_i is counted
+    // at G_j (row i, column j); the interval ending at F_i then starts at G_j = F_i and is empty.
+    constexpr double K = 1024.0, K2 = 2.0 * K;
+    const VecD magic = splat(6755399441055744.0);  // 1.5 * 2^52: adding it rounds to an integer
+    auto unpackG = [&](const VecD& p, VecD& start, VecD& d) {
+        start = (p * (1.0 / K2) - 0.25 + magic) - magic;  // d / 2K - 1/4 in [-1/4, 1/4) rounds to 0
+        d = p - K2 * start;
     };
-    VecD PG[L], PF[L];
-    for (int j = 0; j < L; ++j) PG[j] = G[j] * K + dg[j], PF[j] = F[j] * K + f.d[j];
-    // Interval ending at F_i: (max(F_{i-1}, G_{j-1}), F_i] for the j with G_{j-1} < F_i <= G_j.
+    auto unpackF = [&](const VecD& p, VecD& start, VecD& d) {
+        start = (p * (1.0 / K2) - 0.75 + magic) - magic;  // (K + d) / 2K - 3/4 in [-1/4, 1/4)
+        d = p - K2 * start - K;
+    };
+    VecD PG[L], PF[L], pkG[L];
+    for (int j = 0; j < L; ++j) PG[j] = G[j] * K2 + dg[j], PF[j] = F[j] * K2 + (f.d[j] + K);
+    for (int j = 1; j < L; ++j) pkG[j] = PF[0];
+    // Interval ending at F_i: (max(F_{i-1}, G_{j-1}), F_i] for the G step with G_{j-1} <= F_i <
+    // G_j, or the last one (and always for F_L = G_L = T). The same comparisons pick, for each
+    // G_j, the F step with F_{i-1} < G_j <= F_i (pkG).
     for (int i = 1; i <= L; ++i) {
-        const VecD FK = F[i] * K;
-        VecD pk = PG[0];
-        for (int j = 1; j < L; ++j) pk = PG[j] < FK ? PG[j] : pk;
+        VecD pk = PG[L - 1];
+        if (i < L) {
+            pk = PG[0];
+            for (int j = 1; j < L; ++j) {
+                const VecI below = PG[j] < PF[i];
+                pk = below ? PG[j] : pk;
+                pkG[j] = below ? pkG[j] : PF[i];
+            }
+        }
         VecD gPrev, dgc;
-        unpack(pk, gPrev, dgc);
+        unpackG(pk, gPrev, dgc);
         cell(F[i] - vmax(F[i - 1], gPrev), f.d[i - 1] * dgc);
     }
-    // Interval ending at G_j, j < L (G_L = F_L = T), for the i with F_{i-1} < G_j <= F_i,
-    // unless G_j = F_i (then it is the interval counted at F_i).
+    // Interval ending at G_j, j < L: (max(G_{j-1}, F_{i-1}), G_j].
     for (int j = 1; j < L; ++j) {
-        const VecD GK = G[j] * K;
-        VecD pk = PF[0];
-        for (int i = 1; i < L; ++i) pk = PF[i] < GK ? PF[i] : pk;
         VecD fPrev, dfc;
-        unpack(pk, fPrev, dfc);
-        const VecI tie = G[j] == fPrev + dfc * s.D;
-        cell(tie ? splat(0.0) : G[j] - vmax(G[j - 1], fPrev), dfc * dg[j - 1]);
+        unpackF(pkG[j], fPrev, dfc);
+        cell(G[j] - vmax(G[j - 1], fPrev), dfc * dg[j - 1]);
     }
     const VecD mi = lanes::vlog2(vabs(g)) + ((part[0] + part[1]) + (part[2] + part[3])) * invT;
     const VecD denom = s.entropy + f.entropy;
     const VecD v = mi * denom != 0.0 ? 2.0 * mi / denom : splat(0.0);  // |mi|, denom >> 1e-300
     VecI32 differ = s.x[0] ^ f.x[0];  // identical windows score 1
     for (int i = 1; i < L; ++i) differ |= s.x[i] ^ f.x[i];
-    return __builtin_convertvector(differ, VecD) == 0.0 ? splat(1.0) : v;
+    return toDouble(differ) == 0.0 ? splat(1.0) : v;
 }
 
 // Sum over the whole windows centred on row p of (FMI(A,F) + FMI(B,F)) / 2, kLanes windows at
@@ -223,8 +258,16 @@ double fmiRow(const int* const* ra, const int* const* rb, const int* const* rf, 
 
 }  // namespace
 
-double HOTGAUGE_FMI_ENTRY(const int* const* ra, const int* const* rb, const int* const* rf, int w, int N,
-                          const double* lg) {
+#define HOTGAUGE_FMI_CAT2(a, b) a##b
+#define HOTGAUGE_FMI_CAT(a, b) HOTGAUGE_FMI_CAT2(a, b)
+#define HOTGAUGE_FMI_NAME(name) HOTGAUGE_FMI_CAT(name, HOTGAUGE_FMI_SUFFIX)
+
+double HOTGAUGE_FMI_NAME(fmiLog2)(double x) { return lanes::vlog2(splat(x))[0]; }
+
+double HOTGAUGE_FMI_NAME(fmiLog2Quotient)(double x, double y) { return lanes::vlog2Quotient(splat(x), splat(y))[0]; }
+
+double HOTGAUGE_FMI_NAME(fmiRowSum)(const int* const* ra, const int* const* rb, const int* const* rf, int w, int N,
+                                    const double* lg) {
     switch (w) {
         case 0: return fmiRow<1>(ra, rb, rf, w, N, lg);
         case 1: return fmiRow<9>(ra, rb, rf, w, N, lg);

@@ -2,5 +2,5 @@
 // 128-bit vectors): 2 doubles per lane vector. Always built; the fallback everywhere.
 #define HOTGAUGE_FMI_LANES 2
 #define HOTGAUGE_FMI_ISA base
-#define HOTGAUGE_FMI_ENTRY fmiRowSumBase
+#define HOTGAUGE_FMI_SUFFIX Base
 #include "core/fusion/fmi_kernel.inc"

@@ -2,5 +2,5 @@
 // -march=x86-64-v3 (core/CMakeLists.txt); core/fusion/metrics.cpp calls it only on such a CPU.
 #define HOTGAUGE_FMI_LANES 4
 #define HOTGAUGE_FMI_ISA v3
-#define HOTGAUGE_FMI_ENTRY fmiRowSumV3
+#define HOTGAUGE_FMI_SUFFIX V3
 #include "core/fusion/fmi_kernel.inc"

@@ -2,5 +2,5 @@
 // -march=x86-64-v4 (core/CMakeLists.txt); core/fusion/metrics.cpp calls it only on such a CPU.
 #define HOTGAUGE_FMI_LANES 8
 #define HOTGAUGE_FMI_ISA v4
-#define HOTGAUGE_FMI_ENTRY fmiRowSumV4
+#define HOTGAUGE_FMI_SUFFIX V4
 #include "core/fusion/fmi_kernel.inc"

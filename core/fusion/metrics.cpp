@@ -93,20 +93,33 @@ double agRow(const std::uint8_t* p, const std::uint8_t* up, const std::uint8_t* 
     return s + term(p[N - 1] - p[N - 2], N - 1);
 }
 
+// MI(x, f) from the 256 x 256 joint histogram. Counted in 32 bits into two tables, even and odd
+// columns apart: flat image regions hit one bin over and over, and two tables halve that chain
+// of dependent increments (the counts, and so the value, are the same).
 double pairMi(const cv::Mat& x, const cv::Mat& f) {
-    std::vector<double> joint(256 * 256, 0.0);
-    double hx[256] = {}, hf[256] = {};
+    CV_Assert(x.total() < (std::size_t{1} << 32));
+    std::vector<std::uint32_t> counts(2 * 256 * 256, 0);
+    std::uint32_t* even = counts.data();
+    std::uint32_t* odd = counts.data() + 256 * 256;
     for (int r = 0; r < x.rows; ++r) {
         const std::uint8_t* px = x.ptr<std::uint8_t>(r);
         const std::uint8_t* pf = f.ptr<std::uint8_t>(r);
-        for (int c = 0; c < x.cols; ++c) joint[static_cast<size_t>(px[c]) * 256 + pf[c]] += 1.0;
+        int c = 0;
+        for (; c + 1 < x.cols; c += 2) {
+            ++even[px[c] * 256 + pf[c]];
+            ++odd[px[c + 1] * 256 + pf[c + 1]];
+        }
+        if (c < x.cols) ++even[px[c] * 256 + pf[c]];
     }
-    const double n = static_cast<double>(x.total());
+    std::vector<double> joint(256 * 256);
+    double hx[256] = {}, hf[256] = {};
     for (int i = 0; i < 256; ++i)
         for (int j = 0; j < 256; ++j) {
-            const double v = joint[static_cast<size_t>(i) * 256 + j];
+            const double v = static_cast<double>(even[i * 256 + j] + odd[i * 256 + j]);
+            joint[static_cast<size_t>(i) * 256 + j] = v;
             hx[i] += v, hf[j] += v;
         }
+    const double n = static_cast<double>(x.total());
     double mi = 0;
     for (int i = 0; i < 256; ++i)
         for (int j = 0; j < 256; ++j) {
@@ -123,10 +136,12 @@ namespace detail {
 std::span<const FmiKernel> fmiKernels() {
     static const FmiKernel kernels[] = {
 #if HOTGAUGE_FMI_DISPATCH  // GCC on x86-64 (core/CMakeLists.txt): one build per instruction set
-        {"x86-64-v4", 8, fmiRowSumV4, [] { return __builtin_cpu_supports("x86-64-v4") > 0; }},
-        {"x86-64-v3", 4, fmiRowSumV3, [] { return __builtin_cpu_supports("x86-64-v3") > 0; }},
+        {"x86-64-v4", 8, fmiRowSumV4, fmiLog2V4, fmiLog2QuotientV4,
+         [] { return __builtin_cpu_supports("x86-64-v4") > 0; }},
+        {"x86-64-v3", 4, fmiRowSumV3, fmiLog2V3, fmiLog2QuotientV3,
+         [] { return __builtin_cpu_supports("x86-64-v3") > 0; }},
 #endif
-        {"baseline", 2, fmiRowSumBase, [] { return true; }},
+        {"baseline", 2, fmiRowSumBase, fmiLog2Base, fmiLog2QuotientBase, [] { return true; }},
     };
     return kernels;
 }
@@ -147,15 +162,22 @@ const FmiKernel& fmiKernel() {
 
 double entropyBits(const cv::Mat& f) {
     CV_Assert(f.type() == CV_8UC1);
-    double h[256] = {};
+    CV_Assert(f.total() < (std::size_t{1} << 32));
+    // Four tables of 32-bit counts, a column each in turn: consecutive equal pixels (flat
+    // regions) would otherwise wait on each other's increment of one bin.
+    std::uint32_t h[4][256] = {};
     for (int r = 0; r < f.rows; ++r) {
         const std::uint8_t* p = f.ptr<std::uint8_t>(r);
-        for (int c = 0; c < f.cols; ++c) h[p[c]] += 1.0;
+        int c = 0;
+        for (; c + 3 < f.cols; c += 4) ++h[0][p[c]], ++h[1][p[c + 1]], ++h[2][p[c + 2]], ++h[3][p[c + 3]];
+        for (; c < f.cols; ++c) ++h[0][p[c]];
     }
     const double n = static_cast<double>(f.total());
     double e = 0;
-    for (double v : h)
+    for (int i = 0; i < 256; ++i) {
+        const double v = static_cast<double>(h[0][i] + h[1][i] + h[2][i] + h[3][i]);
         if (v > 0) e -= v / n * std::log2(v / n);
+    }
     return e;
 }
 
@@ -216,7 +238,11 @@ double averageGradient(const cv::Mat& f) {
 
 double mutualInformation(const cv::Mat& a, const cv::Mat& b, const cv::Mat& f) {
     CV_Assert(a.type() == CV_8UC1 && b.type() == CV_8UC1 && f.type() == CV_8UC1);
-    return pairMi(a, f) + pairMi(b, f);
+    double mi[2] = {0, 0};  // the two pairs side by side; summed in a fixed order
+    cv::parallel_for_(cv::Range(0, 2), [&](const cv::Range& r) {
+        for (int k = r.start; k < r.end; ++k) mi[k] = pairMi(k == 0 ? a : b, f);
+    });
+    return mi[0] + mi[1];
 }
 
 double featureMutualInformation(const cv::Mat& a, const cv::Mat& b, const cv::Mat& f, FmiFeature feature,

@@ -14,7 +14,6 @@
 #include <string>
 #include <vector>
 
-#include "core/fusion/fast_log2.h"
 #include "core/fusion/fmi_kernel.h"
 #include "core/fusion/metrics.h"
 
@@ -278,20 +277,40 @@ TEST(Fmi, FastFormEqualsTheDefinitionOnStructuredImages) {
     }
 }
 
-TEST(Fmi, FastLog2IsWithinItsStatedBound) {
-    cv::RNG rng(5);
-    // The bound of fast_log2.h: 4e-16 + 2.5e-16 |log2 x| (the last term: rounding e + ln m / ln 2).
-    auto bound = [](double x) { return 4e-16 + 2.5e-16 * std::abs(std::log2(x)); };
-    double worst = 0;  // in units of the bound
-    for (int i = 0; i < 200000; ++i) {
-        // log-uniform over 1e-300 .. 1e300, and the ratios of integers FMI's cells produce
-        const double x = i % 2 ? std::exp(rng.uniform(-690.0, 690.0)) : rng.uniform(1, 1 << 20) / 1040.0;
-        worst = std::max(worst, std::abs(detail::fastLog2(x) - std::log2(x)) / bound(x));
+// The bounds of fast_log2.h, for every build that runs here: log2 within 4e-16 + 2.5e-16 |log2 x|
+// (the last term: rounding the final additions), log2 |x / y| within 6e-16 + 2.5e-16 |log2 |x/y||
+// (the quotient's rounding on top), both against long double.
+TEST(Fmi, EveryBuildsLog2IsWithinItsStatedBound) {
+    auto bound = [](long double ref, double extra) {
+        return 4e-16 + extra + 2.5e-16 * std::abs(static_cast<double>(ref));
+    };
+    for (const detail::FmiKernel* k : kernelsHere()) {
+        cv::RNG rng(5);
+        double worst = 0, worstQ = 0;  // in units of the bound
+        for (int i = 0; i < 200000; ++i) {
+            // log-uniform over 1e-300 .. 1e300, and the ratios of integers FMI's cells produce
+            const double x = i % 2 ? std::exp(rng.uniform(-690.0, 690.0)) : rng.uniform(1, 1 << 20) / 1040.0;
+            const long double ref = std::log2(static_cast<long double>(x));
+            worst = std::max(worst, static_cast<double>(std::abs(k->log2(x) - ref)) / bound(ref, 0));
+            // a cell's x = mix m + keep dd (either sign) against g dd, g = keep of either sign
+            const double mass = rng.uniform(0, 1 << 20), dd = rng.uniform(1, 1 << 20), mix = rng.uniform(-1.5, 1.5);
+            const double keep = 1 - mix, num = mix * mass + keep * dd, den = keep * dd;
+            if (num == 0 || den == 0) continue;
+            const long double refQ = std::log2(std::abs(static_cast<long double>(num) / den));
+            const double errQ = static_cast<double>(std::abs(k->log2Quotient(num, den) - refQ));
+            worstQ = std::max(worstQ, errQ / bound(refQ, 2e-16));
+        }
+        EXPECT_LT(worst, 1.0) << k->isa;
+        EXPECT_LT(worstQ, 1.0) << k->isa;
+        std::printf("%s: log2 error at most %.2f, log2 |x/y| %.2f of the bound\n", k->isa, worst, worstQ);
+        for (double x : {1.0, 2.0, 0.5, 1024.0, 1.0 + 0x1p-52, 1.0 - 0x1p-53, 1.4142135623730951, 0.70710678118654746,
+                         1.0625, 1.9999999999999998, 0x1p-1022, 1e300}) {
+            const long double ref = std::log2(static_cast<long double>(x));
+            EXPECT_NEAR(k->log2(x), static_cast<double>(ref), bound(ref, 0)) << k->isa << ' ' << x;
+            EXPECT_NEAR(k->log2Quotient(-3 * x, -3.0), static_cast<double>(ref), bound(ref, 2e-16))
+                << k->isa << ' ' << x;
+        }
     }
-    EXPECT_LT(worst, 1.0);
-    for (double x : {1.0, 2.0, 0.5, 1024.0, 1.0 + 1e-16, 1.0 - 1e-16, 1.4142135623730951, 0.70710678118654746,
-                     0x1p-1022, 1e300})
-        EXPECT_NEAR(detail::fastLog2(x), std::log2(x), bound(x)) << x;
 }
 
 TEST(Fmi, AFusedImageEqualToBothSourcesScoresOne) {
