@@ -10,6 +10,7 @@
 #include <fstream>
 #include <functional>
 #include <string>
+#include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
 #include <vector>
 
@@ -201,6 +202,15 @@ int main() {
     metric("SCD", [&] { return fusion::sumOfCorrelationDifferences(a8, b8, f8); });
     std::printf("  %-34s %8.1f ms   target <= %5.0f ms %s\n", "all metrics", total, 150.0,
                 total <= 150 ? "[met]" : "[MISSED]");
+    // FMI is nearly all of it and splits evenly over rows: its 1-thread time, halved, is what two
+    // free cores give. On this shared VM the second core is often partly taken, and the 2-thread
+    // figure above then lies above that (docs/fusion.md, "Speed").
+    const int threads = cv::getNumThreads();
+    cv::setNumThreads(1);
+    const double fmi1Ms = medianMs(3, [&] { (void)fusion::featureMutualInformation(a8, b8, f8); });
+    cv::setNumThreads(threads);
+    std::printf("  FMI with 1 thread %.1f ms: half of it %.1f ms (2 threads above: %.1f ms, x%.2f of the half)\n",
+                fmi1Ms, fmi1Ms / 2, fmiMs, fmiMs / (fmi1Ms / 2));
     // Baseline: FMI by the definition (cell by cell), on a band of rows, scaled to the frame.
     const int bandRows = size.height / 16;
     double refSum = 0, mineOnBand = 0;

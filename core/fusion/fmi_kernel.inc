@@ -78,19 +78,30 @@ struct PdfLanes {
     VecD var;          // D^2 times the variance of the index under the PDF (MATLAB's aSd^2)
 };
 
-template <int L>
-[[gnu::always_inline]] inline void makePdf(const int* const* rows, int q0, const double* lg, PdfLanes<L>& w) {
-    constexpr int window = L == 1 ? 1 : L == 9 ? 3 : L == 25 ? 5 : 7;
-    static_assert(window * window == L);
-    // The normalisation in 32-bit integer lanes: the table indices need no conversion from
-    // double (one per lane and entry before), and window equality is a bitwise test.
-    VecI32* xi = w.x;
-    int k = 0;
-    for (int dc = 0; dc < window; ++dc)  // column-major, as MATLAB's sub(:)
-        for (int dr = 0; dr < window; ++dr, ++k) __builtin_memcpy(&xi[k], rows[dr] + q0 + dc, sizeof xi[k]);
-    VecI32 mn = xi[0], mx = xi[0];
-    for (int i = 1; i < L; ++i) mn = xi[i] < mn ? xi[i] : mn, mx = xi[i] > mx ? xi[i] : mx;
-    const VecI32 flat = mn == mx;
+#if HOTGAUGE_FMI_AVX512
+// lg[0 .. 31] in four registers, looked up at 8 lanes by two VPERMT2PD and a blend, for windows
+// whose entries differ by less than 32: a gather of 8 doubles has the throughput of ~45 FMAs on
+// this machine (8 % of FMI's time).
+inline constexpr int kRegisterLog2 = 32;
+struct RegisterLog2 {
+    __m512d t0, t1, t2, t3;
+    explicit RegisterLog2(const double* lg)
+        : t0(_mm512_loadu_pd(lg)), t1(_mm512_loadu_pd(lg + 8)), t2(_mm512_loadu_pd(lg + 16)),
+          t3(_mm512_loadu_pd(lg + 24)) {}
+    [[gnu::always_inline]] VecD operator()(const VecI32& d) const {
+        const __m512i i = _mm512_maskz_cvtepi32_epi64(0xff, __m256i(d));
+        const __m512d lo = _mm512_permutex2var_pd(t0, i, t1), hi = _mm512_permutex2var_pd(t2, i, t3);
+        return _mm512_mask_blend_pd(_mm512_test_epi64_mask(i, _mm512_set1_epi64(16)), lo, hi);
+    }
+};
+#endif
+
+// The window's PDF from its raw entries x (lane vectors of 32-bit integers), their minimum and
+// the flat-window mask; log2d gives log2 of integer lanes (< 32 or any, see makePdf).
+template <int L, class Log2>
+[[gnu::always_inline]] inline void fillPdf(const VecI32& mn, const VecI32& flat, const double* lg, const Log2& log2d,
+                                           PdfLanes<L>& w) {
+    const VecI32* xi = w.x;
     VecI32 Di = VecI32{} + 0;
     // Two partial sums each (even and odd entries), so the additions of one window need not wait
     // for each other (the integer sums do not depend on the order).
@@ -106,7 +117,7 @@ template <int L>
         s1[i % 2] += static_cast<double>(i + 1) * d;
         s2[i % 2] += static_cast<double>((i + 1) * (i + 1)) * d;
         sq[i % 2] += d * d;
-        dlg[i % 2] += d * lookup(lg, di);  // 0 for d = 0
+        dlg[i % 2] += d * log2d(di);  // 0 for d = 0
     }
     const VecD D = w.cdf[L], S1 = s1[0] + s1[1];
     w.D = D;
@@ -115,6 +126,30 @@ template <int L>
     w.sumCdf = static_cast<double>(L + 1) * D - S1;  // sum_i cdf_i = sum_i (L + 1 - i) d_i
     w.centredSq = static_cast<double>(L) * (static_cast<double>(L) * (sq[0] + sq[1]) - D * D);  // sum (L d_i - D)^2
     w.var = D * (s2[0] + s2[1]) - S1 * S1;  // exactly zero when only one entry carries mass
+}
+
+template <int L>
+[[gnu::always_inline]] inline void makePdf(const int* const* rows, int q0, const double* lg, PdfLanes<L>& w) {
+    constexpr int window = L == 1 ? 1 : L == 9 ? 3 : L == 25 ? 5 : 7;
+    static_assert(window * window == L);
+    // The normalisation in 32-bit integer lanes: the table indices need no conversion from
+    // double (one per lane and entry before), and window equality is a bitwise test.
+    VecI32* xi = w.x;
+    int k = 0;
+    for (int dc = 0; dc < window; ++dc)  // column-major, as MATLAB's sub(:)
+        for (int dr = 0; dr < window; ++dr, ++k) __builtin_memcpy(&xi[k], rows[dr] + q0 + dc, sizeof xi[k]);
+    VecI32 mn = xi[0], mx = xi[0];
+    for (int i = 1; i < L; ++i) mn = xi[i] < mn ? xi[i] : mn, mx = xi[i] > mx ? xi[i] : mx;
+    const VecI32 flat = mn == mx;
+#if HOTGAUGE_FMI_AVX512
+    // The entropy's log2 d from registers when every lane's entries differ by less than 32 (99 %
+    // of the bench frame's window blocks: image noise spans a few grey levels), else gathered.
+    if (_mm256_cmpgt_epi32_mask(__m256i(mx - mn), _mm256_set1_epi32(kRegisterLog2 - 1)) == 0) {
+        const RegisterLog2 table(lg);
+        return fillPdf<L>(mn, flat, lg, table, w);
+    }
+#endif
+    fillPdf<L>(mn, flat, lg, [lg](const VecI32& d) { return lookup(lg, d); }, w);
 }
 
 // Normalised FMI of one window pair (source s, fused f) in every lane, without a branch or a

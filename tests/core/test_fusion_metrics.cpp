@@ -277,6 +277,35 @@ TEST(Fmi, FastFormEqualsTheDefinitionOnStructuredImages) {
     }
 }
 
+// Camera-like images: a few grey levels of noise on smooth ground, so most window blocks have
+// entries within 31 of each other (the AVX-512 build then takes log2 d from registers) and some,
+// at the step and at the chosen spikes, 31 and 32 apart (the boundary of that path).
+TEST(Fmi, FastFormEqualsTheDefinitionOnLowNoiseImages) {
+    cv::RNG rng(41);
+    cv::Mat a(19, 37, CV_8U), b(19, 37, CV_8U), f(19, 37, CV_8U);
+    for (cv::Mat* m : {&a, &b, &f}) {
+        rng.fill(*m, cv::RNG::UNIFORM, 60, 68);
+        (*m)(cv::Rect(20, 0, 17, 19)) += 120;  // a step: large ranges across it
+    }
+    // Every window over these two spikes spans exactly 32 and 31 grey levels.
+    a(cv::Rect(2, 3, 5, 5)).setTo(60);
+    a.at<std::uint8_t>(5, 4) = 60 + 32;
+    b(cv::Rect(9, 7, 5, 5)).setTo(60);
+    b.at<std::uint8_t>(9, 11) = 60 + 31;
+    f(cv::Rect(5, 10, 5, 5)).setTo(70);
+    f.at<std::uint8_t>(12, 7) = 70 + 32;
+    for (bool gradient : {false, true}) {
+        const FmiFeature feature = gradient ? FmiFeature::Gradient : FmiFeature::Pixels;
+        const double direct = directFmi(a, b, f, gradient);
+        const double widest = featureMutualInformation(a, b, f, feature);
+        for (const detail::FmiKernel* k : kernelsHere()) {
+            const double fast = detail::featureMutualInformationWith(*k, a, b, f, feature, 3);
+            EXPECT_NEAR(fast, direct, 1e-9) << k->isa << (gradient ? " gradient" : " pixels");
+            EXPECT_NEAR(fast, widest, 1e-13) << k->isa << (gradient ? " gradient" : " pixels");
+        }
+    }
+}
+
 // The bounds of fast_log2.h, for every build that runs here: log2 within 4e-16 + 2.5e-16 |log2 x|
 // (the last term: rounding the final additions), log2 |x / y| within 6e-16 + 2.5e-16 |log2 |x/y||
 // (the quotient's rounding on top), both against long double.
