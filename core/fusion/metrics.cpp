@@ -23,6 +23,20 @@ constexpr int kMaxWindow = 7;
 constexpr int kMaxFeature = 1020;  // gradient features doubled: 0 .. 2 * 510
 constexpr int kLutSize = kMaxWindow * kMaxWindow * kMaxFeature + 1;
 
+// The cheap metrics' sums over rows, in a fixed number of row stripes run side by side: each
+// stripe's exact integer partial is kept apart and the caller adds them in stripe order, so no
+// value depends on the thread count.
+constexpr int kRowStripes = 8;
+template <class Partial, class Fn>
+std::vector<Partial> overRowStripes(int rows, const Fn& fn) {
+    std::vector<Partial> parts(kRowStripes);
+    cv::parallel_for_(cv::Range(0, kRowStripes), [&](const cv::Range& range) {
+        for (int s = range.start; s < range.end; ++s)
+            fn(rows * s / kRowStripes, rows * (s + 1) / kRowStripes, parts[static_cast<size_t>(s)]);
+    });
+    return parts;
+}
+
 // log2 of the integers 0 .. kLutSize-1 (entry 0 unused): a window's PDF entries are d / D
 // with integer d and D, so the marginal entropies need no logarithm of their own.
 const std::vector<double>& log2Table() {
@@ -71,7 +85,11 @@ void corrRow(const std::uint8_t* pf, const std::uint8_t* ps, const std::uint8_t*
 double corrDiff(const cv::Mat& f, const cv::Mat& s, const cv::Mat& o) {
     CV_Assert(f.cols < (1 << 15));  // the 32-bit row sums of corrRow
     CorrSums t;
-    for (int r = 0; r < f.rows; ++r) corrRow(f.ptr<std::uint8_t>(r), s.ptr<std::uint8_t>(r), o.ptr<std::uint8_t>(r), f.cols, t);
+    for (const CorrSums& part : overRowStripes<CorrSums>(f.rows, [&](int r0, int r1, CorrSums& sums) {
+             for (int r = r0; r < r1; ++r)
+                 corrRow(f.ptr<std::uint8_t>(r), s.ptr<std::uint8_t>(r), o.ptr<std::uint8_t>(r), f.cols, sums);
+         }))
+        t.x += part.x, t.y += part.y, t.xx += part.xx, t.yy += part.yy, t.xy += part.xy;
     const std::int64_t sx = t.x, sy = t.y, sxx = t.xx, syy = t.yy, sxy = t.xy;
     const long double n = static_cast<long double>(f.total());
     const long double cxy = n * sxy - static_cast<long double>(sx) * sy;
@@ -81,16 +99,27 @@ double corrDiff(const cv::Mat& f, const cv::Mat& s, const cv::Mat& o) {
 }
 
 // AG's sum over one row: gx, gy as MATLAB's gradient; the two border columns apart, so the
-// interior loop has no branch (it stays scalar: an in-order double sum; sqrt is inlined, the
-// file is built with -fno-math-errno, core/CMakeLists.txt).
+// interior loop has no branch. Four partial sums, a column each in turn, in one vector, so
+// four square roots are one instruction (sqrt is inlined: the file is built with
+// -fno-math-errno, core/CMakeLists.txt); cloned for AVX-512 / AVX2.
+HOTGAUGE_SIMD_CLONES
 double agRow(const std::uint8_t* p, const std::uint8_t* up, const std::uint8_t* dn, double sy, int N) {
     auto term = [&](double gx, int c) {
         const double gy = sy * (dn[c] - up[c]);
         return std::sqrt(0.5 * (gx * gx + gy * gy));
     };
-    double s = term(p[1] - p[0], 0);
-    for (int c = 1; c + 1 < N; ++c) s += term(0.5 * (p[c + 1] - p[c - 1]), c);
-    return s + term(p[N - 1] - p[N - 2], N - 1);
+    typedef double Lanes __attribute__((vector_size(32)));
+    Lanes part = {term(p[1] - p[0], 0), 0, 0, 0};
+    int c = 1;
+    for (; c + 4 < N; c += 4) {
+        Lanes gx, gy, root;
+        for (int k = 0; k < 4; ++k) gx[k] = 0.5 * (p[c + k + 1] - p[c + k - 1]), gy[k] = sy * (dn[c + k] - up[c + k]);
+        const Lanes sq = 0.5 * (gx * gx + gy * gy);
+        for (int k = 0; k < 4; ++k) root[k] = std::sqrt(sq[k]);
+        part += root;
+    }
+    for (; c + 1 < N; ++c) part[0] += term(0.5 * (p[c + 1] - p[c - 1]), c);
+    return ((part[0] + part[1]) + (part[2] + part[3])) + term(p[N - 1] - p[N - 2], N - 1);
 }
 
 // MI(x, f) from the 256 x 256 joint histogram. Counted in 32 bits into two tables, even and odd
@@ -165,17 +194,23 @@ double entropyBits(const cv::Mat& f) {
     CV_Assert(f.total() < (std::size_t{1} << 32));
     // Four tables of 32-bit counts, a column each in turn: consecutive equal pixels (flat
     // regions) would otherwise wait on each other's increment of one bin.
-    std::uint32_t h[4][256] = {};
-    for (int r = 0; r < f.rows; ++r) {
-        const std::uint8_t* p = f.ptr<std::uint8_t>(r);
-        int c = 0;
-        for (; c + 3 < f.cols; c += 4) ++h[0][p[c]], ++h[1][p[c + 1]], ++h[2][p[c + 2]], ++h[3][p[c + 3]];
-        for (; c < f.cols; ++c) ++h[0][p[c]];
-    }
+    struct Counts {
+        std::uint32_t h[4][256] = {};
+    };
+    const std::vector<Counts> parts = overRowStripes<Counts>(f.rows, [&](int r0, int r1, Counts& t) {
+        for (int r = r0; r < r1; ++r) {
+            const std::uint8_t* p = f.ptr<std::uint8_t>(r);
+            int c = 0;
+            for (; c + 3 < f.cols; c += 4) ++t.h[0][p[c]], ++t.h[1][p[c + 1]], ++t.h[2][p[c + 2]], ++t.h[3][p[c + 3]];
+            for (; c < f.cols; ++c) ++t.h[0][p[c]];
+        }
+    });
     const double n = static_cast<double>(f.total());
     double e = 0;
     for (int i = 0; i < 256; ++i) {
-        const double v = static_cast<double>(h[0][i] + h[1][i] + h[2][i] + h[3][i]);
+        std::uint32_t count = 0;
+        for (const Counts& t : parts) count += t.h[0][i] + t.h[1][i] + t.h[2][i] + t.h[3][i];
+        const double v = static_cast<double>(count);
         if (v > 0) e -= v / n * std::log2(v / n);
     }
     return e;
@@ -183,13 +218,19 @@ double entropyBits(const cv::Mat& f) {
 
 double standardDeviation(const cv::Mat& f) {
     CV_Assert(f.type() == CV_8UC1);
-    double s = 0, s2 = 0;
-    for (int r = 0; r < f.rows; ++r) {
-        const std::uint8_t* p = f.ptr<std::uint8_t>(r);
+    struct Sums {
         std::int64_t a = 0, a2 = 0;
-        for (int c = 0; c < f.cols; ++c) a += p[c], a2 += p[c] * p[c];
-        s += static_cast<double>(a), s2 += static_cast<double>(a2);
-    }
+    };
+    double s = 0, s2 = 0;  // exact: < 2^53 for any frame of fewer than 2^37 pixels
+    for (const Sums& t : overRowStripes<Sums>(f.rows, [&](int r0, int r1, Sums& t) {
+             for (int r = r0; r < r1; ++r) {
+                 const std::uint8_t* p = f.ptr<std::uint8_t>(r);
+                 std::int64_t a = 0, a2 = 0;
+                 for (int c = 0; c < f.cols; ++c) a += p[c], a2 += p[c] * p[c];
+                 t.a += a, t.a2 += a2;
+             }
+         }))
+        s += static_cast<double>(t.a), s2 += static_cast<double>(t.a2);
     const double n = static_cast<double>(f.total());
     const double mean = s / n;
     return std::sqrt(std::max(0.0, s2 / n - mean * mean));
@@ -197,23 +238,29 @@ double standardDeviation(const cv::Mat& f) {
 
 double spatialFrequency(const cv::Mat& f) {
     CV_Assert(f.type() == CV_8UC1 && f.rows >= 2 && f.cols >= 2);
+    struct Sums {
+        std::int64_t rf = 0, cf = 0;
+    };
     std::int64_t rf = 0, cf = 0;
-    for (int r = 0; r < f.rows; ++r) {
-        const std::uint8_t* p = f.ptr<std::uint8_t>(r);
-        std::int64_t a = 0, b = 0;
-        for (int c = 1; c < f.cols; ++c) {
-            const int d = p[c] - p[c - 1];
-            a += d * d;
-        }
-        if (r > 0) {
-            const std::uint8_t* q = f.ptr<std::uint8_t>(r - 1);
-            for (int c = 0; c < f.cols; ++c) {
-                const int d = p[c] - q[c];
-                b += d * d;
-            }
-        }
-        rf += a, cf += b;
-    }
+    for (const Sums& t : overRowStripes<Sums>(f.rows, [&](int r0, int r1, Sums& t) {
+             for (int r = r0; r < r1; ++r) {
+                 const std::uint8_t* p = f.ptr<std::uint8_t>(r);
+                 std::int64_t a = 0, b = 0;
+                 for (int c = 1; c < f.cols; ++c) {
+                     const int d = p[c] - p[c - 1];
+                     a += d * d;
+                 }
+                 if (r > 0) {  // each row against the one above, whichever stripe that is in
+                     const std::uint8_t* q = f.ptr<std::uint8_t>(r - 1);
+                     for (int c = 0; c < f.cols; ++c) {
+                         const int d = p[c] - q[c];
+                         b += d * d;
+                     }
+                 }
+                 t.rf += a, t.cf += b;
+             }
+         }))
+        rf += t.rf, cf += t.cf;
     const double M = f.rows, N = f.cols;
     return std::sqrt(static_cast<double>(rf) / (M * (N - 1)) + static_cast<double>(cf) / ((M - 1) * N));
 }
