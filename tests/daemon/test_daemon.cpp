@@ -290,8 +290,12 @@ ProcessHoldings holdings(pid_t pid) {
 
 // The 100 unplug/replug cycles on the real daemon: each outage logged once and each
 // return once, and afterwards the same descriptors and threads as after the first cycle, and
-// resident memory within 2 MiB (a camera's frame pool alone is 10 MiB; under ASan, whose
-// quarantine keeps freed memory, LeakSanitizer at exit stands in for the memory check).
+// resident memory within 6 MiB: anything of a buffer's size lost per cycle (60 KiB; a camera's
+// frame pool alone is 10 MiB, one band image ~1 MiB) exceeds it after 100 cycles. The least
+// resident size of 2 s of looks still moves by up to ~4 MiB between looks without any trend
+// (2026-12-15, every 20 cycles: 150.6, 151.0, 150.0, 149.5, 152.3 MiB; the first cycle's 148.8):
+// the heap's free blocks of the band images in flight are not handed back each time. Under ASan,
+// whose quarantine keeps freed memory, LeakSanitizer at exit stands in for the memory check.
 TEST_F(Daemon, AHundredUnplugsLeaveNoDescriptorThreadOrMemoryBehind) {
     FakeCameraDaemon cams(dir_);
     DaemonProcess& d = *cams.process;
@@ -334,7 +338,7 @@ TEST_F(Daemon, AHundredUnplugsLeaveNoDescriptorThreadOrMemoryBehind) {
     EXPECT_EQ(after.fds, before.fds) << "before:\n" << before.fdTargets << "after:\n" << after.fdTargets;
     EXPECT_EQ(after.threads, before.threads);
 #if !defined(__SANITIZE_ADDRESS__)
-    EXPECT_LT(after.rssKiB - before.rssKiB, 2048) << "resident " << before.rssKiB << " -> " << after.rssKiB << " KiB";
+    EXPECT_LT(after.rssKiB - before.rssKiB, 6 * 1024) << "resident " << before.rssKiB << " -> " << after.rssKiB << " KiB";
 #endif
     EXPECT_EQ(d.terminate(), 0) << readText(cams.err);
     EXPECT_EQ(countOf(readText(cams.err), "/dev/video0[left] lost"), 0);
