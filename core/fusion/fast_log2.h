@@ -38,6 +38,7 @@ typedef double VecD __attribute__((vector_size(8 * kLanes)));
 typedef std::int64_t VecI __attribute__((vector_size(8 * kLanes)));  // lane masks: -1 true, 0 false
 
 [[gnu::always_inline]] inline VecD splat(double x) { return VecD{} + x; }
+[[gnu::always_inline]] inline VecD vabs(const VecD& a) { return a < 0.0 ? -a : a; }
 
 // Every build's log2 meets |vlog2(x) - log2(x)| < 4e-16 + 2.5e-16 |log2 x| for positive normal
 // x, and vlog2Quotient(x, y) (log2 |x / y|) 6e-16 + 2.5e-16 |log2 |x / y||; other lanes give
@@ -125,8 +126,7 @@ constexpr double coeff(int k) { return (k % 2 ? -1.0 : 1.0) / (k + 1) / 0.693147
 
 // log2 |x / y|: the quotient rounds once (1.6e-16 on the logarithm).
 [[gnu::always_inline]] inline VecD vlog2Quotient(const VecD& x, const VecD& y) {
-    const VecD q = x / y;
-    return vlog2(q < 0.0 ? -q : q);
+    return vlog2(vabs(x / y));
 }
 
 #endif

@@ -21,6 +21,7 @@ namespace {
 
 using HOTGAUGE_FMI_ISA::kLanes;
 using HOTGAUGE_FMI_ISA::splat;
+using HOTGAUGE_FMI_ISA::vabs;
 using HOTGAUGE_FMI_ISA::VecD;
 using HOTGAUGE_FMI_ISA::VecI;
 namespace lanes = HOTGAUGE_FMI_ISA;
@@ -30,7 +31,6 @@ namespace lanes = HOTGAUGE_FMI_ISA;
 
 [[gnu::always_inline]] inline VecD vmin(const VecD& a, const VecD& b) { return a < b ? a : b; }
 [[gnu::always_inline]] inline VecD vmax(const VecD& a, const VecD& b) { return a > b ? a : b; }
-[[gnu::always_inline]] inline VecD vabs(const VecD& a) { return a < 0.0 ? -a : a; }
 
 // Table entries at integer lanes: one gather instruction on AVX-512 and AVX2 (8 % less time for
 // all of FMI than kLanes scalar loads on AVX-512), scalar loads elsewhere (GCC has no portable

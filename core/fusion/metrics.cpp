@@ -140,19 +140,18 @@ double pairMi(const cv::Mat& x, const cv::Mat& f) {
         }
         if (c < x.cols) ++even[px[c] * 256 + pf[c]];
     }
-    std::vector<double> joint(256 * 256);
+    auto joint = [&](int i, int j) { return static_cast<double>(even[i * 256 + j] + odd[i * 256 + j]); };
     double hx[256] = {}, hf[256] = {};
     for (int i = 0; i < 256; ++i)
         for (int j = 0; j < 256; ++j) {
-            const double v = static_cast<double>(even[i * 256 + j] + odd[i * 256 + j]);
-            joint[static_cast<size_t>(i) * 256 + j] = v;
+            const double v = joint(i, j);
             hx[i] += v, hf[j] += v;
         }
     const double n = static_cast<double>(x.total());
     double mi = 0;
     for (int i = 0; i < 256; ++i)
         for (int j = 0; j < 256; ++j) {
-            const double v = joint[static_cast<size_t>(i) * 256 + j];
+            const double v = joint(i, j);
             if (v > 0) mi += v / n * std::log2(v * n / (hx[i] * hf[j]));
         }
     return mi;
