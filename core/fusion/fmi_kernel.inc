@@ -152,6 +152,75 @@ template <int L>
     fillPdf<L>(mn, flat, lg, [lg](const VecI32& d) { return lookup(lg, d); }, w);
 }
 
+// Batcher's odd-even merge (Knuth, TAOCP vol. 3, 5.3.4) as a fixed network of compare-exchanges
+// on 2N wires: wires 0 .. N - 1 and N .. 2N - 1 each hold a sorted list; after the network, wire
+// out[k] holds the k-th smallest of the 2N. Built at compile time for any N (the two halves of
+// a recursion step need not have equal lengths) and proved there by the 0-1 principle.
+template <int N>
+struct MergeNetwork {
+    static constexpr int kMax = 2 * N;
+    struct Wires {
+        int n = 0;
+        int w[kMax] = {};
+    };
+    int count = 0;
+    int lo[N * 16] = {}, hi[N * 16] = {};  // compare-exchange c: min to wire lo[c], max to hi[c]
+    int out[kMax] = {};
+
+    constexpr Wires merge(const Wires& a, const Wires& b) {
+        if (a.n == 0) return b;
+        if (b.n == 0) return a;
+        Wires c;
+        if (a.n == 1 && b.n == 1) {
+            lo[count] = a.w[0], hi[count] = b.w[0], ++count;
+            c.n = 2, c.w[0] = a.w[0], c.w[1] = b.w[0];
+            return c;
+        }
+        Wires ae, ao, be, bo;  // the even and odd positions of each list
+        for (int i = 0; i < a.n; ++i) (i % 2 ? ao : ae).w[(i % 2 ? ao : ae).n++] = a.w[i];
+        for (int i = 0; i < b.n; ++i) (i % 2 ? bo : be).w[(i % 2 ? bo : be).n++] = b.w[i];
+        const Wires v = merge(ae, be), w = merge(ao, bo);  // |v| - |w| is 0, 1 or 2
+        c.w[c.n++] = v.w[0];
+        int i = 0;
+        for (; i < w.n && i + 1 < v.n; ++i) {
+            lo[count] = w.w[i], hi[count] = v.w[i + 1], ++count;
+            c.w[c.n++] = w.w[i], c.w[c.n++] = v.w[i + 1];
+        }
+        for (; i + 1 < v.n; ++i) c.w[c.n++] = v.w[i + 1];
+        for (; i < w.n; ++i) c.w[c.n++] = w.w[i];
+        return c;
+    }
+    constexpr MergeNetwork() {
+        Wires a, b;
+        for (int i = 0; i < N; ++i) a.w[a.n++] = i, b.w[b.n++] = N + i;
+        const Wires c = merge(a, b);
+        for (int k = 0; k < kMax; ++k) out[k] = c.w[k];
+    }
+    // The 0-1 principle: a comparator network merges all sorted pairs of lists if it merges
+    // those of zeros and ones (N + 1 choices of ones in each list). All (N + 1)^2 of them at
+    // once, one bit each: on 0-1 values a compare-exchange is AND (min) and OR (max).
+    constexpr bool mergesEveryPair() const {
+        constexpr int inputs = (N + 1) * (N + 1), words = (inputs + 63) / 64;
+        std::uint64_t x[kMax][words] = {};
+        for (int q = 0; q < inputs; ++q) {
+            const int onesA = q / (N + 1), onesB = q % (N + 1);
+            for (int i = 0; i < N; ++i) {
+                if (i >= N - onesA) x[i][q / 64] |= std::uint64_t{1} << (q % 64);
+                if (i >= N - onesB) x[N + i][q / 64] |= std::uint64_t{1} << (q % 64);
+            }
+        }
+        for (int k = 0; k < count; ++k)
+            for (int q = 0; q < words; ++q) {
+                const std::uint64_t a = x[lo[k]][q], b = x[hi[k]][q];
+                x[lo[k]][q] = a & b, x[hi[k]][q] = a | b;
+            }
+        for (int k = 1; k < kMax; ++k)  // sorted: no input has a 1 before a 0
+            for (int q = 0; q < words; ++q)
+                if (x[out[k - 1]][q] & ~x[out[k]][q]) return false;
+        return count <= N * 16;
+    }
+};
+
 // Normalised FMI of one window pair (source s, fused f) in every lane, without a branch or a
 // data-dependent index. Nelsen's joint PDF is mix * bound + keep * q p (keep = 1 - mix), the
 // bound being the Frechet upper bound min(F, S) for c >= 0, the lower bound max(F + S - 1, 0)
@@ -163,12 +232,13 @@ template <int L>
 // against H_A + H_F). On the common integer scale of the CDFs (F_i = cdf_f * D_s, S_j = cdf_s * D_f,
 // T = D_s D_f) a cell with bound mass m and steps d_i, d_j has pc = (mix m + keep d_i d_j) / T and
 // q_i p_j = d_i d_j / T: only integers and one logarithm per cell. The bound has mass only on
-// the <= 2L - 1 elementary intervals of the merged partition of (0, T] by the two CDFs, one
-// ending at each F_i and one at each S_j (a tie S_j = F_i is counted at S_j, the interval
-// ending at F_i then being empty). The lower bound is the upper bound of F
-// against the source reversed (G_k = T - S_{L-k}), so both cases share the code.
+// the 2L - 1 elementary intervals of the merged partition of (0, T] by the two CDFs' inner
+// points F_1 .. F_{L-1} and G_1 .. G_{L-1} (an interval between equal points is empty and adds
+// nothing). The lower bound is the upper bound of F against the source reversed (G_k = T -
+// S_{L-k}), so both cases share the code.
 template <int L>
 [[gnu::always_inline]] inline VecD windowFmi(const PdfLanes<L>& s, const PdfLanes<L>& f) {
+    constexpr int N = L - 1;  // inner points per CDF
     // Pearson correlation of the two PDFs (as vectors of L samples).
     // num = sum (L d_s - D_s)(L d_f - D_f) = L (L sum d_s d_f - D_s D_f), exact.
     VecD sd[2] = {splat(0.0), splat(0.0)};
@@ -176,27 +246,65 @@ template <int L>
     const VecD T = s.D * f.D;
     const VecD num = static_cast<double>(L) * (static_cast<double>(L) * (sd[0] + sd[1]) - T);
     const VecI upper = num >= 0.0;
-    VecD F[L + 1], G[L + 1], dg[L];
     const VecD sumF = f.sumCdf * s.D, sumS = s.sumCdf * f.D;
-    for (int i = 0; i <= L; ++i) {
-        F[i] = f.cdf[i] * s.D;
-        G[i] = upper ? s.cdf[i] * f.D : T - s.cdf[L - i] * f.D;
-    }
-    for (int j = 0; j < L; ++j) dg[j] = upper ? s.d[j] : s.d[L - 1 - j];
-    // Sum of the bound over all cells (Hoeffding's covariance of the bound distribution):
-    // upper: U = sum_ij min(F_i, G_j); lower: sum_ij max(F_i + S_j - T, 0) = (L + 1) sum F - U.
-    // F_L = G_L = T, so the last row and column are sums of the other list.
-    VecD U = sumF;
-    for (int j = 1; j < L; ++j) U += G[j];
-    // Four partial sums, so the L^2 additions need not wait for each other (exact integers: the
-    // order does not matter).
+    // The two CDFs' inner points merged in one sorted list by a fixed network, each point packed
+    // with what the sweep below needs as one exact double: PG_j = 2K G_j + d^G_{j+1} and PF_i =
+    // 2K F_i + K + d^F_{i+1}, the d of the step the point starts (d < K = 1024; all < 2^43). At a
+    // tie G's point comes first, and equal points leave an empty interval between them.
+    constexpr double K = 1024.0, K2 = 2.0 * K;
+    static constexpr MergeNetwork<N> net{};
+    static_assert(net.mergesEveryPair());
+    VecD wire[2 * N];
     {
-        VecD part[4] = {splat(0.0), splat(0.0), splat(0.0), splat(0.0)};
-        int k = 0;
-        for (int i = 1; i < L; ++i)
-            for (int j = 1; j < L; ++j, ++k) part[k % 4] += vmin(F[i], G[j]);
-        U += (part[0] + part[1]) + (part[2] + part[3]);
+        const VecD fK2 = f.D * K2, sK2 = s.D * K2, TK2 = T * K2;
+        for (int j = 1; j <= N; ++j)
+            wire[j - 1] = upper ? s.cdf[j] * fK2 + s.d[j] : (TK2 + s.d[L - 1 - j]) - s.cdf[L - j] * fK2;
+        for (int i = 1; i <= N; ++i) wire[N + i - 1] = f.cdf[i] * sK2 + (f.d[i] + K);
     }
+#pragma GCC unroll 1024
+    for (int c = 0; c < net.count; ++c) {
+        const VecD a = wire[net.lo[c]], b = wire[net.hi[c]];
+        wire[net.lo[c]] = vmin(a, b), wire[net.hi[c]] = vmax(a, b);
+    }
+    // The sweep over the merged points: the interval ending at the k-th point lies in the
+    // current step of each CDF, whose d is that packed in the last point of that CDF passed.
+    // Its bound mass is its length, and it counts (L + 1 - i)(L + 1 - j) times in the bound's
+    // sum over all cells, U = sum_ij min(F_i, G_j) (for the bound's correlation; rF + rG =
+    // 2L - k after k points).
+    VecD mass[2 * N + 1], dd[2 * N + 1];
+    VecD U = splat(0.0);
+    {
+        VecD prev = splat(0.0), dF = f.d[0], dG = upper ? s.d[0] : s.d[L - 1], rF = splat(static_cast<double>(L));
+        VecD partU[2] = {splat(0.0), splat(0.0)};
+#pragma GCC unroll 128
+        for (int k = 0; k <= 2 * N; ++k) {
+            VecD v = T, low = splat(0.0);
+            if (k < 2 * N) {
+                const VecD p = wire[net.out[k]];
+                // floor(p / 2K): p / 2K is exact, its fraction a multiple of 1/2K in [0, 1), and
+                // shifted by 1/2 - 1/4K it rounds to its integer part.
+#if HOTGAUGE_FMI_AVX512
+                v = _mm512_maskz_roundscale_pd(0xff, p * (1.0 / K2), _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC);
+#else
+                const VecD magic = splat(6755399441055744.0);  // 1.5 * 2^52: adding it rounds to an integer
+                v = (p * (1.0 / K2) - (0.5 - 0.25 / K) + magic) - magic;
+#endif
+                low = p - K2 * v;
+            }
+            mass[k] = v - prev;
+            dd[k] = dF * dG;
+            partU[k % 2] += mass[k] * (rF * ((static_cast<double>(2 * L - k)) - rF));
+            prev = v;
+            if (k < 2 * N) {
+                const VecI atF = low >= K;
+                dF = atF ? low - K : dF;
+                dG = atF ? dG : low;
+                rF = atF ? rF - 1.0 : rF;
+            }
+        }
+        U = partU[0] + partU[1];
+    }
+    // lower bound: sum_ij max(F_i + S_j - T, 0) = (L + 1) sum F - U
     const VecD boundSum = upper ? U : static_cast<double>(L + 1) * sumF - U;
     const VecD invT = 1.0 / T;
     const VecD cov = boundSum * invT - sumF * invT * (sumS * invT);
@@ -212,55 +320,11 @@ template <int L>
     // Sum over cells of (mix m + keep dd) log2|(mix m + keep dd) / (g dd)|, in four partial sums
     // (the cells are independent; one chain would serialise them).
     VecD part[4] = {splat(0.0), splat(0.0), splat(0.0), splat(0.0)};
-    int cells = 0;
-    auto cell = [&](const VecD& mass, const VecD& dd) {
-        VecD& sum = part[cells++ % 4];
-        const VecD x = mix * mass + keep * dd;
+#pragma GCC unroll 128
+    for (int k = 0; k <= 2 * N; ++k) {
+        const VecD x = mix * mass[k] + keep * dd[k];
         // x != 0 means dd != 0 (mass > 0 needs both steps); other lanes give garbage, not added.
-        sum = x != 0.0 ? sum + x * lanes::vlog2Quotient(x, g * dd) : sum;
-    };
-    // Each cell lies in one step of F (row i) and one of G (column j); two sweeps find, for each
-    // cell, the step of the other CDF that contains its end: its start and its d, packed in one
-    // exact double. The keys put G's points before F's at a tie, PG_j = 2K G_j + d^G_{j+1} and
-    // PF_i = 2K F_i + K + d^F_{i+1} (d < K = 1024; all < 2^43), so PG_j < PF_i iff G_j <= F_i and
-    // PF_i < PG_j iff F_i < G_j: one comparison per (i, j) serves both sweeps (two comparisons
-    // before, and a tie test per cell; 11 % of FMI's time on AVX-512). A tie G_j = F_i is counted
-    // at G_j (row i, column j); the interval ending at F_i then starts at G_j = F_i and is empty.
-    constexpr double K = 1024.0, K2 = 2.0 * K;
-    const VecD magic = splat(6755399441055744.0);  // 1.5 * 2^52: adding it rounds to an integer
-    auto unpackG = [&](const VecD& p, VecD& start, VecD& d) {
-        start = (p * (1.0 / K2) - 0.25 + magic) - magic;  // d / 2K - 1/4 in [-1/4, 1/4) rounds to 0
-        d = p - K2 * start;
-    };
-    auto unpackF = [&](const VecD& p, VecD& start, VecD& d) {
-        start = (p * (1.0 / K2) - 0.75 + magic) - magic;  // (K + d) / 2K - 3/4 in [-1/4, 1/4)
-        d = p - K2 * start - K;
-    };
-    VecD PG[L], PF[L], pkG[L];
-    for (int j = 0; j < L; ++j) PG[j] = G[j] * K2 + dg[j], PF[j] = F[j] * K2 + (f.d[j] + K);
-    for (int j = 1; j < L; ++j) pkG[j] = PF[0];
-    // Interval ending at F_i: (max(F_{i-1}, G_{j-1}), F_i] for the G step with G_{j-1} <= F_i <
-    // G_j, or the last one (and always for F_L = G_L = T). The same comparisons pick, for each
-    // G_j, the F step with F_{i-1} < G_j <= F_i (pkG).
-    for (int i = 1; i <= L; ++i) {
-        VecD pk = PG[L - 1];
-        if (i < L) {
-            pk = PG[0];
-            for (int j = 1; j < L; ++j) {
-                const VecI below = PG[j] < PF[i];
-                pk = below ? PG[j] : pk;
-                pkG[j] = below ? pkG[j] : PF[i];
-            }
-        }
-        VecD gPrev, dgc;
-        unpackG(pk, gPrev, dgc);
-        cell(F[i] - vmax(F[i - 1], gPrev), f.d[i - 1] * dgc);
-    }
-    // Interval ending at G_j, j < L: (max(G_{j-1}, F_{i-1}), G_j].
-    for (int j = 1; j < L; ++j) {
-        VecD fPrev, dfc;
-        unpackF(pkG[j], fPrev, dfc);
-        cell(G[j] - vmax(G[j - 1], fPrev), dfc * dg[j - 1]);
+        part[k % 4] = x != 0.0 ? part[k % 4] + x * lanes::vlog2Quotient(x, g * dd[k]) : part[k % 4];
     }
     const VecD mi = lanes::vlog2(vabs(g)) + ((part[0] + part[1]) + (part[2] + part[3])) * invT;
     const VecD denom = s.entropy + f.entropy;
