@@ -50,16 +50,21 @@ typedef std::int64_t VecI __attribute__((vector_size(8 * kLanes)));  // lane mas
 // cells of width 1/16, held in two registers and looked up by VPERMT2PD: c the cell's centre,
 // inv = RN(1 / c), lc = log2(1 / inv) correctly rounded (GCC folds __builtin_log2 with MPFR).
 // Then log2 x = e + lc + log2(1 + r), r = m inv - 1 in one FMA, |r| <= 1/33 (a rounding of
-// 2^-53 |r|), and log2(1 + r) = (r - r^2/2 + ... - r^10/10) / ln 2, the first omitted term
-// |r|^11 / 11 / ln 2 < 3e-18. The errors: lc's rounding <= 5.6e-17, the series' evaluation
-// ~2e-17, lc + r p rounds at its own scale (< 1), adding e last half an ulp of the result. No
-// division: the atanh form below needs one per logarithm, and a 512-bit division has the
-// throughput of ~12 FMAs on this machine's AMD EPYC.
+// 2^-53 |r|), and log2(1 + r) = r p(r), p the degree-7 minimax polynomial of log2(1 + r) / r on
+// |r| <= 1/33 (Remez exchange in 60-digit decimals: core/fusion/log2_minimax.py), whose error
+// there is 8.9e-16 on p, 2.7e-17 on r p (the series to r^10 before it: three more operations
+// per logarithm for 7e-18). The errors: lc's rounding <= 5.6e-17, the polynomial's 2.7e-17, its
+// evaluation ~2e-17, lc + r p rounds at its own scale (< 1), adding e last half an ulp of the
+// result. No division: the atanh form below needs one per logarithm, and a 512-bit division has
+// the throughput of ~12 FMAs on this machine's AMD EPYC.
 namespace log2cells {
 constexpr double centre(int k) { return 1.0 + (k + 0.5) / 16.0; }
 constexpr double inv(int k) { return 1.0 / centre(k); }
 constexpr double lc(int k) { return -__builtin_log2(inv(k)); }
-constexpr double coeff(int k) { return (k % 2 ? -1.0 : 1.0) / (k + 1) / 0.693147180559945309417232121458176568; }
+// p(r) = p0 + p1 r + ... + p7 r^7 (core/fusion/log2_minimax.py prints them).
+constexpr double p0 = 1.4426950408889625, p1 = -0.7213475204444753, p2 = 0.48089834699406747,
+                 p3 = -0.3606737602991548, p4 = 0.2885388389784904, p5 = -0.2404489146091889,
+                 p6 = 0.20639400062514848, p7 = -0.18066845063374984;
 }  // namespace log2cells
 
 [[gnu::always_inline]] inline VecD vlog2(const VecD& x) {
@@ -74,11 +79,10 @@ constexpr double coeff(int k) { return (k % 2 ? -1.0 : 1.0) / (k + 1) / 0.693147
     const __m512d lcHi = _mm512_setr_pd(lc(8), lc(9), lc(10), lc(11), lc(12), lc(13), lc(14), lc(15));
     const VecD r = _mm512_fmsub_pd(m, _mm512_permutex2var_pd(invLo, cell, invHi), _mm512_set1_pd(1.0));
     const VecD lcell = _mm512_permutex2var_pd(lcLo, cell, lcHi);
-    // Estrin's scheme: a dependency chain of depth 4 instead of Horner's 9.
-    const VecD r2 = r * r, r4 = r2 * r2, r8 = r4 * r4;
-    const VecD p01 = coeff(0) + r * coeff(1), p23 = coeff(2) + r * coeff(3), p45 = coeff(4) + r * coeff(5),
-               p67 = coeff(6) + r * coeff(7), p89 = coeff(8) + r * coeff(9);
-    const VecD p = ((p01 + r2 * p23) + r4 * (p45 + r2 * p67)) + r8 * p89;
+    // Estrin's scheme: a dependency chain of depth 3 instead of Horner's 7.
+    const VecD r2 = r * r, r4 = r2 * r2;
+    const VecD q01 = p0 + r * p1, q23 = p2 + r * p3, q45 = p4 + r * p5, q67 = p6 + r * p7;
+    const VecD p = (q01 + r2 * q23) + r4 * (q45 + r2 * q67);
     return e + (lcell + r * p);  // e last: one rounding at the result's scale
 }
 
