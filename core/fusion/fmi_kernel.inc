@@ -236,8 +236,17 @@ struct MergeNetwork {
 // points F_1 .. F_{L-1} and G_1 .. G_{L-1} (an interval between equal points is empty and adds
 // nothing). The lower bound is the upper bound of F against the source reversed (G_k = T -
 // S_{L-k}), so both cases share the code.
+// In two halves: boundCells (the cells, the mixing weight) and windowFmi (the cells' logarithms),
+// so that fmiRow can run the other pair's first half while this pair's mixing weight waits for
+// its divisions and square root (0.89x of the time of one pair after the other).
 template <int L>
-[[gnu::always_inline]] inline VecD windowFmi(const PdfLanes<L>& s, const PdfLanes<L>& f) {
+struct PairCells {
+    VecD mass[2 * L - 1], dd[2 * L - 1];  // each cell's bound mass and d_i d_j
+    VecD mix, keep, g, invT;
+};
+
+template <int L>
+[[gnu::always_inline]] inline void boundCells(const PdfLanes<L>& s, const PdfLanes<L>& f, PairCells<L>& out) {
     constexpr int N = L - 1;  // inner points per CDF
     // Pearson correlation of the two PDFs (as vectors of L samples).
     // num = sum (L d_s - D_s)(L d_f - D_f) = L (L sum d_s d_f - D_s D_f), exact.
@@ -247,6 +256,11 @@ template <int L>
     const VecD num = static_cast<double>(L) * (static_cast<double>(L) * (sd[0] + sd[1]) - T);
     const VecI upper = num >= 0.0;
     const VecD sumF = f.sumCdf * s.D, sumS = s.sumCdf * f.D;
+    // The divisions and the square root that do not wait for the sweep, first.
+    const VecD invT = 1.0 / T;
+    const VecI active = num * s.var * f.var != 0.0;
+    const VecD sdRatio = vsqrt(active ? (f.var * s.var) / (f.D * f.D * s.D * s.D * s.centredSq * f.centredSq)
+                                      : splat(1.0));
     // The two CDFs' inner points merged in one sorted list by a fixed network, each point packed
     // with what the sweep below needs as one exact double: PG_j = 2K G_j + d^G_{j+1} and PF_i =
     // 2K F_i + K + d^F_{i+1}, the d of the step the point starts (d < K = 1024; all < 2^43). At a
@@ -271,7 +285,8 @@ template <int L>
     // Its bound mass is its length, and it counts (L + 1 - i)(L + 1 - j) times in the bound's
     // sum over all cells, U = sum_ij min(F_i, G_j) (for the bound's correlation; rF + rG =
     // 2L - k after k points).
-    VecD mass[2 * N + 1], dd[2 * N + 1];
+    VecD* mass = out.mass;
+    VecD* dd = out.dd;
     VecD U = splat(0.0);
     {
         VecD prev = splat(0.0), dF = f.d[0], dG = upper ? s.d[0] : s.d[L - 1], rF = splat(static_cast<double>(L));
@@ -306,17 +321,22 @@ template <int L>
     }
     // lower bound: sum_ij max(F_i + S_j - T, 0) = (L + 1) sum F - U
     const VecD boundSum = upper ? U : static_cast<double>(L + 1) * sumF - U;
-    const VecD invT = 1.0 / T;
     const VecD cov = boundSum * invT - sumF * invT * (sumS * invT);
     // mix = c / corrBound, c = num / sqrt(ss ff), corrBound = cov / (sd_f sd_s): one square root.
     // active: c != 0 and both index SDs non-zero (one comparison on a product of exact integers:
     // GCC 12 scalarises `==` masks combined with `&` in the AVX-512 clone).
-    const VecI active = num * s.var * f.var != 0.0;
-    const VecD sdRatio = vsqrt(active ? (f.var * s.var) / (f.D * f.D * s.D * s.D * s.centredSq * f.centredSq)
-                                      : splat(1.0));
     const VecD mix = active ? num * sdRatio / cov : splat(0.0);
     const VecD keep = 1.0 - mix;
-    const VecD g = keep != 0.0 ? keep : splat(1.0);
+    out.mix = mix, out.keep = keep, out.g = keep != 0.0 ? keep : splat(1.0), out.invT = invT;
+}
+
+// The pair's normalised FMI from its cells (boundCells).
+template <int L>
+[[gnu::always_inline]] inline VecD windowFmi(const PdfLanes<L>& s, const PdfLanes<L>& f, const PairCells<L>& c) {
+    constexpr int N = L - 1;
+    const VecD* mass = c.mass;
+    const VecD* dd = c.dd;
+    const VecD mix = c.mix, keep = c.keep, g = c.g, invT = c.invT;
     // Sum over cells of (mix m + keep dd) log2|(mix m + keep dd) / (g dd)|, in four partial sums
     // (the cells are independent; one chain would serialise them).
     VecD part[4] = {splat(0.0), splat(0.0), splat(0.0), splat(0.0)};
@@ -348,8 +368,11 @@ double fmiRow(const int* const* ra, const int* const* rb, const int* const* rf, 
         const int end = imin(kLanes, count - start);
         makePdf<L>(rf, start, lg, pf);
         makePdf<L>(ra, start, lg, pa);
+        PairCells<L> ca, cb;  // (A, F)'s mixing weight is ready by the time its logarithms start
+        boundCells<L>(pa, pf, ca);
         makePdf<L>(rb, start, lg, pb);
-        const VecD v = 0.5 * (windowFmi<L>(pa, pf) + windowFmi<L>(pb, pf));
+        boundCells<L>(pb, pf, cb);
+        const VecD v = 0.5 * (windowFmi<L>(pa, pf, ca) + windowFmi<L>(pb, pf, cb));
         for (int i = b0 - start; i < end; ++i) s += v[i];
     }
     return s;
