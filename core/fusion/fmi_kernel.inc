@@ -239,10 +239,14 @@ struct MergeNetwork {
 // In two halves: boundCells (the cells, the mixing weight) and windowFmi (the cells' logarithms),
 // so that fmiRow can run the other pair's first half while this pair's mixing weight waits for
 // its divisions and square root (0.89x of the time of one pair after the other).
+// The step d of a CDF point travels in its key as d / 2K (d < K; boundCells), so a cell's
+// d_i d_j comes in units of 1 / 4K^2 (exactly: powers of two).
+inline constexpr double kPackK = 1024.0, kDdUnits = 4.0 * kPackK * kPackK;
+
 template <int L>
 struct PairCells {
     VecD mass[2 * L - 1], dd[2 * L - 1];  // each cell's bound mass and d_i d_j
-    VecD mix, keep, g, invT;
+    VecD mix, keep4K2, g, invT;  // keep4K2 = keep * kDdUnits
 };
 
 template <int L>
@@ -262,58 +266,57 @@ template <int L>
     const VecD sdRatio = vsqrt(active ? (f.var * s.var) / (f.D * f.D * s.D * s.D * s.centredSq * f.centredSq)
                                       : splat(1.0));
     // The two CDFs' inner points merged in one sorted list by a fixed network, each point packed
-    // with what the sweep below needs as one exact double: PG_j = 2K G_j + d^G_{j+1} and PF_i =
-    // 2K F_i + K + d^F_{i+1}, the d of the step the point starts (d < K = 1024; all < 2^43). At a
-    // tie G's point comes first, and equal points leave an empty interval between them.
-    constexpr double K = 1024.0, K2 = 2.0 * K;
+    // with what the sweep below needs as one exact double: PG_j = G_j + d^G_{j+1} / 2K and PF_i =
+    // F_i + 1/2 + d^F_{i+1} / 2K, with the d of the step the point starts (d < K = 1024; the
+    // integer parts < 2^32, the fractions multiples of 2^-11). At a tie G's point comes first, and
+    // equal points leave an empty interval between them.
+    constexpr double K = kPackK, h = 0.5 / K;
     static constexpr MergeNetwork<N> net{};
     static_assert(net.mergesEveryPair());
     VecD wire[2 * N];
-    {
-        const VecD fK2 = f.D * K2, sK2 = s.D * K2, TK2 = T * K2;
-        for (int j = 1; j <= N; ++j)
-            wire[j - 1] = upper ? s.cdf[j] * fK2 + s.d[j] : (TK2 + s.d[L - 1 - j]) - s.cdf[L - j] * fK2;
-        for (int i = 1; i <= N; ++i) wire[N + i - 1] = f.cdf[i] * sK2 + (f.d[i] + K);
-    }
+    for (int j = 1; j <= N; ++j)
+        wire[j - 1] = upper ? s.cdf[j] * f.D + s.d[j] * h : (T + s.d[L - 1 - j] * h) - s.cdf[L - j] * f.D;
+    for (int i = 1; i <= N; ++i) wire[N + i - 1] = f.cdf[i] * s.D + (f.d[i] * h + 0.5);
 #pragma GCC unroll 1024
     for (int c = 0; c < net.count; ++c) {
         const VecD a = wire[net.lo[c]], b = wire[net.hi[c]];
         wire[net.lo[c]] = vmin(a, b), wire[net.hi[c]] = vmax(a, b);
     }
     // The sweep over the merged points: the interval ending at the k-th point lies in the
-    // current step of each CDF, whose d is that packed in the last point of that CDF passed.
-    // Its bound mass is its length, and it counts (L + 1 - i)(L + 1 - j) times in the bound's
-    // sum over all cells, U = sum_ij min(F_i, G_j) (for the bound's correlation; rF + rG =
-    // 2L - k after k points).
+    // current step of each CDF, whose d is that packed in the last point of that CDF passed (the
+    // d here in units of 1/2K, so dd in units of 1/4K^2, exactly). Its bound mass is its length,
+    // and it counts (L + 1 - i)(L + 1 - j) times in the bound's sum over all cells, U = sum_ij
+    // min(F_i, G_j) (for the bound's correlation; rF + rG = 2L - k after k points).
     VecD* mass = out.mass;
     VecD* dd = out.dd;
     VecD U = splat(0.0);
     {
-        VecD prev = splat(0.0), dF = f.d[0], dG = upper ? s.d[0] : s.d[L - 1], rF = splat(static_cast<double>(L));
+        VecD prev = splat(0.0), dF = f.d[0] * h, dG = (upper ? s.d[0] : s.d[L - 1]) * h,
+             rF = splat(static_cast<double>(L));
         VecD partU[2] = {splat(0.0), splat(0.0)};
 #pragma GCC unroll 128
         for (int k = 0; k <= 2 * N; ++k) {
-            VecD v = T, low = splat(0.0);
+            VecD v = T, frac = splat(0.0);
             if (k < 2 * N) {
                 const VecD p = wire[net.out[k]];
-                // floor(p / 2K): p / 2K is exact, its fraction a multiple of 1/2K in [0, 1), and
-                // shifted by 1/2 - 1/4K it rounds to its integer part.
 #if HOTGAUGE_FMI_AVX512
-                v = _mm512_maskz_roundscale_pd(0xff, p * (1.0 / K2), _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC);
+                v = _mm512_maskz_roundscale_pd(0xff, p, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC);
 #else
-                const VecD magic = splat(6755399441055744.0);  // 1.5 * 2^52: adding it rounds to an integer
-                v = (p * (1.0 / K2) - (0.5 - 0.25 / K) + magic) - magic;
+                // floor: the fraction is a multiple of 2^-11 in [0, 1), so shifted by 1/2 - 2^-12
+                // it rounds to the integer part (1.5 * 2^52 added rounds to an integer).
+                const VecD magic = splat(6755399441055744.0);
+                v = (p - (0.5 - 0.5 * h) + magic) - magic;
 #endif
-                low = p - K2 * v;
+                frac = p - v;
             }
             mass[k] = v - prev;
             dd[k] = dF * dG;
             partU[k % 2] += mass[k] * (rF * ((static_cast<double>(2 * L - k)) - rF));
             prev = v;
             if (k < 2 * N) {
-                const VecI atF = low >= K;
-                dF = atF ? low - K : dF;
-                dG = atF ? dG : low;
+                const VecI atF = frac >= 0.5;
+                dF = atF ? frac - 0.5 : dF;
+                dG = atF ? dG : frac;
                 rF = atF ? rF - 1.0 : rF;
             }
         }
@@ -327,7 +330,7 @@ template <int L>
     // GCC 12 scalarises `==` masks combined with `&` in the AVX-512 clone).
     const VecD mix = active ? num * sdRatio / cov : splat(0.0);
     const VecD keep = 1.0 - mix;
-    out.mix = mix, out.keep = keep, out.g = keep != 0.0 ? keep : splat(1.0), out.invT = invT;
+    out.mix = mix, out.keep4K2 = keep * kDdUnits, out.g = keep != 0.0 ? keep : splat(1.0), out.invT = invT;
 }
 
 // The pair's normalised FMI from its cells (boundCells).
@@ -336,7 +339,7 @@ template <int L>
     constexpr int N = L - 1;
     const VecD* mass = c.mass;
     const VecD* dd = c.dd;
-    const VecD mix = c.mix, keep = c.keep, g = c.g, invT = c.invT;
+    const VecD mix = c.mix, keep = c.keep4K2, g = c.g, g4K2 = c.g * kDdUnits, invT = c.invT;
     // Sum over cells of (mix m + keep dd) log2|(mix m + keep dd) / (g dd)|, in four partial sums
     // (the cells are independent; one chain would serialise them).
     VecD part[4] = {splat(0.0), splat(0.0), splat(0.0), splat(0.0)};
@@ -344,7 +347,7 @@ template <int L>
     for (int k = 0; k <= 2 * N; ++k) {
         const VecD x = mix * mass[k] + keep * dd[k];
         // x != 0 means dd != 0 (mass > 0 needs both steps); other lanes give garbage, not added.
-        part[k % 4] = x != 0.0 ? part[k % 4] + x * lanes::vlog2Quotient(x, g * dd[k]) : part[k % 4];
+        part[k % 4] = x != 0.0 ? part[k % 4] + x * lanes::vlog2Quotient(x, g4K2 * dd[k]) : part[k % 4];
     }
     const VecD mi = lanes::vlog2(vabs(g)) + ((part[0] + part[1]) + (part[2] + part[3])) * invT;
     const VecD denom = s.entropy + f.entropy;
