@@ -74,6 +74,7 @@ struct PdfLanes {
     VecD cdf[L + 1];   // cdf[0] = 0, cdf[i] = d_1 + ... + d_i
     VecD D, entropy;   // entropy in bits
     VecD sumCdf;       // cdf[1] + ... + cdf[L]
+    VecD iCdf;         // 1 cdf[1] + 2 cdf[2] + ... + (L - 1) cdf[L - 1]
     VecD centredSq;    // sum (L d_i - D)^2: L^2 D^2 times the PDF's squared deviation from 1/L
     VecD var;          // D^2 times the variance of the index under the PDF (MATLAB's aSd^2)
 };
@@ -124,6 +125,8 @@ template <int L, class Log2>
     // H = -sum (d/D) log2(d/D) = log2 D - sum d log2 d / D
     w.entropy = lookup(lg, Di) - (dlg[0] + dlg[1]) / D;
     w.sumCdf = static_cast<double>(L + 1) * D - S1;  // sum_i cdf_i = sum_i (L + 1 - i) d_i
+    // sum_{i<L} i cdf_i = sum_m d_m (sum_{i=m}^{L-1} i) = L (L - 1) / 2 D - sum_m m (m - 1) d_m / 2
+    w.iCdf = static_cast<double>(L * (L - 1) / 2) * D - 0.5 * ((s2[0] + s2[1]) - S1);
     w.centredSq = static_cast<double>(L) * (static_cast<double>(L) * (sq[0] + sq[1]) - D * D);  // sum (L d_i - D)^2
     w.var = D * (s2[0] + s2[1]) - S1 * S1;  // exactly zero when only one entry carries mass
 }
@@ -284,16 +287,25 @@ template <int L>
     }
     // The sweep over the merged points: the interval ending at the k-th point lies in the
     // current step of each CDF, whose d is that packed in the last point of that CDF passed (the
-    // d here in units of 1/2K, so dd in units of 1/4K^2, exactly). Its bound mass is its length,
-    // and it counts (L + 1 - i)(L + 1 - j) times in the bound's sum over all cells, U = sum_ij
-    // min(F_i, G_j) (for the bound's correlation; rF + rG = 2L - k after k points).
+    // d here in units of 1/2K, so dd in units of 1/4K^2, exactly); its bound mass is its length.
+    // On the way, the bound's sum over all cells (for its correlation), U = sum_ij min(F_i, G_j),
+    // i, j = 1 .. L: over the inner points each pair adds the earlier of its two in the merged
+    // order, and the k-th point (from 0) has N - 1 - k + i of the other list after it when it is
+    // its own list's i-th, so that part is sum_k (N - 1 - k) z_k + sum_i i F_i + sum_j j G_j; the
+    // points T add the inner sums and T. Only the first term needs the merge.
     VecD* mass = out.mass;
     VecD* dd = out.dd;
-    VecD U = splat(0.0);
+    VecD U;
     {
-        VecD prev = splat(0.0), dF = f.d[0] * h, dG = (upper ? s.d[0] : s.d[L - 1]) * h,
-             rF = splat(static_cast<double>(L));
-        VecD partU[2] = {splat(0.0), splat(0.0)};
+        constexpr double n1 = N * (N + 1) / 2;  // 1 + 2 + ... + N
+        // sum_j j G_j and sum_j G_j over the inner points; reversed: G_j = T - S_{L-j}, and
+        // sum_j j S_{L-j} = sum_k (L - k) S_k.
+        const VecD sumInnerS = sumS - T;
+        const VecD iG = upper ? s.iCdf * f.D : n1 * T - (static_cast<double>(L) * sumInnerS - s.iCdf * f.D);
+        const VecD sumInnerG = upper ? sumInnerS : static_cast<double>(N) * T - sumInnerS;
+        const VecD ends = (f.iCdf * s.D + iG) + ((sumF - T) + sumInnerG + T);
+        VecD prev = splat(0.0), dF = f.d[0] * h, dG = (upper ? s.d[0] : s.d[L - 1]) * h;
+        VecD partU[2] = {ends, splat(0.0)};
 #pragma GCC unroll 128
         for (int k = 0; k <= 2 * N; ++k) {
             VecD v = T, frac = splat(0.0);
@@ -311,13 +323,12 @@ template <int L>
             }
             mass[k] = v - prev;
             dd[k] = dF * dG;
-            partU[k % 2] += mass[k] * (rF * ((static_cast<double>(2 * L - k)) - rF));
+            if (k < 2 * N) partU[k % 2] += static_cast<double>(N - 1 - k) * v;
             prev = v;
             if (k < 2 * N) {
                 const VecI atF = frac >= 0.5;
                 dF = atF ? frac - 0.5 : dF;
                 dG = atF ? dG : frac;
-                rF = atF ? rF - 1.0 : rF;
             }
         }
         U = partU[0] + partU[1];
