@@ -224,6 +224,10 @@ struct MergeNetwork {
     }
 };
 
+// The step d of a CDF point travels in its key as d / 2K (d < K; boundCells), so a cell's
+// d_i d_j comes in units of 1 / 4K^2 (exactly: powers of two).
+inline constexpr double kPackK = 1024.0, kDdUnits = 4.0 * kPackK * kPackK;
+
 // Normalised FMI of one window pair (source s, fused f) in every lane, without a branch or a
 // data-dependent index. Nelsen's joint PDF is mix * bound + keep * q p (keep = 1 - mix), the
 // bound being the Frechet upper bound min(F, S) for c >= 0, the lower bound max(F + S - 1, 0)
@@ -242,10 +246,6 @@ struct MergeNetwork {
 // In two halves: boundCells (the cells, the mixing weight) and windowFmi (the cells' logarithms),
 // so that fmiRow can run the other pair's first half while this pair's mixing weight waits for
 // its divisions and square root (0.89x of the time of one pair after the other).
-// The step d of a CDF point travels in its key as d / 2K (d < K; boundCells), so a cell's
-// d_i d_j comes in units of 1 / 4K^2 (exactly: powers of two).
-inline constexpr double kPackK = 1024.0, kDdUnits = 4.0 * kPackK * kPackK;
-
 template <int L>
 struct PairCells {
     VecD mass[2 * L - 1], dd[2 * L - 1];  // each cell's bound mass and d_i d_j
