@@ -88,18 +88,20 @@ void forStripes(int n, int threads, F&& body) {
 constexpr int kRadixChunk = 64;  // complex columns per block: p rows of it stay in L1
 constexpr int kMaxRadix = 31;
 
-// 16 floats: one AVX-512 register, two AVX2 or four SSE registers (GCC splits generic vectors
-// for narrower targets). The radix pass is written on them because GCC's own vectorisation
-// of the accumulation loop was lost to unroll-and-jam.
+// Written on generic vectors of F floats because GCC's own vectorisation of the accumulation
+// loop was lost to unroll-and-jam: 16 (one AVX-512 register) for the AVX-512 build, 8 (one AVX2
+// register, two SSE ones) for the others (simd_clones.h).
 using v16 = float __attribute__((vector_size(64)));
-constexpr int kVec = 2 * kRadixChunk / 16;  // vectors per block row, a multiple of 4
+using v8 = float __attribute__((vector_size(32)));
 
 // rows[k]: the block's k-th row (len complex values), tw[k]: its twiddle.
-HOTGAUGE_SIMD_CLONES
-void radixBlock(float* const* rows, int p, int len, const cf* tw, const float* cosT, const float* sinT,
-                bool forward) {
+template <class vf>
+[[gnu::always_inline]] inline void radixBlockOn(float* const* rows, int p, int len, const cf* tw, const float* cosT,
+                                                const float* sinT, bool forward) {
+    constexpr int kFloats = sizeof(vf) / sizeof(float);
+    constexpr int kVec = 2 * kRadixChunk / kFloats;  // vectors per block row, a multiple of 4
     const int h = (p - 1) / 2, fl = 2 * len, nv = kVec;  // a short last chunk is padded with zeros
-    v16 t[kMaxRadix][kVec], s[kMaxRadix / 2][kVec], d[kMaxRadix / 2][kVec], A[kVec], B[kVec];
+    vf t[kMaxRadix][kVec], s[kMaxRadix / 2][kVec], d[kMaxRadix / 2][kVec], A[kVec], B[kVec];
     for (int k = 0; k < p; ++k) {
         float* tk = reinterpret_cast<float*>(t[k]);
         const float* src = rows[k];
@@ -113,7 +115,7 @@ void radixBlock(float* const* rows, int p, int len, const cf* tw, const float* c
                 tk[2 * m + 1] = re * wi + im * wr;
             }
         }
-        std::fill(tk + fl, tk + 16 * nv, 0.0f);  // computed, never stored
+        std::fill(tk + fl, tk + kFloats * nv, 0.0f);  // computed, never stored
     }
     for (int j = 1; j <= h; ++j)
         for (int v = 0; v < nv; ++v) s[j - 1][v] = t[j][v] + t[p - j][v], d[j - 1][v] = t[j][v] - t[p - j][v];
@@ -133,15 +135,15 @@ void radixBlock(float* const* rows, int p, int len, const cf* tw, const float* c
     for (int v = 0; v < nv; ++v) {
         A[v] = t[0][v];
         for (int j = 0; j < h; ++j) A[v] += s[j][v];
-        B[v] = v16{};
+        B[v] = vf{};
     }
     store(0, 0.0f);
     const float sg = forward ? 1.0f : -1.0f;  // exp(-i...) forward, exp(+i...) inverse
     for (int k = 1; k <= h; ++k) {
         // Four vectors of A and B at a time stay in registers over the j sum.
         for (int v0 = 0; v0 < nv; v0 += 4) {
-            v16 a[4], b[4];
-            for (int i = 0; i < 4; ++i) a[i] = t[0][v0 + i], b[i] = v16{};
+            vf a[4], b[4];
+            for (int i = 0; i < 4; ++i) a[i] = t[0][v0 + i], b[i] = vf{};
             for (int j = 1; j <= h; ++j) {
                 const int m0 = (j * k) % p;
                 const float c = cosT[m0], sn = sinT[m0];
@@ -152,6 +154,43 @@ void radixBlock(float* const* rows, int p, int len, const cf* tw, const float* c
         store(k, sg);
         store(p - k, -sg);
     }
+}
+
+HOTGAUGE_SIMD_CLONES
+void radixBlockNarrow(float* const* rows, int p, int len, const cf* tw, const float* cosT, const float* sinT,
+                      bool forward) {
+    radixBlockOn<v8>(rows, p, len, tw, cosT, sinT, forward);
+}
+
+#if HOTGAUGE_SIMD_WIDE_DISPATCH
+HOTGAUGE_SIMD_WIDE
+void radixBlockWide(float* const* rows, int p, int len, const cf* tw, const float* cosT, const float* sinT,
+                    bool forward) {
+    radixBlockOn<v16>(rows, p, len, tw, cosT, sinT, forward);
+}
+#endif
+
+}  // namespace
+
+std::span<const detail::RadixBuild> detail::radixBuilds() {
+    static const RadixBuild builds[] = {
+#if HOTGAUGE_SIMD_WIDE_DISPATCH
+        {"64-byte vectors (AVX-512)", radixBlockWide, simdWideRunsHere},
+#endif
+        {"32-byte vectors", radixBlockNarrow, [] { return true; }},
+    };
+    return builds;
+}
+
+namespace {
+
+void radixBlock(float* const* rows, int p, int len, const cf* tw, const float* cosT, const float* sinT, bool forward) {
+    static const detail::RadixBlock run = [] {
+        for (const detail::RadixBuild& b : detail::radixBuilds())
+            if (b.runsHere()) return b.run;
+        return detail::radixBuilds().back().run;
+    }();
+    run(rows, p, len, tw, cosT, sinT, forward);
 }
 
 // Rows k1 and H-k1 (k1 not 0 nor H/2), columns 1 .. (W-1)/2: each column k2 holds X = V(k1,k2)

@@ -3,7 +3,9 @@
 #pragma once
 
 #include <opencv2/core.hpp>
+#include <complex>
 #include <memory>
+#include <span>
 #include <string>
 
 namespace hotgauge::fusion {
@@ -58,5 +60,22 @@ private:
 // in milliseconds. The core does no file I/O: callers read and write the text.
 [[nodiscard]] std::string exportFftWisdom();
 [[nodiscard]] bool importFftWisdom(const std::string& wisdom);  // false: not FFTW wisdom
+
+namespace detail {
+// Internal (the tests hold each build to the DFT's definition): one radix-p step (p odd, <= 31)
+// of the column pass over p rows of len <= 64 complex values, forward (p-point DFT down each column, then the
+// output row k times twiddle[k]) or inverse (the input row k times conj(twiddle[k]), then the
+// backward DFT); cosT, sinT: cos and sin of 2 pi m / p. Built on 64-byte vectors for AVX-512 and
+// 32-byte ones otherwise (core/fusion/simd_clones.h), widest first; the fuser runs the first
+// that runs on this CPU.
+using RadixBlock = void (*)(float* const* rows, int p, int len, const std::complex<float>* twiddle, const float* cosT,
+                            const float* sinT, bool forward);
+struct RadixBuild {
+    const char* vectors;
+    RadixBlock run;
+    bool (*runsHere)();
+};
+std::span<const RadixBuild> radixBuilds();
+}  // namespace detail
 
 }  // namespace hotgauge::fusion

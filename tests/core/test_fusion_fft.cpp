@@ -2,8 +2,11 @@
 // FFTW wisdom as strings.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <complex>
 #include <opencv2/imgproc.hpp>
+#include <vector>
 
 #include "core/fusion/fft_fusion.h"
 #include "core/fusion/fusion_method.h"
@@ -55,6 +58,58 @@ TEST(FftFusion, FusingAnImageWithItselfGivesItBackAndRepeatedCallsAgree) {
     EXPECT_EQ(cv::norm(f1, f2, cv::NORM_INF), 0.0);
     cv::Mat wrong(10, 10, CV_32F), out;
     EXPECT_NE(fuser.fuse(a, wrong, out), "");
+}
+
+// The radix-p column pass (a prime factor 17..31 of the height) in every build this CPU runs
+// (64-byte vectors on AVX-512, 32-byte ones elsewhere: the fusion tests above run only the
+// first) against the p-point DFT evaluated in double: forward, the output rows times their
+// twiddles; inverse, the input rows times the conjugate twiddles, then the backward DFT. Float
+// sums of p terms of size ~1: within 2e-5 of the largest |X| (measured: ~1e-6).
+TEST(FftFusion, EveryRadixPassBuildEqualsTheDft) {
+    using cf = std::complex<float>;
+    using cd = std::complex<double>;
+    cv::RNG rng(7);
+    int builds = 0;
+    for (const detail::RadixBuild& build : detail::radixBuilds()) {
+        if (!build.runsHere()) continue;
+        ++builds;
+        for (int p : {17, 19, 23, 29, 31})
+            for (int len : {64, 37})  // a whole block, and a short last one
+                for (bool forward : {true, false}) {
+                    const double pi = 3.14159265358979323846;
+                    std::vector<std::vector<cf>> rows(p, std::vector<cf>(len));
+                    std::vector<cf> tw(p);
+                    std::vector<float> cosT(p), sinT(p);
+                    for (int m = 0; m < p; ++m) {
+                        cosT[m] = static_cast<float>(std::cos(2 * pi * m / p));
+                        sinT[m] = static_cast<float>(std::sin(2 * pi * m / p));
+                        const double phase = rng.uniform(0.0, 2 * pi);
+                        tw[m] = cf(static_cast<float>(std::cos(phase)), static_cast<float>(std::sin(phase)));
+                        for (cf& x : rows[m]) x = cf(rng.uniform(-1.f, 1.f), rng.uniform(-1.f, 1.f));
+                    }
+                    std::vector<std::vector<cd>> want(p, std::vector<cd>(len));
+                    double largest = 0;
+                    for (int c = 0; c < len; ++c)
+                        for (int k = 0; k < p; ++k) {
+                            cd sum = 0;
+                            for (int j = 0; j < p; ++j) {
+                                const cd x = forward ? cd(rows[j][c]) : cd(rows[j][c]) * std::conj(cd(tw[j]));
+                                sum += x * std::polar(1.0, (forward ? -2 : 2) * pi * j * k / p);
+                            }
+                            want[k][c] = forward ? sum * cd(tw[k]) : sum;
+                            largest = std::max(largest, std::abs(want[k][c]));
+                        }
+                    std::vector<float*> ptrs(p);
+                    for (int k = 0; k < p; ++k) ptrs[k] = reinterpret_cast<float*>(rows[k].data());
+                    build.run(ptrs.data(), p, len, tw.data(), cosT.data(), sinT.data(), forward);
+                    double worst = 0;
+                    for (int k = 0; k < p; ++k)
+                        for (int c = 0; c < len; ++c) worst = std::max(worst, std::abs(cd(rows[k][c]) - want[k][c]));
+                    EXPECT_LT(worst, 2e-5 * largest) << build.vectors << " p " << p << " len " << len
+                                                     << (forward ? " forward" : " inverse");
+                }
+    }
+    EXPECT_GE(builds, 1);
 }
 
 TEST(FftFusion, WisdomRoundTripsAsText) {
