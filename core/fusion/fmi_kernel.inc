@@ -249,7 +249,7 @@ inline constexpr double kPackK = 1024.0, kDdUnits = 4.0 * kPackK * kPackK;
 template <int L>
 struct PairCells {
     VecD mass[2 * L - 1], dd[2 * L - 1];  // each cell's bound mass and d_i d_j
-    VecD mix, keep4K2, g, invT;  // keep4K2 = keep * kDdUnits
+    VecD mix, keep, g, invT;
 };
 
 template <int L>
@@ -320,10 +320,10 @@ template <int L>
                 v = (p - (0.5 - 0.5 * h) + magic) - magic;
 #endif
                 frac = p - v;
+                partU[k % 2] += static_cast<double>(N - 1 - k) * v;
             }
             mass[k] = v - prev;
             dd[k] = dF * dG;
-            if (k < 2 * N) partU[k % 2] += static_cast<double>(N - 1 - k) * v;
             prev = v;
             if (k < 2 * N) {
                 const VecI atF = frac >= 0.5;
@@ -340,8 +340,7 @@ template <int L>
     // active: c != 0 and both index SDs non-zero (one comparison on a product of exact integers:
     // GCC 12 scalarises `==` masks combined with `&` in the AVX-512 clone).
     const VecD mix = active ? num * sdRatio / cov : splat(0.0);
-    const VecD keep = 1.0 - mix;
-    out.mix = mix, out.keep4K2 = keep * kDdUnits, out.g = keep != 0.0 ? keep : splat(1.0), out.invT = invT;
+    out.mix = mix, out.keep = 1.0 - mix, out.g = out.keep != 0.0 ? out.keep : splat(1.0), out.invT = invT;
 }
 
 // The pair's normalised FMI from its cells (boundCells).
@@ -350,7 +349,8 @@ template <int L>
     constexpr int N = L - 1;
     const VecD* mass = c.mass;
     const VecD* dd = c.dd;
-    const VecD mix = c.mix, keep = c.keep4K2, g = c.g, g4K2 = c.g * kDdUnits, invT = c.invT;
+    // keep and g in dd's units (kDdUnits)
+    const VecD mix = c.mix, keep = c.keep * kDdUnits, g = c.g, g4K2 = c.g * kDdUnits, invT = c.invT;
     // Sum over cells of (mix m + keep dd) log2|(mix m + keep dd) / (g dd)|, in four partial sums
     // (the cells are independent; one chain would serialise them).
     VecD part[4] = {splat(0.0), splat(0.0), splat(0.0), splat(0.0)};
