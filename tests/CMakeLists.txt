@@ -98,3 +98,6 @@ target_link_libraries(test_alloc PRIVATE hotgauge_core GTest::gtest_main)
 target_compile_definitions(test_alloc PRIVATE HOTGAUGE_SANITIZE_BUILD="${HOTGAUGE_SANITIZE}")
 set_target_properties(test_alloc PROPERTIES ENABLE_EXPORTS ON)
 gtest_discover_tests(test_alloc DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+
+# Frozen replay cases through the real daemon (tests/replay/README.md).
+add_subdirectory(replay)
