@@ -50,6 +50,7 @@ find_library(FFTW3F_THREADS_LIB fftw3f_threads REQUIRED HINTS ${FFTW3F_LIBRARY_D
 
 add_subdirectory(core)
 target_link_libraries(hotgauge_core PUBLIC ${FFTW3F_THREADS_LIB} PkgConfig::FFTW3F)
+add_subdirectory(study)
 add_subdirectory(config)
 add_subdirectory(io)
 add_subdirectory(pipeline)

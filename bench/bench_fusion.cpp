@@ -1,6 +1,6 @@
 // Benchmark of the fusion study at full frame (2704x1520): FFT fusion (DCT form, FFTW) against
 // its target, the paper's MATLAB figure and a naive cv::dft baseline run here (the engine's
-// measure::fuseFft: complex-free CCS DFT of the mirrored images); DWT fusion; all metrics, FMI
+// testsupport::fuseFftReference: complex-free CCS DFT of the mirrored images); DWT fusion; all metrics, FMI
 // against the definition evaluated cell by cell.
 #include <algorithm>
 #include <chrono>
@@ -9,16 +9,16 @@
 #include <cstdio>
 #include <fstream>
 #include <functional>
-#include <string>
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
+#include <string>
 #include <vector>
 
-#include "core/fusion/dwt_fusion.h"
 #include "core/fusion/fft_fusion.h"
-#include "core/fusion/fmi_kernel.h"
-#include "core/fusion/metrics.h"
-#include "core/measure/fusion.h"
+#include "study/dwt_fusion.h"
+#include "study/fmi_kernel.h"
+#include "study/metrics.h"
+#include "tests/support/fft_fusion_reference.h"
 
 namespace {
 
@@ -150,7 +150,7 @@ int main() {
     const double fftMs = medianMs(9, [&] { (void)fft.fuse(a, b, fused); });
     fusion::FftFuser fft1(size, {1, fusion::FftPlanEffort::Measure});
     const double fft1Ms = medianMs(5, [&] { (void)fft1.fuse(a, b, fused); });
-    const double cvMs = medianMs(3, [&] { measure::fuseFft(a, b, fused); });
+    const double cvMs = medianMs(3, [&] { testsupport::fuseFftReference(a, b, fused); });
     const std::string wisdom = fusion::exportFftWisdom();
     const auto w0 = Clock::now();
     (void)fusion::importFftWisdom(wisdom);
@@ -159,7 +159,7 @@ int main() {
     std::printf("\nFFT fusion of a registered pair (mirrored extension, per-frequency larger magnitude)\n");
     line("DCT via FFTW real FFT, 2 threads", fftMs, 45, 1826);
     line("DCT via FFTW real FFT, 1 thread", fft1Ms, 45, 1826);
-    line("baseline cv::dft (measure::fuseFft)", cvMs, 45, 1826);
+    line("baseline cv::dft (testsupport::fuseFftReference)", cvMs, 45, 1826);
     std::printf("  speed-up over the cv::dft baseline: x%.2f (2 threads), x%.2f (1 thread)\n", cvMs / fftMs, cvMs / fft1Ms);
     std::printf("  planning: %.0f ms with FFTW_MEASURE from scratch, %.1f ms with the wisdom imported (%zu bytes)\n",
                 planMs, replanMs, wisdom.size());

@@ -20,7 +20,7 @@ set_tests_properties(render_station PROPERTIES FIXTURES_SETUP station TIMEOUT 90
 set(test_intrinsics "${CMAKE_CURRENT_BINARY_DIR}/intrinsics")
 add_test(NAME forget_intrinsics COMMAND ${CMAKE_COMMAND} -E rm -rf ${test_intrinsics})
 set_tests_properties(forget_intrinsics PROPERTIES FIXTURES_SETUP intrinsics)
-foreach(module core config io pipeline tools daemon)
+foreach(module core study config io pipeline tools daemon)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/test_*.cpp)
   list(FILTER sources EXCLUDE REGEX "/test_modbus[^/]*\\.cpp$")  # test_modbus, below
   if(module STREQUAL "daemon")
@@ -34,9 +34,15 @@ foreach(module core config io pipeline tools daemon)
       # under ThreadSanitizer (no tool binary needed, so that build stays smaller).
       target_link_libraries(test_${module} PRIVATE hotgauge_pipeline hotgauge_config hotgauge_io hotgauge_core
                             GTest::gtest_main)
+    elseif(module STREQUAL "study")
+      target_link_libraries(test_${module} PRIVATE hotgauge_study hotgauge_io GTest::gtest_main)
     else()
       target_link_libraries(test_${module} PRIVATE hotgauge_config hotgauge_io hotgauge_core GTest::gtest_main)
       add_dependencies(test_${module} hotgauge)  # the tool tests run the binary
+    endif()
+    if(module STREQUAL "core")
+      # The cv::dft fusion the product's FftFuser is held to (tests/support/fft_fusion_reference.h).
+      target_sources(test_${module} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support/fft_fusion_reference.cpp)
     endif()
     if(module STREQUAL "daemon")
       # Runs the real hotgauged, on replays and on the fake V4L2 cameras (defined below).

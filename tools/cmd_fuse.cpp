@@ -2,9 +2,9 @@
 #include <cstdio>
 #include <opencv2/core.hpp>
 
-#include "core/fusion/fusion_method.h"
 #include "core/image_util.h"
 #include "io/recording.h"
+#include "study/fusion_method.h"
 #include "tools/args.h"
 #include "tools/commands.h"
 #include "tools/fft_wisdom.h"

@@ -2,9 +2,9 @@
 #include <cstdio>
 #include <opencv2/core.hpp>
 
-#include "core/fusion/metrics.h"
 #include "core/image_util.h"
 #include "io/recording.h"
+#include "study/metrics.h"
 #include "tools/args.h"
 #include "tools/commands.h"
 

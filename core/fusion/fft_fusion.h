@@ -1,5 +1,5 @@
-// FFT fusion (the paper's Algorithm 2 on the mirrored extension, as measure::fuseFft does it)
-// through FFTW real transforms, planned once per image size and reused.
+// FFT fusion (the paper's Algorithm 2 on the mirrored extension, as tests/support/fft_fusion_reference.h does
+// it with cv::dft) through FFTW real transforms, planned once per image size and reused.
 #pragma once
 
 #include <opencv2/core.hpp>
@@ -24,7 +24,7 @@ struct FftFusionOptions {
 // inputs and has modulus 1), and its unique half is exactly the DCT-II. So "keep the larger
 // magnitude (with its phase)" on the mirrored DFT is "keep the larger |coefficient| (with its
 // sign)" on the DCT-II, and the inverse DFT cropped back is the inverse DCT. Same result as
-// measure::fuseFft (to float rounding), on a quarter of the samples and without the mirror copy.
+// the cv::dft reference (to float rounding), on a quarter of the samples and without the mirror copy.
 //
 // How: FFTW's own 2-D DCT (REDFT10) is ~2.3x slower than its real FFT of the same size, so the
 // DCT-II is taken from one real FFT of the Makhoul-reordered image (even samples, then odd ones

@@ -1,5 +1,5 @@
-// FFT fusion (DCT-II through a real FFT) against the engine's cv::dft fusion on the mirrored extension, and
-// FFTW wisdom as strings.
+// FFT fusion (DCT-II through a real FFT) against the reference cv::dft fusion on the mirrored
+// extension, and FFTW wisdom as strings.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -9,8 +9,7 @@
 #include <vector>
 
 #include "core/fusion/fft_fusion.h"
-#include "core/fusion/fusion_method.h"
-#include "core/measure/fusion.h"
+#include "tests/support/fft_fusion_reference.h"
 
 namespace hotgauge::fusion {
 namespace {
@@ -31,13 +30,13 @@ void pair(cv::Size size, cv::Mat& a, cv::Mat& b) {
     b += nb + 10;
 }
 
-TEST(FftFusion, EqualsTheEnginesMirroredCvDftFusion) {
+TEST(FftFusion, EqualsTheMirroredCvDftReference) {
     // 96x64: FFTW does every column; 101x57 (57 = 3 * 19) and 60x152 (152 = 8 * 19): the radix-19
     // column pass, odd and even height, odd and even width.
     for (cv::Size size : {cv::Size(96, 64), cv::Size(101, 57), cv::Size(60, 152)}) {
         cv::Mat a, b, ref, mine;
         pair(size, a, b);
-        measure::fuseFft(a, b, ref);
+        testsupport::fuseFftReference(a, b, ref);
         FftFuser fuser(size, {1, FftPlanEffort::Estimate});
         ASSERT_EQ(fuser.fuse(a, b, mine), "");
         // Both keep, per frequency, the input with the larger magnitude; only float rounding of
@@ -118,20 +117,6 @@ TEST(FftFusion, WisdomRoundTripsAsText) {
     EXPECT_NE(w.find("fftw"), std::string::npos) << w.substr(0, 80);
     EXPECT_TRUE(importFftWisdom(w));
     EXPECT_FALSE(importFftWisdom("not wisdom"));
-}
-
-TEST(FusionMethod, NamesRoundTripAndEveryMethodRuns) {
-    cv::Mat a, b, f;
-    pair(cv::Size(64, 48), a, b);
-    FuserOptions o;
-    o.fft.effort = FftPlanEffort::Estimate;
-    for (FusionMethod m : kFusionMethods) {
-        EXPECT_EQ(parseMethod(methodName(m)), m);
-        Fuser fuser(m, a.size(), o);
-        ASSERT_EQ(fuser.fuse(a, b, f), "") << methodName(m);
-        EXPECT_EQ(f.size(), a.size());
-    }
-    EXPECT_FALSE(parseMethod("dwt8"));
 }
 
 }  // namespace

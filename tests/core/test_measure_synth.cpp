@@ -7,8 +7,8 @@
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 
-#include "core/measure/fusion.h"
 #include "tests/core/measure_synth_harness.h"
+#include "tests/support/fft_fusion_reference.h"
 
 namespace hotgauge {
 namespace {
@@ -164,7 +164,7 @@ TEST(MeasureSynth, NoBarAndBrokenFramesAreInvalid) {
 }
 
 // The engine fuses with fusion::FftFuser (FFTW, the DCT of the band, planned once per band size
-// and PairWork); the paper's mirrored cv::dft fusion (measure::fuseFft) is the reference. The
+// and PairWork); the paper's mirrored cv::dft fusion (testsupport::fuseFftReference) is the reference. The
 // fused band feeds the planar diameter only.
 TEST(MeasureSynth, FftFuserFusionGivesThePlanarDiameterOfTheMirroredDft) {
     SceneSpec spec = measuretest::scaledScene(kScale);
@@ -182,7 +182,7 @@ TEST(MeasureSynth, FftFuserFusionGivesThePlanarDiameterOfTheMirroredDft) {
         engine.sizePair(work);
         engine.registerPair(l, r, trackRef, ref);
         ASSERT_TRUE(ref.haveBand);
-        measure::fuseFft(ref.band[0], ref.band[1], ref.fused);
+        testsupport::fuseFftReference(ref.band[0], ref.band[1], ref.fused);
         cv::Mat diff;
         cv::absdiff(work.fused, ref.fused, diff);
         double worst = 0;

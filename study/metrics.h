@@ -38,14 +38,14 @@ struct FusionMetrics {
 
 // Every metric; FMI with `feature` (pixels by default: the FMI column reported). Returns ""
 // or why the images cannot be compared (type, size, smaller than the window).
-[[nodiscard]] std::string fusionMetrics(const cv::Mat& a, const cv::Mat& b, const cv::Mat& f, FusionMetrics& out,
-                                        FmiFeature feature = FmiFeature::Pixels);
+[[nodiscard]] std::string fusionMetrics(const cv::Mat& a, const cv::Mat& b, const cv::Mat& f,
+                                        FusionMetrics& out, FmiFeature feature = FmiFeature::Pixels);
 
 // Float image (grey levels 0..255) to 8 bits as a PNG writer would store it: rounded, saturated.
 void toMetricImage(const cv::Mat& image, cv::Mat& out8);
 
 namespace detail {
-struct FmiKernel;  // core/fusion/fmi_kernel.h
+struct FmiKernel;  // study/fmi_kernel.h
 // FMI by one given build of its window kernel (featureMutualInformation uses the widest this CPU
 // runs); for the tests, which hold every build that runs here to the definition.
 [[nodiscard]] double featureMutualInformationWith(const FmiKernel& kernel, const cv::Mat& a, const cv::Mat& b,

@@ -3,17 +3,17 @@
 // and the Frechet bound distribution); the sums are reorganised so each window needs only the
 // logarithms of the cells where the Frechet bound has mass (a staircase of <= 2l - 1 cells),
 // and are evaluated a register of windows at a time without a branch, in the window kernel
-// (core/fusion/fmi_kernel.inc, one build per instruction set, chosen here at run time;
+// (study/fmi_kernel.inc, one build per instruction set, chosen here at run time;
 // docs/fusion.md, "How FMI is computed"). This file makes the feature rows and sums the rows.
-#include "core/fusion/metrics.h"
+#include "study/metrics.h"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <vector>
 
-#include "core/fusion/fmi_kernel.h"
 #include "core/fusion/simd_clones.h"
+#include "study/fmi_kernel.h"
 
 namespace hotgauge::fusion {
 
@@ -85,9 +85,10 @@ void corrRow(const std::uint8_t* pf, const std::uint8_t* ps, const std::uint8_t*
 double corrDiff(const cv::Mat& f, const cv::Mat& s, const cv::Mat& o) {
     CV_Assert(f.cols < (1 << 15));  // the 32-bit row sums of corrRow
     CorrSums t;
-    for (const CorrSums& part : overRowStripes<CorrSums>(f.rows, [&](int r0, int r1, CorrSums& sums) {
+    for (const CorrSums& part : overRowStripes<CorrSums>(f.rows, [&](int r0, int r1, CorrSums&sums) {
              for (int r = r0; r < r1; ++r)
-                 corrRow(f.ptr<std::uint8_t>(r), s.ptr<std::uint8_t>(r), o.ptr<std::uint8_t>(r), f.cols, sums);
+                 corrRow(f.ptr<std::uint8_t>(r), s.ptr<std::uint8_t>(r), o.ptr<std::uint8_t>(r), f.cols,
+                         sums);
          }))
         t.x += part.x, t.y += part.y, t.xx += part.xx, t.yy += part.yy, t.xy += part.xy;
     const std::int64_t sx = t.x, sy = t.y, sxx = t.xx, syy = t.yy, sxy = t.xy;
@@ -113,7 +114,8 @@ double agRow(const std::uint8_t* p, const std::uint8_t* up, const std::uint8_t* 
     int c = 1;
     for (; c + 4 < N; c += 4) {
         Lanes gx, gy, root;
-        for (int k = 0; k < 4; ++k) gx[k] = 0.5 * (p[c + k + 1] - p[c + k - 1]), gy[k] = sy * (dn[c + k] - up[c + k]);
+        for (int k = 0; k < 4; ++k)
+            gx[k] = 0.5 * (p[c + k + 1] - p[c + k - 1]), gy[k] = sy * (dn[c + k] - up[c + k]);
         const Lanes sq = 0.5 * (gx * gx + gy * gy);
         for (int k = 0; k < 4; ++k) root[k] = std::sqrt(sq[k]);
         part += root;
@@ -175,7 +177,7 @@ std::span<const FmiKernel> fmiKernels() {
 }
 
 const FmiKernel& fmiKernel() {
-    static const FmiKernel& chosen = [] () -> const FmiKernel& {
+    static const FmiKernel& chosen = []() -> const FmiKernel& {
 #if HOTGAUGE_FMI_DISPATCH
         __builtin_cpu_init();
 #endif
@@ -200,7 +202,8 @@ double entropyBits(const cv::Mat& f) {
         for (int r = r0; r < r1; ++r) {
             const std::uint8_t* p = f.ptr<std::uint8_t>(r);
             int c = 0;
-            for (; c + 3 < f.cols; c += 4) ++t.h[0][p[c]], ++t.h[1][p[c + 1]], ++t.h[2][p[c + 2]], ++t.h[3][p[c + 3]];
+            for (; c + 3 < f.cols; c += 4)
+                ++t.h[0][p[c]], ++t.h[1][p[c + 1]], ++t.h[2][p[c + 2]], ++t.h[3][p[c + 3]];
             for (; c < f.cols; ++c) ++t.h[0][p[c]];
         }
     });
@@ -221,7 +224,7 @@ double standardDeviation(const cv::Mat& f) {
         std::int64_t a = 0, a2 = 0;
     };
     double s = 0, s2 = 0;  // exact: < 2^53 for any frame of fewer than 2^37 pixels
-    for (const Sums& t : overRowStripes<Sums>(f.rows, [&](int r0, int r1, Sums& t) {
+    for (const Sums& t : overRowStripes<Sums>(f.rows, [&](int r0, int r1, Sums&t) {
              for (int r = r0; r < r1; ++r) {
                  const std::uint8_t* p = f.ptr<std::uint8_t>(r);
                  std::int64_t a = 0, a2 = 0;
@@ -241,7 +244,7 @@ double spatialFrequency(const cv::Mat& f) {
         std::int64_t rf = 0, cf = 0;
     };
     std::int64_t rf = 0, cf = 0;
-    for (const Sums& t : overRowStripes<Sums>(f.rows, [&](int r0, int r1, Sums& t) {
+    for (const Sums& t : overRowStripes<Sums>(f.rows, [&](int r0, int r1, Sums&t) {
              for (int r = r0; r < r1; ++r) {
                  const std::uint8_t* p = f.ptr<std::uint8_t>(r);
                  std::int64_t a = 0, b = 0;
@@ -313,9 +316,12 @@ double detail::featureMutualInformationWith(const FmiKernel& kernel, const cv::M
     cv::parallel_for_(cv::Range(0, kStripes), [&](const cv::Range& range) {
         std::vector<int> ring(static_cast<size_t>(3 * window * cols));
         const cv::Mat* src[3] = {&a, &b, &f};
-        auto slot = [&](int image, int y) { return ring.data() + (static_cast<size_t>(image) * window + y % window) * cols; };
+        auto slot = [&](int image, int y) {
+            return ring.data() + (static_cast<size_t>(image) * window + y % window) * cols;
+        };
         for (int stripe = range.start; stripe < range.end; ++stripe) {
-            const int p0 = w + (M - 2 * w) * stripe / kStripes, p1 = w + (M - 2 * w) * (stripe + 1) / kStripes;
+            const int p0 = w + (M - 2 * w) * stripe / kStripes,
+                      p1 = w + (M - 2 * w) * (stripe + 1) / kStripes;
             for (int p = p0; p < p1; ++p) {
                 for (int y = p == p0 ? p - w : p + w; y <= p + w; ++y)
                     for (int image = 0; image < 3; ++image)

@@ -5,7 +5,7 @@
 #include <opencv2/core.hpp>
 #include <vector>
 
-#include "core/fusion/dwt.h"
+#include "study/dwt.h"
 
 namespace hotgauge::fusion::detail {
 
@@ -26,7 +26,8 @@ struct DwtWorkspace {
 
 // One forward level of x (R x C, depth of T) into out (bands created with dwtLength sizes).
 template <typename T>
-void forwardLevel(const cv::Mat& x, const WaveletFilters& f, DwtBoundary b, Dwt2Bands& out, DwtWorkspace<T>& ws);
+void forwardLevel(const cv::Mat& x, const WaveletFilters& f, DwtBoundary b, Dwt2Bands& out,
+                  DwtWorkspace<T>& ws);
 
 // One inverse level; x gets idwtLength of the bands' size, unless `crop` (rows, cols) is
 // smaller: then only that top-left part is produced (waverec2's trimming of odd sizes).

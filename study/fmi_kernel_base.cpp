@@ -3,4 +3,4 @@
 #define HOTGAUGE_FMI_LANES 2
 #define HOTGAUGE_FMI_ISA base
 #define HOTGAUGE_FMI_SUFFIX Base
-#include "core/fusion/fmi_kernel.inc"
+#include "study/fmi_kernel.inc"

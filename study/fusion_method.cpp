@@ -1,24 +1,32 @@
 // Method names and the method-agnostic Fuser.
-#include "core/fusion/fusion_method.h"
+#include "study/fusion_method.h"
 
 namespace hotgauge::fusion {
 
 const char* methodName(FusionMethod m) {
     switch (m) {
-        case FusionMethod::Fft: return "fft";
-        case FusionMethod::Dwt2: return "dwt2";
-        case FusionMethod::Dwt4: return "dwt4";
-        case FusionMethod::Dwt16: return "dwt16";
+        case FusionMethod::Fft:
+            return "fft";
+        case FusionMethod::Dwt2:
+            return "dwt2";
+        case FusionMethod::Dwt4:
+            return "dwt4";
+        case FusionMethod::Dwt16:
+            return "dwt16";
     }
     return "?";
 }
 
 const char* methodLabel(FusionMethod m) {
     switch (m) {
-        case FusionMethod::Fft: return "FFT";
-        case FusionMethod::Dwt2: return "DWT2";
-        case FusionMethod::Dwt4: return "DWT4";
-        case FusionMethod::Dwt16: return "DWT16";
+        case FusionMethod::Fft:
+            return "FFT";
+        case FusionMethod::Dwt2:
+            return "DWT2";
+        case FusionMethod::Dwt4:
+            return "DWT4";
+        case FusionMethod::Dwt16:
+            return "DWT16";
     }
     return "?";
 }
@@ -31,9 +39,12 @@ std::optional<FusionMethod> parseMethod(std::string_view name) {
 
 Wavelet waveletOf(FusionMethod m) {
     switch (m) {
-        case FusionMethod::Dwt2: return Wavelet::Db1;
-        case FusionMethod::Dwt4: return Wavelet::Db2;
-        default: return Wavelet::Db8;
+        case FusionMethod::Dwt2:
+            return Wavelet::Db1;
+        case FusionMethod::Dwt4:
+            return Wavelet::Db2;
+        default:
+            return Wavelet::Db8;
     }
 }
 

@@ -1,13 +1,13 @@
 // Daubechies DWT: filter tables, index maps for the two boundary rules, polyphase line and
 // column kernels (contiguous inner loops the compiler vectorises), 1-D and 2-D entry points.
-#include "core/fusion/dwt.h"
+#include "study/dwt.h"
 
 #include <algorithm>
 #include <cassert>
 #include <cstring>
 
-#include "core/fusion/dwt_kernels.h"
 #include "core/fusion/simd_clones.h"
+#include "study/dwt_kernels.h"
 
 namespace hotgauge::fusion {
 
@@ -123,8 +123,8 @@ constexpr int kMaxTaps = 16;
 
 // lo[k] = sum_j fl[j] src[j][k], hi[k] = sum_j fh[j] src[j][k].
 template <typename T>
-[[gnu::always_inline]] inline void firPair(T* __restrict lo, T* __restrict hi, const T* const* src, const T* fl,
-                                           const T* fh, int taps, int n) {
+[[gnu::always_inline]] inline void firPair(T* __restrict lo, T* __restrict hi, const T* const* src,
+                                           const T* fl, const T* fh, int taps, int n) {
     using V = typename Lanes<T>::V;
     constexpr int W = Lanes<T>::n;
     int k = 0;
@@ -148,9 +148,9 @@ template <typename T>
 // The four bands of one forward column step: A = sum fl l_j, H = sum fh l_j, V = sum fl h_j,
 // D = sum fh h_j.
 template <typename T>
-[[gnu::always_inline]] inline void firQuad(T* __restrict oA, T* __restrict oH, T* __restrict oV, T* __restrict oD,
-                                           const T* const* l, const T* const* h, const T* fl, const T* fh, int taps,
-                                           int n) {
+[[gnu::always_inline]] inline void firQuad(T* __restrict oA, T* __restrict oH, T* __restrict oV,
+                                           T* __restrict oD, const T* const* l, const T* const* h,
+                                           const T* fl, const T* fh, int taps, int n) {
     using V = typename Lanes<T>::V;
     constexpr int W = Lanes<T>::n;
     int k = 0;
@@ -180,9 +180,9 @@ template <typename T>
 
 // x[k] = sum_j (fl[j] p[j][k] + fh[j] q[j][k]); with y the same over r and s (nullptr: none).
 template <typename T>
-[[gnu::always_inline]] inline void firSum(T* __restrict x, T* __restrict y, const T* const* p, const T* const* q,
-                                          const T* const* r, const T* const* s, const T* fl, const T* fh, int taps,
-                                          int n) {
+[[gnu::always_inline]] inline void firSum(T* __restrict x, T* __restrict y, const T* const* p,
+                                          const T* const* q, const T* const* r, const T* const* s,
+                                          const T* fl, const T* fh, int taps, int n) {
     using V = typename Lanes<T>::V;
     constexpr int W = Lanes<T>::n;
     int k = 0;
@@ -206,8 +206,8 @@ template <typename T>
 }
 
 template <typename T>
-HOTGAUGE_SIMD_CLONES void forwardLine(const T* x, int len, int n, const WaveletFilters& f, DwtBoundary b, T* lo, T* hi,
-                 detail::LineScratch<T>& s) {
+HOTGAUGE_SIMD_CLONES void forwardLine(const T* x, int len, int n, const WaveletFilters& f, DwtBoundary b,
+                                      T* lo, T* hi, detail::LineScratch<T>& s) {
     const int L = f.taps, P = L, off = offsetOf(L, b);
     const int E = len + 2 * P;
     T* ext = s.ext.data();
@@ -231,8 +231,8 @@ HOTGAUGE_SIMD_CLONES void forwardLine(const T* x, int len, int n, const WaveletF
 
 // x[0 .. outLen) from cA, cD (n each).
 template <typename T>
-HOTGAUGE_SIMD_CLONES void inverseLine(const T* cA, const T* cD, int n, const WaveletFilters& f, DwtBoundary b, T* x, int outLen,
-                 detail::LineScratch<T>& s) {
+HOTGAUGE_SIMD_CLONES void inverseLine(const T* cA, const T* cD, int n, const WaveletFilters& f, DwtBoundary b,
+                                      T* x, int outLen, detail::LineScratch<T>& s) {
     const int L = f.taps, off = offsetOf(L, b), Q = L / 2 + 1;
     T* a = s.a.data();
     T* d = s.d.data();
@@ -268,8 +268,8 @@ HOTGAUGE_SIMD_CLONES void inverseLine(const T* cA, const T* cD, int n, const Wav
 // One output row k of the forward column pass: whole rows of the row-pass output, weighted
 // and summed, vectorised along x.
 template <typename T>
-HOTGAUGE_SIMD_CLONES void forwardColumnRow(const cv::Mat& lo, const cv::Mat& hi, int k, const WaveletFilters& f,
-                                           DwtBoundary b, Dwt2Bands& out) {
+HOTGAUGE_SIMD_CLONES void forwardColumnRow(const cv::Mat& lo, const cv::Mat& hi, int k,
+                                           const WaveletFilters& f, DwtBoundary b, Dwt2Bands& out) {
     const int R = lo.rows, c = lo.cols, L = f.taps, off = offsetOf(L, b);
     T* oA = out.cA.ptr<T>(k);
     T* oH = out.cH.ptr<T>(k);
@@ -301,7 +301,8 @@ HOTGAUGE_SIMD_CLONES void inverseColumnRow(const Dwt2Bands& in, int i, const Wav
         const int num = i + j - off;
         if (((num % 2) + 2) % 2 != 0) continue;
         const int q = mapInverse(num / 2, r, b);
-        pa[taps] = in.cA.ptr<T>(q), ph[taps] = in.cH.ptr<T>(q), pv[taps] = in.cV.ptr<T>(q), pd[taps] = in.cD.ptr<T>(q);
+        pa[taps] = in.cA.ptr<T>(q), ph[taps] = in.cH.ptr<T>(q), pv[taps] = in.cV.ptr<T>(q),
+        pd[taps] = in.cD.ptr<T>(q);
         fl[taps] = static_cast<T>(f.decLo[j]), fh[taps] = static_cast<T>(f.decHi[j]);
         ++taps;
     }
@@ -325,9 +326,12 @@ int waveletTaps(Wavelet w) { return bankOf(w).taps; }
 
 const char* waveletName(Wavelet w) {
     switch (w) {
-        case Wavelet::Db1: return "db1";
-        case Wavelet::Db2: return "db2";
-        case Wavelet::Db8: return "db8";
+        case Wavelet::Db1:
+            return "db1";
+        case Wavelet::Db2:
+            return "db2";
+        case Wavelet::Db8:
+            return "db8";
     }
     return "?";
 }
@@ -352,7 +356,8 @@ void DwtWorkspace<T>::reserve(int maxLen, int taps) {
 }
 
 template <typename T>
-void forwardLevel(const cv::Mat& x, const WaveletFilters& f, DwtBoundary b, Dwt2Bands& out, DwtWorkspace<T>& ws) {
+void forwardLevel(const cv::Mat& x, const WaveletFilters& f, DwtBoundary b, Dwt2Bands& out,
+                  DwtWorkspace<T>& ws) {
     CV_Assert(x.channels() == 1 && x.depth() == depthOf<T>());
     const int R = x.rows, C = x.cols, L = f.taps;
     const int r = dwtLength(R, L, b), c = dwtLength(C, L, b);
@@ -418,12 +423,14 @@ template void inverseLevel<double>(const Dwt2Bands&, const WaveletFilters&, DwtB
 
 }  // namespace detail
 
-void dwt1d(std::span<const double> x, Wavelet w, DwtBoundary b, std::vector<double>& cA, std::vector<double>& cD) {
+void dwt1d(std::span<const double> x, Wavelet w, DwtBoundary b, std::vector<double>& cA,
+           std::vector<double>& cD) {
     const WaveletFilters f = waveletFilters(w);
     const int len = static_cast<int>(x.size());
     const int n = dwtLength(len, f.taps, b);
     detail::LineScratch<double> s;
-    for (std::vector<double>* v : {&s.ext, &s.ev, &s.od}) v->resize(static_cast<size_t>(len + 4 * f.taps + 8));
+    for (std::vector<double>* v : {&s.ext, &s.ev, &s.od})
+        v->resize(static_cast<size_t>(len + 4 * f.taps + 8));
     cA.resize(static_cast<size_t>(n));
     cD.resize(static_cast<size_t>(n));
     forwardLine<double>(x.data(), len, n, f, b, cA.data(), cD.data(), s);
@@ -436,7 +443,8 @@ void idwt1d(std::span<const double> cA, std::span<const double> cD, Wavelet w, D
     const int n = static_cast<int>(cA.size());
     const int len = idwtLength(n, f.taps, b);
     detail::LineScratch<double> s;
-    for (std::vector<double>* v : {&s.a, &s.d, &s.x0, &s.x1}) v->resize(static_cast<size_t>(len + n + 4 * f.taps + 8));
+    for (std::vector<double>* v : {&s.a, &s.d, &s.x0, &s.x1})
+        v->resize(static_cast<size_t>(len + n + 4 * f.taps + 8));
     x.resize(static_cast<size_t>(std::max(len, 0)));
     if (len > 0) inverseLine<double>(cA.data(), cD.data(), n, f, b, x.data(), len, s);
 }

@@ -14,8 +14,8 @@
 #include <string>
 #include <vector>
 
-#include "core/fusion/fmi_kernel.h"
-#include "core/fusion/metrics.h"
+#include "study/fmi_kernel.h"
+#include "study/metrics.h"
 
 namespace hotgauge::fusion {
 namespace {
@@ -39,13 +39,14 @@ std::map<std::string, Published> readPublished() {
         std::string x;
         while (std::getline(ss, x, ',')) f.push_back(x);
         if (f.size() < 7) continue;
-        out[f[0]] = {std::stod(f[1]), std::stod(f[2]), std::stod(f[3]), std::stod(f[4]), std::stod(f[5]), std::stod(f[6])};
+        out[f[0]] = {std::stod(f[1]), std::stod(f[2]), std::stod(f[3]),
+                     std::stod(f[4]), std::stod(f[5]), std::stod(f[6])};
     }
     return out;
 }
 
 class Tno08 : public ::testing::Test {
-protected:
+  protected:
     void SetUp() override {
         if (!fs::exists(kTno + "/ir_08.pgm")) GTEST_SKIP() << kTno << " absent";
         a_ = cv::imread(kTno + "/ir_08.pgm", cv::IMREAD_UNCHANGED);
@@ -64,7 +65,8 @@ protected:
 };
 
 void expectRelative(double mine, double ref, double rel, const std::string& what) {
-    EXPECT_LE(std::abs(mine - ref), rel * std::abs(ref)) << what << ": ours " << mine << ", published " << ref;
+    EXPECT_LE(std::abs(mine - ref), rel * std::abs(ref))
+        << what << ": ours " << mine << ", published " << ref;
 }
 
 TEST_F(Tno08, PublishedEnAgScdSfAndMi) {
@@ -80,9 +82,10 @@ TEST_F(Tno08, PublishedEnAgScdSfAndMi) {
         expectRelative(m.sf, p.sf * 255.0, 1e-6, method + " SF (published on a [0,1] scale)");
         // The published joint histogram merges grey levels 254 and 255 (README): ~1e-3 apart.
         EXPECT_NEAR(m.mi, p.mi, 2e-3) << method << " MI";
-        std::printf("%s: EN %.10f (pub %.10f) AG %.10f (%.10f) SCD %.10f (%.10f) SF %.10f (%.10f) MI %.6f (%.6f) "
-                    "SD %.6f FMI %.6f\n",
-                    method.c_str(), m.en, p.en, m.ag, p.ag, m.scd, p.scd, m.sf, p.sf * 255, m.mi, p.mi, m.sd, m.fmi);
+        std::printf(
+            "%s: EN %.10f (pub %.10f) AG %.10f (%.10f) SCD %.10f (%.10f) SF %.10f (%.10f) MI %.6f (%.6f) "
+            "SD %.6f FMI %.6f\n",
+            method.c_str(), m.en, p.en, m.ag, p.ag, m.scd, p.scd, m.sf, p.sf * 255, m.mi, p.mi, m.sd, m.fmi);
     }
 }
 
@@ -98,7 +101,8 @@ TEST_F(Tno08, FmiKeepsItsValues) {
                            Pin{"DenseFuse", 0.580607245070080, 0.549509203462593}}) {
         const cv::Mat f = fused(pin.method);
         EXPECT_NEAR(featureMutualInformation(a_, b_, f, FmiFeature::Pixels), pin.pixels, 1e-12) << pin.method;
-        EXPECT_NEAR(featureMutualInformation(a_, b_, f, FmiFeature::Gradient), pin.gradient, 1e-12) << pin.method;
+        EXPECT_NEAR(featureMutualInformation(a_, b_, f, FmiFeature::Gradient), pin.gradient, 1e-12)
+            << pin.method;
     }
 }
 
@@ -153,7 +157,8 @@ double directWindow(const std::vector<double>& xs, const std::vector<double>& xf
     for (int i = 0; i < l; ++i)
         for (int j = 0; j < l; ++j) {
             const double Fi = F[i], Fm = i ? F[i - 1] : 0, Aj = A[j], Am = j ? A[j - 1] : 0;
-            const double mass = bound(upper, Fi, Aj) - bound(upper, Fm, Aj) - bound(upper, Fi, Am) + bound(upper, Fm, Am);
+            const double mass =
+                bound(upper, Fi, Aj) - bound(upper, Fm, Aj) - bound(upper, Fi, Am) + bound(upper, Fm, Am);
             const double p = mix * mass + (1 - mix) * f[i] * a[j];
             if (std::abs(p) > 1e-300) h += -p * std::log2(std::abs(p));
         }
@@ -172,10 +177,14 @@ double directFmi(const cv::Mat& a, const cv::Mat& b, const cv::Mat& f, bool grad
         for (int r = 0; r < m.rows; ++r)
             for (int c = 0; c < m.cols; ++c) {
                 const auto at = [&](int cc) { return static_cast<double>(m.at<std::uint8_t>(r, cc)); };
-                if (!gradient) o.at<double>(r, c) = at(c);
-                else if (c == 0) o.at<double>(r, c) = at(1) - at(0);
-                else if (c == m.cols - 1) o.at<double>(r, c) = at(c) - at(c - 1);
-                else o.at<double>(r, c) = 0.5 * (at(c + 1) - at(c - 1));
+                if (!gradient)
+                    o.at<double>(r, c) = at(c);
+                else if (c == 0)
+                    o.at<double>(r, c) = at(1) - at(0);
+                else if (c == m.cols - 1)
+                    o.at<double>(r, c) = at(c) - at(c - 1);
+                else
+                    o.at<double>(r, c) = 0.5 * (at(c + 1) - at(c - 1));
             }
         return o;
     };
@@ -212,7 +221,8 @@ TEST(Fmi, TheWidestKernelThatRunsHereIsUsed) {
     EXPECT_EQ(&detail::fmiKernel(), here.front());
     EXPECT_STREQ(detail::fmiKernels().back().isa, "baseline");  // always built, always runs
     EXPECT_TRUE(detail::fmiKernels().back().runsHere());
-    for (const detail::FmiKernel* k : here) std::printf("FMI kernel runs here: %s (%d lanes)\n", k->isa, k->lanes);
+    for (const detail::FmiKernel* k : here)
+        std::printf("FMI kernel runs here: %s (%d lanes)\n", k->isa, k->lanes);
 }
 
 TEST(Fmi, FastFormEqualsTheCellByCellDefinition) {
@@ -228,7 +238,8 @@ TEST(Fmi, FastFormEqualsTheCellByCellDefinition) {
     for (bool gradient : {false, true}) {
         const FmiFeature feature = gradient ? FmiFeature::Gradient : FmiFeature::Pixels;
         const double direct = directFmi(a, b, f, gradient);
-        EXPECT_NEAR(featureMutualInformation(a, b, f, feature), direct, 1e-9) << (gradient ? "gradient" : "pixels");
+        EXPECT_NEAR(featureMutualInformation(a, b, f, feature), direct, 1e-9)
+            << (gradient ? "gradient" : "pixels");
         for (const detail::FmiKernel* k : kernelsHere()) {
             const double fast = detail::featureMutualInformationWith(*k, a, b, f, feature, 3);
             EXPECT_NEAR(fast, direct, 1e-9) << k->isa << (gradient ? " gradient" : " pixels");
@@ -246,31 +257,34 @@ TEST(Fmi, FastFormEqualsTheDefinitionOnStructuredImages) {
     struct Case {
         int rows, cols, window;
     };
-    for (const Case c : {Case{21, 29, 3}, Case{9, 11, 3}, Case{3, 3, 3}, Case{14, 17, 5}, Case{12, 15, 7}, Case{5, 9, 1}}) {
+    for (const Case c :
+         {Case{21, 29, 3}, Case{9, 11, 3}, Case{3, 3, 3}, Case{14, 17, 5}, Case{12, 15, 7}, Case{5, 9, 1}}) {
         cv::Mat a(c.rows, c.cols, CV_8U), b(c.rows, c.cols, CV_8U), f(c.rows, c.cols, CV_8U);
         rng.fill(a, cv::RNG::UNIFORM, 0, 256);
-        rng.fill(b, cv::RNG::UNIFORM, 0, 4);  // few grey levels: many ties in the CDFs
-        a(cv::Rect(0, 0, c.cols / 2, c.rows / 2)).setTo(255);            // saturated
-        b(cv::Rect(c.cols / 3, 0, c.cols / 3 + 1, c.rows)).setTo(0);     // saturated dark
-        cv::threshold(a, f, 127, 255, cv::THRESH_BINARY);                 // binary edges
+        rng.fill(b, cv::RNG::UNIFORM, 0, 4);                   // few grey levels: many ties in the CDFs
+        a(cv::Rect(0, 0, c.cols / 2, c.rows / 2)).setTo(255);  // saturated
+        b(cv::Rect(c.cols / 3, 0, c.cols / 3 + 1, c.rows)).setTo(0);             // saturated dark
+        cv::threshold(a, f, 127, 255, cv::THRESH_BINARY);                        // binary edges
         f(cv::Rect(0, c.rows / 2, c.cols / 2, c.rows - c.rows / 2)).setTo(128);  // flat
         a(cv::Rect(c.cols / 2, c.rows / 2, c.cols - c.cols / 2, c.rows - c.rows / 2))
-            .copyTo(f(cv::Rect(c.cols / 2, c.rows / 2, c.cols - c.cols / 2, c.rows - c.rows / 2)));  // equal to A
+            .copyTo(
+                f(cv::Rect(c.cols / 2, c.rows / 2, c.cols - c.cols / 2, c.rows - c.rows / 2)));  // equal to A
         for (bool gradient : {false, true}) {
             const FmiFeature feature = gradient ? FmiFeature::Gradient : FmiFeature::Pixels;
             const std::string what = std::to_string(c.rows) + "x" + std::to_string(c.cols) + " window " +
                                      std::to_string(c.window) + (gradient ? " gradient" : " pixels");
             const double direct = directFmi(a, b, f, gradient, c.window);
             // Every flavour of degenerate window at once: all three images flat.
-            const cv::Mat flat(c.rows, c.cols, CV_8U, cv::Scalar(255)), flat2(c.rows, c.cols, CV_8U, cv::Scalar(3));
+            const cv::Mat flat(c.rows, c.cols, CV_8U, cv::Scalar(255)),
+                flat2(c.rows, c.cols, CV_8U, cv::Scalar(3));
             const double directFlat = directFmi(flat, flat2, flat2, gradient, c.window);
             const double widest = featureMutualInformation(a, b, f, feature, c.window);
             for (const detail::FmiKernel* k : kernelsHere()) {
                 const double fast = detail::featureMutualInformationWith(*k, a, b, f, feature, c.window);
                 EXPECT_NEAR(fast, direct, 1e-9) << what << ' ' << k->isa;
                 EXPECT_NEAR(fast, widest, 1e-13) << what << ' ' << k->isa;  // the same sums, other lanes
-                EXPECT_NEAR(detail::featureMutualInformationWith(*k, flat, flat2, flat2, feature, c.window), directFlat,
-                            1e-9)
+                EXPECT_NEAR(detail::featureMutualInformationWith(*k, flat, flat2, flat2, feature, c.window),
+                            directFlat, 1e-9)
                     << what << " flat " << k->isa;
             }
         }
@@ -322,7 +336,8 @@ TEST(Fmi, EveryBuildsLog2IsWithinItsStatedBound) {
             const long double ref = std::log2(static_cast<long double>(x));
             worst = std::max(worst, static_cast<double>(std::abs(k->log2(x) - ref)) / bound(ref, 0));
             // a cell's x = mix m + keep dd (either sign) against g dd, g = keep of either sign
-            const double mass = rng.uniform(0, 1 << 20), dd = rng.uniform(1, 1 << 20), mix = rng.uniform(-1.5, 1.5);
+            const double mass = rng.uniform(0, 1 << 20), dd = rng.uniform(1, 1 << 20),
+                         mix = rng.uniform(-1.5, 1.5);
             const double keep = 1 - mix, num = mix * mass + keep * dd, den = keep * dd;
             if (num == 0 || den == 0) continue;
             const long double refQ = std::log2(std::abs(static_cast<long double>(num) / den));
@@ -332,8 +347,8 @@ TEST(Fmi, EveryBuildsLog2IsWithinItsStatedBound) {
         EXPECT_LT(worst, 1.0) << k->isa;
         EXPECT_LT(worstQ, 1.0) << k->isa;
         std::printf("%s: log2 error at most %.2f, log2 |x/y| %.2f of the bound\n", k->isa, worst, worstQ);
-        for (double x : {1.0, 2.0, 0.5, 1024.0, 1.0 + 0x1p-52, 1.0 - 0x1p-53, 1.4142135623730951, 0.70710678118654746,
-                         1.0625, 1.9999999999999998, 0x1p-1022, 1e300}) {
+        for (double x : {1.0, 2.0, 0.5, 1024.0, 1.0 + 0x1p-52, 1.0 - 0x1p-53, 1.4142135623730951,
+                         0.70710678118654746, 1.0625, 1.9999999999999998, 0x1p-1022, 1e300}) {
             const long double ref = std::log2(static_cast<long double>(x));
             EXPECT_NEAR(k->log2(x), static_cast<double>(ref), bound(ref, 0)) << k->isa << ' ' << x;
             EXPECT_NEAR(k->log2Quotient(-3 * x, -3.0), static_cast<double>(ref), bound(ref, 2e-16))

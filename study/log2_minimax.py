@@ -1,12 +1,12 @@
 #!/usr/bin/env python3
-"""The coefficients of the AVX-512 log2 in core/fusion/fast_log2.h, and how they were found.
+"""The coefficients of the AVX-512 log2 in study/fast_log2.h, and how they were found.
 
 That log2 reduces x to log2(1 + r) with |r| <= 1/33 (16 table cells over the mantissa) and
 evaluates log2(1 + r) as r * p(r). p is the minimax polynomial of log2(1 + r) / r on that
 interval: the Remez exchange algorithm (E. Ya. Remez, 1934; e.g. Cheney, "Introduction to
 Approximation Theory", ch. 3), run in 60-digit decimal arithmetic with the standard library only.
 
-    python3 core/fusion/log2_minimax.py [DEGREE]     (default 7, the one fast_log2.h uses)
+    python3 study/log2_minimax.py [DEGREE]     (default 7, the one fast_log2.h uses)
 
 prints the equioscillation error, the error it gives on r p(r), and the coefficients p0 .. pD as
 the doubles nearest to them (each printed so that it reads back as the same double).

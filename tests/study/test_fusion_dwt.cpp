@@ -11,8 +11,8 @@
 #include <string>
 #include <vector>
 
-#include "core/fusion/dwt.h"
-#include "core/fusion/dwt_fusion.h"
+#include "study/dwt.h"
+#include "study/dwt_fusion.h"
 #include "tests/support/tool_run.h"
 
 namespace hotgauge::fusion {
@@ -59,7 +59,7 @@ double maxAbsDiff(const cv::Mat& a, const cv::Mat& b) {
 }
 
 class DaubechiesFile : public ::testing::Test {
-protected:
+  protected:
     void SetUp() override {
         if (!fs::exists(kVectors)) GTEST_SKIP() << kVectors << " absent";
     }
@@ -71,7 +71,8 @@ TEST_F(DaubechiesFile, FiltersMatchThePublishedCoefficients) {
     int checked = 0;
     while (std::getline(in, line)) {
         const size_t eq = line.find(" = [");
-        if (line.rfind("db", 0) != 0 || eq == std::string::npos || line.find("_") == std::string::npos) continue;
+        if (line.rfind("db", 0) != 0 || eq == std::string::npos || line.find("_") == std::string::npos)
+            continue;
         const std::string name = line.substr(0, line.find('_'));
         const std::string which = line.substr(line.find('_') + 1, eq - line.find('_') - 1);
         const auto w = waveletNamed(name);
@@ -79,8 +80,12 @@ TEST_F(DaubechiesFile, FiltersMatchThePublishedCoefficients) {
         const WaveletFilters f = waveletFilters(*w);
         const std::vector<double> v = parseList(line.substr(eq + 3));
         ASSERT_EQ(static_cast<int>(v.size()), f.taps) << line;
-        const double* mine = which == "dec_lo" ? f.decLo : which == "dec_hi" ? f.decHi : which == "rec_lo" ? f.recLo : f.recHi;
-        for (int i = 0; i < f.taps; ++i) EXPECT_NEAR(mine[i], v[static_cast<size_t>(i)], 1e-15) << line << " [" << i << "]";
+        const double* mine = which == "dec_lo"   ? f.decLo
+                             : which == "dec_hi" ? f.decHi
+                             : which == "rec_lo" ? f.recLo
+                                                 : f.recHi;
+        for (int i = 0; i < f.taps; ++i)
+            EXPECT_NEAR(mine[i], v[static_cast<size_t>(i)], 1e-15) << line << " [" << i << "]";
         ++checked;
     }
     EXPECT_EQ(checked, 12);
@@ -105,12 +110,14 @@ TEST_F(DaubechiesFile, OneDimensionalVectorsForwardAndInverse) {
         const auto w = waveletNamed(name);
         const auto b = modeNamed(mode);
         if (!w || !b) continue;
-        const std::vector<double> ref = parseList(band.substr(3) + line.substr(line.find(band) + band.size()));
+        const std::vector<double> ref =
+            parseList(band.substr(3) + line.substr(line.find(band) + band.size()));
         std::vector<double> a, d;
         dwt1d(x, *w, *b, a, d);
         const std::vector<double>& mine = band.rfind("cA", 0) == 0 ? a : d;
         ASSERT_EQ(mine.size(), ref.size()) << line;
-        for (size_t i = 0; i < ref.size(); ++i) EXPECT_NEAR(mine[i], ref[i], kTol) << line << " [" << i << "]";
+        for (size_t i = 0; i < ref.size(); ++i)
+            EXPECT_NEAR(mine[i], ref[i], kTol) << line << " [" << i << "]";
         // Inverse from the published coefficients gives the input back.
         if (band.rfind("cA", 0) == 0) {
             cA[name + mode] = ref;
@@ -118,7 +125,8 @@ TEST_F(DaubechiesFile, OneDimensionalVectorsForwardAndInverse) {
             std::vector<double> back;
             idwt1d(cA[name + mode], ref, *w, *b, back);
             ASSERT_GE(back.size(), x.size());
-            for (size_t i = 0; i < x.size(); ++i) EXPECT_NEAR(back[i], x[i], kTol) << line << " inverse [" << i << "]";
+            for (size_t i = 0; i < x.size(); ++i)
+                EXPECT_NEAR(back[i], x[i], kTol) << line << " inverse [" << i << "]";
         }
         ++checked;
     }
@@ -193,7 +201,7 @@ for w in ['db1', 'db2', 'db8']:
 )PY";
 
 class PyWavelets : public ::testing::Test {
-protected:
+  protected:
     void SetUp() override {
         if (std::system((std::string(kPython) + " -c 'import pywt' >/dev/null 2>&1").c_str()) != 0)
             GTEST_SKIP() << "python3-pywt not installed (scripts/install-deps)";
@@ -211,7 +219,8 @@ protected:
     std::map<std::string, std::vector<double>> ref_;
 };
 
-void expectNear(const std::vector<double>& mine, const std::vector<double>& ref, double tol, const std::string& what) {
+void expectNear(const std::vector<double>& mine, const std::vector<double>& ref, double tol,
+                const std::string& what) {
     ASSERT_EQ(mine.size(), ref.size()) << what;
     double worst = 0;
     for (size_t i = 0; i < ref.size(); ++i) worst = std::max(worst, std::abs(mine[i] - ref[i]));
@@ -228,14 +237,16 @@ std::vector<double> flat(const cv::Mat& m) {
 TEST_F(PyWavelets, OneAndTwoDimensionalForwardAndInverseOnOddSizes) {
     std::vector<double> x(37), c1(21), c2(21);
     for (int i = 0; i < 37; ++i) x[static_cast<size_t>(i)] = sample1(i);
-    for (int i = 0; i < 21; ++i) c1[static_cast<size_t>(i)] = std::sin(0.3 * i), c2[static_cast<size_t>(i)] = std::cos(0.7 * i);
+    for (int i = 0; i < 21; ++i)
+        c1[static_cast<size_t>(i)] = std::sin(0.3 * i), c2[static_cast<size_t>(i)] = std::cos(0.7 * i);
     cv::Mat X(13, 10, CV_64F);
     for (int r = 0; r < 13; ++r)
         for (int c = 0; c < 10; ++c) X.at<double>(r, c) = sample2(r, c);
     int cases = 0;
     for (Wavelet w : {Wavelet::Db1, Wavelet::Db2, Wavelet::Db8})
         for (DwtBoundary b : {DwtBoundary::Symmetric, DwtBoundary::Periodization}) {
-            const std::string key = std::string(waveletName(w)) + (b == DwtBoundary::Symmetric ? "symmetric" : "periodization");
+            const std::string key =
+                std::string(waveletName(w)) + (b == DwtBoundary::Symmetric ? "symmetric" : "periodization");
             std::vector<double> a, d, back;
             dwt1d(x, w, b, a, d);
             expectNear(a, ref_[key + "cA"], kTol, key + " cA");
@@ -266,10 +277,10 @@ TEST_F(PyWavelets, DwtFusionMatchesTheRuleOnWavedec2) {
     cv::Mat a(37, 29, CV_32F), b(37, 29, CV_32F);
     for (int r = 0; r < 37; ++r)
         for (int c = 0; c < 29; ++c) {
-            b.at<float>(r, c) =
-                static_cast<float>(((r * 3 + c * c * 2 + 5 * r * c) % 17) * 0.5 + 0.1 * std::cos(0.23 * r * c + 0.5 * c));
-            a.at<float>(r, c) =
-                static_cast<float>(((r * r + c * 7 + 2 * r * c) % 19) * 0.4 + 0.1 * std::sin(0.37 * r + 0.11 * c * c));
+            b.at<float>(r, c) = static_cast<float>(((r * 3 + c * c * 2 + 5 * r * c) % 17) * 0.5 +
+                                                   0.1 * std::cos(0.23 * r * c + 0.5 * c));
+            a.at<float>(r, c) = static_cast<float>(((r * r + c * 7 + 2 * r * c) % 19) * 0.4 +
+                                                   0.1 * std::sin(0.37 * r + 0.11 * c * c));
         }
     for (Wavelet w : {Wavelet::Db1, Wavelet::Db2, Wavelet::Db8}) {
         DwtFusionOptions o;

@@ -1,10 +1,10 @@
 // FFT fusion: mirrored extension, forward DFTs, per-coefficient larger-magnitude choice, inverse.
-#include "core/measure/fusion.h"
+#include "tests/support/fft_fusion_reference.h"
 
 #include <cmath>
 #include <opencv2/core.hpp>
 
-namespace hotgauge::measure {
+namespace hotgauge::testsupport {
 
 namespace {
 
@@ -22,7 +22,7 @@ void mirrorExtend(const cv::Mat& src, cv::Mat& dst) {
 
 }  // namespace
 
-void fuseFft(const cv::Mat& a, const cv::Mat& b, cv::Mat& fused) {
+void fuseFftReference(const cv::Mat& a, const cv::Mat& b, cv::Mat& fused) {
     CV_Assert(a.type() == CV_32F && b.type() == CV_32F && a.size() == b.size());
     cv::Mat ea, eb, fa, fb;
     mirrorExtend(a, ea);
@@ -44,7 +44,8 @@ void fuseFft(const cv::Mat& a, const cv::Mat& b, cv::Mat& fused) {
         const int c = sc == 0 ? 0 : cols - 1;
         pickReal(fa.at<float>(0, c), fb.at<float>(0, c));
         int r = 1;
-        for (; r + 1 < rows; r += 2) pick(fa.at<float>(r, c), fa.at<float>(r + 1, c), fb.at<float>(r, c), fb.at<float>(r + 1, c));
+        for (; r + 1 < rows; r += 2)
+            pick(fa.at<float>(r, c), fa.at<float>(r + 1, c), fb.at<float>(r, c), fb.at<float>(r + 1, c));
         if (r < rows) pickReal(fa.at<float>(r, c), fb.at<float>(r, c));
     }
     const int cEnd = (cols % 2 == 0) ? cols - 1 : cols;
@@ -58,4 +59,4 @@ void fuseFft(const cv::Mat& a, const cv::Mat& b, cv::Mat& fused) {
     full(cv::Rect(0, 0, a.cols, a.rows)).copyTo(fused);
 }
 
-}  // namespace hotgauge::measure
+}  // namespace hotgauge::testsupport

@@ -2,25 +2,25 @@
 // the larger-magnitude detail coefficient (the paper's DWT2 / DWT4 / DWT16 comparison methods).
 #pragma once
 
-#include <opencv2/core.hpp>
 #include <memory>
+#include <opencv2/core.hpp>
 #include <string>
 
-#include "core/fusion/dwt.h"
+#include "study/dwt.h"
 
 namespace hotgauge::fusion {
 
 struct DwtFusionOptions {
     Wavelet wavelet = Wavelet::Db8;
-    int levels = 3;                                   // decomposition levels (wavedec2's N), >= 1
-    DwtBoundary boundary = DwtBoundary::Symmetric;    // MATLAB's default ("sym")
+    int levels = 3;                                 // decomposition levels (wavedec2's N), >= 1
+    DwtBoundary boundary = DwtBoundary::Symmetric;  // MATLAB's default ("sym")
 };
 
 // Thread-bound: one fuser per thread (it owns the coefficient pyramids of both inputs, sized
 // once for one image size, so fuse() allocates nothing after the first call). Uses
 // cv::parallel_for_ for rows and columns.
 class DwtFuser {
-public:
+  public:
     DwtFuser(cv::Size size, const DwtFusionOptions& options);
     ~DwtFuser();
     DwtFuser(const DwtFuser&) = delete;
@@ -32,7 +32,7 @@ public:
     [[nodiscard]] cv::Size size() const { return size_; }
     [[nodiscard]] const DwtFusionOptions& options() const { return opt_; }
 
-private:
+  private:
     struct Impl;
     cv::Size size_;
     DwtFusionOptions opt_;

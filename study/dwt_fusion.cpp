@@ -1,11 +1,11 @@
 // DWT fusion: wavedec2 of both inputs, per-band fusion rule, waverec2 (odd sizes trimmed the
 // way MATLAB and PyWavelets trim them).
-#include "core/fusion/dwt_fusion.h"
+#include "study/dwt_fusion.h"
 
 #include <cmath>
 #include <vector>
 
-#include "core/fusion/dwt_kernels.h"
+#include "study/dwt_kernels.h"
 
 namespace hotgauge::fusion {
 

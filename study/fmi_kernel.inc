@@ -1,5 +1,5 @@
 // FMI's window kernel (docs/fusion.md, "How FMI is computed"), the body of one translation unit
-// per instruction set: core/fusion/fmi_kernel_{v4,v3,base}.cpp define HOTGAUGE_FMI_LANES (the
+// per instruction set: study/fmi_kernel_{v4,v3,base}.cpp define HOTGAUGE_FMI_LANES (the
 // doubles per lane vector: 8 = one AVX-512 register, 4 = one AVX2 register, 2 = SSE2),
 // HOTGAUGE_FMI_ISA (the namespace of the lane helpers, so the three builds never share an
 // inline function) and HOTGAUGE_FMI_SUFFIX (V4, V3, Base: the entry points' names in
@@ -12,8 +12,8 @@
 #include <immintrin.h>  // the gathers
 #endif
 
-#include "core/fusion/fast_log2.h"
-#include "core/fusion/fmi_kernel.h"
+#include "study/fast_log2.h"
+#include "study/fmi_kernel.h"
 
 namespace hotgauge::fusion::detail {
 

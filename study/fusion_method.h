@@ -9,8 +9,8 @@
 #include <string>
 #include <string_view>
 
-#include "core/fusion/dwt_fusion.h"
 #include "core/fusion/fft_fusion.h"
+#include "study/dwt_fusion.h"
 
 namespace hotgauge::fusion {
 
@@ -19,10 +19,10 @@ enum class FusionMethod { Fft, Dwt2, Dwt4, Dwt16 };
 inline constexpr std::array<FusionMethod, 4> kFusionMethods = {FusionMethod::Fft, FusionMethod::Dwt2,
                                                                FusionMethod::Dwt4, FusionMethod::Dwt16};
 
-[[nodiscard]] const char* methodName(FusionMethod m);       // "fft", "dwt2", "dwt4", "dwt16"
-[[nodiscard]] const char* methodLabel(FusionMethod m);      // "FFT", "DWT2", ... (the paper's)
+[[nodiscard]] const char* methodName(FusionMethod m);   // "fft", "dwt2", "dwt4", "dwt16"
+[[nodiscard]] const char* methodLabel(FusionMethod m);  // "FFT", "DWT2", ... (the paper's)
 [[nodiscard]] std::optional<FusionMethod> parseMethod(std::string_view name);
-[[nodiscard]] Wavelet waveletOf(FusionMethod m);            // Dwt2 -> Db1, Dwt4 -> Db2, Dwt16 -> Db8
+[[nodiscard]] Wavelet waveletOf(FusionMethod m);  // Dwt2 -> Db1, Dwt4 -> Db2, Dwt16 -> Db8
 
 struct FuserOptions {
     FftFusionOptions fft;
@@ -32,12 +32,12 @@ struct FuserOptions {
 
 // Thread-bound; built once per method and size (FFTW plans, DWT pyramids).
 class Fuser {
-public:
+  public:
     Fuser(FusionMethod method, cv::Size size, const FuserOptions& options);
     [[nodiscard]] std::string fuse(const cv::Mat& a, const cv::Mat& b, cv::Mat& fused);
     [[nodiscard]] FusionMethod method() const { return method_; }
 
-private:
+  private:
     FusionMethod method_;
     std::unique_ptr<FftFuser> fft_;
     std::unique_ptr<DwtFuser> dwt_;

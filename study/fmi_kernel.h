@@ -1,5 +1,5 @@
 // Internal to core/fusion: FMI's window kernel, built once per instruction set and chosen at run
-// time (core/fusion/fmi_kernel.inc; docs/fusion.md, "How FMI is computed").
+// time (study/fmi_kernel.inc; docs/fusion.md, "How FMI is computed").
 #pragma once
 
 #include <span>
@@ -16,8 +16,8 @@ using FmiRowSum = double (*)(const int* const* ra, const int* const* rb, const i
 inline constexpr int kFmiRowPadding = 8;  // the most lanes of any build
 
 struct FmiKernel {
-    const char* isa;   // "x86-64-v4", "x86-64-v3", "baseline"
-    int lanes;         // doubles per lane vector
+    const char* isa;  // "x86-64-v4", "x86-64-v3", "baseline"
+    int lanes;        // doubles per lane vector
     FmiRowSum rowSum;
     double (*log2)(double x);                    // the build's lane log2, on one argument (tests)
     double (*log2Quotient)(double x, double y);  // its log2 |x / y| (tests)
@@ -34,6 +34,7 @@ double fmiRowSumV4(const int* const*, const int* const*, const int* const*, int,
 double fmiRowSumV3(const int* const*, const int* const*, const int* const*, int, int, const double*);
 double fmiRowSumBase(const int* const*, const int* const*, const int* const*, int, int, const double*);
 double fmiLog2V4(double), fmiLog2V3(double), fmiLog2Base(double);
-double fmiLog2QuotientV4(double, double), fmiLog2QuotientV3(double, double), fmiLog2QuotientBase(double, double);
+double fmiLog2QuotientV4(double, double), fmiLog2QuotientV3(double, double),
+    fmiLog2QuotientBase(double, double);
 
 }  // namespace hotgauge::fusion::detail

@@ -1,6 +1,6 @@
 // Internal to core/fusion: FMI's lane vectors (GCC vector extensions, HOTGAUGE_FMI_LANES doubles:
 // 8 unless the including file says otherwise) and a branch-free log2 on them, for the per-cell
-// entropies of FMI. Each of FMI's kernel builds (core/fusion/fmi_kernel.inc) names its own
+// entropies of FMI. Each of FMI's kernel builds (study/fmi_kernel.inc) names its own
 // namespace HOTGAUGE_FMI_ISA, so builds for different instruction sets and lane counts never
 // share an inline function.
 #pragma once
@@ -51,7 +51,7 @@ typedef std::int64_t VecI __attribute__((vector_size(8 * kLanes)));  // lane mas
 // inv = RN(1 / c), lc = log2(1 / inv) correctly rounded (GCC folds __builtin_log2 with MPFR).
 // Then log2 x = e + lc + log2(1 + r), r = m inv - 1 in one FMA, |r| <= 1/33 (a rounding of
 // 2^-53 |r|), and log2(1 + r) = r p(r), p the degree-7 minimax polynomial of log2(1 + r) / r on
-// |r| <= 1/33 (Remez exchange in 60-digit decimals: core/fusion/log2_minimax.py), whose error
+// |r| <= 1/33 (Remez exchange in 60-digit decimals: study/log2_minimax.py), whose error
 // there is 8.9e-16 on p, 2.7e-17 on r p (the series to r^10 before it: three more operations
 // per logarithm for 7e-18). The errors: lc's rounding <= 5.6e-17, the polynomial's 2.7e-17, its
 // evaluation ~2e-17, lc + r p rounds at its own scale (< 1), adding e last half an ulp of the
@@ -61,7 +61,7 @@ namespace log2cells {
 constexpr double centre(int k) { return 1.0 + (k + 0.5) / 16.0; }
 constexpr double inv(int k) { return 1.0 / centre(k); }
 constexpr double lc(int k) { return -__builtin_log2(inv(k)); }
-// p(r) = p0 + p1 r + ... + p7 r^7 (core/fusion/log2_minimax.py prints them).
+// p(r) = p0 + p1 r + ... + p7 r^7 (study/log2_minimax.py prints them).
 constexpr double p0 = 1.4426950408889625, p1 = -0.7213475204444753, p2 = 0.48089834699406747,
                  p3 = -0.3606737602991548, p4 = 0.2885388389784904, p5 = -0.2404489146091889,
                  p6 = 0.20639400062514848, p7 = -0.18066845063374984;
@@ -74,7 +74,8 @@ constexpr double p0 = 1.4426950408889625, p1 = -0.7213475204444753, p2 = 0.48089
     // VPERMT2PD reads the low 4 bits of each index: the fraction's top 4 bits after this shift.
     const __m512i cell = _mm512_maskz_srli_epi64(0xff, _mm512_castpd_si512(m), 48);
     const __m512d invLo = _mm512_setr_pd(inv(0), inv(1), inv(2), inv(3), inv(4), inv(5), inv(6), inv(7));
-    const __m512d invHi = _mm512_setr_pd(inv(8), inv(9), inv(10), inv(11), inv(12), inv(13), inv(14), inv(15));
+    const __m512d invHi =
+        _mm512_setr_pd(inv(8), inv(9), inv(10), inv(11), inv(12), inv(13), inv(14), inv(15));
     const __m512d lcLo = _mm512_setr_pd(lc(0), lc(1), lc(2), lc(3), lc(4), lc(5), lc(6), lc(7));
     const __m512d lcHi = _mm512_setr_pd(lc(8), lc(9), lc(10), lc(11), lc(12), lc(13), lc(14), lc(15));
     const VecD r = _mm512_fmsub_pd(m, _mm512_permutex2var_pd(invLo, cell, invHi), _mm512_set1_pd(1.0));
@@ -120,8 +121,9 @@ constexpr double p0 = 1.4426950408889625, p1 = -0.7213475204444753, p2 = 0.48089
     const VecD s2 = s * s;
     // Estrin's scheme in s^2: a dependency chain of depth 4 instead of Horner's 10.
     const VecD s4 = s2 * s2, s8 = s4 * s4;
-    const VecD q0 = 1.0 + s2 * (1.0 / 3.0), q1 = 1.0 / 5.0 + s2 * (1.0 / 7.0), q2 = 1.0 / 9.0 + s2 * (1.0 / 11.0),
-               q3 = 1.0 / 13.0 + s2 * (1.0 / 15.0), q4 = 1.0 / 17.0 + s2 * (1.0 / 19.0);
+    const VecD q0 = 1.0 + s2 * (1.0 / 3.0), q1 = 1.0 / 5.0 + s2 * (1.0 / 7.0),
+               q2 = 1.0 / 9.0 + s2 * (1.0 / 11.0), q3 = 1.0 / 13.0 + s2 * (1.0 / 15.0),
+               q4 = 1.0 / 17.0 + s2 * (1.0 / 19.0);
     const VecD r0 = q0 + s4 * q1, r1 = q2 + s4 * q3;
     const VecD p = (r0 + s8 * r1) + (s8 * s8) * q4;
     constexpr double k2InvLn2 = 2.8853900817779268147;  // 2 / ln 2
@@ -129,9 +131,7 @@ constexpr double p0 = 1.4426950408889625, p1 = -0.7213475204444753, p2 = 0.48089
 }
 
 // log2 |x / y|: the quotient rounds once (1.6e-16 on the logarithm).
-[[gnu::always_inline]] inline VecD vlog2Quotient(const VecD& x, const VecD& y) {
-    return vlog2(vabs(x / y));
-}
+[[gnu::always_inline]] inline VecD vlog2Quotient(const VecD& x, const VecD& y) { return vlog2(vabs(x / y)); }
 
 #endif
 
