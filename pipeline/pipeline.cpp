@@ -361,8 +361,10 @@ struct Pipeline::Impl {
         runStep(StageThread::Register, Stage::Register, registerRing, fuseRing, pairDone, registerDone,
                 [&](PairJob& job) {
                     job.engine = engine.load();
-                    job.engine->registerPair(pools[0]->slot(job.slot[0]).image, pools[1]->slot(job.slot[1]).image,
-                                             track, job.work);
+                    const cv::Mat& left = pools[0]->slot(job.slot[0]).image;
+                    const cv::Mat& right = pools[1]->slot(job.slot[1]).image;
+                    job.engine->observePair(left, right, track, job.work);
+                    job.engine->registerBand(left, right, track, job.work);
                     for (int k = 0; k < 2; ++k) pools[k]->release(job.slot[k]);
                 });
     }

@@ -30,17 +30,15 @@ ReasonText& ReasonText::assign(std::string_view prefix, std::string_view rest) {
 
 std::ostream& operator<<(std::ostream& out, const ReasonText& reason) { return out << reason.view(); }
 
+using detail::Line2;
+using detail::QrEval;
+
 namespace {
 
 cv::Point2d applyH(const cv::Matx33d& H, const cv::Point2d& p) {
     const cv::Vec3d v = H * cv::Vec3d(p.x, p.y, 1.0);
     return {v[0] / v[2], v[1] / v[2]};
 }
-
-struct Line2 {
-    cv::Point2d p;
-    cv::Vec2d d;
-};
 
 Line2 fitLine2(const std::vector<cv::Point2d>& pts) {
     cv::Point2d m(0, 0);
@@ -70,11 +68,6 @@ void undistortedEdges(const CameraModel& cam, const BarObservation& obs, std::ve
 }
 
 // ---- The paper's registration quality (Algorithm 1) -------------------------------------------
-struct QrEval {
-    bool ok = false;
-    double qr = 0.0;
-    double offsetPx = 0.0;  // (centroid of P_r - centroid of P_l) . n
-};
 
 using Quad = std::array<cv::Point2f, 4>;
 
@@ -213,6 +206,36 @@ double trimmedMean(std::vector<double>& v, double trim) {
     return n ? s / static_cast<double>(n) : std::nan("");
 }
 
+// The bounding box, in the frame, of the finite points of a registration map, two pixels wider and
+// clipped to the frame (so that the border replicated is the frame's own); the whole frame when
+// the map has no finite point. Only that neighbourhood of the band is linearised.
+cv::Rect mapFootprint(const cv::Mat& map, cv::Size frame) {
+    float x0 = 1e30f, y0 = 1e30f, x1 = -1e30f, y1 = -1e30f;
+    for (int y = 0; y < map.rows; ++y) {
+        const cv::Vec2f* r = map.ptr<cv::Vec2f>(y);
+        for (int x = 0; x < map.cols; ++x)
+            if (std::isfinite(r[x][0]) && std::isfinite(r[x][1]))
+                x0 = std::min(x0, r[x][0]), x1 = std::max(x1, r[x][0]), y0 = std::min(y0, r[x][1]),
+                y1 = std::max(y1, r[x][1]);
+    }
+    if (!(x0 <= x1 && y0 <= y1)) return {0, 0, frame.width, frame.height};
+    const int ax = std::clamp(static_cast<int>(std::floor(x0)) - 2, 0, frame.width - 1);
+    const int ay = std::clamp(static_cast<int>(std::floor(y0)) - 2, 0, frame.height - 1);
+    const int bx = std::clamp(static_cast<int>(std::ceil(x1)) + 2, ax, frame.width - 1);
+    const int by = std::clamp(static_cast<int>(std::ceil(y1)) + 2, ay, frame.height - 1);
+    return {ax, ay, bx - ax + 1, by - ay + 1};
+}
+
+// A map's frame coordinates into a crop's starting at `corner` (what cv::subtract did, float for
+// float, without its heap).
+void shiftMap(cv::Mat& map, cv::Point corner) {
+    const cv::Vec2f shift(static_cast<float>(corner.x), static_cast<float>(corner.y));
+    for (int y = 0; y < map.rows; ++y) {
+        cv::Vec2f* r = map.ptr<cv::Vec2f>(y);
+        for (int x = 0; x < map.cols; ++x) r[x][0] -= shift[0], r[x][1] -= shift[1];
+    }
+}
+
 }  // namespace
 
 MeasurementEngine::MeasurementEngine(const calib::StationCalibration& calibration, const MeasureOptions& options)
@@ -275,85 +298,103 @@ void MeasurementEngine::observeTracked(const LinearView& view, int k, TrackState
 
 Measurement MeasurementEngine::measure(const cv::Mat& leftFrame, const cv::Mat& rightFrame, TrackState& track) const {
     PairWork work;
-    registerPair(leftFrame, rightFrame, track, work);
+    observePair(leftFrame, rightFrame, track, work);
+    registerBand(leftFrame, rightFrame, track, work);
     fusePair(work);
     sizePair(work);
     return work.m;
 }
 
-void MeasurementEngine::registerPair(const cv::Mat& leftFrame, const cv::Mat& rightFrame, TrackState& track,
-                                     PairWork& w) const {
-    w.finished = false;
-    w.haveBand = false;
-    w.m = Measurement{};
-    Measurement& m = w.m;
-    // Every refusal below is final: the later steps pass it through.
-    // The reasons are literals (a camera's prefix and its observation's reason): no formatting.
-    auto refuse = [&](std::string_view why, std::string_view more = {}) {
-        m.valid = false;
-        m.invalidReason.assign(why, more);
-        w.finished = true;
-    };
-    auto cameraPrefix = [](int k) { return k == 0 ? "left camera: " : "right camera: "; };
+void MeasurementEngine::linearViews(const cv::Mat& leftFrame, const cv::Mat& rightFrame, PairWork& w) const {
     // Frames are read through the linearisation tables where profiles and the band need them:
     // converting whole 2.7K frames to float cost more than everything else together.
-    cv::Mat owned[2];
-    LinearView view[2];
     for (int k = 0; k < 2; ++k) {
         const cv::Mat& frame = k == 0 ? leftFrame : rightFrame;
         cv::Mat grey = frame;
-        if (frame.channels() != 1) toGrey(frame, owned[k]), grey = owned[k];
-        if (grey.depth() == CV_8U) view[k] = {grey, lut8_[k].data()};
-        else if (grey.depth() == CV_16U) view[k] = {grey, lut16_[k].data()};
-        else toLinearFloat(grey, opt_.gamma[k], owned[k]), view[k] = {owned[k], nullptr};
+        if (frame.channels() != 1) toGrey(frame, w.converted[k]), grey = w.converted[k];
+        if (grey.depth() == CV_8U)
+            w.view[k] = {grey, lut8_[k].data()};
+        else if (grey.depth() == CV_16U)
+            w.view[k] = {grey, lut16_[k].data()};
+        else
+            toLinearFloat(grey, opt_.gamma[k], w.converted[k]), w.view[k] = {w.converted[k], nullptr};
     }
-    PairScratch& sc = w.scratch;
-    BarObservation* obs = sc.obs;
-    for (int k = 0; k < 2; ++k) observeTracked(view[k], k, track, obs[k], sc.profiles);
-    if (!obs[0].found && !obs[1].found) return refuse(obs[0].why);
-    m.barPresent = true;
-    for (int k = 0; k < 2; ++k)
-        if (!obs[k].found) return refuse(cameraPrefix(k), obs[k].why);
+}
 
-    // A thin silhouette is fitted whole (both edges, one blur shared by the bar's profiles), but
-    // below a few pixels width and blur trade off and noise biases the edges outwards or inwards,
-    // which no later check sees. Measured across the fitted edges, median over the clean profiles.
+namespace {
+
+const char* cameraPrefix(int k) { return k == 0 ? "left camera: " : "right camera: "; }
+
+// A refusal is final: the planar branch passes it through. The reasons are literals (a camera's
+// prefix and its observation's reason): no formatting, no allocation.
+void refuse(PairWork& w, std::string_view why, std::string_view more = {}) {
+    w.m.valid = false;
+    w.m.invalidReason.assign(why, more);
+    w.finished = true;
+}
+
+}  // namespace
+
+// A thin silhouette is fitted whole (both edges, one blur shared by the bar's profiles), but below
+// a few pixels width and blur trade off and noise biases the edges outwards or inwards, which no
+// later check sees. Measured across the fitted edges, median over the clean profiles; -1 for none.
+int MeasurementEngine::tooThinCamera(PairScratch& sc) const {
     for (int k = 0; k < 2; ++k) {
         std::vector<double>& widths = sc.values;
         widths.clear();
-        for (const BarProfile& p : obs[k].profiles)
+        for (const BarProfile& p : sc.obs[k].profiles)
             if (p.ok) widths.push_back(cv::norm(p.edge[1].px - p.edge[0].px));
         std::nth_element(widths.begin(), widths.begin() + static_cast<std::ptrdiff_t>(widths.size() / 2), widths.end());
-        if (!widths.empty() && widths[widths.size() / 2] < opt_.minBarWidthPx)
-            return refuse(cameraPrefix(k), "the bar is too thin in the image to size");
+        if (!widths.empty() && widths[widths.size() / 2] < opt_.minBarWidthPx) return k;
     }
+    return -1;
+}
 
-    // ---- True diameter: tangent planes of both cameras ------------------------------------------
-    const cv::Vec3d centres[2] = {cams_[0].centreWorld(), cams_[1].centreWorld()};
-    std::vector<char>* sel = sc.selected;
-    std::vector<double>* axial = sc.axial;
-    for (int k = 0; k < 2; ++k) {
-        raysOf(cams_[k], obs[k], k, sc);
-        sel[k].assign(sc.rayMid[k].size(), 1);
-        axial[k].clear();
-    }
-    const int minRays = std::max(3, opt_.minProfilesPerCamera / 2);
-    const CylinderFit first = cylinderOver(centres, sel, stationCentre_, minRays, sc);
-    if (!first.ok) return refuse("the silhouettes give no consistent cylinder");
+void MeasurementEngine::observePair(const cv::Mat& leftFrame, const cv::Mat& rightFrame, TrackState& track,
+                                    PairWork& w) const {
+    w.finished = false;
+    w.haveBand = false;
+    w.m = Measurement{};
+    linearViews(leftFrame, rightFrame, w);
+    PairScratch& sc = w.scratch;
+    BarObservation* obs = sc.obs;
+    for (int k = 0; k < 2; ++k) observeTracked(w.view[k], k, track, obs[k], sc.profiles);
+    if (!obs[0].found && !obs[1].found) return refuse(w, obs[0].why);
+    w.m.barPresent = true;
+    for (int k = 0; k < 2; ++k)
+        if (!obs[k].found) return refuse(w, cameraPrefix(k), obs[k].why);
+    if (const int k = tooThinCamera(sc); k >= 0)
+        return refuse(w, cameraPrefix(k), "the bar is too thin in the image to size");
+    if (!fitTrueDiameter(w)) return;
+    Measurement& m = w.m;
+    if (m.radiusSensitivity > opt_.maxRadiusSensitivity)
+        m.invalidReason =
+            "the cameras' geometry cannot separate size from distance (baseline along the bar?)";
+    else if (m.residualMm > opt_.maxResidualMm)
+        m.invalidReason = "the two cameras' silhouettes disagree";
+    else
+        m.valid = true;
+}
+
+// Selects each camera's profiles within the measuring half length of the section (sc.selected,
+// their axial positions in sc.axial) by the first cylinder's axis; "" or why the pair is refused.
+std::string_view MeasurementEngine::selectSectionProfiles(const cv::Vec3d centres[2],
+                                                          const CylinderFit& first, PairScratch& sc,
+                                                          int& used, int& camera) const {
     const double sStation = (stationCentre_ - first.axisPoint).dot(first.axisDirection);
-    int used = 0;
+    used = 0;
     for (int k = 0; k < 2; ++k) {
+        camera = k;
         int n = 0;
         double sLo = 1e300, sHi = -1e300;
         for (size_t i = 0; i < sc.rayMid[k].size(); ++i) {
             const double s = axialOf(centres[k], sc.rayMid[k][i], first.axisPoint, first.axisDirection) - sStation;
-            axial[k].push_back(s);
-            sel[k][i] = std::abs(s) <= opt_.measureHalfLengthMm;
-            n += sel[k][i];
-            if (sel[k][i]) sLo = std::min(sLo, s), sHi = std::max(sHi, s);
+            sc.axial[k].push_back(s);
+            sc.selected[k][i] = std::abs(s) <= opt_.measureHalfLengthMm;
+            n += sc.selected[k][i];
+            if (sc.selected[k][i]) sLo = std::min(sLo, s), sHi = std::max(sHi, s);
         }
-        if (n < opt_.minProfilesPerCamera)
-            return refuse(cameraPrefix(k), "too few clean profiles at the measuring section");
+        if (n < opt_.minProfilesPerCamera) return "too few clean profiles at the measuring section";
         // The tangent planes are fitted to the profiled stretch: where the section lies at or
         // beyond an end of it (the head just past the section), the planes are extrapolated and
         // small systematic trends of the edges along the bar grow with the overhang. Measured on
@@ -363,48 +404,76 @@ void MeasurementEngine::registerPair(const cv::Mat& leftFrame, const cv::Mat& ri
         // window past the section on both sides (docs/accuracy.md, head entering).
         const double bracket = opt_.minBracketFraction * opt_.measureHalfLengthMm;
         if (sLo > -bracket || sHi < bracket)
-            return refuse(cameraPrefix(k), "the profiles do not reach past the measuring section on both sides");
+            return "the profiles do not reach past the measuring section on both sides";
         used += n;
     }
-    const CylinderFit fit = cylinderOver(centres, sel, stationCentre_, minRays, sc);
-    if (!fit.ok) return refuse("the silhouettes give no consistent cylinder");
+    return {};
+}
+
+bool MeasurementEngine::fitTrueDiameter(PairWork& w) const {
+    PairScratch& sc = w.scratch;
+    const cv::Vec3d centres[2] = {cams_[0].centreWorld(), cams_[1].centreWorld()};
+    for (int k = 0; k < 2; ++k) {
+        raysOf(cams_[k], sc.obs[k], k, sc);
+        sc.selected[k].assign(sc.rayMid[k].size(), 1);
+        sc.axial[k].clear();
+    }
+    const int minRays = std::max(3, opt_.minProfilesPerCamera / 2);
+    const CylinderFit first = cylinderOver(centres, sc.selected, stationCentre_, minRays, sc);
+    if (!first.ok) return refuse(w, "the silhouettes give no consistent cylinder"), false;
+    int used = 0, camera = 0;
+    if (const std::string_view why = selectSectionProfiles(centres, first, sc, used, camera); !why.empty())
+        return refuse(w, cameraPrefix(camera), why), false;
+    const CylinderFit fit = cylinderOver(centres, sc.selected, stationCentre_, minRays, sc);
+    if (!fit.ok) return refuse(w, "the silhouettes give no consistent cylinder"), false;
+    Measurement& m = w.m;
     m.profiles = used;
     m.diameterMm = 2.0 * fit.radiusMm;
-    const cv::Vec3d axisAtSection = fit.axisPoint + ((stationCentre_ - fit.axisPoint).dot(fit.axisDirection)) * fit.axisDirection;
+    const cv::Vec3d axisAtSection =
+        fit.axisPoint + ((stationCentre_ - fit.axisPoint).dot(fit.axisDirection)) * fit.axisDirection;
     m.heightMm = axisAtSection[2] + cal_.plantDatumMm();
     m.residualMm = fit.residualMm;
     m.radiusSensitivity = fit.radiusSensitivity;
-    // Spread over sub-sections.
-    if (opt_.segments > 1) {
-        std::vector<double>& ds = sc.values;
-        ds.clear();
-        const double segMm = 2.0 * opt_.measureHalfLengthMm / opt_.segments;
-        for (int g = 0; g < opt_.segments; ++g) {
-            std::vector<char>* sub = sc.subset;
-            for (int k = 0; k < 2; ++k) {
-                sub[k].assign(sel[k].size(), 0);
-                for (size_t i = 0; i < sel[k].size(); ++i) {
-                    const double s = axial[k][i] + opt_.measureHalfLengthMm;
-                    sub[k][i] = sel[k][i] && s >= g * segMm && s < (g + 1) * segMm;
-                }
-            }
-            const CylinderFit f = cylinderOver(centres, sub, stationCentre_, 3, sc);
-            if (f.ok) ds.push_back(2.0 * f.radiusMm);
-        }
-        if (ds.size() >= 2) {
-            const double mean = std::accumulate(ds.begin(), ds.end(), 0.0) / static_cast<double>(ds.size());
-            double v = 0;
-            for (double d : ds) v += (d - mean) * (d - mean);
-            m.spreadMm = std::sqrt(v / static_cast<double>(ds.size() - 1));
-        }
-    }
+    m.spreadMm = subSectionSpread(centres, sc);
+    return true;
+}
 
-    // ---- The paper's method: adaptive board search on Q_R, fusion, planar sizing -----------------
-    undistortedEdges(cams_[0], obs[0], sc.leftUnd);
-    undistortedEdges(cams_[1], obs[1], sc.rightUnd);
+// Standard deviation of the diameters of the cylinders fitted to sub-sections of the selected
+// profiles; 0 with fewer than two.
+double MeasurementEngine::subSectionSpread(const cv::Vec3d centres[2], PairScratch& sc) const {
+    if (opt_.segments <= 1) return 0.0;
+    std::vector<double>& ds = sc.values;
+    ds.clear();
+    const double segMm = 2.0 * opt_.measureHalfLengthMm / opt_.segments;
+    for (int g = 0; g < opt_.segments; ++g) {
+        for (int k = 0; k < 2; ++k) {
+            sc.subset[k].assign(sc.selected[k].size(), 0);
+            for (size_t i = 0; i < sc.selected[k].size(); ++i) {
+                const double s = sc.axial[k][i] + opt_.measureHalfLengthMm;
+                sc.subset[k][i] = sc.selected[k][i] && s >= g * segMm && s < (g + 1) * segMm;
+            }
+        }
+        const CylinderFit f = cylinderOver(centres, sc.subset, stationCentre_, 3, sc);
+        if (f.ok) ds.push_back(2.0 * f.radiusMm);
+    }
+    if (ds.size() < 2) return 0.0;
+    const double mean = std::accumulate(ds.begin(), ds.end(), 0.0) / static_cast<double>(ds.size());
+    double v = 0;
+    for (double d : ds) v += (d - mean) * (d - mean);
+    return std::sqrt(v / static_cast<double>(ds.size() - 1));
+}
+
+// ---- The paper's method: adaptive board search on Q_R, fusion, planar sizing -----------------------
+void MeasurementEngine::registerBand(const cv::Mat& leftFrame, const cv::Mat& rightFrame, TrackState& track,
+                                     PairWork& w) const {
+    if (w.finished) return;
+    PairScratch& sc = w.scratch;
+    Measurement& m = w.m;
+    undistortedEdges(cams_[0], sc.obs[0], sc.leftUnd);
+    undistortedEdges(cams_[1], sc.obs[1], sc.rightUnd);
     Line2 leftLines[2];
     for (int s = 0; s < 2; ++s) leftLines[s] = fitLine2(sc.leftUnd[s]);
-    cv::Vec2d u = leftLines[0].d;
+    const cv::Vec2d u = leftLines[0].d;
     cv::Vec2d n(-u[1], u[0]);
     // Orient n so that a positive Q_R asks for a higher board (the paper's convention).
     {
@@ -412,24 +481,42 @@ void MeasurementEngine::registerPair(const cv::Mat& leftFrame, const cv::Mat& ri
         const QrEval hi = evalQr(boards_[boards_.size() - 1], u, n, opt_.testBandHalfPx, sc);
         if (lo.ok && hi.ok && hi.offsetPx > lo.offsetPx) n = -n;
     }
-    auto qrAt = [&](const VirtualBoard& vb) { return evalQr(vb, u, n, opt_.testBandHalfPx, sc); };
-    // The registration only serves the planar diameter: when it fails the pair stays valid (the
-    // tangent planes do not use it) and the planar diameter is NaN (sizePair decides validity).
-    const double kNaN = std::nan("");
-    const int nb = boards_.size();
-    int i = 0;
-    if (track.haveLambda) {
-        i = static_cast<int>(std::lround((track.lambda - opt_.lambdaMin) / (opt_.lambdaMax - opt_.lambdaMin) * (nb - 1)));
-    } else {
-        i = nb / 2;
+    // The registration only serves the planar diameter: when it fails the pair keeps its validity
+    // (the tangent planes do not use it) and the planar diameter is NaN.
+    m.diameterPlanarMm = std::nan("");
+    QrEval qbest;
+    if (!searchBoard(u, n, track, sc, qbest)) {
+        m.qr = qbest.ok ? qbest.qr : 0.0;
+        return;
     }
+    const VirtualBoard& best = sc.board;
+    m.lambda = best.lambda;
+    m.qr = qbest.qr;
+    m.registrationHeightMm = best.heightMm + cal_.plantDatumMm();
+    track.haveLambda = true;
+    track.lambda = best.lambda;
+    if (std::abs(m.qr) < opt_.minAbsQr) return;
+    linearViews(leftFrame, rightFrame, w);
+    resampleBand(leftLines, u, n, best, w);
+}
+
+// Algorithm 1's adaptive search over the cached boards from the previous pair's, then regula falsi
+// on the signed offset between the two that bracket the bar; the board into sc.board. False when
+// the bar is not inside the test band or outside the boards' height range (m.qr as far as known).
+bool MeasurementEngine::searchBoard(const cv::Vec2d& u, const cv::Vec2d& n, const TrackState& track,
+                                    PairScratch& sc, QrEval& qbest) const {
+    auto qrAt = [&](const VirtualBoard& vb) { return evalQr(vb, u, n, opt_.testBandHalfPx, sc); };
+    const int nb = boards_.size();
+    int i = track.haveLambda ? static_cast<int>(std::lround((track.lambda - opt_.lambdaMin) /
+                                                            (opt_.lambdaMax - opt_.lambdaMin) * (nb - 1)))
+                             : nb / 2;
     i = std::clamp(i, 0, nb - 1);
     QrEval qi = qrAt(boards_[i]);
     int j = -1;
     QrEval qj;
     for (int iter = 0; iter < 2 * nb && qi.ok; ++iter) {
         const int step = std::max(1, static_cast<int>(std::ceil((100.0 - std::abs(qi.qr)) / opt_.qrStepDivisor)));
-        int next = std::clamp(i + (qi.qr > 0 ? step : -step), 0, nb - 1);
+        const int next = std::clamp(i + (qi.qr > 0 ? step : -step), 0, nb - 1);
         if (next == i) break;  // at the end of the boards and still asking to go on
         const QrEval qn = qrAt(boards_[next]);
         if (!qn.ok) break;
@@ -441,16 +528,14 @@ void MeasurementEngine::registerPair(const cv::Mat& leftFrame, const cv::Mat& ri
         i = next;
         qi = qn;
     }
-    m.diameterPlanarMm = kNaN;
-    if (!qi.ok || j < 0) {  // the bar not inside the test band, or outside the boards' height range
-        m.qr = qi.ok ? qi.qr : 0.0;
-        return;
+    if (!qi.ok || j < 0) {
+        qbest = qi;
+        return false;
     }
-    // Continuous refinement between the bracketing boards (regula falsi on the signed offset).
     double la = boards_.lambdaOf(i), lb = boards_.lambdaOf(j), fa = qi.offsetPx, fb = qj.offsetPx;
     VirtualBoard& best = sc.board;
     boards_.interpolate(la, best);
-    QrEval qbest = qi;
+    qbest = qi;
     for (int it = 0; it < 8; ++it) {
         const double lm = la - fa * (lb - la) / (fb - fa);
         boards_.interpolate(lm, best);
@@ -460,15 +545,15 @@ void MeasurementEngine::registerPair(const cv::Mat& leftFrame, const cv::Mat& ri
         if ((qbest.offsetPx > 0) == (fa > 0)) la = lm, fa = qbest.offsetPx;
         else lb = lm, fb = qbest.offsetPx;
     }
-    m.lambda = best.lambda;
-    m.qr = qbest.qr;
-    m.registrationHeightMm = best.heightMm + cal_.plantDatumMm();
-    track.haveLambda = true;
-    track.lambda = best.lambda;
-    if (std::abs(m.qr) < opt_.minAbsQr) return;
+    return true;
+}
 
-    // Fused band around the board's middle point, rectified along the left bar axis.
-    const double widthPx = std::abs((leftLines[1].p - leftLines[0].p).x * n[0] + (leftLines[1].p - leftLines[0].p).y * n[1]);
+// The fused band around the board's middle point, rectified along the left bar axis: both cameras
+// resampled into w.band (left, and right registered onto it by the board's homography).
+void MeasurementEngine::resampleBand(const Line2 leftLines[2], const cv::Vec2d& u, const cv::Vec2d& n,
+                                     const VirtualBoard& best, PairWork& w) const {
+    const cv::Point2d across = leftLines[1].p - leftLines[0].p;
+    const double widthPx = std::abs(across.x * n[0] + across.y * n[1]);
     const int bandW = opt_.bandLengthPx;
     // A few rows more so that the fusion's transform sizes have small prime factors (236 =
     // 4 x 59 took 3 ms per pair in the DFTs alone); 2 bandH smooth keeps bandH smooth too.
@@ -478,47 +563,21 @@ void MeasurementEngine::registerPair(const cv::Mat& leftFrame, const cv::Mat& ri
     const cv::Point2d mq = best.middleLeftPx - mid;
     const double along = mq.x * u[0] + mq.y * u[1];
     const cv::Point2d centre = mid + cv::Point2d(along * u[0], along * u[1]);
-    const cv::Point2d origin = centre - cv::Point2d(0.5 * bandW * u[0] + 0.5 * bandH * n[0], 0.5 * bandW * u[1] + 0.5 * bandH * n[1]);
+    const cv::Point2d origin = centre - cv::Point2d(0.5 * bandW * u[0] + 0.5 * bandH * n[0],
+                                                    0.5 * bandW * u[1] + 0.5 * bandH * n[1]);
     // The band's images are views of PairWork's storage, grown to the largest band seen: the
     // band's height follows the bar's width and the linearised crop moves with the bar.
     const cv::Size bandSize(bandW, bandH);
-    cv::Mat mapL = sizedView(w.map[0], bandSize, CV_32FC2);
-    cv::Mat mapR = sizedView(w.map[1], bandSize, CV_32FC2);
-    registrationMaps(cams_[0], cams_[1], best.rightToLeft, RegistrationGrid{origin, u, n, true}, bandSize, &mapL, mapR);
-    {
-        cv::Mat* maps[2] = {&mapL, &mapR};
-        for (int k = 0; k < 2; ++k) {
-            // Only the band's neighbourhood is linearised; clipped to the frame, so the border
-            // replicated is the frame's own.
-            cv::Mat& map = *maps[k];
-            float x0 = 1e30f, y0 = 1e30f, x1 = -1e30f, y1 = -1e30f;
-            for (int y = 0; y < map.rows; ++y) {
-                const cv::Vec2f* r = map.ptr<cv::Vec2f>(y);
-                for (int x = 0; x < map.cols; ++x)
-                    if (std::isfinite(r[x][0]) && std::isfinite(r[x][1]))
-                        x0 = std::min(x0, r[x][0]), x1 = std::max(x1, r[x][0]), y0 = std::min(y0, r[x][1]),
-                        y1 = std::max(y1, r[x][1]);
-            }
-            const cv::Size sz = view[k].image.size();
-            cv::Rect roi(0, 0, sz.width, sz.height);
-            if (x0 <= x1 && y0 <= y1) {
-                const int ax = std::clamp(static_cast<int>(std::floor(x0)) - 2, 0, sz.width - 1);
-                const int ay = std::clamp(static_cast<int>(std::floor(y0)) - 2, 0, sz.height - 1);
-                const int bx = std::clamp(static_cast<int>(std::ceil(x1)) + 2, ax, sz.width - 1);
-                const int by = std::clamp(static_cast<int>(std::ceil(y1)) + 2, ay, sz.height - 1);
-                roi = cv::Rect(ax, ay, bx - ax + 1, by - ay + 1);
-            }
-            cv::Mat lin = sizedView(w.lin, roi.size(), CV_32F);
-            linearRoi(view[k], roi, lin);
-            // Into the crop's pixels (what cv::subtract did, float for float, without its heap).
-            const cv::Vec2f shift(static_cast<float>(roi.x), static_cast<float>(roi.y));
-            for (int y = 0; y < map.rows; ++y) {
-                cv::Vec2f* r = map.ptr<cv::Vec2f>(y);
-                for (int x = 0; x < map.cols; ++x) r[x][0] -= shift[0], r[x][1] -= shift[1];
-            }
-            w.band[k] = sizedView(w.bandStorage[k], bandSize, CV_32F);
-            remapLinearReplicate(lin, map, w.band[k]);  // cv::remap, bilinear, border replicated
-        }
+    cv::Mat maps[2] = {sizedView(w.map[0], bandSize, CV_32FC2), sizedView(w.map[1], bandSize, CV_32FC2)};
+    registrationMaps(cams_[0], cams_[1], best.rightToLeft, RegistrationGrid{origin, u, n, true}, bandSize,
+                     &maps[0], maps[1]);
+    for (int k = 0; k < 2; ++k) {
+        const cv::Rect roi = mapFootprint(maps[k], w.view[k].image.size());
+        cv::Mat lin = sizedView(w.lin, roi.size(), CV_32F);
+        linearRoi(w.view[k], roi, lin);
+        shiftMap(maps[k], roi.tl());
+        w.band[k] = sizedView(w.bandStorage[k], bandSize, CV_32F);
+        remapLinearReplicate(lin, maps[k], w.band[k]);  // cv::remap, bilinear, border replicated
     }
     w.origin = origin;
     w.u = u;
@@ -586,16 +645,6 @@ void MeasurementEngine::sizePair(PairWork& w) const {
             m.diameterPlanarMm = trimmedMean(ds, opt_.trimFraction);
         }
     }
-
-    if (m.radiusSensitivity > opt_.maxRadiusSensitivity) {
-        m.invalidReason = "the cameras' geometry cannot separate size from distance (baseline along the bar?)";
-        return;
-    }
-    if (m.residualMm > opt_.maxResidualMm) {
-        m.invalidReason = "the two cameras' silhouettes disagree";
-        return;
-    }
-    m.valid = true;
 }
 
 }  // namespace hotgauge::measure

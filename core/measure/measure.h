@@ -122,7 +122,7 @@ struct TrackState {
 // The steps' working vectors, kept in PairWork for their capacity only: nothing in them outlives
 // a step, they are cleared and refilled, so a reused PairWork allocates none of them again.
 struct PairScratch {
-    BarObservation obs[2];                        // registerPair: the bar in each camera
+    BarObservation obs[2];                        // observePair: the bar in each camera
     BarObservation fusedObs;                      // sizePair: the bar in the fused band
     ProfileScratch profiles;                      // observeBar's own
     std::vector<double> values;                   // widths, sub-section diameters, planar diameters
@@ -136,7 +136,7 @@ struct PairScratch {
     std::vector<cv::Point2d> mapped[2], near;     // Q_R: right edges on the left image; near the band
     std::vector<cv::Point2f> hull[2], overlap;    // Q_R: the bands' polygons and their intersection
     std::vector<cv::Point2d> planarMm[2];         // sizePair: fused edges on the board, per side
-    VirtualBoard board;                           // registerPair: the refined board between two cached ones
+    VirtualBoard board;                           // registerBand: the refined board between two cached ones
 };
 
 // One pair between the steps of the measurement (the daemon runs each step on its own thread and
@@ -144,13 +144,15 @@ struct PairScratch {
 // it: its images keep their buffers from pair to pair.
 struct PairWork {
     Measurement m;
-    bool finished = false;  // `m` is final already (the pair was refused before the fusion)
+    bool finished = false;  // `m` is final already (the pair was refused: no planar steps)
     bool haveBand = false;  // the registration succeeded: bands to fuse and size
     // The band's frame in the left (undistorted) image: pixel (x, y) of the band is
     // origin + x u + y n; leftToBoardMm maps it to the chosen board's millimetres.
     cv::Point2d origin;
     cv::Vec2d u{1, 0}, n{0, 1};
     cv::Matx33d leftToBoardMm;
+    LinearView view[2];    // the frames read through the linearisation tables (valid while they are)
+    cv::Mat converted[2];  // a colour or float frame's grey or linear copy, which view[] then reads
     cv::Mat band[2];  // CV_32F linear: left, and right registered onto it
     cv::Mat fused;    // CV_32F
     // band and fused are views of these, which grow to the largest band seen and are then reused
@@ -166,20 +168,41 @@ struct PairWork {
     PairScratch scratch;
 };
 
+struct CylinderFit;
+
+namespace detail {
+struct Line2 {  // a line in an image: a point and the unit direction
+    cv::Point2d p;
+    cv::Vec2d d;
+};
+struct QrEval {  // the paper's registration quality at one board (Algorithm 1)
+    bool ok = false;
+    double qr = 0.0;
+    double offsetPx = 0.0;  // (centroid of P_r - centroid of P_l) . n
+};
+}  // namespace detail
+
 class MeasurementEngine {
 public:
     MeasurementEngine(const calib::StationCalibration& calibration, const MeasureOptions& options);
 
-    // Reentrant: all per-pair state is in `track`, `work` and locals. measure() is the three
-    // steps in a row; the daemon runs them on three threads, so both give the same diameters.
+    // Reentrant: all per-pair state is in `track`, `work` and locals. measure() is the steps in a
+    // row; the daemon runs them on its stage threads, so both give the same diameters.
     [[nodiscard]] Measurement measure(const cv::Mat& leftFrame, const cv::Mat& rightFrame, TrackState& track) const;
-    // Step 1, the frames' last user: the bar's edges in both images, the true diameter from the
-    // tangent planes, the paper's adaptive registration (Q_R over the virtual boards) and both
-    // bands resampled into `work` (left, and right registered onto it).
-    void registerPair(const cv::Mat& leftFrame, const cv::Mat& rightFrame, TrackState& track, PairWork& work) const;
-    // Step 2: FFT fusion of the bands (nothing to do when the pair is finished or has no band).
+    // Step 1, what the PLC reads: the bar's edges in both images, the true diameter and the
+    // height from the tangent planes of both cameras, and the pair's validity. work.m is final
+    // after it but for the planar method's fields (diameterPlanarMm, qr, lambda,
+    // registrationHeightMm), which the planar steps add.
+    void observePair(const cv::Mat& leftFrame, const cv::Mat& rightFrame, TrackState& track,
+                     PairWork& work) const;
+    // Planar step 1, the frames' last user (the same frames as observePair's): the paper's adaptive
+    // registration (Q_R over the virtual boards) and both bands resampled into `work` (left, and
+    // right registered onto it). Nothing to do for a refused pair.
+    void registerBand(const cv::Mat& leftFrame, const cv::Mat& rightFrame, TrackState& track,
+                      PairWork& work) const;
+    // Planar step 2: FFT fusion of the bands (nothing to do when the pair is finished or has no band).
     void fusePair(PairWork& work) const;
-    // Step 3: the planar diameter from the fused band and the pair's validity; work.m is final.
+    // Planar step 3: the planar diameter from the fused band.
     void sizePair(PairWork& work) const;
 
     [[nodiscard]] const VirtualBoardSet& boards() const { return boards_; }
@@ -191,6 +214,20 @@ private:
     // window when that finds nothing (the bar lost, or none before); updates track.bar[camera].
     void observeTracked(const LinearView& view, int camera, TrackState& track, BarObservation& obs,
                         ProfileScratch& scratch) const;
+    // Both frames as linear views (work.view), through the linearisation tables.
+    void linearViews(const cv::Mat& leftFrame, const cv::Mat& rightFrame, PairWork& work) const;
+    // The camera whose silhouette is too thin to size (median width < minBarWidthPx), or -1.
+    [[nodiscard]] int tooThinCamera(PairScratch& scratch) const;
+    // The cylinder tangent to both cameras' planes over the profiles at the section: the true
+    // diameter, height, residual, sensitivity and spread into work.m; false when refused.
+    bool fitTrueDiameter(PairWork& work) const;
+    [[nodiscard]] std::string_view selectSectionProfiles(const cv::Vec3d centres[2], const CylinderFit& first,
+                                                         PairScratch& scratch, int& used, int& camera) const;
+    [[nodiscard]] double subSectionSpread(const cv::Vec3d centres[2], PairScratch& scratch) const;
+    bool searchBoard(const cv::Vec2d& u, const cv::Vec2d& n, const TrackState& track, PairScratch& scratch,
+                     detail::QrEval& best) const;
+    void resampleBand(const detail::Line2 leftLines[2], const cv::Vec2d& u, const cv::Vec2d& n,
+                      const VirtualBoard& best, PairWork& work) const;
 
     calib::StationCalibration cal_;
     MeasureOptions opt_;

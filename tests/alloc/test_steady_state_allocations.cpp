@@ -143,7 +143,8 @@ class EngineAllocations : public ::testing::Test {
     // The daemon's way: the three steps on one PairWork, reused from pair to pair.
     static void measurePair(const cv::Mat& l, const cv::Mat& r, measure::TrackState& track,
                             measure::PairWork& work) {
-        engine_->registerPair(l, r, track, work);
+        engine_->observePair(l, r, track, work);
+        engine_->registerBand(l, r, track, work);
         engine_->fusePair(work);
         engine_->sizePair(work);
     }

@@ -177,10 +177,12 @@ TEST(MeasureSynth, FftFuserFusionGivesThePlanarDiameterOfTheMirroredDft) {
     for (int i = 0; i < 3; ++i) {
         const cv::Mat l = renderer.frame(Side::Left, synth::frameSchedule(spec, Side::Left)[static_cast<size_t>(i)]);
         const cv::Mat r = renderer.frame(Side::Right, synth::frameSchedule(spec, Side::Right)[static_cast<size_t>(i)]);
-        engine.registerPair(l, r, track, work);
+        engine.observePair(l, r, track, work);
+        engine.registerBand(l, r, track, work);
         engine.fusePair(work);
         engine.sizePair(work);
-        engine.registerPair(l, r, trackRef, ref);
+        engine.observePair(l, r, trackRef, ref);
+        engine.registerBand(l, r, trackRef, ref);
         ASSERT_TRUE(ref.haveBand);
         testsupport::fuseFftReference(ref.band[0], ref.band[1], ref.fused);
         cv::Mat diff;
