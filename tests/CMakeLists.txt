@@ -46,7 +46,7 @@ foreach(module core config io pipeline tools daemon)
     endif()
     target_compile_definitions(test_${module} PRIVATE
       HOTGAUGE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-      HOTGAUGE_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared"
+      HOTGAUGE_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"  # reference data (data/README.md)
       HOTGAUGE_TOOL="$<TARGET_FILE:hotgauge>")
     if(module STREQUAL "tools" OR module STREQUAL "daemon")
       gtest_discover_tests(test_${module} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 FIXTURES_REQUIRED station

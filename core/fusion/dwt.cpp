@@ -15,7 +15,7 @@ namespace {
 
 // Reconstruction low-pass (scaling) filters h[n], sum sqrt(2), from the Daubechies tables as
 // published (I. Daubechies, Ten Lectures on Wavelets, 1992, Table 6.1) and as printed in
-// PyWavelets' wavelets_coeffs.template.h (see ../shared/data/daubechies.txt). The other three
+// PyWavelets' wavelets_coeffs.template.h (see tests/data/daubechies.txt). The other three
 // filters follow from the quadrature-mirror relations below.
 constexpr double kDb1[2] = {7.071067811865475244008443621048490392848359376884740365883398e-01,
                             7.071067811865475244008443621048490392848359376884740365883398e-01};

@@ -1,4 +1,4 @@
-// Daubechies DWT against the published filters and PyWavelets' vectors (../shared/data/daubechies.txt),
+// Daubechies DWT against the published filters and PyWavelets' vectors (tests/data/daubechies.txt),
 // against PyWavelets itself (python3-pywt, run live), and DWT fusion's rule and reconstruction.
 #include <gtest/gtest.h>
 
@@ -20,7 +20,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-const std::string kVectors = std::string(HOTGAUGE_SHARED_DIR) + "/data/daubechies.txt";
+const std::string kVectors = std::string(HOTGAUGE_TEST_DATA_DIR) + "/daubechies.txt";
 constexpr double kTol = 1e-9;
 
 std::vector<double> parseList(const std::string& s) {
@@ -61,7 +61,9 @@ double maxAbsDiff(const cv::Mat& a, const cv::Mat& b) {
 class DaubechiesFile : public ::testing::Test {
 protected:
     void SetUp() override {
-        if (!fs::exists(kVectors)) GTEST_SKIP() << kVectors << " absent";
+        // Part of the repository (tests/data/README.md): missing means a broken checkout.
+        ASSERT_TRUE(fs::is_regular_file(kVectors))
+            << kVectors << " missing: restore tests/data from the repository";
     }
 };
 

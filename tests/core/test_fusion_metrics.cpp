@@ -1,4 +1,4 @@
-// Fusion metrics against the published TNO image 08 values (../shared/data/tno08, README there
+// Fusion metrics against the published TNO image 08 values (tests/data/tno08; tests/data/README.md
 // says how each column was computed) and FMI's fast form against a direct transcription of
 // the definition (every cell of Nelsen's joint PDF summed).
 #include <gtest/gtest.h>
@@ -22,7 +22,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-const std::string kTno = std::string(HOTGAUGE_SHARED_DIR) + "/data/tno08";
+const std::string kTno = std::string(HOTGAUGE_TEST_DATA_DIR) + "/tno08";
 
 struct Published {
     double en, sd, sf, ag, mi, scd;
@@ -47,7 +47,9 @@ std::map<std::string, Published> readPublished() {
 class Tno08 : public ::testing::Test {
 protected:
     void SetUp() override {
-        if (!fs::exists(kTno + "/ir_08.pgm")) GTEST_SKIP() << kTno << " absent";
+        // Part of the repository (tests/data/README.md): missing means a broken checkout.
+        ASSERT_TRUE(fs::is_regular_file(kTno + "/ir_08.pgm"))
+            << kTno << " missing: restore tests/data from the repository";
         a_ = cv::imread(kTno + "/ir_08.pgm", cv::IMREAD_UNCHANGED);
         b_ = cv::imread(kTno + "/vi_08.pgm", cv::IMREAD_UNCHANGED);
         ASSERT_EQ(a_.type(), CV_8UC1);
