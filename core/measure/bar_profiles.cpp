@@ -282,7 +282,8 @@ void observeBarT(const LinearView& view, const ProfileOptions& opt, const Profil
         obs.backgroundLevel = percentile(coarse, 0.1, scratch.sorted);
         // The bar's level from the brightest fraction of the image a bar of the smallest accepted
         // area still fills: a thin bar (20 mm is 8 px of 2704) covers only ~0.3 % of the frame, and a
-        // higher fraction would take the floor's glow next to it for the bar (PHYSICS.md, glow).
+        // higher fraction would take the floor's glow next to it for the bar (docs/physics.md,
+        // "Glow on the floor").
         obs.barLevel = percentile(coarse, 1.0 - 0.25 * opt.minAreaFraction, scratch.sorted);
     } else {
         // The coarse search on the raw frame (the averaged raw value read through the table: with

@@ -220,7 +220,8 @@ EdgeFit fitEdge(std::span<const float> samples, double x0, int barSide, double e
     forSamples(true, [&](double, double) { ++out.samplesClipped; });
     // A clipped sample still says something: the blurred radiance there reached the clip level.
     // Without that one-sided term the fit may lower the step and push the edge outwards, since
-    // nothing above the ramp's last unclipped sample holds the model up (PHYSICS.md, saturation).
+    // nothing above the ramp's last unclipped sample holds the model up (docs/physics.md,
+    // "Blur, pixel, clip").
     const double clip = options.clipLevel;
     // Saturation hides the top of the step: sigma and the step height then trade off, so the
     // blur is taken from the caller (measured on unclipped edges) instead of fitted.

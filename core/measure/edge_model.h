@@ -1,6 +1,7 @@
 // Subpixel location of one silhouette edge of a glowing bar by fitting a physical profile model.
 //
-// Why a model and not a gradient peak or a half-height threshold (PHYSICS.md): the bar's
+// Why a model and not a gradient peak or a half-height threshold (docs/physics.md, "Limb darkening"
+// and "Blur, pixel, clip"): the bar's
 // radiance rises like sqrt(depth) inside the silhouette (limb darkening), the optics blur the
 // linear radiance, the pixel integrates it, and the sensor clips afterwards. A gradient peak
 // or half-height crossing is pulled inwards by the sqrt rise and lies on clipped plateaus.

@@ -1,6 +1,6 @@
 // The true diameter from silhouette tangent planes: each edge seen by a camera is a plane through
 // its centre tangent to the cylinder; in a cross-section the circle tangent to all of them gives
-// the diameter and the axis position directly (PHYSICS.md, "The silhouette is not a surface feature").
+// the diameter and the axis position directly (docs/physics.md, "Tangent planes").
 #pragma once
 
 #include <opencv2/core.hpp>

@@ -179,7 +179,8 @@ TEST(EdgeModel, SaturatedBarIsCensoredNotFitted) {
 }
 
 TEST(EdgeModel, HalfHeightThresholdIsBiasedWhereTheModelIsNot) {
-    // The reason for the model (PHYSICS.md): a half-height crossing is pulled into the bar.
+    // The reason for the model (docs/physics.md, "Limb darkening"): a half-height crossing is pulled
+    // into the bar.
     std::mt19937 rng(3);
     ProfileSpec s{20.25, 100.25};
     s.length = 130;

@@ -59,7 +59,7 @@ void expectTargets(const GeometryResult& r, double slack = 1.0) {
 TEST(MeasureSynth, BaselineAcrossTheBar) {
     const GeometryResult r = run("across", [](SceneSpec&) {});
     expectTargets(r);
-    // The viewing angle inflates the planar width by ~D/cos(theta) (PHYSICS.md): +3 %.
+    // The viewing angle inflates the planar width by ~D/cos(theta) (docs/physics.md, "Viewing angle"): +3 %.
     EXPECT_GT(r.planarRmsMm, 3.0);
 }
 

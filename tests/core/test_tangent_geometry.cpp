@@ -44,7 +44,7 @@ TEST(TangentGeometry, RecoversRadiusAndAxisExactlyForTheAcrossBaseline) {
 
 TEST(TangentGeometry, PlanarWidthIsInflatedByTheViewingAngleButTheFitIsNot) {
     // A single camera 14 degrees off vertical: the tangent planes cross the horizontal plane
-    // through the axis about D / cos(theta) apart (PHYSICS.md).
+    // through the axis about D / cos(theta) apart (docs/physics.md, "Viewing angle").
     const cv::Vec3d cam(-1250, 0, 5000), axisPoint(0, 0, 250), dir(0, 1, 0);
     TangentPlane p[2];
     ASSERT_TRUE(tangentPlanesFrom(cam, axisPoint, dir, 95.0, p));
@@ -80,7 +80,7 @@ TEST(TangentGeometry, BaselineAlongTheBarIsFlaggedAsIllConditioned) {
     const CylinderFit bad = solve(along, {0, 0, 250}, {0, 1, 0}, 95.0, 0.0, 1);
     ASSERT_TRUE(good.ok);
     // Along the bar both centres project to one point of the cross-section: size and distance
-    // trade off, and the sensitivities say so (PHYSICS.md, "degenerate").
+    // trade off, and the sensitivities say so (docs/physics.md, "Baseline along the bar").
     EXPECT_LT(good.radiusSensitivity, 3.0);
     EXPECT_TRUE(!bad.ok || bad.radiusSensitivity > 100.0 * good.radiusSensitivity);
 }

@@ -75,8 +75,8 @@ TEST(VirtualBoards, ImageSpaceInterpolationIsExactAtTheEndsAndOffBetween) {
         if (lambda == 0.5) worstMid = err;
         else EXPECT_LT(err, 1e-3) << lambda;
     }
-    // Perspective does not keep midpoints (PHYSICS.md): at 5 m with boards 500 mm apart the
-    // paper's virtual board is off by a few tenths of a pixel halfway.
+    // Perspective does not keep midpoints (docs/physics.md, "Perspective and midpoints"): at 5 m
+    // with boards 500 mm apart the paper's virtual board is off by a few tenths of a pixel halfway.
     EXPECT_GT(worstMid, 0.1);
     EXPECT_LT(worstMid, 3.0);
 }

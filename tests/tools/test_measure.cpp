@@ -59,7 +59,7 @@ TEST_F(MeasureTool, WritesOneRowPerPairWithDiametersNearTheTruth) {
         // At half resolution (5 mm per pixel) the diameter is still well inside a millimetre.
         EXPECT_NEAR(std::stod(rows[i][3]), 190.0, 0.6) << "row " << i;
         EXPECT_NEAR(std::stod(rows[i][5]), 250.0, 3.0) << "row " << i;
-        // The planar method is inflated by the viewing angle (PHYSICS.md): a few mm.
+        // The planar method is inflated by the viewing angle (docs/physics.md, "Viewing angle"): a few mm.
         EXPECT_GT(std::stod(rows[i][4]), 193.0);
     }
     EXPECT_EQ(valid, static_cast<int>(rows.size()) - 1);
