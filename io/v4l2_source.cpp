@@ -1,11 +1,9 @@
 // V4L2 capture through the kernel API: QUERYCAP, S_FMT checked, S_PARM, controls, mmap streaming.
-#include "io/mono_clock.h"
 #include "io/v4l2_source.h"
 
 #include <fcntl.h>
 #include <linux/videodev2.h>
 #include <poll.h>
-#include <spdlog/spdlog.h>
 #include <sys/ioctl.h>
 #include <sys/mman.h>
 #include <unistd.h>
@@ -18,6 +16,9 @@
 #include <cstring>
 #include <ctime>
 #include <opencv2/imgcodecs.hpp>
+
+#include "io/log.h"
+#include "io/mono_clock.h"
 
 namespace hotgauge::io {
 namespace {
@@ -55,21 +56,6 @@ int xioctl(int fd, unsigned long request, void* arg) {
 
 std::string errnoText(int e) { return std::string(std::strerror(e)); }
 
-std::shared_ptr<spdlog::logger> v4l2Logger() {
-    if (auto l = spdlog::get("v4l2")) return l;
-    // Same sinks as the default logger, so the daemon's log setup applies; created once even when
-    // two capture threads construct their sources at the same time.
-    auto sinks = spdlog::default_logger()->sinks();
-    auto l = std::make_shared<spdlog::logger>("v4l2", sinks.begin(), sinks.end());
-    try {
-        spdlog::initialize_logger(l);
-        return l;
-    } catch (const spdlog::spdlog_ex&) {
-        if (auto existing = spdlog::get("v4l2")) return existing;
-        return l;
-    }
-}
-
 }  // namespace
 
 std::string checkV4l2Settings(const V4l2Settings& s) {
@@ -92,7 +78,7 @@ V4l2Source::V4l2Source(V4l2Settings settings)
       name_(settings_.devicePath + "[" + sideName(settings_.side) + "]"),
       fourcc_(parseFourcc(settings_.pixelFormat)),
       cvType_(fourcc_ == kY16 ? CV_16UC1 : CV_8UC1),
-      log_(v4l2Logger()) {}
+      log_(moduleLogger("v4l2")) {}
 
 V4l2Source::~V4l2Source() { close(); }
 

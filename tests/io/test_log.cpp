@@ -90,5 +90,58 @@ TEST(Log, ToAFileOrAnotherStreamEachLineCarriesItsTime) {
     std::filesystem::remove(kPath);
 }
 
+// Every module logs through moduleLogger (one sink, one format, the journal's priorities): none
+// makes a spdlog logger of its own or writes through spdlog's default logger, whose lines go to
+// stdout in spdlog's format and miss the journal's priority. A scan of the sources, since a
+// logger built elsewhere would only show once its module runs under systemd.
+TEST(Log, NoModuleBuildsItsOwnSpdlogLogger) {
+    namespace fs = std::filesystem;
+    const std::string root = HOTGAUGE_SOURCE_DIR;
+    static const char* const kForbidden[] = {
+        "spdlog::default_logger",
+        "spdlog::set_default_logger",
+        "spdlog::register_logger",
+        "spdlog::initialize_logger",
+        "spdlog::get(",
+        "make_shared<spdlog::logger>",
+        "_color_mt",
+        "_color_st",
+        "spdlog::stdout_logger",
+        "spdlog::stderr_logger",
+        "spdlog::basic_logger",
+        "spdlog::rotating_logger",
+        "spdlog::set_pattern",
+        "spdlog::set_level",
+        "spdlog::trace(",
+        "spdlog::debug(",
+        "spdlog::info(",
+        "spdlog::warn(",
+        "spdlog::error(",
+        "spdlog::critical(",
+        "spdlog::log(",
+    };
+    int scanned = 0;
+    std::string found;
+    for (const char* module : {"core", "config", "io", "pipeline", "daemon", "tools"}) {
+        for (const auto& e : fs::recursive_directory_iterator(root + "/" + module)) {
+            const std::string ext = e.path().extension().string();
+            if (!e.is_regular_file() || (ext != ".cpp" && ext != ".h")) continue;
+            const std::string rel = fs::relative(e.path(), root).string();
+            if (rel == "io/log.cpp") continue;  // the one place loggers are made
+            ++scanned;
+            std::istringstream text(testsupport::readText(e.path().string()));
+            int lineNo = 0;
+            for (std::string line; std::getline(text, line);) {
+                ++lineNo;
+                for (const char* f : kForbidden)
+                    if (line.find(f) != std::string::npos)
+                        found += rel + ":" + std::to_string(lineNo) + ": " + f + " (use io::moduleLogger)\n";
+            }
+        }
+    }
+    EXPECT_GT(scanned, 50) << "the source tree was not found under " << root;
+    EXPECT_EQ(found, "");
+}
+
 }  // namespace
 }  // namespace hotgauge::io

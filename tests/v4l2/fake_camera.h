@@ -12,6 +12,8 @@
 #include <string>
 #include <vector>
 
+#include "io/log.h"
+
 namespace hotgauge::testing {
 
 namespace fs = std::filesystem;
@@ -72,17 +74,12 @@ private:
     return n;
 }
 
-// Collects what the "v4l2" logger says while it lives.
+// Collects what the "v4l2" logger (the project's, io/log.h) says while it lives.
 class LogCapture {
 public:
-    LogCapture() : sink_(std::make_shared<spdlog::sinks::ringbuffer_sink_mt>(256)) {
-        logger_ = spdlog::get("v4l2");
-        if (!logger_) {
-            logger_ = std::make_shared<spdlog::logger>("v4l2", sink_);
-            spdlog::register_logger(logger_);
-        } else {
-            logger_->sinks().push_back(sink_);
-        }
+    LogCapture()
+        : sink_(std::make_shared<spdlog::sinks::ringbuffer_sink_mt>(256)), logger_(io::moduleLogger("v4l2")) {
+        logger_->sinks().push_back(sink_);
         logger_->set_level(spdlog::level::debug);
     }
     ~LogCapture() {

@@ -3,11 +3,15 @@
 #include <gtest/gtest.h>
 #include <linux/videodev2.h>
 #include <sys/ioctl.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
 #include <ctime>
+#include <fstream>
+#include <iterator>
 #include <opencv2/imgcodecs.hpp>
 #include <thread>
 
@@ -545,6 +549,44 @@ TEST_F(V4l2Fake, OutOfRangeControlIsClampedWithAWarning) {
     ASSERT_EQ(src.open(), "");
     EXPECT_EQ(Probe(kDev).control(V4L2_CID_GAIN), 255);
     EXPECT_EQ(log.count("outside the driver's 0..255"), 1);
+}
+
+// The camera's lines go through the project's logger (io/log.h): on stderr, and to the journal
+// with their syslog priority, so `journalctl -p warning` finds a camera warning. In a child
+// process: the journal decision is made once per process (ctest runs each case in its own).
+TEST_F(V4l2Fake, LinesGoToTheJournalWithTheirPriority) {
+    cam.configure(kDev + " 64x48 GREY 30");
+    const std::string base = ::testing::TempDir() + "hotgauge_v4l2_log_" + std::to_string(::getpid());
+    std::fflush(nullptr);
+    const pid_t pid = ::fork();
+    if (pid == 0) {
+        const int err = ::open((base + ".err").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+        const int out = ::open((base + ".out").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+        if (err < 0 || out < 0 || ::dup2(err, 2) < 0 || ::dup2(out, 1) < 0) ::_exit(3);
+        struct stat st {};
+        ::fstat(2, &st);
+        ::setenv("JOURNAL_STREAM", (std::to_string(st.st_dev) + ":" + std::to_string(st.st_ino)).c_str(), 1);
+        V4l2Settings s = settings("GREY");
+        s.gain = 1000;  // clamped to the driver's 255, with a warning
+        V4l2Source src(s);
+        ::_exit(src.open().empty() ? 0 : 4);
+    }
+    int status = 0;
+    ::waitpid(pid, &status, 0);
+    ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << status;
+    const auto read = [](const std::string& path) {
+        std::ifstream in(path);
+        return std::string(std::istreambuf_iterator<char>(in), {});
+    };
+    const std::string err = read(base + ".err"), out = read(base + ".out");
+    fs::remove(base + ".err");
+    fs::remove(base + ".out");
+    EXPECT_EQ(out, "") << "nothing on stdout";
+    EXPECT_NE(err.find("<4>warning [v4l2] " + kDev +
+                       "[left]: gain (V4L2_CID_GAIN) 1000 is outside the driver's 0..255"),
+              std::string::npos)
+        << err;
+    EXPECT_NE(err.find("<6>info  [v4l2] " + kDev + "[left]: streaming 64x48 GREY"), std::string::npos) << err;
 }
 
 TEST_F(V4l2Fake, WarnsOnceForControlsTheDriverLacks) {
