@@ -20,6 +20,7 @@
 #include "io/modbus_client.h"
 #include "io/modbus_server.h"
 #include "io/mono_clock.h"
+#include "io/process_setup.h"
 #include "io/replay_source.h"
 #include "io/srf_model.h"
 #include "io/synthetic_source.h"
@@ -222,6 +223,9 @@ std::function<void(pipeline::Pipeline&)> testStallHook() {
 }  // namespace
 
 int main(int argc, char** argv) {
+    // Before anything opens a descriptor or a thread starts (io/process_setup.h).
+    (void)io::openDevNullOnClosedStdFds();
+    io::ignoreSigpipe();
     std::string configPath, calibrationPath, replayDir, pace, logLevel, csvPath, modbusBind;
     bool loop = false;
     tools::ArgParser ap(

@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "io/process_setup.h"
 #include "tools/commands.h"
 
 namespace {
@@ -43,6 +44,9 @@ void printUsage(std::FILE* out) {
 }  // namespace
 
 int main(int argc, char** argv) {
+    // An output file opened on a closed fd 1 would receive what the tool prints (io/process_setup.h).
+    // SIGPIPE keeps its default here: `hotgauge print-config | head` ends quietly, as a filter should.
+    (void)hotgauge::io::openDevNullOnClosedStdFds();
     if (argc < 2) {
         printUsage(stderr);
         return hotgauge::tools::kExitUsage;

@@ -1,0 +1,224 @@
+// The real hotgauged started the ways a shell or a careless supervisor starts it: its stderr a pipe
+// the reader closes (`hotgauged ... | head`), its fds 1 and 2 closed; it keeps serving Modbus.
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <spawn.h>
+#include <sys/socket.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <csignal>
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "tests/support/station.h"
+#include "tests/support/tool_run.h"
+
+extern char** environ;
+
+namespace hotgauge {
+namespace {
+
+namespace fs = std::filesystem;
+using testsupport::readText;
+
+// A TCP port nobody listens on now, different per process (ctest runs cases side by side).
+int unusedPort() {
+    for (int p = 20003 + static_cast<int>(::getpid() % 20000);; p = p >= 60000 ? 20003 : p + 11) {
+        const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+        sockaddr_in a{};
+        a.sin_family = AF_INET;
+        a.sin_port = htons(static_cast<std::uint16_t>(p));
+        a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+        const bool ok = ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0;
+        ::close(fd);
+        if (ok) return p;
+    }
+}
+
+int connectTo(int port) {
+    const int fd = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_port = htons(static_cast<std::uint16_t>(port));
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    if (::connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0) {
+        ::close(fd);
+        return -1;
+    }
+    return fd;
+}
+
+// Everything a client receives after asking for holding registers 0..9 (unit 1), until the server
+// has been quiet for `quietMs` (bounded by 5 s): exactly the 29-byte answer when nothing else
+// reaches the socket.
+std::string readRegistersRaw(int port, int quietMs = 300) {
+    const int fd = connectTo(port);
+    if (fd < 0) return "(no connection)";
+    const std::uint8_t req[] = {0x12, 0x34, 0, 0, 0, 6, 1, 3, 0, 0, 0, 10};
+    std::string got;
+    if (::send(fd, req, sizeof req, MSG_NOSIGNAL) == static_cast<ssize_t>(sizeof req)) {
+        const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+        while (std::chrono::steady_clock::now() < end) {
+            pollfd p{fd, POLLIN, 0};
+            if (::poll(&p, 1, got.size() >= 29 ? quietMs : 1000) <= 0) {
+                if (got.size() >= 29) break;
+                continue;
+            }
+            char buf[4096];
+            const ssize_t n = ::recv(fd, buf, sizeof buf, 0);
+            if (n <= 0) break;
+            got.append(buf, static_cast<size_t>(n));
+        }
+    }
+    ::close(fd);
+    return got;
+}
+
+// The answer to readRegistersRaw's request: transaction 0x1234, unit 1, function 3, 20 bytes.
+bool isTheRegistersAnswer(const std::string& r) {
+    return r.size() == 29 && static_cast<std::uint8_t>(r[0]) == 0x12 &&
+           static_cast<std::uint8_t>(r[1]) == 0x34 && r[5] == 23 && r[6] == 1 && r[7] == 3 && r[8] == 20;
+}
+
+// hotgauged with fds 0..2 as `setup` leaves them (posix_spawn file actions).
+class Spawned {
+  public:
+    Spawned(const std::vector<std::string>& args,
+            const std::function<void(posix_spawn_file_actions_t&)>& setup) {
+        std::vector<std::string> argv{HOTGAUGE_DAEMON};
+        argv.insert(argv.end(), args.begin(), args.end());
+        std::vector<char*> cargv;
+        for (std::string& a : argv) cargv.push_back(a.data());
+        cargv.push_back(nullptr);
+        posix_spawn_file_actions_t fa;
+        posix_spawn_file_actions_init(&fa);
+        setup(fa);
+        EXPECT_EQ(posix_spawn(&pid_, cargv[0], &fa, nullptr, cargv.data(), environ), 0);
+        posix_spawn_file_actions_destroy(&fa);
+    }
+    ~Spawned() {
+        if (pid_ > 0 && code_ == kRunning) {
+            ::kill(pid_, SIGKILL);
+            ::waitpid(pid_, nullptr, 0);
+        }
+    }
+    // Exit code, 128 + signal when killed by one, kRunning while it runs.
+    int poll() {
+        int status = 0;
+        if (code_ == kRunning && ::waitpid(pid_, &status, WNOHANG) == pid_)
+            code_ = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+        return code_;
+    }
+    int terminate() {
+        if (poll() == kRunning) ::kill(pid_, SIGTERM);
+        for (int i = 0; i < 1200 && poll() == kRunning; ++i)
+            std::this_thread::sleep_for(std::chrono::milliseconds(50));
+        return code_;
+    }
+    [[nodiscard]] pid_t pid() const { return pid_; }
+    static constexpr int kRunning = -1;
+
+  private:
+    pid_t pid_ = -1;
+    int code_ = kRunning;
+};
+
+class DaemonProcess : public ::testing::Test {
+  protected:
+    void SetUp() override {
+        dir_ = ::testing::TempDir() + "hotgauge_daemon_process_" + std::to_string(::getpid());
+        fs::remove_all(dir_);
+        fs::create_directories(dir_);
+        ASSERT_TRUE(testsupport::copyFromStation("recording", dir_ + "/recording"));
+        ASSERT_TRUE(testsupport::copyFromStation("cal.yaml", dir_ + "/cal.yaml"));
+        std::ofstream(dir_ + "/hg.yaml") << "version: 1\nstation: {state_dir: " << dir_ << "/state}\n";
+        port_ = unusedPort();
+    }
+    void TearDown() override { fs::remove_all(dir_); }
+    // A looping replay at its recorded pace (live-like), connections logged (debug).
+    [[nodiscard]] std::vector<std::string> args() const {
+        return {"--config",
+                dir_ + "/hg.yaml",
+                "--calibration",
+                dir_ + "/cal.yaml",
+                "--replay",
+                dir_ + "/recording",
+                "--loop",
+                "--log-level",
+                "debug",
+                "--modbus-bind",
+                "127.0.0.1:" + std::to_string(port_)};
+    }
+    bool waitForPort(Spawned& d) {
+        for (int i = 0; i < 1200 && d.poll() == Spawned::kRunning; ++i) {
+            if (const int fd = connectTo(port_); fd >= 0) return ::close(fd), true;
+            std::this_thread::sleep_for(std::chrono::milliseconds(100));
+        }
+        return false;
+    }
+    std::string dir_;
+    int port_ = 0;
+};
+
+TEST_F(DaemonProcess, KeepsServingWhenItsStderrPipeIsClosed) {
+    int pipeFds[2];
+    ASSERT_EQ(::pipe2(pipeFds, O_CLOEXEC), 0);
+    Spawned d(args(), [&](posix_spawn_file_actions_t& fa) {
+        posix_spawn_file_actions_adddup2(&fa, pipeFds[1], 2);
+        posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
+    });
+    ::close(pipeFds[1]);
+    // Read its log until it is ready, as `| head` would, then close the pipe.
+    std::string log;
+    const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+    while (log.find("] ready") == std::string::npos && std::chrono::steady_clock::now() < end) {
+        pollfd p{pipeFds[0], POLLIN, 0};
+        if (::poll(&p, 1, 1000) <= 0) continue;
+        char buf[4096];
+        const ssize_t n = ::read(pipeFds[0], buf, sizeof buf);
+        if (n <= 0) break;
+        log.append(buf, static_cast<size_t>(n));
+    }
+    ::close(pipeFds[0]);
+    ASSERT_NE(log.find("] ready"), std::string::npos) << log;
+    // Every connection is a debug line written into the closed pipe (EPIPE; SIGPIPE would kill it).
+    for (int i = 0; i < 5; ++i) {
+        EXPECT_TRUE(isTheRegistersAnswer(readRegistersRaw(port_, 50))) << "request " << i;
+        std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    EXPECT_EQ(d.poll(), Spawned::kRunning) << "hotgauged died (141 = SIGPIPE)";
+    EXPECT_EQ(d.terminate(), 0);
+}
+
+TEST_F(DaemonProcess, ClosedStdoutAndStderrAreNotTakenBySocketsOrFiles) {
+    Spawned d(args(), [](posix_spawn_file_actions_t& fa) {
+        posix_spawn_file_actions_addclose(&fa, 1);
+        posix_spawn_file_actions_addclose(&fa, 2);
+    });
+    ASSERT_TRUE(waitForPort(d)) << "exit " << d.poll();
+    // Its fds 1 and 2 are /dev/null, so nothing it opens (listening socket, clients, files) is there.
+    for (int fd : {1, 2}) {
+        std::error_code ec;
+        const fs::path target =
+            fs::read_symlink("/proc/" + std::to_string(d.pid()) + "/fd/" + std::to_string(fd), ec);
+        EXPECT_EQ(target, "/dev/null") << "fd " << fd << (ec ? ": " + ec.message() : "");
+    }
+    // Each connection logs a line: none of it reaches a client, which gets its answer and nothing else.
+    for (int i = 0; i < 5; ++i) {
+        const std::string r = readRegistersRaw(port_);
+        EXPECT_TRUE(isTheRegistersAnswer(r)) << "request " << i << ": " << r.size() << " bytes: " << r;
+    }
+    EXPECT_EQ(d.poll(), Spawned::kRunning);
+    EXPECT_EQ(d.terminate(), 0);
+}
+
+}  // namespace
+}  // namespace hotgauge
