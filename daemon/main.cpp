@@ -357,9 +357,8 @@ int main(int argc, char** argv) {
     mo.idleTimeoutMs = static_cast<int>(cfg.plc.idleTimeoutS * 1000);
     io::ModbusServer server(table, mo);
     if (!cfg.plc.listenAddress.empty()) {
-        server.onClientChange([](const std::string& peer, bool connected) {
-            io::moduleLogger("plc")->info("Modbus client {} {}", peer, connected ? "connected" : "gone");
-        });
+        // The server logs each client at debug (a few lines a second at most) and a summary of the
+        // connections at info every 10 s: a connection storm cannot flood the journal.
         if (std::string err = server.start(); !err.empty()) return ap.fail(tools::kExitFailure, err);
         log->info("serving the registers on {} (unit {}, word order {})", cfg.plc.listenAddress, cfg.plc.unitId,
                   cfg.plc.wordOrder);

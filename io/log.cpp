@@ -83,4 +83,25 @@ bool setLogLevel(const std::string& level) {
     return true;
 }
 
+bool LogLimiter::allow(std::int64_t nowMs, std::int64_t& heldBack) {
+    heldBack = 0;
+    if (!started_ || nowMs - windowStartMs_ >= periodMs_) {
+        started_ = true;
+        windowStartMs_ = nowMs;
+        inWindow_ = 0;
+    }
+    if (inWindow_ >= burst_) {
+        ++heldBack_;
+        return false;
+    }
+    ++inWindow_;
+    heldBack = heldBack_;
+    heldBack_ = 0;
+    return true;
+}
+
+std::string LogLimiter::heldBackText(std::int64_t heldBack) {
+    return heldBack > 0 ? " (" + std::to_string(heldBack) + " more like this held back)" : std::string();
+}
+
 }  // namespace hotgauge::io

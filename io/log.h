@@ -8,6 +8,7 @@
 // with the default SyslogLevelPrefix=yes), so `journalctl -p warning` finds the warnings.
 #pragma once
 
+#include <cstdint>
 #include <memory>
 #include <string>
 
@@ -23,5 +24,27 @@ namespace hotgauge::io {
 [[nodiscard]] bool stderrIsTheJournal();
 // What a line written straight to stderr at error priority starts with: "<3>" to the journal, else "".
 [[nodiscard]] const char* errorLinePrefix();
+
+// Holds back a cause that repeats: at most `burst` lines per `periodMs` pass, the rest are counted
+// and the count goes with the next line let through ("... (N more like this in the last S s)"), so
+// a storm writes a few lines a second at most and loses no count. One per cause (a peer
+// connecting, a malformed frame, ...). Thread-bound to its caller.
+class LogLimiter {
+public:
+    LogLimiter(int burst, std::int64_t periodMs) : burst_(burst), periodMs_(periodMs) {}
+    // True when a line may be written at `nowMs` (a monotonic clock); `heldBack` then says how many
+    // were held back since the last one written (0 otherwise).
+    [[nodiscard]] bool allow(std::int64_t nowMs, std::int64_t& heldBack);
+    // " (N more like this held back)" for `heldBack` > 0, else "".
+    [[nodiscard]] static std::string heldBackText(std::int64_t heldBack);
+
+private:
+    int burst_;
+    std::int64_t periodMs_;
+    std::int64_t windowStartMs_ = 0;
+    int inWindow_ = 0;
+    bool started_ = false;
+    std::int64_t heldBack_ = 0;
+};
 
 }  // namespace hotgauge::io

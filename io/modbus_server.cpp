@@ -53,6 +53,8 @@ std::string peerName(const sockaddr_storage& a) {
 constexpr size_t kReadChunk = 4096;
 // How long a malformed-frame warning holds back the next one (the rest go to debug, all are counted).
 constexpr int64_t kWarnEveryMs = 10000;
+// A repeated per-connection line (connected, closed, evicted, not reading): at most this many a second.
+constexpr int kLinesPerSecond = 3;
 
 }  // namespace
 
@@ -84,6 +86,11 @@ struct ModbusServer::Impl {
     bool acceptPausedLogged = false;
     int64_t lastWarnMs = -kWarnEveryMs;
     int64_t warnsHeld = 0;
+    // One limiter per repeated cause; the connection summary's window (0: nothing to report).
+    LogLimiter connectLines{kLinesPerSecond, 1000}, closeLines{kLinesPerSecond, 1000},
+        evictLines{kLinesPerSecond, 1000}, overflowLines{kLinesPerSecond, 1000};
+    int64_t summaryStartMs = 0, summaryAccepted = 0, summaryEvicted = 0;
+    std::string summaryLatestPeer;
 
     Impl(RegisterTable& t, const ModbusServerOptions& o) : table(t), options(o) {}
 
@@ -92,7 +99,8 @@ struct ModbusServer::Impl {
         ::close(c.fd);
         c.fd = -1;
         --clientsNow;
-        log->debug("{} closed: {}", c.peer, why);
+        if (int64_t held = 0; log->should_log(spdlog::level::debug) && closeLines.allow(nowMs(), held))
+            log->debug("{} closed: {}{}", c.peer, why, LogLimiter::heldBackText(held));
         if (onChange) onChange(c.peer, false);
     }
 
@@ -128,8 +136,9 @@ struct ModbusServer::Impl {
             c.outSent = 0;
         } else if (c.out.size() - c.outSent > static_cast<size_t>(options.maxPendingOutputBytes)) {
             ++closedOverflow;
-            log->info("{} does not read its responses ({} bytes waiting): connection closed", c.peer,
-                      c.out.size() - c.outSent);
+            if (int64_t held = 0; overflowLines.allow(nowMs(), held))
+                log->info("{} does not read its responses ({} bytes waiting): connection closed{}", c.peer,
+                          c.out.size() - c.outSent, LogLimiter::heldBackText(held));
             closeConnection(c, "output overflow");
             return false;
         } else if (c.outSent > 64 * 1024) {
@@ -213,30 +222,67 @@ struct ModbusServer::Impl {
             conns.push_back(std::move(c));
             ++clientsNow;
             ++accepted;
-            log->debug("{} connected ({} clients)", conns.back().peer, clientsNow.load());
+            noteForSummary(conns.back().peer, false);
+            if (int64_t held = 0; log->should_log(spdlog::level::debug) && connectLines.allow(nowMs(), held))
+                log->debug("{} connected ({} clients){}", conns.back().peer, clientsNow.load(),
+                           LogLimiter::heldBackText(held));
             if (onChange) onChange(conns.back().peer, true);
         }
     }
 
     // The Modbus TCP implementation guide (§4.2.1, connection management) advises closing the oldest unused
     // connection when a new one arrives at the limit: a PLC that reconnects after a power cut is never locked
-    // out by its own dead connections. A connection that never completed a request goes first (the oldest of
-    // them), else the one whose last request is oldest: measured by time alone, a poller between two reads
-    // 10 ms apart looked idler than a connection opened a moment ago that never asks anything.
+    // out by its own dead connections. Who gives way, in this order (the oldest first within each):
+    //   0. never completed a request, connected longer ago than the grace (a dead or silent client);
+    //   1. completed requests, but none for longer than the grace (idle);
+    //   2. just connected, its first request not yet in (within the grace);
+    //   3. requests within the grace (an active poller).
+    // By time alone a poller between two reads 10 ms apart looked idler than a connection opened a moment ago
+    // that never asks anything; and without the grace, clients that had just connected were evicted in a
+    // storm before old idle ones (4 of 55 slow starters).
     void evictIdlest() {
-        Connection* idlest = nullptr;
-        auto idler = [](const Connection& a, const Connection& b) {
-            if (a.requests == 0 && b.requests != 0) return true;
-            if (a.requests != 0 && b.requests == 0) return false;
+        const int64_t now = nowMs();
+        auto rank = [&](const Connection& c) {
+            const bool recent = now - c.lastRequestMs < options.firstRequestGraceMs;
+            return c.requests == 0 ? (recent ? 2 : 0) : (recent ? 3 : 1);
+        };
+        auto idler = [&](const Connection& a, const Connection& b) {
+            if (rank(a) != rank(b)) return rank(a) < rank(b);
             return a.lastRequestMs < b.lastRequestMs;
         };
+        Connection* idlest = nullptr;
         for (Connection& c : conns)
             if (c.fd >= 0 && (!idlest || idler(c, *idlest))) idlest = &c;
         if (!idlest) return;
         ++evicted;
-        log->info("{} closed to make room for a new client (limit {} clients)", idlest->peer,
-                  options.maxClients);
+        noteForSummary(idlest->peer, true);
+        if (int64_t held = 0; log->should_log(spdlog::level::debug) && evictLines.allow(now, held))
+            log->debug("{} closed to make room for a new client (limit {} clients){}", idlest->peer,
+                       options.maxClients, LogLimiter::heldBackText(held));
         closeConnection(*idlest, "evicted");
+    }
+
+    void noteForSummary(const std::string& peer, bool evictedAtCap) {
+        if (summaryAccepted == 0 && summaryEvicted == 0) summaryStartMs = nowMs();
+        if (evictedAtCap) {
+            ++summaryEvicted;
+        } else {
+            ++summaryAccepted;
+            summaryLatestPeer = peer;
+        }
+    }
+
+    // At info, once per period with connections in it: "N connections in the last 10 s, M closed at the cap".
+    void logConnectionSummary(int64_t now, bool force) {
+        if (summaryAccepted == 0 && summaryEvicted == 0) return;
+        if (!force && now - summaryStartMs < options.connectionSummaryMs) return;
+        log->info(
+            "{} Modbus connection{} in the last {} s (the latest from {}), {} closed at the cap of {} "
+            "clients to make room; {} connected now",
+            summaryAccepted, summaryAccepted == 1 ? "" : "s",
+            std::max<int64_t>(1, (now - summaryStartMs + 999) / 1000), summaryLatestPeer, summaryEvicted,
+            options.maxClients, clientsNow.load());
+        summaryAccepted = summaryEvicted = 0;
     }
 
     void run() {
@@ -247,6 +293,8 @@ struct ModbusServer::Impl {
             int64_t now = nowMs();
             fds.push_back({now >= acceptPausedUntilMs ? listenFd : -1, POLLIN, 0});
             int64_t nextDeadline = now + 1000;
+            if (summaryAccepted || summaryEvicted)
+                nextDeadline = std::min(nextDeadline, summaryStartMs + options.connectionSummaryMs);
             if (acceptPausedUntilMs > now) nextDeadline = acceptPausedUntilMs;
             for (const Connection& c : conns) {
                 fds.push_back({c.fd, static_cast<short>(POLLIN | (c.out.empty() ? 0 : POLLOUT)), 0});
@@ -283,7 +331,9 @@ struct ModbusServer::Impl {
             }
             std::erase_if(conns, [](const Connection& c) { return c.fd < 0; });
             if (fds[1].revents & POLLIN) acceptAll();
+            logConnectionSummary(nowMs(), false);
         }
+        logConnectionSummary(nowMs(), true);
         for (Connection& c : conns) closeConnection(c, "server stopping");
         conns.clear();
     }
@@ -307,6 +357,8 @@ std::string ModbusServer::start() {
         return "modbus: unit id " + std::to_string(o.unitId) + " is not 0..255";
     if (o.maxClients < 1) return "modbus: max clients must be at least 1";
     if (o.idleTimeoutMs < 1) return "modbus: idle timeout must be at least 1 ms";
+    if (o.firstRequestGraceMs < 0 || o.connectionSummaryMs < 1)
+        return "modbus: the first-request grace must be >= 0 ms and the connection summary period >= 1 ms";
     const std::string where = o.bindAddress + ":" + std::to_string(o.port);
 
     addrinfo hints{};

@@ -17,6 +17,12 @@ struct ModbusServerOptions {
     int unitId = 1;             // requests for another unit id are not answered (dropped, counted)
     int maxClients = 16;        // at the cap, the connection idle longest gives way to a new one
     int idleTimeoutMs = 60000;  // a connection that completes no request this long is closed
+    // A new connection counts as active this long before its first request (a PLC sends it a moment after
+    // connecting): at the cap, older idle connections give way before it (docs/modbus.md).
+    int firstRequestGraceMs = 2000;
+    // Connections are logged at debug; at info one line per this period says how many came and how many
+    // were closed at the cap, so a connection storm cannot flood the journal.
+    int connectionSummaryMs = 10000;
     // A client that does not read its responses is closed once this much output waits for it (on top of
     // what the kernel's socket buffer holds).
     int maxPendingOutputBytes = 64 * 1024;
@@ -45,8 +51,8 @@ class ModbusServer {
     void stop();
     [[nodiscard]] int boundPort() const;
     [[nodiscard]] ModbusServerStats stats() const;
-    // Called (from the server thread) when a client connects or goes: the daemon logs "PLC connected" at
-    // info. Set before start().
+    // Called (from the server thread) when a client connects or goes (the daemon logs it at debug). Set
+    // before start().
     void onClientChange(std::function<void(const std::string& peer, bool connected)> callback);
 
   private:

@@ -9,11 +9,14 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <csignal>
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <functional>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -217,6 +220,45 @@ TEST_F(DaemonProcess, ClosedStdoutAndStderrAreNotTakenBySocketsOrFiles) {
         EXPECT_TRUE(isTheRegistersAnswer(r)) << "request " << i << ": " << r.size() << " bytes: " << r;
     }
     EXPECT_EQ(d.poll(), Spawned::kRunning);
+    EXPECT_EQ(d.terminate(), 0);
+}
+
+// A connection storm at info: no line per connection, a summary that counts them all.
+TEST_F(DaemonProcess, AConnectionStormIsSummarisedNotLoggedPerConnection) {
+    const std::string errPath = dir_ + "/storm.err";
+    std::vector<std::string> a = args();
+    a[std::find(a.begin(), a.end(), "--log-level") - a.begin() + 1] = "info";
+    Spawned d(a, [&](posix_spawn_file_actions_t& fa) {
+        posix_spawn_file_actions_addopen(&fa, 2, errPath.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+        posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
+    });
+    ASSERT_TRUE(waitForPort(d)) << readText(errPath);
+    constexpr int kStorm = 300;  // and the one waitForPort made
+    for (int i = 0; i < kStorm; ++i) {
+        const int fd = connectTo(port_);
+        ASSERT_GE(fd, 0) << i;
+        ::close(fd);
+    }
+    // The summary comes within its 10 s period; every connection is in it.
+    auto connectionsSummarised = [&] {
+        int n = 0;
+        const std::string log = readText(errPath);
+        for (size_t p = log.find(" Modbus connection"); p != std::string::npos;
+             p = log.find(" Modbus connection", p + 1)) {
+            const size_t start = log.rfind("] ", p) + 2;
+            n += std::atoi(log.c_str() + start);
+        }
+        return n;
+    };
+    for (int i = 0; i < 300 && connectionsSummarised() < kStorm + 1; ++i)
+        std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    EXPECT_EQ(connectionsSummarised(), kStorm + 1) << readText(errPath);
+    const std::string log = readText(errPath);
+    int plcLines = 0;
+    std::istringstream lines(log);
+    for (std::string l; std::getline(lines, l);)
+        plcLines += l.find("[modbus]") != std::string::npos || l.find("[plc]") != std::string::npos;
+    EXPECT_LE(plcLines, 6) << log;  // the server's start line and a summary or two
     EXPECT_EQ(d.terminate(), 0);
 }
 

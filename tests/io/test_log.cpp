@@ -90,6 +90,28 @@ TEST(Log, ToAFileOrAnotherStreamEachLineCarriesItsTime) {
     std::filesystem::remove(kPath);
 }
 
+// A repeated cause: `burst` lines per period pass, the rest are counted and their number goes with
+// the next line let through.
+TEST(Log, LimiterPassesABurstPerPeriodAndCountsTheRest) {
+    LogLimiter limiter(3, 1000);
+    std::int64_t held = -1;
+    int passed = 0;
+    for (int i = 0; i < 100; ++i) {
+        if (limiter.allow(5000 + i, held)) {
+            ++passed;
+            EXPECT_EQ(held, 0);
+        }
+    }
+    EXPECT_EQ(passed, 3);
+    EXPECT_FALSE(limiter.allow(5999, held));  // still the same period
+    ASSERT_TRUE(limiter.allow(6000, held));
+    EXPECT_EQ(held, 98);
+    EXPECT_EQ(LogLimiter::heldBackText(held), " (98 more like this held back)");
+    ASSERT_TRUE(limiter.allow(6001, held));
+    EXPECT_EQ(held, 0);
+    EXPECT_EQ(LogLimiter::heldBackText(0), "");
+}
+
 // Every module logs through moduleLogger (one sink, one format, the journal's priorities): none
 // makes a spdlog logger of its own or writes through spdlog's default logger, whose lines go to
 // stdout in spdlog's format and miss the journal's priority. A scan of the sources, since a
