@@ -32,7 +32,7 @@
 #include "daemon/sd_notify.h"
 #include "daemon/watchdog.h"
 #include "tools/args.h"
-#include "tools/commands.h"
+#include "tools/exit_codes.h"
 
 using namespace hotgauge;
 
@@ -236,9 +236,8 @@ int main(int argc, char** argv) {
         "options below override it for the usual cases. Without --config: the embedded default, the\n"
         "synthetic station rendered live, calibrated from its own rendered checkerboard shots.\n"
         "Stops on SIGTERM or SIGINT; a replay played once stops at its end.",
-        "exit codes: 0 stopped cleanly, 1 could not start (calibration, output), 64 bad command line,\n"
-        "66 an input is missing, 78 bad configuration",
-        "hotgauged");
+        tools::exitCodesHelp(), "hotgauged");
+    ap.version(std::string("hotgauged ") + HOTGAUGE_VERSION);
     ap.text("--config", "FILE", &configPath, "the configuration (default: the embedded defaults)");
     ap.text("--calibration", "FILE", &calibrationPath, "station calibration (overrides station.calibration_file)");
     ap.text("--replay", "DIR", &replayDir, "replay this recording instead of the configured cameras");
@@ -289,8 +288,15 @@ int main(int argc, char** argv) {
     // ---- calibration
     calib::StationCalibration calibration;
     if (!cfg.station.calibrationFile.empty()) {
+        // Missing: named by the command line 66, by the config 78 (a restart will not bring it);
+        // there but unreadable or corrupt: 65.
+        const int missing = calibrationPath.empty() ? tools::kExitConfig : tools::kExitNoInput;
+        if (!std::filesystem::exists(cfg.station.calibrationFile))
+            return ap.fail(
+                missing, cfg.station.calibrationFile + ": no such calibration file (" +
+                             (calibrationPath.empty() ? "station.calibration_file" : "--calibration") + ")");
         const config::CalibrationResult cal = config::loadCalibrationFile(cfg.station.calibrationFile);
-        if (!cal.ok()) return ap.fail(tools::kExitNoInput, cal.error);
+        if (!cal.ok()) return ap.fail(tools::kExitDataErr, cal.error);
         calibration = *cal.calibration;
         log->info("calibration {}", cfg.station.calibrationFile);
     } else if (cfg.source.mode == "synthetic") {
@@ -316,8 +322,12 @@ int main(int argc, char** argv) {
         ro.maxPace = cfg.source.replayPace == "max";
         ro.preload = cfg.source.replayDecode == "preload";
         if (ro.preload) log->info("decoding the recording {} into memory", ro.dir);
+        if (!std::filesystem::exists(ro.dir))
+            return ap.fail(replayDir.empty() ? tools::kExitConfig : tools::kExitNoInput,
+                           ro.dir + ": no such recording folder (" +
+                               (replayDir.empty() ? "source.replay_dir" : "--replay") + ")");
         if (std::string err = io::openReplay(ro, sources[0], sources[1]); !err.empty())
-            return ap.fail(tools::kExitNoInput, err);
+            return ap.fail(tools::kExitDataErr, err);
     } else if (cfg.source.mode == "synthetic") {
         io::makeSyntheticSources(cfg.synthetic, sources[0], sources[1]);
     } else {
@@ -391,7 +401,9 @@ int main(int argc, char** argv) {
     }
     measure::MeasureOptions measureOpt = config::measureOptions(cfg);
     if (std::string err = io::configureEdgeMap(cfg.measurement.srfModelFile, measureOpt); !err.empty())
-        return ap.fail(tools::kExitConfig, err);
+        return ap.fail(
+            std::filesystem::exists(cfg.measurement.srfModelFile) ? tools::kExitDataErr : tools::kExitConfig,
+            err);
     auto engine = std::make_shared<const measure::MeasurementEngine>(calibration, measureOpt);
     // From here the stages are the threads: OpenCV's own pool would only compete with them for
     // the same cores (its parallel loops then run inline on the calling stage).

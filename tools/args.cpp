@@ -80,6 +80,8 @@ void ArgParser::size(const std::string& name, const std::string& metavar, int* w
                         "WIDTHxHEIGHT, each from " + std::to_string(min) + " to " + std::to_string(max)});
 }
 
+void ArgParser::version(std::string line) { version_ = std::move(line); }
+
 void ArgParser::positional(const std::string& metavar, std::string* out, const std::string& help, bool required) {
     options_.push_back({metavar, metavar, help, false, required, false, true,
                         [out](const std::string& v) {
@@ -103,6 +105,10 @@ int ArgParser::parse(const std::vector<std::string>& args) {
         const std::string& a = args[i];
         if (a == "--help" || a == "-h") {
             printHelp(stdout);
+            return kExitOk;
+        }
+        if (a == "--version" && !version_.empty()) {
+            std::printf("%s\n", version_.c_str());
             return kExitOk;
         }
         Option* opt = nullptr;
@@ -164,6 +170,8 @@ void ArgParser::printHelp(std::FILE* out) const {
         std::fprintf(out, "  %-*s  %s%s\n", width, lhs.c_str(), o.help.c_str(), o.required ? " (required)" : "");
     }
     std::fprintf(out, "  %-*s  %s\n", width, "--help", "this text");
+    if (!version_.empty())
+        std::fprintf(out, "  %-*s  %s\n", width, "--version", "print the version and exit");
     if (!epilog_.empty()) std::fprintf(out, "\n%s\n", epilog_.c_str());
 }
 

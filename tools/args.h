@@ -26,11 +26,13 @@ public:
     // "WxH", each from min to max (an image size, a board's inner corners).
     void size(const std::string& name, const std::string& metavar, int* width, int* height, const std::string& help,
               int min, int max);
+    // `--version` prints `line` (e.g. "hotgauged 0.1.0") on stdout and parse() returns 0.
+    void version(std::string line);
     // Positional arguments (in order); `required` of them must be present.
     void positional(const std::string& metavar, std::string* out, const std::string& help, bool required = true);
 
     // Returns -1 when the command should run; otherwise the exit code to return (0 after
-    // --help, 64 after printing what is wrong with the command line).
+    // --help or --version, 64 after printing what is wrong with the command line).
     [[nodiscard]] int parse(const std::vector<std::string>& args);
     // Whether an option was given on the command line (to let it override a config value).
     [[nodiscard]] bool given(const std::string& name) const;
@@ -45,7 +47,7 @@ private:
         std::function<bool(const std::string&)> set;  // false: the value is not acceptable
         std::string expects;                          // what a bad value should have been
     };
-    std::string command_, usage_, about_, epilog_, program_;
+    std::string command_, usage_, about_, epilog_, program_, version_;
     std::vector<Option> options_;
 };
 

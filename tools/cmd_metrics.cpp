@@ -13,10 +13,12 @@ namespace hotgauge::tools {
 int runMetrics(const std::vector<std::string>& args) {
     std::string a, b, f, feature = "pixels";
     bool json = false;
-    ArgParser ap("metrics", "metrics A B FUSED [--json] [--fmi-feature pixels|gradient]",
-                 "Prints EN, SD, SF, AG, MI, FMI and SCD of FUSED against the sources A and B (8-bit grey;\n"
-                 "colour is converted to grey, 16-bit scaled to 8 bits). Definitions: docs/fusion.md.",
-                 "exit codes: 0 ok, 64 bad command line, 65 unreadable or mismatched images, 66 missing input");
+    ArgParser ap(
+        "metrics", "metrics A B FUSED [--json] [--fmi-feature pixels|gradient]",
+        "Prints EN, SD, SF, AG, MI, FMI and SCD of FUSED against the sources A and B (8-bit grey;\n"
+        "colour is converted to grey, 16-bit scaled to 8 bits). Definitions: docs/fusion.md.",
+        "exit codes: 0 ok, 64 bad command line, 65 an image that cannot be decoded or images that do not\n"
+        "match, 66 an image that is not there (the table: 'hotgauge --help')");
     ap.positional("A", &a, "first source image");
     ap.positional("B", &b, "second source image");
     ap.positional("FUSED", &f, "fused image");
@@ -29,7 +31,8 @@ int runMetrics(const std::vector<std::string>& args) {
     const std::string paths[3] = {a, b, f};
     for (int k = 0; k < 3; ++k) {
         cv::Mat raw, grey;
-        if (const std::string err = io::readImage(paths[k], raw); !err.empty()) return ap.fail(kExitNoInput, err);
+        if (const std::string err = io::readImage(paths[k], raw); !err.empty())
+            return ap.fail(unusableInputExitCode(paths[k]), err);
         toGrey(raw, grey);
         if (grey.depth() == CV_16U) grey.convertTo(img[k], CV_8U, 1.0 / 257.0);
         else if (grey.depth() == CV_8U) img[k] = grey;

@@ -4,16 +4,9 @@
 #include <string>
 #include <vector>
 
-namespace hotgauge::tools {
+#include "tools/exit_codes.h"
 
-// Exit codes shared by every subcommand (sysexits.h values where one fits).
-inline constexpr int kExitOk = 0;
-inline constexpr int kExitFailure = 1;   // the work itself failed (board not found, ...)
-inline constexpr int kExitUsage = 64;    // EX_USAGE: bad command line
-inline constexpr int kExitDataErr = 65;  // EX_DATAERR: bad input data (images, recordings)
-inline constexpr int kExitNoInput = 66;  // EX_NOINPUT: an input file or folder is missing
-inline constexpr int kExitCantCreat = 73;  // EX_CANTCREAT: an output cannot be written
-inline constexpr int kExitConfig = 78;   // EX_CONFIG: bad configuration
+namespace hotgauge::tools {
 
 struct Command {
     const char* name;

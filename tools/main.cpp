@@ -33,12 +33,11 @@ void printUsage(std::FILE* out) {
     std::fprintf(out,
                  "hotgauge - offline tool of the hotgauge hot-bar diameter gauge\n\n"
                  "usage: hotgauge COMMAND [OPTIONS]\n"
-                 "       hotgauge COMMAND --help   (options of one command)\n\n"
+                 "       hotgauge COMMAND --help   (options of one command)\n"
+                 "       hotgauge --version\n\n"
                  "commands:\n");
     for (const Command& c : kCommands) std::fprintf(out, "  %-14s %s\n", c.name, c.summary);
-    std::fprintf(out,
-                 "\nexit codes: 0 ok, 1 the work failed, 64 bad command line, 65 bad input data,\n"
-                 "            66 missing input, 73 cannot write output, 78 bad configuration\n");
+    std::fprintf(out, "\n%s\n", hotgauge::tools::exitCodesHelp().c_str());
 }
 
 }  // namespace

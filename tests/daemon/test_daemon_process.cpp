@@ -19,10 +19,13 @@
 #include <sstream>
 #include <string>
 #include <thread>
+#include <tuple>
+#include <utility>
 #include <vector>
 
 #include "tests/support/station.h"
 #include "tests/support/tool_run.h"
+#include "tools/exit_codes.h"
 
 extern char** environ;
 
@@ -119,6 +122,12 @@ class Spawned {
         if (code_ == kRunning && ::waitpid(pid_, &status, WNOHANG) == pid_)
             code_ = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
         return code_;
+    }
+    // The exit code once it has ended by itself within `seconds`; SIGTERM first if it has not.
+    int terminateAfter(int seconds) {
+        for (int i = 0; i < seconds * 20 && poll() == kRunning; ++i)
+            std::this_thread::sleep_for(std::chrono::milliseconds(50));
+        return poll() == kRunning ? 1000 + terminate() : code_;
     }
     int terminate() {
         if (poll() == kRunning) ::kill(pid_, SIGTERM);
@@ -221,6 +230,61 @@ TEST_F(DaemonProcess, ClosedStdoutAndStderrAreNotTakenBySocketsOrFiles) {
     }
     EXPECT_EQ(d.poll(), Spawned::kRunning);
     EXPECT_EQ(d.terminate(), 0);
+}
+
+// The exit codes of tools/exit_codes.h at start: what systemd must not retry (65, 78) apart from
+// what may come (66: an input named on the command line), and --help and --version.
+TEST_F(DaemonProcess, StartFailuresExitWithTheCodeOfTheirCause) {
+    const auto run = [&](const std::vector<std::string>& a, const std::string& name) {
+        const std::string err = dir_ + "/" + name + ".err";
+        Spawned d(a, [&](posix_spawn_file_actions_t& fa) {
+            posix_spawn_file_actions_addopen(&fa, 2, err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+            posix_spawn_file_actions_addopen(&fa, 1, (dir_ + "/" + name + ".out").c_str(),
+                                             O_WRONLY | O_CREAT | O_TRUNC, 0644);
+        });
+        const int code = d.terminateAfter(120);  // before reading what it wrote
+        return std::make_pair(code, readText(err));
+    };
+    const std::string text = readText(dir_ + "/cal.yaml");
+    std::ofstream(dir_ + "/cut.yaml") << text.substr(0, text.size() / 2);
+    const std::string replay = dir_ + "/recording", port = "127.0.0.1:" + std::to_string(port_);
+    // A corrupt calibration: 65, the file named.
+    auto [code, err] =
+        run({"--calibration", dir_ + "/cut.yaml", "--replay", replay, "--modbus-bind", port}, "cut");
+    EXPECT_EQ(code, 65) << err;
+    EXPECT_NE(err.find("cut.yaml"), std::string::npos) << err;
+    // The config names a calibration that is not there: 78 (a restart will not bring it).
+    std::ofstream(dir_ + "/nocal.yaml")
+        << "version: 1\nstation: {calibration_file: " << dir_ << "/gone.yaml}\n";
+    std::tie(code, err) =
+        run({"--config", dir_ + "/nocal.yaml", "--replay", replay, "--modbus-bind", port}, "nocal");
+    EXPECT_EQ(code, 78) << err;
+    EXPECT_NE(err.find("gone.yaml: no such calibration file (station.calibration_file)"), std::string::npos)
+        << err;
+    // Named on the command line and not there: 66.
+    std::tie(code, err) =
+        run({"--calibration", dir_ + "/gone.yaml", "--replay", replay, "--modbus-bind", port}, "gone");
+    EXPECT_EQ(code, 66) << err;
+    // The config names a recording folder that is not there: 78; one that is no recording: 65.
+    std::ofstream(dir_ + "/norec.yaml")
+        << "version: 1\nsource: {camera_mode: replay, replay_dir: " << dir_ << "/nowhere}\n";
+    std::tie(code, err) =
+        run({"--config", dir_ + "/norec.yaml", "--calibration", dir_ + "/cal.yaml", "--modbus-bind", port},
+            "norec");
+    EXPECT_EQ(code, 78) << err;
+    fs::create_directories(dir_ + "/empty");
+    std::tie(code, err) = run(
+        {"--calibration", dir_ + "/cal.yaml", "--replay", dir_ + "/empty", "--modbus-bind", port}, "empty");
+    EXPECT_EQ(code, 65) << err;
+    // --help prints the one table (73 included), --version the version.
+    std::tie(code, err) = run({"--help"}, "help");
+    EXPECT_EQ(code, 0);
+    const std::string help = readText(dir_ + "/help.out");
+    EXPECT_NE(help.find(tools::exitCodesHelp()), std::string::npos) << help;
+    EXPECT_NE(help.find(" 73  an output cannot be written"), std::string::npos) << help;
+    std::tie(code, err) = run({"--version"}, "version");
+    EXPECT_EQ(code, 0);
+    EXPECT_EQ(readText(dir_ + "/version.out"), std::string("hotgauged ") + HOTGAUGE_VERSION + "\n");
 }
 
 // A connection storm at info: no line per connection, a summary that counts them all.
