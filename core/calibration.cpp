@@ -6,6 +6,9 @@
 #include <cmath>
 #include <cstdio>
 #include <opencv2/calib3d.hpp>
+#include <utility>
+
+#include "core/levenberg_marquardt.h"
 
 namespace hotgauge::calib {
 namespace {
@@ -55,25 +58,27 @@ double viewRmsPx(const CameraModel& cam, const Pose& boardToWorld, const std::ve
 
 // Joint fit of the station: both camera poses (world -> camera) and the high board's pose
 // (board -> world); the low board defines the world and is fixed. Residuals are in ideal
-// (undistorted) pixels of each camera. Levenberg-Marquardt with a numerical Jacobian: 18
-// unknowns and a few hundred residuals, so simplicity wins over speed.
+// (undistorted) pixels of each camera. Levenberg-Marquardt (core/levenberg_marquardt.h) with a
+// numerical Jacobian: 18 unknowns and a few hundred residuals, so simplicity wins over speed.
 struct JointProblem {
+    static constexpr int kParams = 18;
+    using Params = lm::Vector<kParams>;
     std::array<cv::Matx33d, 2> K;
     std::array<std::vector<cv::Point2d>, 2> lowPx, highPx;  // undistorted
     std::vector<cv::Vec3d> obj;
     Pose lowToWorld;
 
-    static Pose poseOf(const Eigen::VectorXd& p, int at) {
+    static Pose poseOf(const Params& p, int at) {
         const cv::Vec3d r(p[at], p[at + 1], p[at + 2]);
         return Pose{rotationOf(r), cv::Vec3d(p[at + 3], p[at + 4], p[at + 5])};
     }
 
-    void residuals(const Eigen::VectorXd& p, Eigen::VectorXd& res) const {
+    void residuals(const Params& at, Eigen::VectorXd& res) const {
         res.resize(static_cast<Eigen::Index>(4 * obj.size() * 2));
-        const Pose high = poseOf(p, 12);
+        const Pose high = poseOf(at, 12);
         Eigen::Index k = 0;
         for (int s = 0; s < 2; ++s) {
-            const Pose cam = poseOf(p, 6 * s);
+            const Pose cam = poseOf(at, 6 * s);
             for (int b = 0; b < 2; ++b) {
                 const Pose boardToCam = cam.compose(b == 0 ? lowToWorld : high);
                 const std::vector<cv::Point2d>& meas = b == 0 ? lowPx[s] : highPx[s];
@@ -88,8 +93,8 @@ struct JointProblem {
         }
     }
 
-    static Eigen::VectorXd pack(const Pose& left, const Pose& right, const Pose& high) {
-        Eigen::VectorXd p(18);
+    static Params pack(const Pose& left, const Pose& right, const Pose& high) {
+        Params p;
         const Pose* poses[3] = {&left, &right, &high};
         for (int i = 0; i < 3; ++i) {
             const cv::Vec3d r = rvecOf(poses[i]->R);
@@ -101,46 +106,51 @@ struct JointProblem {
         return p;
     }
 
-    Eigen::VectorXd solve(Eigen::VectorXd p) const {
-        Eigen::VectorXd r, rp, rm;
-        residuals(p, r);
-        double cost = r.squaredNorm();
-        double lambda = 1e-3;
-        for (int it = 0; it < 50; ++it) {
-            Eigen::MatrixXd J(r.size(), p.size());
-            for (Eigen::Index j = 0; j < p.size(); ++j) {
-                const double h = (j % 6) < 3 ? 1e-7 : 1e-4;  // radians, millimetres
-                Eigen::VectorXd q = p;
-                q[j] += h;
-                residuals(q, rp);
-                q[j] -= 2 * h;
-                residuals(q, rm);
-                J.col(j) = (rp - rm) / (2 * h);
-            }
-            const Eigen::MatrixXd JtJ = J.transpose() * J;
-            const Eigen::VectorXd g = J.transpose() * r;
-            bool improved = false;
-            for (int tries = 0; tries < 10 && !improved; ++tries) {
-                Eigen::MatrixXd A = JtJ;
-                A.diagonal() += lambda * JtJ.diagonal();
-                const Eigen::VectorXd step = A.ldlt().solve(-g);
-                const Eigen::VectorXd q = p + step;
-                residuals(q, rp);
-                const double c = rp.squaredNorm();
-                if (std::isfinite(c) && c < cost) {
-                    const double gain = (cost - c) / std::max(cost, 1e-30);
-                    p = q;
-                    r = rp;
-                    cost = c;
-                    lambda = std::max(lambda / 10, 1e-9);
-                    improved = true;
-                    if (gain < 1e-12) return p;
-                } else {
-                    lambda *= 10;
-                }
-            }
-            if (!improved) break;
+    // lm::minimise's problem.
+    Params p, candidate;
+    Eigen::VectorXd r, rCandidate, rp, rm;
+    double cost = 0, before = 0;
+
+    void normalEquations(lm::Matrix<kParams>& H, lm::Vector<kParams>& g) {
+        Eigen::MatrixXd J(r.size(), kParams);
+        for (int j = 0; j < kParams; ++j) {
+            const double h = (j % 6) < 3 ? 1e-7 : 1e-4;  // radians, millimetres
+            Params q = p;
+            q[j] += h;
+            residuals(q, rp);
+            q[j] -= 2 * h;
+            residuals(q, rm);
+            J.col(j) = (rp - rm) / (2 * h);
         }
+        H = J.transpose() * J;
+        g = -(J.transpose() * r);
+    }
+    bool propose(const Params& d, double& c) {
+        candidate = p + d;
+        residuals(candidate, rCandidate);
+        c = rCandidate.squaredNorm();
+        return std::isfinite(c);
+    }
+    void accept() {
+        p = candidate;
+        std::swap(r, rCandidate);
+        before = cost;
+        cost = r.squaredNorm();
+    }
+    [[nodiscard]] bool converged(const Params&, double gain, double) const {
+        return gain / std::max(before, 1e-30) < 1e-12;
+    }
+
+    Params solve(const Params& start) {
+        p = start;
+        residuals(p, r);
+        cost = r.squaredNorm();
+        lm::Settings settings;
+        settings.maxIterations = 50;
+        settings.triesPerIteration = 10;
+        settings.lambdaDown = 0.1;
+        settings.lambdaMin = 1e-9;
+        (void)lm::minimise<kParams>(*this, cost, settings);
         return p;
     }
 };
@@ -313,7 +323,7 @@ StationResult calibrateStation(const StationInput& in) {
     cal.highLeftRightHeightMm = (zSum[1] - zSum[0]) / static_cast<double>(objd.size());
 
     Pose highInit{nearestRotation(highViaCam[0].R + highViaCam[1].R), 0.5 * (highViaCam[0].t + highViaCam[1].t)};
-    const Eigen::VectorXd p = prob.solve(JointProblem::pack(worldToCam[0], worldToCam[1], highInit));
+    const JointProblem::Params p = prob.solve(JointProblem::pack(worldToCam[0], worldToCam[1], highInit));
     Eigen::VectorXd r;
     prob.residuals(p, r);
     if (!r.allFinite()) {

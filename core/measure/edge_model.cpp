@@ -6,6 +6,8 @@
 #include <cmath>
 #include <vector>
 
+#include "core/levenberg_marquardt.h"
+
 namespace hotgauge::measure {
 
 namespace {
@@ -197,126 +199,129 @@ double edgeModelValue(double x, double edgePx, int barSide, double sigmaPx, doub
     return modelAt(x, Params{edgePx, sigmaPx, b0, b1, a, k}, barSide, invD);
 }
 
+namespace {
+
+// One edge's samples, read in place (no copies: a pair fits a few hundred edges): the unclipped
+// ones in order, then the clipped (censored) ones, each at x = x0 + i * pitch.
+struct EdgeSamples {
+    std::span<const float> samples;
+    double x0 = 0.0, pitch = 1.0, clip = 1e300;
+
+    template <class Body>
+    void each(bool clipped, Body&& body) const {
+        for (size_t i = 0; i < samples.size(); ++i) {
+            const double v = samples[i];
+            if (!std::isfinite(v) || (v >= clip) != clipped) continue;
+            body(x0 + pitch * static_cast<double>(i), v);
+        }
+    }
+};
+
+// The edge model's fit as a Levenberg-Marquardt problem over (e, b0, b1, a, k[, sigma]): N = 6
+// fits the blur, N = 5 keeps it. A clipped sample still says something: the blurred radiance
+// there reached the clip level. Without that one-sided term the fit may lower the step and push
+// the edge outwards, since nothing above the ramp's last unclipped sample holds the model up
+// (docs/physics.md, "Blur, pixel, clip").
+template <int N>
+struct EdgeProblem {
+    const EdgeSamples& in;
+    int side;
+    double invD;
+    Params p, candidate{};
+
+    // Linear parameters (b0, b1, a, k) solved exactly for the current (e, sigma).
+    void solveLinear() {
+        Eigen::Matrix4d A = Eigen::Matrix4d::Zero();
+        Eigen::Vector4d r = Eigen::Vector4d::Zero();
+        in.each(false, [&](double x, double y) {
+            const Basis b = basisAt(side * (x - p.e), p.sigma, invD);
+            const Eigen::Vector4d g(1.0, x - p.e, b.step, b.limb);
+            A += g * g.transpose();
+            r += g * y;
+        });
+        const Eigen::Vector4d c = A.ldlt().solve(r);
+        p.b0 = c[0], p.b1 = c[1], p.a = c[2], p.k = c[3];
+    }
+    [[nodiscard]] double cost(const Params& q) const {
+        double s = 0;
+        in.each(false, [&](double x, double y) {
+            const double d = modelAt(x, q, side, invD) - y;
+            s += d * d;
+        });
+        in.each(true, [&](double x, double) {
+            const double d = in.clip - modelAt(x, q, side, invD);
+            if (d > 0) s += d * d;
+        });
+        return s;
+    }
+    void normalEquations(lm::Matrix<N>& H, lm::Vector<N>& g) const {
+        H.setZero();
+        g.setZero();
+        auto accumulate = [&](double x, double y, bool censored) {
+            Basis b{};
+            const double model = modelAt(x, p, side, invD, &b);
+            if (censored && model >= in.clip) return;  // above the clip: consistent, no residual, no pull
+            const double resid = (censored ? in.clip : y) - model;
+            const double dModel_dt = p.a * b.dStep + p.k * b.dLimb;
+            lm::Vector<N> row;
+            row[0] = -p.b1 - side * dModel_dt, row[1] = 1.0, row[2] = x - p.e, row[3] = b.step, row[4] = b.limb;
+            if constexpr (N == 6) row[5] = p.a * b.sStep + p.k * b.sLimb;
+            H.noalias() += row * row.transpose();
+            g.noalias() += row * resid;
+        };
+        in.each(false, [&](double x, double y) { accumulate(x, y, false); });
+        in.each(true, [&](double x, double) { accumulate(x, 0.0, true); });
+    }
+    bool propose(const lm::Vector<N>& d, double& c) {
+        candidate = p;
+        candidate.e += std::clamp(d[0], -1.0, 1.0);
+        candidate.b0 += d[1];
+        candidate.b1 += d[2];
+        candidate.a += d[3];
+        candidate.k += d[4];
+        if constexpr (N == 6) candidate.sigma = std::clamp(candidate.sigma + d[5], 0.3, 4.0);
+        c = cost(candidate);
+        return true;
+    }
+    void accept() { p = candidate; }
+    [[nodiscard]] bool converged(const lm::Vector<N>& d, double gain, double c) const {
+        return std::abs(d[0]) < 1e-6 && gain < 1e-12 * (1.0 + c);
+    }
+};
+
+template <int N>
+Params fitEdgeModel(const EdgeSamples& in, int side, double invD, Params start, int maxIterations, double& cost) {
+    EdgeProblem<N> problem{in, side, invD, start};
+    problem.solveLinear();
+    lm::Settings settings;
+    settings.maxIterations = maxIterations;
+    cost = lm::minimise<N>(problem, problem.cost(problem.p), settings);
+    return problem.p;
+}
+
+}  // namespace
+
 EdgeFit fitEdge(std::span<const float> samples, double x0, int barSide, double edgeGuessPx,
                 const EdgeFitOptions& options) {
     EdgeFit out;
     const int side = barSide >= 0 ? 1 : -1;
     const double invD = options.barWidthPx > 0 ? 1.0 / options.barWidthPx : 0.0;
-    // The samples are read in place (no copies: a pair fits a few hundred edges): the unclipped
-    // ones in order, then the clipped (censored) ones, each at x = x0 + i * pitch.
-    auto forSamples = [&](bool clipped, auto&& body) {
-        for (size_t i = 0; i < samples.size(); ++i) {
-            const double v = samples[i];
-            if (!std::isfinite(v) || (v >= options.clipLevel) != clipped) continue;
-            body(x0 + options.samplePitchPx * static_cast<double>(i), v);
-        }
-    };
+    const EdgeSamples in{samples, x0, options.samplePitchPx, options.clipLevel};
     int n = 0;
     double lo = 0.0, hi = 0.0;  // first and last unclipped positions
-    forSamples(false, [&](double x, double) {
+    in.each(false, [&](double x, double) {
         if (n++ == 0) lo = x;
         hi = x;
     });
-    forSamples(true, [&](double, double) { ++out.samplesClipped; });
-    // A clipped sample still says something: the blurred radiance there reached the clip level.
-    // Without that one-sided term the fit may lower the step and push the edge outwards, since
-    // nothing above the ramp's last unclipped sample holds the model up (docs/physics.md,
-    // "Blur, pixel, clip").
-    const double clip = options.clipLevel;
+    in.each(true, [&](double, double) { ++out.samplesClipped; });
     // Saturation hides the top of the step: sigma and the step height then trade off, so the
     // blur is taken from the caller (measured on unclipped edges) instead of fitted.
     const bool fitSigma = options.fitSigma && out.samplesClipped * 4 < static_cast<int>(samples.size());
-    const int nParams = fitSigma ? 6 : 5;
-    if (n < nParams + 3) return out;
-
-    Params p{edgeGuessPx, std::clamp(options.sigmaGuessPx, 0.3, 4.0), 0, 0, 0, 0};
-
-    // Linear parameters (b0, b1, a, k) are solved exactly for the current (e, sigma).
-    auto solveLinear = [&](Params& q) {
-        Eigen::Matrix4d A = Eigen::Matrix4d::Zero();
-        Eigen::Vector4d r = Eigen::Vector4d::Zero();
-        forSamples(false, [&](double x, double y) {
-            const Basis b = basisAt(side * (x - q.e), q.sigma, invD);
-            const Eigen::Vector4d g(1.0, x - q.e, b.step, b.limb);
-            A += g * g.transpose();
-            r += g * y;
-        });
-        const Eigen::Vector4d c = A.ldlt().solve(r);
-        q.b0 = c[0];
-        q.b1 = c[1];
-        q.a = c[2];
-        q.k = c[3];
-    };
-    auto cost = [&](const Params& q) {
-        double s = 0;
-        forSamples(false, [&](double x, double y) {
-            const double d = modelAt(x, q, side, invD) - y;
-            s += d * d;
-        });
-        forSamples(true, [&](double x, double) {
-            const double d = clip - modelAt(x, q, side, invD);
-            if (d > 0) s += d * d;
-        });
-        return s;
-    };
-
-    solveLinear(p);
-    double c = cost(p);
-    double lambda = 1e-3;
-    // Normal equations accumulated directly (fixed 6x6: no per-fit heap matrices); without
-    // sigma the 6th row and column stay zero and the 5x5 block is solved.
-    using Vec6 = Eigen::Matrix<double, 6, 1>;
-    using Mat6 = Eigen::Matrix<double, 6, 6>;
-    for (int it = 0; it < options.maxIterations; ++it) {
-        Mat6 H = Mat6::Zero();
-        Vec6 g = Vec6::Zero();
-        auto accumulate = [&](double x, double y, bool censored) {
-            Basis b{};
-            const double model = modelAt(x, p, side, invD, &b);
-            if (censored && model >= clip) return;  // above the clip: consistent, no residual, no pull
-            const double resid = (censored ? clip : y) - model;
-            const double dModel_dt = p.a * b.dStep + p.k * b.dLimb;
-            Vec6 row;
-            row << -p.b1 - side * dModel_dt, 1.0, x - p.e, b.step, b.limb,
-                fitSigma ? p.a * b.sStep + p.k * b.sLimb : 0.0;
-            H.noalias() += row * row.transpose();
-            g.noalias() += row * resid;
-        };
-        forSamples(false, [&](double x, double y) { accumulate(x, y, false); });
-        forSamples(true, [&](double x, double) { accumulate(x, 0.0, true); });
-        bool improved = false;
-        for (int tries = 0; tries < 8 && !improved; ++tries) {
-            Vec6 d = Vec6::Zero();
-            if (fitSigma) {
-                Mat6 Hd = H;
-                for (int j = 0; j < 6; ++j) Hd(j, j) *= (1.0 + lambda);
-                d = Hd.ldlt().solve(g);
-            } else {
-                Eigen::Matrix<double, 5, 5> Hd = H.topLeftCorner<5, 5>();
-                for (int j = 0; j < 5; ++j) Hd(j, j) *= (1.0 + lambda);
-                d.head<5>() = Hd.ldlt().solve(g.head<5>());
-            }
-            Params q = p;
-            q.e += std::clamp(d[0], -1.0, 1.0);
-            q.b0 += d[1];
-            q.b1 += d[2];
-            q.a += d[3];
-            q.k += d[4];
-            if (fitSigma) q.sigma = std::clamp(q.sigma + d[5], 0.3, 4.0);
-            const double cq = cost(q);
-            if (cq < c) {
-                const double gain = c - cq;
-                p = q;
-                c = cq;
-                lambda = std::max(lambda * 0.3, 1e-7);
-                improved = true;
-                if (std::abs(d[0]) < 1e-6 && gain < 1e-12 * (1.0 + c)) it = options.maxIterations;
-            } else {
-                lambda *= 10.0;
-            }
-        }
-        if (!improved) break;
-    }
+    if (n < (fitSigma ? 6 : 5) + 3) return out;
+    const Params start{edgeGuessPx, std::clamp(options.sigmaGuessPx, 0.3, 4.0), 0, 0, 0, 0};
+    double c = 0.0;
+    const Params p = fitSigma ? fitEdgeModel<6>(in, side, invD, start, options.maxIterations, c)
+                              : fitEdgeModel<5>(in, side, invD, start, options.maxIterations, c);
     out.edgePx = p.e;
     out.sigmaPx = p.sigma;
     out.stepLevel = p.a;
@@ -428,43 +433,23 @@ double barModelValue(double x, double e0, double e1, double sigmaPx, double b0, 
     return b0 + b1 * x + a * b.box + k * b.limb;
 }
 
-BarFit fitBarProfile(std::span<const float> samples, double x0, double edge0GuessPx, double edge1GuessPx,
-                     const EdgeFitOptions& options) {
-    BarFit out;
-    std::vector<double> xs, ys;
-    std::vector<char> censored;
-    xs.reserve(samples.size());
-    ys.reserve(samples.size());
-    for (size_t i = 0; i < samples.size(); ++i) {
-        const double v = samples[i];
-        if (!std::isfinite(v)) continue;
-        const bool clipped = v >= options.clipLevel;
-        out.samplesClipped += clipped;
-        xs.push_back(x0 + options.samplePitchPx * static_cast<double>(i));
-        ys.push_back(clipped ? options.clipLevel : v);
-        censored.push_back(clipped);
-    }
-    const int n = static_cast<int>(xs.size());
-    out.samplesUsed = n - out.samplesClipped;
-    // As in fitEdge: a clip hiding the plateau hides the blur too; take it from the caller then.
-    const bool fitSigma = options.fitSigma && out.samplesClipped * 4 < static_cast<int>(samples.size());
-    if (out.samplesUsed < 8 + 4 || !(edge1GuessPx > edge0GuessPx)) return out;
-    const double xRef = 0.5 * (edge0GuessPx + edge1GuessPx);
-    // Linear parameters: the background b0 + b1 u + b2 u^2 (u = x - xRef: the floor's glow is a
-    // smooth bump around the bar, brighter on both sides of a thin one than a line allows),
-    // the step a and the limb term k.
-    using Vec5 = Eigen::Matrix<double, 5, 1>;
-    using Mat5 = Eigen::Matrix<double, 5, 5>;
-    constexpr int kA = 3, kK = 4;
-    const double clip = options.clipLevel;
-    constexpr double kMinWidthPx = 0.5;  // the edges may not cross (the model needs r > 0)
+namespace {
 
-    // Variable projection: the linear parameters (b0, b1, a, k) are eliminated exactly for every
-    // (e0, e1, sigma), and Levenberg-Marquardt runs on those three only. A thin blurred bar has a
-    // long valley where width, blur, step and limb trade off; with all seven parameters in the
-    // damped steps the fit crawled along it (0.4 px off after 30 iterations, noise-free).
-    // A clipped sample is a one-sided residual: it joins the linear solve (at the clip level) only
-    // where the model would fall below the clip.
+using Vec5 = Eigen::Matrix<double, 5, 1>;
+using Mat5 = Eigen::Matrix<double, 5, 5>;
+constexpr int kA = 3, kK = 4;        // the step a and the limb term k among the linear parameters
+constexpr double kMinWidthPx = 0.5;  // the edges may not cross (the model needs r > 0)
+
+// The thin-bar fit by variable projection: the linear parameters (the background b0 + b1 u + b2 u^2
+// with u = x - xRef: the floor's glow is a smooth bump around the bar, brighter on both sides of a
+// thin one than a line allows; the step a; the limb term k) are eliminated exactly for every
+// (e0, e1, sigma), and Levenberg-Marquardt runs on those three only. A thin blurred bar has a
+// long valley where width, blur, step and limb trade off; with all seven parameters in the damped
+// steps the fit crawled along it (0.4 px off after 30 iterations, noise-free). A clipped sample is
+// a one-sided residual: it joins the linear solve (at the clip level) only where the model would
+// fall below the clip.
+class BarProblem {
+public:
     struct Eval {
         double cost = 1e300;
         Vec5 lin = Vec5::Zero();
@@ -472,125 +457,189 @@ BarFit fitBarProfile(std::span<const float> samples, double x0, double edge0Gues
         Eigen::Vector3d g = Eigen::Vector3d::Zero();
         bool ok = false;
     };
-    std::vector<BarBasis> basis(static_cast<size_t>(n));
-    std::vector<char> active(static_cast<size_t>(n));
-    auto evaluate = [&](double e0, double e1, double sigma, bool withJacobian) {
+
+    BarProblem(std::span<const float> samples, double x0, double xRef, const EdgeFitOptions& options, int& clipped)
+        : xRef_(xRef), clip_(options.clipLevel) {
+        xs_.reserve(samples.size());
+        ys_.reserve(samples.size());
+        for (size_t i = 0; i < samples.size(); ++i) {
+            const double v = samples[i];
+            if (!std::isfinite(v)) continue;
+            const bool isClipped = v >= clip_;
+            clipped += isClipped;
+            xs_.push_back(x0 + options.samplePitchPx * static_cast<double>(i));
+            ys_.push_back(isClipped ? clip_ : v);
+            censored_.push_back(isClipped);
+        }
+        basis_.resize(xs_.size());
+        active_.resize(xs_.size());
+    }
+    [[nodiscard]] int size() const { return static_cast<int>(xs_.size()); }
+    void setFitSigma(bool fit) { fitSigma_ = fit; }
+
+    // The linear optimum, its cost and (withJacobian) the projected normal equations at (e0, e1, sigma).
+    [[nodiscard]] Eval evaluate(double e0, double e1, double sigma, bool withJacobian) {
         Eval ev;
-        for (int i = 0; i < n; ++i) basis[static_cast<size_t>(i)] = barBasisAt(xs[i], e0, e1, sigma);
-        auto row = [&](int i) {
-            const BarBasis& b = basis[static_cast<size_t>(i)];
-            const double u = xs[i] - xRef;
-            Vec5 g;
-            g << 1.0, u, u * u, b.box, b.limb;
-            return g;
-        };
-        for (int i = 0; i < n; ++i) active[static_cast<size_t>(i)] = !censored[static_cast<size_t>(i)];
+        for (size_t i = 0; i < xs_.size(); ++i) basis_[i] = barBasisAt(xs_[i], e0, e1, sigma);
         Mat5 M;
-        bool held[5] = {false, false, false, false, false};  // a or k held at 0 (their bound)
+        bool held[5] = {false, false, false, false, false};
+        solveLinear(ev, M, held);
+        if (!ev.lin.allFinite()) return ev;
+        ev.cost = 0;
+        for (size_t i = 0; i < xs_.size(); ++i) {
+            const double d = ys_[i] - row(i).dot(ev.lin);
+            if (!censored_[i] || d > 0) ev.cost += d * d;
+        }
+        ev.ok = true;
+        if (withJacobian) projectedNormalEquations(ev, M, held);
+        return ev;
+    }
+
+    // lm::minimise's problem: the current point, its evaluation, and one proposed step.
+    struct Point {
+        double e0 = 0, e1 = 0, sigma = 0;
+    };
+    Point at;  // the current point
+    Eval cur;
+    void normalEquations(lm::Matrix<3>& H, lm::Vector<3>& g) const { H = cur.H, g = cur.g; }
+    bool propose(const lm::Vector<3>& d, double& cost) {
+        q0_ = at.e0 + std::clamp(d[0], -1.0, 1.0), q1_ = at.e1 + std::clamp(d[1], -1.0, 1.0);
+        qs_ = fitSigma_ ? std::clamp(at.sigma + std::clamp(d[2], -0.5, 0.5), 0.3, 4.0) : at.sigma;
+        if (!(q1_ - q0_ > kMinWidthPx) || !d.allFinite()) return false;
+        const Eval next = evaluate(q0_, q1_, qs_, false);
+        cost = next.cost;
+        return next.ok;
+    }
+    void accept() {
+        at = {q0_, q1_, qs_};
+        cur = evaluate(at.e0, at.e1, at.sigma, true);
+    }
+    [[nodiscard]] bool converged(const lm::Vector<3>& d, double gain, double) const {
+        return std::abs(d[0]) + std::abs(d[1]) < 1e-6 && gain < 1e-12 * (1.0 + cur.cost);
+    }
+
+    // The first and last unclipped positions.
+    void unclippedRange(double& lo, double& hi) const {
+        lo = 1e300, hi = -1e300;
+        for (size_t i = 0; i < xs_.size(); ++i)
+            if (!censored_[i]) lo = std::min(lo, xs_[i]), hi = std::max(hi, xs_[i]);
+    }
+
+private:
+    [[nodiscard]] Vec5 row(size_t i) const {
+        const BarBasis& b = basis_[i];
+        const double u = xs_[i] - xRef_;
+        Vec5 g;
+        g << 1.0, u, u * u, b.box, b.limb;
+        return g;
+    }
+
+    // The linear parameters over the active samples, with a and k bounded below by 0; censored
+    // samples join while the model falls below the clip there. M: the normal matrix of the chosen
+    // solution, held[c]: parameter c held at its bound.
+    void solveLinear(Eval& ev, Mat5& M, bool held[5]) {
+        for (size_t i = 0; i < xs_.size(); ++i) active_[i] = !censored_[i];
         for (int round = 0; round < 4; ++round) {
             Mat5 M0 = Mat5::Zero();
             Vec5 r0 = Vec5::Zero();
-            for (int i = 0; i < n; ++i)
-                if (active[static_cast<size_t>(i)]) {
+            for (size_t i = 0; i < xs_.size(); ++i)
+                if (active_[i]) {
                     const Vec5 gi = row(i);
                     M0 += gi * gi.transpose();
-                    r0 += gi * ys[i];
+                    r0 += gi * ys_[i];
                 }
-            // The bar is brighter than what lies next to it and brightest at its centre line: the
-            // step a and the limb term k are not negative. Without these bounds a thin profile
-            // has a second minimum, a wider bar with a negative step under a large limb term
-            // (0.8 px too wide per edge, noise-free).
-            double best = 1e300;
-            for (int mask = 0; mask < 4; ++mask) {
-                Mat5 Mm = M0;
-                Vec5 rm = r0;
-                for (int c = kA; c <= kK; ++c)
-                    if (mask & (1 << (c - kA))) Mm.row(c).setZero(), Mm.col(c).setZero(), Mm(c, c) = 1.0, rm[c] = 0.0;
-                const Vec5 l = Mm.ldlt().solve(rm);
-                if (l[kA] < 0.0 || l[kK] < 0.0) continue;
-                double sse = 0;
-                for (int i = 0; i < n; ++i)
-                    if (active[static_cast<size_t>(i)]) {
-                        const double d = ys[i] - row(i).dot(l);
-                        sse += d * d;
-                    }
-                if (sse < best) {
-                    best = sse, ev.lin = l, M = Mm;
-                    for (int c = kA; c <= kK; ++c) held[c] = mask & (1 << (c - kA));
-                }
-                if (mask == 0) break;  // the unconstrained optimum is feasible
-            }
+            boundedSolve(M0, r0, ev, M, held);
             bool changed = false;
-            for (int i = 0; i < n; ++i)
-                if (censored[static_cast<size_t>(i)] && !active[static_cast<size_t>(i)] && row(i).dot(ev.lin) < clip)
-                    active[static_cast<size_t>(i)] = 1, changed = true;
+            for (size_t i = 0; i < xs_.size(); ++i)
+                if (censored_[i] && !active_[i] && row(i).dot(ev.lin) < clip_) active_[i] = 1, changed = true;
             if (!changed) break;
         }
-        if (!ev.lin.allFinite()) return ev;
-        ev.cost = 0;
-        for (int i = 0; i < n; ++i) {
-            const double d = ys[i] - row(i).dot(ev.lin);
-            if (!censored[static_cast<size_t>(i)] || d > 0) ev.cost += d * d;
+    }
+
+    // The bar is brighter than what lies next to it and brightest at its centre line: the step a
+    // and the limb term k are not negative. Without these bounds a thin profile has a second
+    // minimum, a wider bar with a negative step under a large limb term (0.8 px too wide per
+    // edge, noise-free). The best feasible of a, k free or held at 0.
+    void boundedSolve(const Mat5& M0, const Vec5& r0, Eval& ev, Mat5& M, bool held[5]) const {
+        double best = 1e300;
+        for (int mask = 0; mask < 4; ++mask) {
+            Mat5 Mm = M0;
+            Vec5 rm = r0;
+            for (int c = kA; c <= kK; ++c)
+                if (mask & (1 << (c - kA))) Mm.row(c).setZero(), Mm.col(c).setZero(), Mm(c, c) = 1.0, rm[c] = 0.0;
+            const Vec5 l = Mm.ldlt().solve(rm);
+            if (l[kA] < 0.0 || l[kK] < 0.0) continue;
+            double sse = 0;
+            for (size_t i = 0; i < xs_.size(); ++i)
+                if (active_[i]) {
+                    const double d = ys_[i] - row(i).dot(l);
+                    sse += d * d;
+                }
+            if (sse < best) {
+                best = sse, ev.lin = l, M = Mm;
+                for (int c = kA; c <= kK; ++c) held[c] = mask & (1 << (c - kA));
+            }
+            if (mask == 0) break;  // the unconstrained optimum is feasible
         }
-        ev.ok = true;
-        if (!withJacobian) return ev;
-        // Kaufman's Jacobian of the projected residual: the nonlinear derivatives with their
-        // component in the linear basis' span removed; the gradient needs no projection (the
-        // residual is orthogonal to the basis at the linear optimum).
+    }
+
+    // Kaufman's Jacobian of the projected residual: the nonlinear derivatives with their component
+    // in the linear basis' span removed; the gradient needs no projection (the residual is
+    // orthogonal to the basis at the linear optimum).
+    void projectedNormalEquations(Eval& ev, const Mat5& M, const bool held[5]) const {
         const double a = ev.lin[kA], k = ev.lin[kK];
         Eigen::Matrix3d JtJ = Eigen::Matrix3d::Zero();
         Eigen::Matrix<double, 5, 3> BtJ = Eigen::Matrix<double, 5, 3>::Zero();
-        for (int i = 0; i < n; ++i) {
-            if (!active[static_cast<size_t>(i)]) continue;
-            const BarBasis& b = basis[static_cast<size_t>(i)];
+        for (size_t i = 0; i < xs_.size(); ++i) {
+            if (!active_[i]) continue;
+            const BarBasis& b = basis_[i];
             Vec5 bi = row(i);
             for (int c = kA; c <= kK; ++c)
                 if (held[c]) bi[c] = 0.0;  // a held parameter is not in the basis' span
             const Eigen::Vector3d j(a * b.dBox[0] + k * b.dLimb[0], a * b.dBox[1] + k * b.dLimb[1],
-                                    fitSigma ? a * b.dBox[2] + k * b.dLimb[2] : 0.0);
-            const double resid = ys[i] - row(i).dot(ev.lin);
+                                    fitSigma_ ? a * b.dBox[2] + k * b.dLimb[2] : 0.0);
+            const double resid = ys_[i] - row(i).dot(ev.lin);
             JtJ += j * j.transpose();
             BtJ += bi * j.transpose();
             ev.g += j * resid;
         }
         ev.H = JtJ - BtJ.transpose() * M.ldlt().solve(BtJ);
-        if (!fitSigma) ev.H(2, 2) = 1.0, ev.g[2] = 0.0;
-        return ev;
-    };
-
-    double e0 = edge0GuessPx, e1 = edge1GuessPx, sigma = std::clamp(options.sigmaGuessPx, 0.3, 4.0);
-    Eval cur = evaluate(e0, e1, sigma, true);
-    if (!cur.ok) return out;
-    double lambda = 1e-3;
-    for (int it = 0; it < options.maxIterations; ++it) {
-        bool improved = false;
-        for (int tries = 0; tries < 10 && !improved; ++tries) {
-            Eigen::Matrix3d Hd = cur.H;
-            for (int j = 0; j < 3; ++j) Hd(j, j) = Hd(j, j) * (1.0 + lambda) + 1e-12;
-            const Eigen::Vector3d d = Hd.ldlt().solve(cur.g);
-            const double q0 = e0 + std::clamp(d[0], -1.0, 1.0), q1 = e1 + std::clamp(d[1], -1.0, 1.0);
-            const double qs = fitSigma ? std::clamp(sigma + std::clamp(d[2], -0.5, 0.5), 0.3, 4.0) : sigma;
-            if (!(q1 - q0 > kMinWidthPx) || !d.allFinite()) {
-                lambda *= 10.0;
-                continue;
-            }
-            const Eval next = evaluate(q0, q1, qs, false);
-            if (next.ok && next.cost < cur.cost) {
-                const double gain = cur.cost - next.cost;
-                e0 = q0, e1 = q1, sigma = qs;
-                cur = evaluate(e0, e1, sigma, true);
-                lambda = std::max(lambda * 0.3, 1e-9);
-                improved = true;
-                if (std::abs(d[0]) + std::abs(d[1]) < 1e-6 && gain < 1e-12 * (1.0 + cur.cost)) it = options.maxIterations;
-            } else {
-                lambda *= 10.0;
-            }
-        }
-        if (!improved) break;
+        if (!fitSigma_) ev.H(2, 2) = 1.0, ev.g[2] = 0.0;
     }
+
+    double xRef_, clip_;
+    bool fitSigma_ = true;
+    std::vector<double> xs_, ys_;
+    std::vector<char> censored_, active_;
+    std::vector<BarBasis> basis_;
+    double q0_ = 0, q1_ = 0, qs_ = 0;  // the proposed point
+};
+
+}  // namespace
+
+BarFit fitBarProfile(std::span<const float> samples, double x0, double edge0GuessPx, double edge1GuessPx,
+                     const EdgeFitOptions& options) {
+    BarFit out;
+    BarProblem problem(samples, x0, 0.5 * (edge0GuessPx + edge1GuessPx), options, out.samplesClipped);
+    out.samplesUsed = problem.size() - out.samplesClipped;
+    // As in fitEdge: a clip hiding the plateau hides the blur too; take it from the caller then.
+    const bool fitSigma = options.fitSigma && out.samplesClipped * 4 < static_cast<int>(samples.size());
+    problem.setFitSigma(fitSigma);
+    if (out.samplesUsed < 8 + 4 || !(edge1GuessPx > edge0GuessPx)) return out;
+    problem.at = {edge0GuessPx, edge1GuessPx, std::clamp(options.sigmaGuessPx, 0.3, 4.0)};
+    problem.cur = problem.evaluate(problem.at.e0, problem.at.e1, problem.at.sigma, true);
+    if (!problem.cur.ok) return out;
+    lm::Settings settings;
+    settings.maxIterations = options.maxIterations;
+    settings.triesPerIteration = 10;
+    settings.lambdaMin = 1e-9;
+    settings.diagonalFloor = 1e-12;
+    (void)lm::minimise<3>(problem, problem.cur.cost, settings);
+    const BarProblem::Eval& cur = problem.cur;
+    const double e0 = problem.at.e0, e1 = problem.at.e1;
     out.edgePx[0] = e0;
     out.edgePx[1] = e1;
-    out.sigmaPx = sigma;
+    out.sigmaPx = problem.at.sigma;
     out.background = cur.lin[0];
     out.stepLevel = cur.lin[kA];
     out.limbLevel = cur.lin[kK];
@@ -599,9 +648,8 @@ BarFit fitBarProfile(std::span<const float> samples, double x0, double edge0Gues
         const Eigen::Matrix3d Hi = (cur.H + 1e-12 * Eigen::Matrix3d::Identity()).inverse();
         out.sigmaInformation = Hi(2, 2) > 0 && std::isfinite(Hi(2, 2)) ? 1.0 / Hi(2, 2) : 0.0;
     }
-    double lo = 1e300, hi = -1e300;
-    for (int i = 0; i < n; ++i)
-        if (!censored[static_cast<size_t>(i)]) lo = std::min(lo, xs[i]), hi = std::max(hi, xs[i]);
+    double lo = 0, hi = 0;
+    problem.unclippedRange(lo, hi);
     out.ok = std::isfinite(e0) && std::isfinite(e1) && e0 > lo && e1 < hi && e1 - e0 > kMinWidthPx &&
              out.stepLevel + out.limbLevel > 0.0;
     return out;
