@@ -246,36 +246,38 @@ Blob largestBlob(const cv::Mat& mask, cv::Mat& labels, std::vector<int>& parents
 
 namespace {
 
-template <typename T>
-void observeBarT(const LinearView& view, const ProfileOptions& opt, const ProfileWindow* window, BarObservation& obs,
-                 ProfileScratch& scratch) {
-    {
-        std::vector<BarProfile> kept = std::move(obs.profiles);  // for its capacity
-        kept.clear();
-        obs = BarObservation{};
-        obs.profiles = std::move(kept);
-    }
-    const cv::Mat& image = view.image;
-    const PixelReader<T> rd{view.lut};
-    const int sc = std::max(1, opt.coarseScale);
-    // The coarse search looks only around the window (aligned to the coarse grid) when the
-    // window is small against the frame: resizing, labelling and scanning the whole 2.7K frame
-    // cost more than the profiles. The crop reaches a bar width beyond the window's ends so blob
-    // ends at the crop's border do not eat into the window (end margin).
+// obs emptied for a new image, keeping its profiles' capacity.
+void resetObservation(BarObservation& obs) {
+    std::vector<BarProfile> kept = std::move(obs.profiles);
+    kept.clear();
+    obs = BarObservation{};
+    obs.profiles = std::move(kept);
+}
+
+// The coarse search looks only around the window (aligned to the coarse grid) when the window is
+// small against the frame: resizing, labelling and scanning the whole 2.7K frame cost more than
+// the profiles. The crop reaches a bar width beyond the window's ends so blob ends at the crop's
+// border do not eat into the window (end margin).
+cv::Rect searchCrop(const cv::Mat& image, const ProfileOptions& opt, const ProfileWindow* window, int sc) {
     cv::Rect crop(0, 0, image.cols, image.rows);
-    if (window && window->halfLengthPx > 0 && opt.searchAroundWindow) {
-        const double r = 1.2 * window->halfLengthPx + 64.0;
-        cv::Rect2d want(window->centrePx.x - r, window->centrePx.y - r, 2 * r, 2 * r);
-        if (!window->searchPx.empty()) want = cv::Rect2d(window->searchPx);
-        const int x0 = std::max(0, static_cast<int>(std::floor(want.x / sc)) * sc);
-        const int y0 = std::max(0, static_cast<int>(std::floor(want.y / sc)) * sc);
-        const int x1 = std::min(image.cols, static_cast<int>(std::ceil(want.x + want.width)));
-        const int y1 = std::min(image.rows, static_cast<int>(std::ceil(want.y + want.height)));
-        if (x1 - x0 >= 8 * sc && y1 - y0 >= 8 * sc) crop = cv::Rect(x0, y0, (x1 - x0) / sc * sc, (y1 - y0) / sc * sc);
-    }
-    const cv::Mat searched = image(crop);
-    const cv::Size coarseSize(searched.cols / sc, searched.rows / sc);
-    cv::Mat coarse = sizedView(scratch.coarse, coarseSize, CV_32F);
+    if (!window || window->halfLengthPx <= 0 || !opt.searchAroundWindow) return crop;
+    const double r = 1.2 * window->halfLengthPx + 64.0;
+    cv::Rect2d want(window->centrePx.x - r, window->centrePx.y - r, 2 * r, 2 * r);
+    if (!window->searchPx.empty()) want = cv::Rect2d(window->searchPx);
+    const int x0 = std::max(0, static_cast<int>(std::floor(want.x / sc)) * sc);
+    const int y0 = std::max(0, static_cast<int>(std::floor(want.y / sc)) * sc);
+    const int x1 = std::min(image.cols, static_cast<int>(std::ceil(want.x + want.width)));
+    const int y1 = std::min(image.rows, static_cast<int>(std::ceil(want.y + want.height)));
+    if (x1 - x0 >= 8 * sc && y1 - y0 >= 8 * sc) crop = cv::Rect(x0, y0, (x1 - x0) / sc * sc, (y1 - y0) / sc * sc);
+    return crop;
+}
+
+// The searched crop reduced by the coarse scale into `coarse` (linear), with the background and bar
+// levels into obs.
+template <typename T>
+void coarseImage(const LinearView& view, const cv::Mat& searched, const ProfileOptions& opt, ProfileScratch& scratch,
+                 cv::Mat& coarse, BarObservation& obs) {
+    const cv::Size coarseSize = coarse.size();
     if constexpr (std::is_same_v<T, float>) {
         cv::resize(searched, coarse, coarseSize, 0, 0, cv::INTER_AREA);
         // A low percentile: in a band cut around the bar, the bar covers most of the pixels.
@@ -288,6 +290,7 @@ void observeBarT(const LinearView& view, const ProfileOptions& opt, const Profil
     } else {
         // The coarse search on the raw frame (the averaged raw value read through the table: with
         // a gamma curve a slightly different mean, which only moves the detection threshold).
+        const PixelReader<T> rd{view.lut};
         cv::Mat raw = sizedView(scratch.raw, coarseSize, searched.type());
         cv::resize(searched, raw, coarseSize, 0, 0, cv::INTER_AREA);
         const double qs[2] = {0.1, 1.0 - 0.25 * opt.minAreaFraction};
@@ -301,38 +304,29 @@ void observeBarT(const LinearView& view, const ProfileOptions& opt, const Profil
             for (int x = 0; x < raw.cols; ++x) o[x] = rd(r[x]);
         }
     }
-    if (obs.barLevel - obs.backgroundLevel < opt.minContrast) {
-        obs.why = "no bar: nothing brighter than the background";
-        return;
-    }
-    const double level = obs.backgroundLevel + 0.5 * (obs.barLevel - obs.backgroundLevel);
-    cv::Mat mask = sizedView(scratch.mask, coarseSize, CV_8U);
-    cv::compare(coarse, level, mask, cv::CMP_GT);
-    cv::Mat labels = sizedView(scratch.labels, coarseSize, CV_32S);
-    const Blob blob = largestBlob(mask, labels, scratch.blobParents, scratch.blobs);
-    const int best = blob.label, bestArea = blob.area;
-    if (best == 0 || bestArea < opt.minAreaFraction * coarse.total()) {
-        obs.why = "no bar: the brightest blob is too small";
-        return;
-    }
-    // Principal axis of the blob (scanning its bounding box only).
+}
+
+// The blob's principal axis, centre and width (full-resolution pixels) into obs; its extent along
+// the axis, from the centre, into smin/smax. Scans the blob's bounding box only.
+void blobAxis(const cv::Mat& labels, const Blob& blob, int sc, cv::Point crop, BarObservation& obs, double& smin,
+              double& smax) {
     const int bx0 = blob.box.x, by0 = blob.box.y, bx1 = blob.box.x + blob.box.width, by1 = blob.box.y + blob.box.height;
     double sx = 0, sy = 0, sxx = 0, syy = 0, sxy = 0;
     for (int y = by0; y < by1; ++y) {
         const int* l = labels.ptr<int>(y);
         for (int x = bx0; x < bx1; ++x)
-            if (l[x] == best) sx += x, sy += y, sxx += double(x) * x, syy += double(y) * y, sxy += double(x) * y;
+            if (l[x] == blob.label) sx += x, sy += y, sxx += double(x) * x, syy += double(y) * y, sxy += double(x) * y;
     }
-    const double N = bestArea, mx = sx / N, my = sy / N;
+    const double N = blob.area, mx = sx / N, my = sy / N;
     const double cxx = sxx / N - mx * mx, cyy = syy / N - my * my, cxy = sxy / N - mx * my;
     const double ang = 0.5 * std::atan2(2 * cxy, cxx - cyy);
     obs.axisDir = {std::cos(ang), std::sin(ang)};
     obs.normalDir = {-obs.axisDir[1], obs.axisDir[0]};
-    double smin = 1e300, smax = -1e300;
+    smin = 1e300, smax = -1e300;
     for (int y = by0; y < by1; ++y) {
         const int* l = labels.ptr<int>(y);
         for (int x = bx0; x < bx1; ++x)
-            if (l[x] == best) {
+            if (l[x] == blob.label) {
                 const double s = (x - mx) * obs.axisDir[0] + (y - my) * obs.axisDir[1];
                 smin = std::min(smin, s), smax = std::max(smax, s);
             }
@@ -341,182 +335,206 @@ void observeBarT(const LinearView& view, const ProfileOptions& opt, const Profil
     obs.centrePx = {mx * sc + offset + crop.x, my * sc + offset + crop.y};
     obs.widthPx = N / std::max(1.0, smax - smin + 1) * sc;
     smin *= sc, smax *= sc;
-    if (obs.widthPx < 3.0) {
-        obs.why = "no bar: the blob is thinner than 3 pixels";
-        return;
-    }
+}
 
+// Where the profiles go along the axis and how each is sampled across it.
+struct ProfileLayout {
+    double s0 = 0, step = 0;  // the first profile's position along the axis, and the spacing
+    int count = 0;
+    int dom = 0;              // the normal's dominant image axis (0: x, 1: y)
+    double nd = 1, pitch = 1, halfLen = 0;
+    int len = 0;              // samples per profile
+    [[nodiscard]] double tOf(double j) const { return -halfLen + j * pitch; }
+};
+
+// The profiles' stretch: the blob less its end margins, inside the window; "" or why there is none.
+const char* layProfiles(const BarObservation& obs, const ProfileOptions& opt, const ProfileWindow* window, double smin,
+                        double smax, ProfileLayout& lay) {
     const double margin = opt.endMarginWidths * obs.widthPx + opt.outsidePx;
     double s0 = smin + margin, s1 = smax - margin;
-    if (s1 <= s0) {
-        obs.why = "no bar: too little of it in view";
-        return;
-    }
+    if (s1 <= s0) return "no bar: too little of it in view";
     double spacing = opt.spacingPx;
     if (window && window->halfLengthPx > 0) {
         const cv::Point2d d = window->centrePx - obs.centrePx;
         const double sw = d.x * obs.axisDir[0] + d.y * obs.axisDir[1];
         s0 = std::max(s0, sw - window->halfLengthPx);
         s1 = std::min(s1, sw + window->halfLengthPx);
-        if (s1 <= s0) {
-            obs.why = "no bar at the measuring section";
-            return;
-        }
+        if (s1 <= s0) return "no bar at the measuring section";
         if (window->minProfiles > 1) spacing = std::max(2.0, std::min(spacing, (s1 - s0) / (window->minProfiles - 1)));
     }
-    int count = static_cast<int>((s1 - s0) / spacing) + 1;
-    count = std::min(count, opt.maxProfiles);
-    const double step = count > 1 ? (s1 - s0) / (count - 1) : 0.0;
+    lay.s0 = s0;
+    lay.count = std::min(static_cast<int>((s1 - s0) / spacing) + 1, opt.maxProfiles);
+    lay.step = lay.count > 1 ? (s1 - s0) / (lay.count - 1) : 0.0;
     // Samples step one whole pixel along the normal's dominant image axis (pitch 1/|n_d| along
     // the normal), so they fall on pixel columns (rows) and are interpolated along the other axis
     // only. Interpolating across the edge would blur it beyond the model (up to +0.25 px^2), which
     // the fit absorbs in sigma, except where sigma cannot be fitted (a clipped bar): there it
     // pushed the edges outwards by 0.13 px each at gain 1.5.
-    const int dom = std::abs(obs.normalDir[0]) >= std::abs(obs.normalDir[1]) ? 0 : 1;
-    const double nd = obs.normalDir[dom];
-    const double pitch = 1.0 / std::abs(nd);
-    const double halfLen = std::ceil(profileHalfLengthPx(obs.widthPx, opt) / pitch) * pitch;
-    const int len = static_cast<int>(std::lround(2 * halfLen / pitch)) + 1;
-    auto tOf = [&](double j) { return -halfLen + j * pitch; };
-    std::vector<float>& prof = scratch.samples;
-    prof.assign(static_cast<size_t>(len), 0.0f);
-    const float clip = static_cast<float>(std::min(opt.clipLevel, 1e30));
-    obs.profiles.reserve(static_cast<size_t>(count));
-    std::vector<double>& resid = scratch.residuals;
-    resid.clear();
-    // A profile across a thin bar, kept for the fits after the loop.
-    struct ThinProfile {
-        size_t index = 0;
-        cv::Point2d centre;
-        double x0 = 0, guess[2] = {0, 0};
-        std::vector<float> samples;
-        EdgeFitOptions options;
+    lay.dom = std::abs(obs.normalDir[0]) >= std::abs(obs.normalDir[1]) ? 0 : 1;
+    lay.nd = obs.normalDir[lay.dom];
+    lay.pitch = 1.0 / std::abs(lay.nd);
+    lay.halfLen = std::ceil(profileHalfLengthPx(obs.widthPx, opt) / lay.pitch) * lay.pitch;
+    lay.len = static_cast<int>(std::lround(2 * lay.halfLen / lay.pitch)) + 1;
+    return "";
+}
+
+// Profile i's centre on the axis, moved along the normal onto a pixel column (row).
+cv::Point2d profileCentre(const BarObservation& obs, const ProfileLayout& lay, double alongPx) {
+    cv::Point2d P = obs.centrePx + cv::Point2d(alongPx * obs.axisDir[0], alongPx * obs.axisDir[1]);
+    const double pd = lay.dom == 0 ? P.x : P.y;
+    const double shift = (std::round(pd) - pd) / lay.nd;
+    return P + cv::Point2d(shift * obs.normalDir[0], shift * obs.normalDir[1]);
+}
+
+// The profile's samples across the bar at P into prof; false when it leaves the image.
+template <typename T>
+bool sampleProfile(const cv::Mat& image, const PixelReader<T>& rd, const BarObservation& obs, const ProfileLayout& lay,
+                   cv::Point2d P, float clip, std::vector<float>& prof) {
+    for (int j = 0; j < lay.len; ++j) {
+        const double t = lay.tOf(j);
+        prof[j] = sampleBilinear<T>(image, rd, P.x + t * obs.normalDir[0], P.y + t * obs.normalDir[1], clip);
+        if (!std::isfinite(prof[j])) return false;
+    }
+    return true;
+}
+
+// Coarse edges: the outermost crossings of the mid level, as positions along the profile. False
+// when the profile starts or ends above the level (the bar wider than the profile, a bright blob
+// at its end) or has no room between its crossings.
+bool coarseEdges(const std::vector<float>& prof, double level, const ProfileLayout& lay, double& eLo, double& eHi) {
+    const int len = lay.len;
+    int lo = 0, hi = len - 1;
+    while (lo < len - 1 && prof[lo + 1] < level) ++lo;
+    while (hi > 0 && prof[hi - 1] < level) --hi;
+    // The fraction is kept inside the sample step so the guess stays on the profile.
+    auto crossing = [&](int j, int k) {
+        const double d = prof[k] - prof[j];
+        return d > 1e-6 ? std::clamp((level - prof[j]) / d, 0.0, 1.0) : 0.5;
     };
-    std::vector<ThinProfile> thin;
-    for (int i = 0; i < count; ++i) {
-        BarProfile bp;
-        bp.alongPx = s0 + step * i;
-        cv::Point2d P = obs.centrePx + cv::Point2d(bp.alongPx * obs.axisDir[0], bp.alongPx * obs.axisDir[1]);
-        const double pd = dom == 0 ? P.x : P.y;
-        const double shift = (std::round(pd) - pd) / nd;  // along the normal, onto a pixel column
-        P += cv::Point2d(shift * obs.normalDir[0], shift * obs.normalDir[1]);
-        bool inside = true;
-        for (int j = 0; j < len && inside; ++j) {
-            const double t = tOf(j);
-            prof[j] = sampleBilinear<T>(image, rd, P.x + t * obs.normalDir[0], P.y + t * obs.normalDir[1], clip);
-            inside = std::isfinite(prof[j]);
-        }
-        if (inside) {
-            // Coarse edges: the outermost crossings of the mid level.
-            int lo = 0, hi = len - 1;
-            while (lo < len - 1 && prof[lo + 1] < level) ++lo;
-            while (hi > 0 && prof[hi - 1] < level) --hi;
-            // A profile that starts or ends above the level (the bar wider than the profile, a
-            // bright blob at its end) has no crossing there: the fraction is kept inside the
-            // sample step so the guess stays on the profile.
-            auto crossing = [&](int j, int k) {
-                const double d = prof[k] - prof[j];
-                return d > 1e-6 ? std::clamp((level - prof[j]) / d, 0.0, 1.0) : 0.5;
-            };
-            if (lo < hi - 1 && prof[lo] < level && prof[hi] < level) {
-                const double eLo = tOf(lo + crossing(lo, lo + 1));
-                const double eHi = tOf(hi - crossing(hi, hi - 1));
-                const double width = eHi - eLo;
-                const double room = 0.5 * width - 2.0 * opt.sigmaGuessPx + 1.0;
-                const double in = std::max(2.0, std::min(opt.insidePx, room));
-                EdgeFitOptions fo;
-                fo.sigmaGuessPx = opt.sigmaGuessPx;
-                fo.clipLevel = opt.clipLevel;
-                fo.barWidthPx = width;
-                fo.samplePitchPx = pitch;
-                bool ok = true;
-                // Too narrow for two windows: each would see the other edge's blur or too little
-                // of the plateau to tell step, limb rise and blur apart (5.7 px: +-0.3 px per
-                // edge). One model of the whole cross-section instead (fitted after this loop).
-                const bool whole = room < opt.minSeparateInsidePx;
-                if (whole) {
-                    const int ja = std::max(0, static_cast<int>(std::floor((eLo - opt.outsidePx + halfLen) / pitch)));
-                    const int jb = std::min(len - 1, static_cast<int>(std::ceil((eHi + opt.outsidePx + halfLen) / pitch)));
-                    ThinProfile tp;
-                    tp.index = obs.profiles.size();
-                    tp.centre = P;
-                    tp.x0 = tOf(ja);
-                    tp.guess[0] = eLo, tp.guess[1] = eHi;
-                    tp.samples.assign(prof.begin() + ja, prof.begin() + jb + 1);
-                    tp.options = fo;
-                    thin.push_back(std::move(tp));
-                    ok = false;  // decided below
-                }
-                for (int side = 0; side < 2 && ok && !whole; ++side) {
-                    const double guess = side == 0 ? eLo : eHi;
-                    const int barSide = side == 0 ? +1 : -1;
-                    const double a = side == 0 ? guess - opt.outsidePx : guess - in;
-                    const double b = side == 0 ? guess + in : guess + opt.outsidePx;
-                    const int ja = std::max(0, static_cast<int>(std::floor((a + halfLen) / pitch)));
-                    const int jb = std::min(len - 1, static_cast<int>(std::ceil((b + halfLen) / pitch)));
-                    if (jb - ja < 7) {
-                        ok = false;
-                        break;
-                    }
-                    const std::span<const float> win(prof.data() + ja, static_cast<size_t>(jb - ja + 1));
-                    const EdgeFit f = fitEdge(win, tOf(ja), barSide, guess, fo);
-                    ok = f.ok && std::abs(f.edgePx - guess) < 3.0;
-                    if (ok) {
-                        bp.edge[side].px = P + cv::Point2d(f.edgePx * obs.normalDir[0], f.edgePx * obs.normalDir[1]);
-                        bp.edge[side].sigmaPx = f.sigmaPx;
-                        bp.edge[side].residual = f.rmsResidual;
-                    }
-                }
-                bp.ok = ok;
-                if (ok) resid.push_back(std::max(bp.edge[0].residual, bp.edge[1].residual));
-            }
-        }
-        obs.profiles.push_back(bp);
+    if (!(lo < hi - 1 && prof[lo] < level && prof[hi] < level)) return false;
+    eLo = lay.tOf(lo + crossing(lo, lo + 1));
+    eHi = lay.tOf(hi - crossing(hi, hi - 1));
+    return true;
+}
+
+// Each edge fitted in a window of its own (outsidePx beyond the edge, `in` inside): bp's edges,
+// or false.
+bool fitSeparateEdges(const std::vector<float>& prof, const ProfileLayout& lay, const BarObservation& obs,
+                      cv::Point2d P, const double guesses[2], double in, const ProfileOptions& opt,
+                      const EdgeFitOptions& fo, BarProfile& bp) {
+    for (int side = 0; side < 2; ++side) {
+        const double guess = guesses[side];
+        const int barSide = side == 0 ? +1 : -1;
+        const double a = side == 0 ? guess - opt.outsidePx : guess - in;
+        const double b = side == 0 ? guess + in : guess + opt.outsidePx;
+        const int ja = std::max(0, static_cast<int>(std::floor((a + lay.halfLen) / lay.pitch)));
+        const int jb = std::min(lay.len - 1, static_cast<int>(std::ceil((b + lay.halfLen) / lay.pitch)));
+        if (jb - ja < 7) return false;
+        const std::span<const float> win(prof.data() + ja, static_cast<size_t>(jb - ja + 1));
+        const EdgeFit f = fitEdge(win, lay.tOf(ja), barSide, guess, fo);
+        if (!(f.ok && std::abs(f.edgePx - guess) < 3.0)) return false;
+        bp.edge[side].px = P + cv::Point2d(f.edgePx * obs.normalDir[0], f.edgePx * obs.normalDir[1]);
+        bp.edge[side].sigmaPx = f.sigmaPx;
+        bp.edge[side].residual = f.rmsResidual;
     }
-    // Thin bar: the blur is one for the whole bar (the optics near one image point), and one
-    // profile alone cannot tell a wider bar from more blur (4 px at sigma 1.5, 1 % noise: edges
-    // off by 0.4 px with sigma free; unbiased with it known). So every profile is fitted with
-    // one blur: the lens blur as configured, or (thinBarFitsBlur) the one the profiles agree on
-    // when each fits its own (weighted by how sharply it fixes sigma: a weighted median, robust
-    // to a spoiled profile).
-    if (!thin.empty()) {
-        std::vector<std::pair<double, double>> sigmas;  // (sigma, information)
-        for (const ThinProfile& tp : thin) {
-            if (!opt.thinBarFitsBlur) break;  // the lens blur as configured
-            const BarFit f = fitBarProfile(tp.samples, tp.x0, tp.guess[0], tp.guess[1], tp.options);
-            if (f.ok && f.sigmaInformation > 0) sigmas.emplace_back(f.sigmaPx, f.sigmaInformation);
-        }
-        double sigma = opt.sigmaGuessPx;
-        if (!sigmas.empty()) {
-            std::sort(sigmas.begin(), sigmas.end());
-            double total = 0, acc = 0;
-            for (const auto& sw : sigmas) total += sw.second;
-            for (const auto& sw : sigmas) {
-                acc += sw.second;
-                if (acc >= 0.5 * total) {
-                    sigma = sw.first;
-                    break;
-                }
-            }
-        }
-        for (const ThinProfile& tp : thin) {
-            EdgeFitOptions fo = tp.options;
-            fo.sigmaGuessPx = sigma;
-            fo.fitSigma = false;
-            const BarFit f = fitBarProfile(tp.samples, tp.x0, tp.guess[0], tp.guess[1], fo);
-            BarProfile& bp = obs.profiles[tp.index];
-            bp.ok = f.ok && std::abs(f.edgePx[0] - tp.guess[0]) < 3.0 && std::abs(f.edgePx[1] - tp.guess[1]) < 3.0;
-            if (!bp.ok) continue;
-            for (int side = 0; side < 2; ++side) {
-                bp.edge[side].px = tp.centre + cv::Point2d(f.edgePx[side] * obs.normalDir[0], f.edgePx[side] * obs.normalDir[1]);
-                bp.edge[side].sigmaPx = sigma;
-                bp.edge[side].residual = f.rmsResidual;
-            }
-            resid.push_back(f.rmsResidual);
-        }
+    return true;
+}
+
+// A profile across a thin bar, kept for the fits after the profile loop.
+struct ThinProfile {
+    size_t index = 0;
+    cv::Point2d centre;
+    double x0 = 0, guess[2] = {0, 0};
+    std::vector<float> samples;
+    EdgeFitOptions options;
+};
+
+// Thin bar: the blur is one for the whole bar (the optics near one image point), and one profile
+// alone cannot tell a wider bar from more blur (4 px at sigma 1.5, 1 % noise: edges off by 0.4 px
+// with sigma free; unbiased with it known). So every profile is fitted with one blur: the lens
+// blur as configured, or (thinBarFitsBlur) the one the profiles agree on when each fits its own
+// (weighted by how sharply it fixes sigma: a weighted median, robust to a spoiled profile).
+double sharedThinBlur(const std::vector<ThinProfile>& thin, const ProfileOptions& opt) {
+    std::vector<std::pair<double, double>> sigmas;  // (sigma, information)
+    for (const ThinProfile& tp : thin) {
+        if (!opt.thinBarFitsBlur) break;  // the lens blur as configured
+        const BarFit f = fitBarProfile(tp.samples, tp.x0, tp.guess[0], tp.guess[1], tp.options);
+        if (f.ok && f.sigmaInformation > 0) sigmas.emplace_back(f.sigmaPx, f.sigmaInformation);
     }
-    // Spoiled profiles (steam, scale, the head): a fit much worse than the others, or an edge
-    // off the line the other profiles draw.
+    double sigma = opt.sigmaGuessPx;
+    if (sigmas.empty()) return sigma;
+    std::sort(sigmas.begin(), sigmas.end());
+    double total = 0, acc = 0;
+    for (const auto& sw : sigmas) total += sw.second;
+    for (const auto& sw : sigmas) {
+        acc += sw.second;
+        if (acc >= 0.5 * total) return sw.first;
+    }
+    return sigma;
+}
+
+void fitThinProfiles(const std::vector<ThinProfile>& thin, const ProfileOptions& opt, BarObservation& obs,
+                     std::vector<double>& resid) {
+    const double sigma = sharedThinBlur(thin, opt);
+    for (const ThinProfile& tp : thin) {
+        EdgeFitOptions fo = tp.options;
+        fo.sigmaGuessPx = sigma;
+        fo.fitSigma = false;
+        const BarFit f = fitBarProfile(tp.samples, tp.x0, tp.guess[0], tp.guess[1], fo);
+        BarProfile& bp = obs.profiles[tp.index];
+        bp.ok = f.ok && std::abs(f.edgePx[0] - tp.guess[0]) < 3.0 && std::abs(f.edgePx[1] - tp.guess[1]) < 3.0;
+        if (!bp.ok) continue;
+        for (int side = 0; side < 2; ++side) {
+            bp.edge[side].px =
+                tp.centre + cv::Point2d(f.edgePx[side] * obs.normalDir[0], f.edgePx[side] * obs.normalDir[1]);
+            bp.edge[side].sigmaPx = sigma;
+            bp.edge[side].residual = f.rmsResidual;
+        }
+        resid.push_back(f.rmsResidual);
+    }
+}
+
+// One profile at P: coarse edges, then both edges fitted separately, or (a thin bar) kept in
+// `thin` for the whole-profile fit. bp.ok says whether it has two clean edges (thin: decided later).
+void fitProfile(const std::vector<float>& prof, double level, const ProfileLayout& lay, const ProfileOptions& opt,
+                const BarObservation& obs, cv::Point2d P, BarProfile& bp, std::vector<ThinProfile>& thin,
+                std::vector<double>& resid) {
+    double guesses[2];
+    if (!coarseEdges(prof, level, lay, guesses[0], guesses[1])) return;
+    const double eLo = guesses[0], eHi = guesses[1];
+    const double width = eHi - eLo;
+    const double room = 0.5 * width - 2.0 * opt.sigmaGuessPx + 1.0;
+    const double in = std::max(2.0, std::min(opt.insidePx, room));
+    EdgeFitOptions fo;
+    fo.sigmaGuessPx = opt.sigmaGuessPx;
+    fo.clipLevel = opt.clipLevel;
+    fo.barWidthPx = width;
+    fo.samplePitchPx = lay.pitch;
+    // Too narrow for two windows: each would see the other edge's blur or too little of the
+    // plateau to tell step, limb rise and blur apart (5.7 px: +-0.3 px per edge). One model of
+    // the whole cross-section instead (fitted after the profile loop).
+    if (room < opt.minSeparateInsidePx) {
+        const int ja = std::max(0, static_cast<int>(std::floor((eLo - opt.outsidePx + lay.halfLen) / lay.pitch)));
+        const int jb = std::min(lay.len - 1, static_cast<int>(std::ceil((eHi + opt.outsidePx + lay.halfLen) / lay.pitch)));
+        ThinProfile tp;
+        tp.index = obs.profiles.size();
+        tp.centre = P;
+        tp.x0 = lay.tOf(ja);
+        tp.guess[0] = eLo, tp.guess[1] = eHi;
+        tp.samples.assign(prof.begin() + ja, prof.begin() + jb + 1);
+        tp.options = fo;
+        thin.push_back(std::move(tp));
+        bp.ok = false;  // decided by fitThinProfiles
+        return;
+    }
+    bp.ok = fitSeparateEdges(prof, lay, obs, P, guesses, in, opt, fo, bp);
+    if (bp.ok) resid.push_back(std::max(bp.edge[0].residual, bp.edge[1].residual));
+}
+
+// Spoiled profiles (steam, scale, the head): a fit much worse than the others, or an edge off the
+// line the other profiles draw.
+void rejectSpoiled(const ProfileOptions& opt, const std::vector<double>& resid, ProfileScratch& scratch,
+                   BarObservation& obs) {
     const double medRes = median(resid, scratch.medianCopy);
     for (BarProfile& p : obs.profiles)
         if (p.ok && std::max(p.edge[0].residual, p.edge[1].residual) > opt.maxResidualFactor * medRes + 1e-3)
@@ -530,6 +548,64 @@ void observeBarT(const LinearView& view, const ProfileOptions& opt, const Profil
         }
         rejectOffCurve(obs.profiles, t, opt.maxEdgeDeviationPx, scratch);
     }
+}
+
+// The coarse search: the largest blob above the mid level between background and bar, its axis
+// and width; the level, the crop and the blob's extent along the axis for the profiles. "" or why
+// there is no bar.
+template <typename T>
+const char* coarseSearch(const LinearView& view, const ProfileOptions& opt, const ProfileWindow* window,
+                         ProfileScratch& scratch, BarObservation& obs, double& level, double& smin, double& smax) {
+    const int sc = std::max(1, opt.coarseScale);
+    const cv::Rect crop = searchCrop(view.image, opt, window, sc);
+    const cv::Mat searched = view.image(crop);
+    const cv::Size coarseSize(searched.cols / sc, searched.rows / sc);
+    cv::Mat coarse = sizedView(scratch.coarse, coarseSize, CV_32F);
+    coarseImage<T>(view, searched, opt, scratch, coarse, obs);
+    if (obs.barLevel - obs.backgroundLevel < opt.minContrast) return "no bar: nothing brighter than the background";
+    level = obs.backgroundLevel + 0.5 * (obs.barLevel - obs.backgroundLevel);
+    cv::Mat mask = sizedView(scratch.mask, coarseSize, CV_8U);
+    cv::compare(coarse, level, mask, cv::CMP_GT);
+    cv::Mat labels = sizedView(scratch.labels, coarseSize, CV_32S);
+    const Blob blob = largestBlob(mask, labels, scratch.blobParents, scratch.blobs);
+    if (blob.label == 0 || blob.area < opt.minAreaFraction * coarse.total()) return "no bar: the brightest blob is too small";
+    blobAxis(labels, blob, sc, crop.tl(), obs, smin, smax);
+    if (obs.widthPx < 3.0) return "no bar: the blob is thinner than 3 pixels";
+    return "";
+}
+
+// coarse blob -> principal axis -> profiles sampled across it -> edges fitted (separately, or the
+// whole profile of a thin bar) -> spoiled profiles rejected.
+template <typename T>
+void observeBarT(const LinearView& view, const ProfileOptions& opt, const ProfileWindow* window, BarObservation& obs,
+                 ProfileScratch& scratch) {
+    resetObservation(obs);
+    double level = 0, smin = 0, smax = 0;
+    ProfileLayout lay;
+    const char* why = coarseSearch<T>(view, opt, window, scratch, obs, level, smin, smax);
+    if (!*why) why = layProfiles(obs, opt, window, smin, smax, lay);
+    if (*why) {
+        obs.why = why;
+        return;
+    }
+    const PixelReader<T> rd{view.lut};
+    std::vector<float>& prof = scratch.samples;
+    prof.assign(static_cast<size_t>(lay.len), 0.0f);
+    const float clip = static_cast<float>(std::min(opt.clipLevel, 1e30));
+    obs.profiles.reserve(static_cast<size_t>(lay.count));
+    std::vector<double>& resid = scratch.residuals;
+    resid.clear();
+    std::vector<ThinProfile> thin;
+    for (int i = 0; i < lay.count; ++i) {
+        BarProfile bp;
+        bp.alongPx = lay.s0 + lay.step * i;
+        const cv::Point2d P = profileCentre(obs, lay, bp.alongPx);
+        if (sampleProfile<T>(view.image, rd, obs, lay, P, clip, prof))
+            fitProfile(prof, level, lay, opt, obs, P, bp, thin, resid);
+        obs.profiles.push_back(bp);
+    }
+    if (!thin.empty()) fitThinProfiles(thin, opt, obs, resid);
+    rejectSpoiled(opt, resid, scratch, obs);
     for (const BarProfile& p : obs.profiles) obs.okCount += p.ok ? 1 : 0;
     obs.found = obs.okCount > 0;
     if (!obs.found) obs.why = "no bar: no profile gave two clean edges";
