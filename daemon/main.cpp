@@ -1,20 +1,24 @@
 // hotgauged: the measuring daemon. Two cameras (V4L2, a replayed recording or the synthetic
 // station), the measuring pipeline, the measurements published as they come.
+#include <pthread.h>
+
 #include <algorithm>
 #include <csignal>
-#include <functional>
-#include <cstdlib>
-#include <filesystem>
 #include <cstdio>
+#include <cstdlib>
 #include <ctime>
-#include <pthread.h>
+#include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
 #include "config/calibration_file.h"
 #include "config/config.h"
 #include "config/setpoints_file.h"
+#include "core/check.h"
 #include "core/synth/rendered_calibration.h"
+#include "daemon/sd_notify.h"
+#include "daemon/watchdog.h"
 #include "io/atomic_file.h"
 #include "io/log.h"
 #include "io/modbus_client.h"
@@ -29,8 +33,6 @@
 #include "pipeline/pipeline.h"
 #include "pipeline/plc_interface.h"
 #include "pipeline/sinks.h"
-#include "daemon/sd_notify.h"
-#include "daemon/watchdog.h"
 #include "tools/args.h"
 #include "tools/exit_codes.h"
 
@@ -275,6 +277,7 @@ int main(int argc, char** argv) {
     if (!io::setLogLevel(cfg.logging.level))
         return ap.fail(tools::kExitUsage, "--log-level: '" + cfg.logging.level + "' is not a level");
     auto log = io::moduleLogger("daemon");
+    setAssertionLinePrefix(io::errorLinePrefix());  // a bug's last line reaches the journal as an error
     if (!notifier.setupError().empty()) log->warn("{}", notifier.setupError());
 
     // Signals are taken by this thread alone (sigtimedwait below): blocked before any other starts.

@@ -2,9 +2,10 @@
 #include "daemon/watchdog.h"
 
 #include <algorithm>
-#include <cassert>
 #include <cstdio>
 #include <utility>
+
+#include "core/check.h"
 
 namespace hotgauge::service {
 namespace {
@@ -21,14 +22,14 @@ WatchdogMonitor::WatchdogMonitor(std::int64_t periodUs, std::vector<std::string>
                : periodUs_ > 0 ? periodUs_ / 2
                                : kDefaultGraceUs),
       names_(std::move(threadNames)) {
-    assert(names_.size() <= 64 && "the stalled set is a 64-bit mask");
+    HG_ASSERT(names_.size() <= 64, "the stalled set is a 64-bit mask");
     atLastPing_.assign(names_.size(), 0);
     lastSeen_.assign(names_.size(), 0);
     lastChangeNs_.assign(names_.size(), 0);
 }
 
 WatchdogVerdict WatchdogMonitor::update(std::span<const std::int64_t> beats, std::int64_t monoNs) {
-    assert(beats.size() == names_.size() && "one counter per named thread");
+    HG_ASSERT(beats.size() == names_.size(), "one counter per named thread");
     WatchdogVerdict v;
     const std::size_t n = names_.size();
     if (!started_) {
@@ -41,7 +42,7 @@ WatchdogVerdict WatchdogMonitor::update(std::span<const std::int64_t> beats, std
         }
         return v;
     }
-    assert(monoNs >= nowNs_ && "CLOCK_MONOTONIC does not go back");
+    HG_ASSERT(monoNs >= nowNs_, "CLOCK_MONOTONIC does not go back");
     nowNs_ = monoNs;
 
     const std::int64_t graceNs = graceUs_ * 1000;
@@ -85,7 +86,7 @@ std::string WatchdogMonitor::stalledNames() const {
 }
 
 std::int64_t WatchdogMonitor::silentNs(int t) const {
-    assert(t >= 0 && static_cast<std::size_t>(t) < names_.size());
+    HG_ASSERT(t >= 0 && static_cast<std::size_t>(t) < names_.size(), "a thread the monitor knows");
     return started_ ? nowNs_ - lastChangeNs_[static_cast<std::size_t>(t)] : 0;
 }
 

@@ -2,17 +2,17 @@
 #include "io/modbus_table.h"
 
 #include <algorithm>
-#include <cassert>
+
+#include "core/check.h"
 
 namespace hotgauge::io {
 
 RegisterTable::RegisterTable(uint16_t count) : words_(count, 0) {}
 
 void RegisterTable::update(uint16_t start, std::span<const uint16_t> words) {
-    if (static_cast<size_t>(start) + words.size() > words_.size()) {
-        assert(!"RegisterTable::update past the table");
-        return;
-    }
+    // The register map's blocks are fixed at build time: a block past the table is a bug, and
+    // serving the table without it would serve stale values as current.
+    HG_ASSERT(static_cast<size_t>(start) + words.size() <= words_.size(), "register block past the table");
     std::lock_guard<std::mutex> lock(mutex_);
     std::copy(words.begin(), words.end(), words_.begin() + start);
 }

@@ -10,13 +10,13 @@
 
 #include <algorithm>
 #include <bit>
-#include <cassert>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
 #include <ctime>
 #include <opencv2/imgcodecs.hpp>
 
+#include "core/check.h"
 #include "io/log.h"
 #include "io/mono_clock.h"
 
@@ -416,9 +416,7 @@ GrabStatus V4l2Source::grab(cv::Mat& out, FrameInfo& info, int timeoutMs, std::s
         return GrabStatus::Lost;
     }
     if (out.rows != settings_.heightPx || out.cols != settings_.widthPx || out.type() != cvType_) {
-        assert(false && "grab() needs `out` allocated with format()");
-        detail = "bug: out is not allocated with format()";
-        return GrabStatus::Skipped;
+        HG_ASSERT(false, "grab() needs `out` allocated with format()");
     }
     const std::int64_t deadlineNs = monoNowNs() + static_cast<std::int64_t>(std::max(timeoutMs, 0)) * 1'000'000;
     for (;;) {

@@ -3,7 +3,6 @@
 #include "study/dwt.h"
 
 #include <algorithm>
-#include <cassert>
 #include <cstring>
 
 #include "core/fusion/simd_clones.h"
@@ -76,10 +75,9 @@ inline int mapForward(long n, int len, DwtBoundary b) {
 
 // Coefficient index of position q in the inverse: periodic for periodization; the symmetric
 // inverse never leaves [0, n) (the formula is PyWavelets' "valid" part of the upsampled
-// convolution), so a clamp only guards against bugs.
+// convolution; the PyWavelets tests hold it to that), so the clamp only guards against a bug.
 inline int mapInverse(long q, int n, DwtBoundary b) {
     if (b == DwtBoundary::Periodization) return static_cast<int>(((q % n) + n) % n);
-    assert(q >= 0 && q < n);
     return static_cast<int>(std::clamp<long>(q, 0, n - 1));
 }
 
