@@ -103,6 +103,10 @@ struct ServiceConfig {
 
 struct OutputConfig {
     std::string csvFile;  // every published measurement appended (docs/formats.md); "" = none
+    // Past this size the CSV is renamed FILE.1 (FILE.1 to FILE.2, ...) and a new one begun; 0 =
+    // never. About 200 MB a day at 30 pairs/s.
+    double csvMaxMb = 100.0;
+    int csvKeepCount = 10;  // rotated files kept; the oldest beyond this are removed
 };
 
 // How a frame pair is measured (core/measure). Defaults are the engine's own.

@@ -236,6 +236,8 @@ bar_statistics:
 # What the daemon writes besides its registers.
 output:
   csv_file: ""                          # text: every published measurement appended as a CSV row (docs/formats.md); empty = none
+  csv_max_mb: 100                       # MB, [0, 1000000]: past this size the CSV is renamed FILE.1 (FILE.1 to FILE.2, ...) and a new one begun with the header; 0 = never (about 200 MB a day at 30 pairs/s)
+  csv_keep_count: 10                    # [1, 1000]: rotated CSV files kept (FILE.1 newest); older ones are removed
 
 # hotgauged as a system service (docs/operations.md).
 service:

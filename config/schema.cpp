@@ -476,6 +476,11 @@ std::vector<SectionInfo> buildSections() {
         {
             {"csv_file", &OutputConfig::csvFile, "", {},
              "every published measurement appended as a CSV row (docs/formats.md); empty = none"},
+            {"csv_max_mb", &OutputConfig::csvMaxMb, "MB", closed(0, 1e6),
+             "past this size the CSV is renamed FILE.1 (FILE.1 to FILE.2, ...) and a new one begun with "
+             "the header; 0 = never (about 200 MB a day at 30 pairs/s)"},
+            {"csv_keep_count", &OutputConfig::csvKeepCount, "", closed(1, 1000),
+             "rotated CSV files kept (FILE.1 newest); older ones are removed"},
         }));
     s.push_back(makeSection<ServiceConfig>(
         "service", "hotgauged as a system service (docs/operations.md).",

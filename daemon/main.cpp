@@ -131,9 +131,16 @@ Setpoints initialSetpoints(const config::Config& cfg, const std::string& path, s
 
 using hotgauge::io::monoNowNs;
 
+// The CSV's trouble for the status and the summary ("" when every row was written).
+std::string csvTrouble(const pipeline::CsvFileSink* csv) {
+    if (!csv || csv->rowsNotWritten() == 0) return {};
+    return fmt::format("; CSV {}{} rows not written", csv->writing() ? "" : "NOT WRITING, ",
+                       csv->rowsNotWritten());
+}
+
 // STATUS= for systemctl status: one line, at most 200 bytes.
 std::string statusText(const pipeline::PipelineStats& s, const pipeline::PublishedMeasurement& last,
-                       const pipeline::AlarmState& alarms) {
+                       const pipeline::AlarmState& alarms, const pipeline::CsvFileSink* csv) {
     char d[64];
     if (last.sequence && last.m.valid) std::snprintf(d, sizeof d, "%.3f mm", last.m.diameterMm);
     else std::snprintf(d, sizeof d, "no valid diameter");
@@ -144,7 +151,7 @@ std::string statusText(const pipeline::PipelineStats& s, const pipeline::Publish
     char buf[256];
     std::snprintf(buf, sizeof buf, "%s; cameras L %s R %s; alarms%s; %.1f pairs/s", d, s.camera[0].up ? "ok" : "DOWN",
                   s.camera[1].up ? "ok" : "DOWN", a.empty() ? " none" : a.c_str(), s.pairRateHz);
-    return service::statusLine(buf);
+    return service::statusLine(buf + csvTrouble(csv));
 }
 
 // SIGHUP: the file re-read and checked completely; what can change live changes between two
@@ -241,7 +248,9 @@ int main(int argc, char** argv) {
     ap.flag("--loop", &loop, "with --replay: start again at the end (source.replay_loop_mode loop)");
     ap.text("--pace", "recorded|max", &pace, "with --replay: at its timestamps, or every pair as fast as measured");
     ap.text("--log-level", "LEVEL", &logLevel, "trace, debug, info, warn, error, critical or off (overrides logging.level)");
-    ap.text("--csv", "FILE", &csvPath, "append every measurement to this CSV (overrides output.csv_file)");
+    ap.text("--csv", "FILE", &csvPath,
+            "append every measurement to this CSV (overrides output.csv_file; a new file gets the "
+            "header, a file with another header is refused: exit 73)");
     ap.text("--modbus-bind", "ADDR:PORT", &modbusBind,
             "serve the registers here (overrides plc.listen_address; default 127.0.0.1:1502)");
     pipeline::tuneAllocatorForSteadyState();
@@ -382,9 +391,15 @@ int main(int argc, char** argv) {
     pipeline::LatestMeasurement latest;
     pipeline::CsvFileSink csv;
     std::vector<pipeline::MeasurementSink*> sinks{&latest, &plc};
+    const pipeline::CsvFileSink* csvSink = nullptr;  // null: no CSV configured
     if (!cfg.output.csvFile.empty()) {
-        if (std::string err = csv.open(cfg.output.csvFile); !err.empty()) return ap.fail(tools::kExitCantCreat, err);
+        io::CsvAppenderOptions co;
+        co.maxBytes = static_cast<std::int64_t>(cfg.output.csvMaxMb * 1e6);
+        co.keepCount = cfg.output.csvKeepCount;
+        if (std::string err = csv.open(cfg.output.csvFile, co); !err.empty())
+            return ap.fail(tools::kExitCantCreat, err);
         sinks.push_back(&csv);
+        csvSink = &csv;
     }
     measure::MeasureOptions measureOpt = config::measureOptions(cfg);
     if (std::string err = io::configureEdgeMap(cfg.measurement.srfModelFile, measureOpt); !err.empty())
@@ -425,7 +440,7 @@ int main(int argc, char** argv) {
     for (int t = 0; t < pipeline::kThreadCount; ++t) names.emplace_back(pipeline::threadName(t));
     service::WatchdogMonitor watchdog(notifier.watchdogPeriodUs(), names);
     (void)watchdog.update(pipe.beats(), monoNowNs());
-    if (!notifier.ready(statusText(pipe.stats(), latest.latest(), plc.alarms())))
+    if (!notifier.ready(statusText(pipe.stats(), latest.latest(), plc.alarms(), csvSink)))
         log->warn("READY=1 could not be sent: {}", notifier.lastError());
     log->info("ready{}", watchdog.enabled() ? fmt::format(" (watchdog every {:.1f} s)", watchdog.periodUs() * 1e-6) : "");
 
@@ -448,7 +463,7 @@ int main(int argc, char** argv) {
             (void)notifier.reloading("reloading " + (configPath.empty() ? std::string("(no file)") : configPath));
             const std::string why = reloadConfig(configPath, withOverrides, cfg, calibration, pipe, plc, *log);
             if (why.empty()) {
-                (void)notifier.ready(statusText(pipe.stats(), latest.latest(), plc.alarms()));
+                (void)notifier.ready(statusText(pipe.stats(), latest.latest(), plc.alarms(), csvSink));
             } else {
                 log->error("reload refused, the running config stays: {}", why);
                 (void)notifier.ready(service::statusLine("reload refused: " + why));
@@ -473,16 +488,16 @@ int main(int argc, char** argv) {
             if (v.stalled) log->error("{}: the watchdog is no longer fed, systemd will restart the service", watchdog.describeStall());
             else log->info("every stage is turning again");
             (void)notifier.status(v.stalled ? service::statusLine("STALLED: " + watchdog.describeStall())
-                                            : statusText(st, latest.latest(), plc.alarms()));
+                                            : statusText(st, latest.latest(), plc.alarms(), csvSink));
             lastStatusNs = now;
         }
         if (!v.stalled && now - lastStatusNs >= 2'000'000'000) {
-            (void)notifier.status(statusText(st, latest.latest(), plc.alarms()));
+            (void)notifier.status(statusText(st, latest.latest(), plc.alarms(), csvSink));
             lastStatusNs = now;
         }
         if (now - lastSummaryNs >= kSummaryPeriodS * 1'000'000'000LL) {
             lastSummaryNs = now;
-            std::string line = summaryLine(st, latest.latest(), plc.alarms());
+            std::string line = summaryLine(st, latest.latest(), plc.alarms()) + csvTrouble(csvSink);
             if (pusher)
                 line += pusher->reachable() ? fmt::format("; PLC push ok ({} writes)", pusher->writes())
                                             : fmt::format("; PLC push UNREACHABLE ({} failures)", pusher->failures());
@@ -493,6 +508,6 @@ int main(int argc, char** argv) {
     plc.stopHeartbeat();
     if (pusher) pusher->stop();
     server.stop();
-    log->info("stopped: {}", summaryLine(pipe.stats(), latest.latest(), plc.alarms()));
+    log->info("stopped: {}{}", summaryLine(pipe.stats(), latest.latest(), plc.alarms()), csvTrouble(csvSink));
     return tools::kExitOk;
 }

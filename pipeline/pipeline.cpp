@@ -25,6 +25,12 @@ namespace {
 
 using io::monoNowNs;
 
+std::int64_t wallNowNs() {
+    timespec ts{};
+    ::clock_gettime(CLOCK_REALTIME, &ts);
+    return ts.tv_sec * 1'000'000'000LL + ts.tv_nsec;
+}
+
 }  // namespace
 
 struct Pipeline::Impl {
@@ -424,6 +430,7 @@ struct Pipeline::Impl {
             p.rightIndex = job.info[1].sequence;
             p.leftMonoNs = job.info[0].monoNs;
             p.rightMonoNs = job.info[1].monoNs;
+            p.leftUtcNs = live[0] ? wallNowNs() - (now - job.info[0].monoNs) : 0;
             p.publishedMonoNs = now;
             // From the capture timestamp when it is this host's clock now, else from arrival.
             std::int64_t captured = 0;

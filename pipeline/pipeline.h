@@ -28,6 +28,10 @@ struct PublishedMeasurement {
     bool fromPair = false;             // false: no pair could be measured (a camera is down)
     std::int64_t leftIndex = 0, rightIndex = 0;   // the cameras' frame sequence numbers
     std::int64_t leftMonoNs = 0, rightMonoNs = 0; // their capture timestamps
+    // The left capture time on the wall clock (ns since 1970, UTC) when its timestamp is this
+    // host's clock now (live cameras, the synthetic station, a replay at its recorded pace); 0
+    // for a replay at max pace (recorded timestamps have no wall clock).
+    std::int64_t leftUtcNs = 0;
     std::int64_t publishedMonoNs = 0;
     std::int64_t latencyNs = 0;        // capture of the later frame -> published
     bool cameraUp[2] = {false, false};

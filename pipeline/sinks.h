@@ -3,11 +3,11 @@
 // measurement CSV appended as the daemon measures.
 #pragma once
 
-#include <cstdio>
 #include <mutex>
 #include <string>
 #include <vector>
 
+#include "io/csv_appender.h"
 #include "pipeline/pipeline.h"
 
 namespace hotgauge::pipeline {
@@ -54,19 +54,23 @@ private:
 };
 
 // The measurement CSV (docs/formats.md, the same rows as `hotgauge measure`), one row per
-// measured pair, flushed as written so a reader can follow it (`tail -f`). Publications without
-// a pair (a camera down) are not rows: the file lists measured pairs.
+// measured pair, each written whole as it is published so a reader can follow it (`tail -f`).
+// Publications without a pair (a camera down) are not rows: the file lists measured pairs. The
+// file mechanics (append across restarts, whole rows, counted failures, rotation) are
+// io::CsvAppender's. publish() on the publish thread; rowsNotWritten() and writing() from any.
 class CsvFileSink final : public MeasurementSink {
 public:
-    ~CsvFileSink() override;
-    // Creates or truncates the file and writes the header. "" or why not.
-    [[nodiscard]] std::string open(const std::string& path);
-    void publish(const PublishedMeasurement& p) override;
+  // Appends to the file (a new or empty one gets the header; one with another header is
+  // refused). "" or why not.
+  [[nodiscard]] std::string open(const std::string& path, const io::CsvAppenderOptions& options = {});
+  void publish(const PublishedMeasurement& p) override;
+  // Rows that could not be written (disk full, ...) since open().
+  [[nodiscard]] std::int64_t rowsNotWritten() const { return file_.rowsNotWritten(); }
+  // False while rows fail to be written.
+  [[nodiscard]] bool writing() const { return file_.writing(); }
 
 private:
-    std::FILE* file_ = nullptr;
-    std::string path_;
-    bool failed_ = false;
+  io::CsvAppender file_;
 };
 
 }  // namespace hotgauge::pipeline

@@ -25,7 +25,10 @@ int runMeasure(const std::vector<std::string>& args) {
                  "66 missing recording or calibration, 73 cannot write the CSV, 78 bad config");
     ap.text("--calibration", "FILE", &calibrationPath, "calibration file from 'hotgauge calibrate'", true);
     ap.text("--recording", "DIR", &recordingDir, "recording folder (left/, right/, *_timestamps.csv)", true);
-    ap.text("--csv", "OUT", &csvPath, "CSV file to write (atomically)", true);
+    ap.text(
+        "--csv", "OUT", &csvPath,
+        "CSV file to write (atomically; docs/formats.md; time_utc is empty: a recording has no wall clock)",
+        true);
     ap.text("--config", "FILE", &configPath, "configuration (measurement settings); defaults when absent");
     ap.number("--tolerance-ms", "MS", &toleranceMs, "pairing tolerance (default: the config's pairing.tolerance_ms, else half the left frame period)");
     ap.number("--fps", "HZ", &fps, "frame rate of video recordings that have no timestamps CSV");

@@ -165,6 +165,51 @@ TEST_F(Daemon, ReplayAtMaxPaceWritesTheSameCsvAsMeasure) {
     EXPECT_NE(readText(dir_ + "/replay.err").find("measured to its end"), std::string::npos);
 }
 
+// A restart (a watchdog's, a reboot's) appends to the CSV: the history stays, the header is not
+// repeated. A file with another header is refused (exit 73) and left as it was.
+TEST_F(Daemon, TheCsvIsAppendedAcrossRestartsAndAForeignOneIsRefused) {
+    const auto m = runTool("measure --calibration " + quote(dir_ + "/cal.yaml") + " --recording " +
+                           quote(dir_ + "/recording") + " --csv " + quote(dir_ + "/append_measure.csv"));
+    ASSERT_EQ(m.exitCode, 0) << m.err;
+    const std::string once = readText(dir_ + "/append_measure.csv");
+    const std::string rows = once.substr(once.find('\n') + 1);
+    const std::string csv = dir_ + "/append.csv";
+    for (int run = 0; run < 2; ++run) {
+        DaemonProcess d({"--calibration", dir_ + "/cal.yaml", "--replay", dir_ + "/recording", "--pace",
+                         "max", "--csv", csv, "--modbus-bind", "127.0.0.1:" + std::to_string(freePort())},
+                        {}, dir_ + "/append.err");
+        ASSERT_EQ(d.wait(300), 0) << readText(dir_ + "/append.err");
+    }
+    EXPECT_EQ(readText(csv), once + rows);
+
+    const std::string foreign = dir_ + "/foreign.csv";
+    std::ofstream(foreign) << "time;diameter\n1;190\n";
+    DaemonProcess d({"--calibration", dir_ + "/cal.yaml", "--replay", dir_ + "/recording", "--pace", "max",
+                     "--csv", foreign, "--modbus-bind", "127.0.0.1:" + std::to_string(freePort())},
+                    {}, dir_ + "/foreign.err");
+    EXPECT_EQ(d.wait(120), 73);
+    const std::string err = readText(dir_ + "/foreign.err");
+    EXPECT_NE(err.find(foreign + ": its first line is not the header"), std::string::npos) << err;
+    EXPECT_NE(err.find("move it away"), std::string::npos) << err;
+    EXPECT_EQ(readText(foreign), "time;diameter\n1;190\n");
+}
+
+// A CSV that cannot take a single row (/dev/full: every write fails with ENOSPC): the daemon
+// measures on, says so once, and counts every row it could not write in its summary (the STATUS
+// line says the same, from the same figures).
+TEST_F(Daemon, RowsTheDiskCannotTakeAreCountedAndSaidOnce) {
+    DaemonProcess d({"--calibration", dir_ + "/cal.yaml", "--replay", dir_ + "/recording", "--pace", "max",
+                     "--csv", "/dev/full", "--modbus-bind", "127.0.0.1:" + std::to_string(freePort())},
+                    {}, dir_ + "/full.err");
+    ASSERT_EQ(d.wait(300), 0) << readText(dir_ + "/full.err");
+    const std::string err = readText(dir_ + "/full.err");
+    EXPECT_EQ(countOf(err, "could not write rows"), 1) << err;
+    EXPECT_EQ(countOf(err, "(disk full)"), 1) << err;
+    const auto pairs = static_cast<int>(readCsv(dir_ + "/recording/left_timestamps.csv").size()) - 1;
+    EXPECT_NE(err.find("CSV NOT WRITING, " + std::to_string(pairs) + " rows not written"), std::string::npos)
+        << err;
+}
+
 TEST_F(Daemon, BadInputGetsItsExitCodeAndAClearMessage) {
     // A config error: exit 78 (systemd's RestartPreventExitStatus), naming file, line and key.
     std::ofstream(dir_ + "/bad.yaml") << "version: 1\npairing:\n  tolerance_ms: -3\n";
@@ -222,11 +267,16 @@ struct FakeCameraDaemon {
             err);
     }
     void command(const std::string& line) const { std::ofstream(ctl, std::ios::app) << line << "\n"; }
+    // A valid CSV row of a live camera: its time_utc (the 11th column) is given.
+    static bool validLiveRow(const std::vector<std::string>& r) {
+        return r.size() == 11 && r[0] != "timestamp_ns" && r[9] == "1" && r[10].size() == 24 &&
+               r[10].back() == 'Z';
+    }
     // Valid CSV rows with a left timestamp after `ns`.
     [[nodiscard]] int validRowsAfter(std::int64_t ns) const {
         int n = 0;
         for (const auto& r : readCsv(csv))
-            if (r.size() == 10 && r[0] != "timestamp_ns" && r[9] == "1" && std::stoll(r[0]) > ns) ++n;
+            if (validLiveRow(r) && std::stoll(r[0]) > ns) ++n;
         return n;
     }
 };
@@ -254,7 +304,7 @@ TEST_F(Daemon, ACameraUnpluggedAndPluggedBackIsReportedOnceAndMeasuredAgain) {
     EXPECT_GE(after, 3) << readText(cams.err);
     int within5s = 0;
     for (const auto& r : readCsv(cams.csv))
-        if (r.size() == 10 && r[0] != "timestamp_ns" && r[9] == "1") {
+        if (FakeCameraDaemon::validLiveRow(r)) {
             const std::int64_t t = std::stoll(r[0]);
             within5s += t > replugNs && t < replugNs + 5'000'000'000LL;
         }

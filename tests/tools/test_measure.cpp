@@ -48,7 +48,13 @@ TEST_F(MeasureTool, WritesOneRowPerPairWithDiametersNearTheTruth) {
     const auto rows = readCsv(csv);
     ASSERT_GE(rows.size(), 2u);
     EXPECT_EQ(readText(csv).substr(0, readText(csv).find('\n')),
-              "timestamp_ns,left_index,right_index,diameter_mm,diameter_planar_mm,height_mm,qr,profiles,spread_mm,valid");
+              "timestamp_ns,left_index,right_index,diameter_mm,diameter_planar_mm,height_mm,qr,profiles,"
+              "spread_mm,valid,"
+              "time_utc");
+    // A recording has no wall clock: time_utc is empty (the split drops that last empty field).
+    std::istringstream lines(readText(csv));
+    for (std::string line; std::getline(lines, line);)
+        EXPECT_TRUE(line.back() == ',' || line.back() == 'c') << line;
     const auto truth = readCsv(dir_ + "/recording/truth.csv");
     int valid = 0;
     for (size_t i = 1; i < rows.size(); ++i) {
