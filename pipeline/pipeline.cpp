@@ -306,10 +306,13 @@ struct Pipeline::Impl {
             pools[side]->release(static_cast<int>(s.position));
             ++cams[side].unpaired;
         });
+        bool ended[2] = {false, false};
         while (running.load()) {
             beat(StageThread::Pair);
             bool any = false;
             for (int k = 0; k < 2; ++k) {
+                // Read before the ring is emptied: once it is set, the camera's last frame is in the ring.
+                const bool endedNow = cams[k].ended.load();
                 while (auto slot = captureRing[k].tryPop()) {
                     const FrameSlot& fs = pools[k]->slot(*slot);
                     const measure::StampRef ref{fs.info.monoNs, fs.info.sequence, *slot};
@@ -317,15 +320,24 @@ struct Pipeline::Impl {
                     else pairer.pushRight(ref);
                     any = true;
                 }
+                if (endedNow && !ended[k]) pairer.markEnded(k);
+                ended[k] = endedNow;
             }
-            pairer.expire(maxWaitNs);
             // A camera that is down delivers nothing: the other's frames are decided now.
             const bool oneDown = cams[0].down.load() || cams[1].down.load();
+            // Every pair whose frames are here first: while the stage waited for a free job, both
+            // rings filled, and expiring before pairing dropped frames whose partners had come.
             while (auto p = pairer.next(oneDown)) {
                 if (!sendPair(*p, live)) return;
             }
-            const bool ended = cams[0].ended.load() && cams[1].ended.load();
-            if (ended && captureRing[0].empty() && captureRing[1].empty()) {
+            // Only live cameras expire: a replay at max pace delivers every frame, later but
+            // surely, and its end is known (markEnded), so waiting loses nothing.
+            if (live) {
+                pairer.expire(maxWaitNs);
+                while (auto p = pairer.next(oneDown))
+                    if (!sendPair(*p, live)) return;
+            }
+            if (ended[0] && ended[1]) {
                 while (auto p = pairer.next(true))
                     if (!sendPair(*p, live)) return;
                 pairDone.store(true);

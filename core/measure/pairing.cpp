@@ -7,6 +7,8 @@
 namespace hotgauge::measure {
 
 std::optional<FramePair> Pairer::next(bool flush) {
+    // A camera that delivers nothing more has no look-ahead to wait for.
+    const bool done[2] = {flush || ended_[0], flush || ended_[1]};
     while (!left_.empty() && !right_.empty()) {
         const StampRef& l = left_.front();
         const StampRef& r = right_.front();
@@ -25,13 +27,13 @@ std::optional<FramePair> Pairer::next(bool flush) {
         // exceeds twice the distance.
         const bool certain = minIntervalNs_ > 2 * d;
         if (r.monoNs < l.monoNs) {
-            if (right_.size() < 2 && !flush && !certain) return std::nullopt;
+            if (right_.size() < 2 && !done[1] && !certain) return std::nullopt;
             if (right_.size() >= 2 && std::llabs(right_[1].monoNs - l.monoNs) < d) {
                 drop(1);
                 continue;
             }
         } else if (l.monoNs < r.monoNs) {
-            if (left_.size() < 2 && !flush && !certain) return std::nullopt;
+            if (left_.size() < 2 && !done[0] && !certain) return std::nullopt;
             if (left_.size() >= 2 && std::llabs(left_[1].monoNs - r.monoNs) < d) {
                 drop(0);
                 continue;
@@ -42,10 +44,10 @@ std::optional<FramePair> Pairer::next(bool flush) {
         right_.pop_front();
         return p;
     }
-    if (flush) {
+    if (flush || (right_.empty() && ended_[1]))
         while (!left_.empty()) drop(0);
+    if (flush || (left_.empty() && ended_[0]))
         while (!right_.empty()) drop(1);
-    }
     return std::nullopt;
 }
 

@@ -38,9 +38,15 @@ public:
     // a camera known to be silent) frames that wait for a look-ahead are decided now.
     [[nodiscard]] std::optional<FramePair> next(bool flush = false);
 
+    // No more frames will come from this camera (0 left, 1 right; a recording's end): a pair
+    // waiting for its look-ahead is decided, and once its frames are used up the other camera's
+    // are unpaired at once instead of waiting for a partner that cannot come.
+    void markEnded(int side) { ended_[side] = true; }
+
     // Bounded waiting: drops (as unpaired) every frame that is more than maxWaitNs older than the
     // newest frame of its own camera, so a camera that has gone slow or silent cannot make the
-    // other one's frames pile up.
+    // other one's frames pile up. Call it after next() has taken every pair it can: a frame whose
+    // partner is already here is paired, not expired, however many frames came at once.
     void expire(std::int64_t maxWaitNs);
     // Called with (camera 0 left / 1 right, frame) for every frame dropped unpaired, so a caller
     // holding buffers for them can release them. Set it before pushing frames.
@@ -90,6 +96,7 @@ private:
     StampQueue left_, right_;
     std::function<void(int, const StampRef&)> onUnpaired_;
     std::int64_t unpaired_[2] = {0, 0};
+    bool ended_[2] = {false, false};
 };
 
 // Pairs two complete stamp lists (offline); unpaired counts in the pairer's counters.

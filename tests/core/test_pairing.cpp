@@ -220,5 +220,42 @@ TEST(Pairing, ExpireBoundsTheWaitAndReportsEveryDroppedFrame) {
     EXPECT_TRUE(dropped[1].empty());
 }
 
+// A camera whose recording has ended: a pair waiting for its look-ahead is decided, the other
+// camera's later frames are unpaired at once (they cannot wait for a partner: a replay that does
+// not expire frames would hold their buffers for ever), and the running camera's own look-ahead
+// is still awaited, so the pairs are those of pairAll.
+TEST(Pairing, AnEndedCameraDecidesItsLookAheadAndReleasesTheOthersFrames) {
+    Pairer p(10);
+    p.pushLeft({100, 0, 0});
+    p.pushRight({95, 0, 0});
+    EXPECT_FALSE(p.next().has_value());  // a later right frame could be nearer
+    p.markEnded(1);
+    const auto fp = p.next();
+    ASSERT_TRUE(fp.has_value());
+    EXPECT_EQ(fp->right.index, 0);
+    p.pushLeft({133, 1, 1});
+    EXPECT_FALSE(p.next().has_value());
+    EXPECT_EQ(p.pendingLeft(), 0u);
+    EXPECT_EQ(p.unpairedLeft(), 1);
+
+    Pairer q(10);
+    q.pushRight({100, 0, 0});
+    q.markEnded(1);
+    q.pushLeft({95, 0, 0});
+    EXPECT_FALSE(q.next().has_value());  // the left camera goes on: 95 waits for its look-ahead
+    q.pushLeft({99, 1, 1});
+    EXPECT_FALSE(q.next().has_value());  // 95 is out (99 is nearer), 99 waits in turn
+    q.pushLeft({104, 2, 2});
+    const auto fq = q.next();
+    ASSERT_TRUE(fq.has_value());
+    EXPECT_EQ(fq->left.index, 1);
+    EXPECT_FALSE(q.next().has_value());
+    EXPECT_EQ(q.pendingLeft(), 0u);  // 104: no right frame can come
+    EXPECT_EQ(q.unpairedLeft(), 2);
+    const auto all = pairAll({{95, 0, 0}, {99, 1, 1}, {104, 2, 2}}, {{100, 0, 0}}, 10);
+    ASSERT_EQ(all.size(), 1u);
+    EXPECT_EQ(all[0].left.index, fq->left.index);
+}
+
 }  // namespace
 }  // namespace hotgauge::measure

@@ -165,6 +165,27 @@ TEST_F(Daemon, ReplayAtMaxPaceWritesTheSameCsvAsMeasure) {
     EXPECT_NE(readText(dir_ + "/replay.err").find("measured to its end"), std::string::npos);
 }
 
+// The same under an artificially slowed stage (the register stage stalled 1.5 s as the replay
+// starts, the test hook of docs/operations.md): the rings fill behind it and the pair stage then
+// takes several frames of each camera at once. The pairing wait is one frame period here, so
+// that frames queued two deep would expire, as four deep did with the default on a loaded
+// machine; a replay at max pace waits for every pair instead.
+TEST_F(Daemon, ReplayAtMaxPaceBehindAStalledStageWritesEveryPair) {
+    const auto m = runTool("measure --calibration " + quote(dir_ + "/cal.yaml") + " --recording " +
+                           quote(dir_ + "/recording") + " --csv " + quote(dir_ + "/stall_measure.csv"));
+    ASSERT_EQ(m.exitCode, 0) << m.err;
+    std::ofstream(dir_ + "/stall.yaml") << "version: 1\npairing: {max_wait_ms: 34}\n";
+    DaemonProcess d({"--config", dir_ + "/stall.yaml", "--calibration", dir_ + "/cal.yaml", "--replay",
+                     dir_ + "/recording", "--pace", "max", "--csv", dir_ + "/stall.csv", "--modbus-bind",
+                     "127.0.0.1:" + std::to_string(freePort())},
+                    {"HOTGAUGE_TEST_STALL=register:0:1500"}, dir_ + "/stall.err");
+    ASSERT_EQ(d.wait(300), 0) << readText(dir_ + "/stall.err");
+    EXPECT_NE(readText(dir_ + "/stall.err").find("stalling the register stage"), std::string::npos)
+        << readText(dir_ + "/stall.err");
+    EXPECT_EQ(readText(dir_ + "/stall.csv"), readText(dir_ + "/stall_measure.csv"))
+        << readText(dir_ + "/stall.err");
+}
+
 // A restart (a watchdog's, a reboot's) appends to the CSV: the history stays, the header is not
 // repeated. A file with another header is refused (exit 73) and left as it was.
 TEST_F(Daemon, TheCsvIsAppendedAcrossRestartsAndAForeignOneIsRefused) {

@@ -131,6 +131,41 @@ TEST_F(PipelineTest, MaxPaceReplayGivesTheEngineResultsPairByPair) {
     EXPECT_TRUE(s.finished);
 }
 
+// A replay at max pace while a stage is stalled: the rings fill behind it and the pair stage
+// then takes several frames of each camera at once. Every pair is still measured, the same as
+// pairAll's (the wait is shortened to one frame period so that frames queued two deep would
+// expire at once, as four deep did with the default wait on a loaded machine).
+TEST_F(PipelineTest, MaxPaceReplayMeasuresEveryPairBehindAStalledStage) {
+    io::RecordingReader reader;
+    ASSERT_EQ(reader.open(dir_ + "/recording"), "");
+    const auto left = refsOf(reader.stamps(Side::Left)), right = refsOf(reader.stamps(Side::Right));
+    const auto pairs = measure::pairAll(left, right, measure::halfMedianIntervalNs(left));
+    ASSERT_GE(pairs.size(), 6u);
+    io::ReplayOptions ro;
+    ro.dir = dir_ + "/recording";
+    ro.maxPace = true;
+    std::array<io::FrameSourcePtr, 2> src;
+    ASSERT_EQ(io::openReplay(ro, src[0], src[1]), "");
+    CollectingSink sink;
+    PipelineOptions po;
+    po.maxPairWaitNs = 2 * measure::halfMedianIntervalNs(left);
+    Pipeline pipe(engine(), std::move(src), po, {&sink});
+    pipe.injectStall(StageThread::Register, 1500);
+    pipe.start();
+    ASSERT_TRUE(pipe.waitFinished(std::chrono::minutes(5)));
+    pipe.stop();
+    const std::vector<PublishedMeasurement> got = sink.all();
+    ASSERT_EQ(got.size(), pairs.size());
+    for (size_t i = 0; i < got.size(); ++i) {
+        EXPECT_EQ(got[i].leftIndex, pairs[i].left.index) << "pair " << i;
+        EXPECT_EQ(got[i].rightIndex, pairs[i].right.index) << "pair " << i;
+        EXPECT_EQ(got[i].leftUtcNs, 0) << "a recording has no wall clock";
+    }
+    const PipelineStats s = pipe.stats();
+    EXPECT_EQ(s.camera[0].unpaired + s.camera[1].unpaired,
+              static_cast<std::int64_t>(left.size() + right.size() - 2 * pairs.size()));
+}
+
 // A live source faster than the measurement: the capture stage drops (oldest first, never
 // waiting), and every frame offered is accounted for exactly once: measured in a pair, dropped,
 // or unpaired.
