@@ -28,11 +28,31 @@ std::string timestampsPath(const std::string& dir, Side side) {
     return dir + "/" + sideName(side) + "_timestamps.csv";
 }
 
+// The image formats docs/formats.md lists, each in lower and upper case as cameras' software
+// writes either.
+constexpr const char* kImageExtensions[] = {".png", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp", ".pgm",
+                                            ".PNG", ".JPG", ".JPEG", ".TIF", ".TIFF", ".BMP", ".PGM"};
+
 bool hasImageExtension(const fs::path& p) {
-    std::string ext = p.extension().string();
-    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
-    return ext == ".png" || ext == ".jpg" || ext == ".jpeg" || ext == ".tif" || ext == ".tiff" ||
-           ext == ".bmp" || ext == ".pgm";
+    const std::string ext = p.extension().string();
+    return std::any_of(std::begin(kImageExtensions), std::end(kImageExtensions),
+                       [&](const char* e) { return ext == e; });
+}
+
+// The one file STEM.<image extension> there is: "" or why not (none, or several to choose from).
+std::string findImage(const std::string& stem, std::string& path) {
+    std::vector<std::string> found;
+    std::error_code ec;
+    for (const char* e : kImageExtensions)
+        if (fs::is_regular_file(stem + e, ec)) found.push_back(stem + e);
+    if (found.size() == 1) {
+        path = found[0];
+        return {};
+    }
+    path = stem + ".png";
+    if (found.empty())
+        return path + ": missing (nor is there a " + stem + ".jpg, .jpeg, .tif, .tiff, .bmp or .pgm)";
+    return found[0] + " and " + found[1] + ": two images for one shot; keep one of them";
 }
 
 // Splits one CSV line into fields (no quoting: our files hold numbers only).
@@ -162,11 +182,13 @@ std::string readTruthCsv(const std::string& path, std::vector<TruthRow>& rows) {
 
 // ---------------------------------------------------------------- images and folders
 
-std::string frameFileName(std::int64_t index) {
+std::string frameStem(std::int64_t index) {
     char buf[32];
-    std::snprintf(buf, sizeof buf, "%06lld.png", static_cast<long long>(index));
+    std::snprintf(buf, sizeof buf, "%06lld", static_cast<long long>(index));
     return buf;
 }
+
+std::string frameFileName(std::int64_t index) { return frameStem(index) + ".png"; }
 
 std::string shotsIntrinsicsDir(const std::string& shotsDir, Side side) {
     return shotsDir + "/intrinsics/" + sideName(side);
@@ -174,6 +196,10 @@ std::string shotsIntrinsicsDir(const std::string& shotsDir, Side side) {
 
 std::string shotsBoardPath(const std::string& shotsDir, bool high, Side side) {
     return shotsDir + "/boards/" + (high ? "high/" : "low/") + sideName(side) + ".png";
+}
+
+std::string findShotsBoard(const std::string& shotsDir, bool high, Side side, std::string& path) {
+    return findImage(shotsDir + "/boards/" + (high ? "high/" : "low/") + sideName(side), path);
 }
 
 std::vector<std::string> listImages(const std::string& dir) {
@@ -296,9 +322,19 @@ std::string RecordingReader::open(const std::string& dir, double fallbackFps) {
             if (!haveCsv) return csv + ": missing (a PNG-sequence recording needs the timestamps of every frame)";
             std::string err = readTimestampsCsv(csv, stamps_[k]);
             if (!err.empty()) return err;
+            // One image format per camera, the first frame's.
+            frameExt_[k] = ".png";
+            if (!stamps_[k].empty()) {
+                std::string first;
+                const std::string stem = frames + "/" + frameStem(stamps_[k][0].index);
+                if (std::string e = findImage(stem, first); !e.empty()) return e + " (listed in " + csv + ")";
+                frameExt_[k] = first.substr(stem.size());
+            }
             for (const FrameStamp& st : stamps_[k]) {
-                const std::string p = frames + "/" + frameFileName(st.index);
-                if (!fs::exists(p, ec)) return p + ": listed in " + csv + " but missing";
+                const std::string p = frames + "/" + frameStem(st.index) + frameExt_[k];
+                if (!fs::exists(p, ec))
+                    return p + ": listed in " + csv + " but missing (the " + sideName(s) +
+                           " camera's frames are " + frameExt_[k] + " files, as its first one)";
             }
             continue;
         }
@@ -336,12 +372,19 @@ std::string RecordingReader::open(const std::string& dir, double fallbackFps) {
 
 const std::vector<FrameStamp>& RecordingReader::stamps(Side side) const { return stamps_[sideIndex(side)]; }
 
+std::string RecordingReader::framePath(Side side, size_t i) const {
+    const int k = sideIndex(side);
+    if (i >= stamps_[k].size()) return {};
+    if (video_[k]) return video_[k]->path + " frame " + std::to_string(i);
+    return dir_ + "/" + sideName(side) + "/" + frameStem(stamps_[k][i].index) + frameExt_[k];
+}
+
 std::string RecordingReader::readFrame(Side side, size_t i, cv::Mat& image) {
     const int k = sideIndex(side);
     if (i >= stamps_[k].size())
         return std::string(sideName(side)) + " frame position " + std::to_string(i) + " is past the end (" +
                std::to_string(stamps_[k].size()) + " frames)";
-    if (!video_[k]) return readImage(dir_ + "/" + sideName(side) + "/" + frameFileName(stamps_[k][i].index), image);
+    if (!video_[k]) return readImage(framePath(side, i), image);
     Video& v = *video_[k];
     // Videos index frames by position in the file; the CSV's index column names them.
     if (v.next != i) {

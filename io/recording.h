@@ -29,7 +29,8 @@ struct TruthRow {
     bool present = false;
 };
 
-// ---- Recording folder: left/NNNNNN.png, right/NNNNNN.png, {left,right}_timestamps.csv, truth.csv
+// ---- Recording folder: left/NNNNNN.png, right/NNNNNN.png (or another image format, one per
+// camera), {left,right}_timestamps.csv, truth.csv
 class RecordingWriter {
 public:
     // Creates dir (and dir/left, dir/right). Returns an error message or "".
@@ -44,7 +45,8 @@ private:
     std::vector<FrameStamp> stamps_[2];
 };
 
-// Reads either layout of a recording: PNG sequences, or one video file per camera
+// Reads either layout of a recording: image sequences (NNNNNN.png, or another format of
+// listImages, one per camera), or one video file per camera
 // (dir/left.<ext>, dir/right.<ext>, whatever OpenCV videoio opens) with the timestamp CSVs or,
 // when those are absent, a frame rate.
 class RecordingReader {
@@ -57,6 +59,8 @@ public:
     // fallbackFps is used only for videos without a timestamps CSV (0 = refuse such videos).
     [[nodiscard]] std::string open(const std::string& dir, double fallbackFps = 0.0);
     [[nodiscard]] const std::vector<FrameStamp>& stamps(Side side) const;
+    // Where frame number `i` is read from, for messages: its file, or "VIDEO frame N".
+    [[nodiscard]] std::string framePath(Side side, size_t i) const;
     // Reads frame number `i` (position in stamps(side), not its index) as stored (8/16-bit,
     // grey or colour). Returns an error message naming the file, or "".
     [[nodiscard]] std::string readFrame(Side side, size_t i, cv::Mat& image);
@@ -70,7 +74,8 @@ private:
     std::string dir_;
     std::vector<FrameStamp> stamps_[2];
     std::vector<TruthRow> truth_;
-    std::unique_ptr<Video> video_[2];  // null for PNG sequences
+    std::unique_ptr<Video> video_[2];  // null for image sequences
+    std::string frameExt_[2];          // image sequences: the camera's file extension (".png", ...)
 };
 
 // ---- CSV files used by both layouts.
@@ -82,9 +87,15 @@ private:
 // ---- Calibration shots folder:
 //   intrinsics/left/*.png, intrinsics/right/*.png   (optional when the config gives intrinsics)
 //   boards/low/left.png, boards/low/right.png, boards/high/left.png, boards/high/right.png
-[[nodiscard]] std::string frameFileName(std::int64_t index);  // "000042.png"
+[[nodiscard]] std::string frameStem(std::int64_t index);      // "000042"
+[[nodiscard]] std::string frameFileName(std::int64_t index);  // "000042.png", as frames are written
 [[nodiscard]] std::string shotsIntrinsicsDir(const std::string& shotsDir, Side side);
+// The board shot as written (boards/low/left.png, ...).
 [[nodiscard]] std::string shotsBoardPath(const std::string& shotsDir, bool high, Side side);
+// The board shot as found: boards/low/left.<ext> in any format listImages takes. "" or why not
+// (missing, naming the .png path; or two of them).
+[[nodiscard]] std::string findShotsBoard(const std::string& shotsDir, bool high, Side side,
+                                         std::string& path);
 // Sorted list of the image files (png, jpg, jpeg, tif, tiff, bmp, pgm) in a folder; empty when
 // the folder is absent.
 [[nodiscard]] std::vector<std::string> listImages(const std::string& dir);

@@ -40,7 +40,8 @@ int parseArgs(const std::vector<std::string>& args, Options& o) {
                  "Calibrates both cameras and the low/high board positions from a shots folder:\n"
                  "  DIR/intrinsics/{left,right}/*.png   hand-held board views (optional when the\n"
                  "                                      config gives a camera's intrinsics)\n"
-                 "  DIR/boards/{low,high}/{left,right}.png   the board lying at the two heights",
+                 "  DIR/boards/{low,high}/{left,right}.png   the board lying at the two heights\n"
+                 "Images may be .png, .jpg/.jpeg, .tif/.tiff, .bmp or .pgm (docs/formats.md).",
                  "exit codes: 0 ok, 1 calibration failed (board not found, too few views), 64 bad command\n"
                  "line, 65 bad images, 66 missing shots, 73 cannot write FILE, 78 bad config");
     ap.text("--shots", "DIR", &o.shotsDir, "the shots folder", true);
@@ -164,12 +165,13 @@ int run(const Options& opt) {
         return kExitNoInput;
     }
     // Every board shot must be there before the slow part starts.
+    std::string boardShot[2][2];  // [high][side]
     for (bool high : {false, true}) {
         for (Side s : {Side::Left, Side::Right}) {
-            const std::string path = io::shotsBoardPath(opt.shotsDir, high, s);
-            if (!fs::exists(path, ec)) {
-                std::fprintf(stderr, "hotgauge calibrate: %s: missing (the %s board shot of the %s camera)\n",
-                             path.c_str(), high ? "high" : "low", sideName(s));
+            std::string& path = boardShot[high][sideIndex(s)];
+            if (const std::string err = io::findShotsBoard(opt.shotsDir, high, s, path); !err.empty()) {
+                std::fprintf(stderr, "hotgauge calibrate: %s (the %s board shot of the %s camera)\n",
+                             err.c_str(), high ? "high" : "low", sideName(s));
                 return kExitNoInput;
             }
         }
@@ -193,8 +195,8 @@ int run(const Options& opt) {
             }
             for (const std::string& f : files) shots.intrinsics[k].push_back(fileShot(f, opt.shotsDir));
         }
-        shots.low[k] = fileShot(io::shotsBoardPath(opt.shotsDir, false, s), opt.shotsDir);
-        shots.high[k] = fileShot(io::shotsBoardPath(opt.shotsDir, true, s), opt.shotsDir);
+        shots.low[k] = fileShot(boardShot[0][k], opt.shotsDir);
+        shots.high[k] = fileShot(boardShot[1][k], opt.shotsDir);
     }
     calib::ShotOptions so;
     so.board = board;

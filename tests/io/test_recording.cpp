@@ -153,6 +153,60 @@ TEST(Recording, VideoFilesWithFallbackFrameRate) {
     EXPECT_NEAR(cv::mean(img)[0], 40.0, 4.0);
 }
 
+// The formats docs/formats.md lists are read in recordings too (one per camera, its first
+// frame's): a TIFF camera beside a PNG one, lossless, and a frame in another format is named.
+TEST(Recording, FramesInTheOtherListedFormatsAreRead) {
+    const fs::path d = freshDir("formats");
+    RecordingWriter w;
+    ASSERT_EQ(w.open(d.string()), "");
+    std::vector<cv::Mat> right;
+    for (int i = 0; i < 3; ++i) {
+        ASSERT_EQ(w.writeFrame(Side::Left, {i, 1000 + 100 * i}, pattern(i, CV_8U)), "");
+        right.push_back(pattern(10 + i, CV_16U));
+        ASSERT_EQ(w.writeFrame(Side::Right, {i, 1004 + 100 * i}, right.back()), "");
+    }
+    ASSERT_EQ(w.finish({}), "");
+    for (int i = 0; i < 3; ++i) {
+        const fs::path png = d / "right" / frameFileName(i);
+        ASSERT_TRUE(
+            cv::imwrite((d / "right" / (frameStem(i) + ".tif")).string(), right[static_cast<size_t>(i)]));
+        fs::remove(png);
+    }
+    RecordingReader r;
+    ASSERT_EQ(r.open(d.string()), "");
+    EXPECT_EQ(r.framePath(Side::Right, 1), (d / "right" / "000001.tif").string());
+    for (size_t i = 0; i < 3; ++i) {
+        cv::Mat got;
+        ASSERT_EQ(r.readFrame(Side::Right, i, got), "");
+        EXPECT_EQ(cv::norm(got, right[i], cv::NORM_INF), 0.0) << "frame " << i;
+    }
+    // One camera, one format: a frame in another one is named as missing in the camera's.
+    fs::rename(d / "right" / "000002.tif", d / "right" / "000002.png");
+    const std::string err = r.open(d.string());
+    EXPECT_NE(err.find((d / "right" / "000002.tif").string() + ": listed in"), std::string::npos) << err;
+    EXPECT_NE(err.find("are .tif files"), std::string::npos) << err;
+}
+
+// Board shots in any listed format: found, and a missing one named with its .png path.
+TEST(Shots, BoardShotsInTheListedFormatsAreFound) {
+    const fs::path d = freshDir("shots");
+    ASSERT_EQ(writeImage(shotsBoardPath(d.string(), false, Side::Left), pattern(1, CV_8U)), "");
+    fs::create_directories(d / "boards" / "high");
+    ASSERT_TRUE(cv::imwrite((d / "boards" / "high" / "right.JPG").string(), pattern(2, CV_8U)));
+    std::string path;
+    EXPECT_EQ(findShotsBoard(d.string(), false, Side::Left, path), "");
+    EXPECT_EQ(path, shotsBoardPath(d.string(), false, Side::Left));
+    EXPECT_EQ(findShotsBoard(d.string(), true, Side::Right, path), "");
+    EXPECT_EQ(path, (d / "boards" / "high" / "right.JPG").string());
+    const std::string missing = findShotsBoard(d.string(), true, Side::Left, path);
+    EXPECT_NE(missing.find(shotsBoardPath(d.string(), true, Side::Left) + ": missing"), std::string::npos)
+        << missing;
+    EXPECT_NE(missing.find(".jpg, .jpeg, .tif"), std::string::npos) << missing;
+    ASSERT_TRUE(cv::imwrite((d / "boards" / "high" / "right.bmp").string(), pattern(3, CV_8U)));
+    const std::string two = findShotsBoard(d.string(), true, Side::Right, path);
+    EXPECT_NE(two.find("two images for one shot"), std::string::npos) << two;
+}
+
 TEST(AtomicFile, ReplacesWholeFileAndLeavesNoTemporary) {
     const fs::path d = freshDir("atomic");
     const std::string p = (d / "state.yaml").string();

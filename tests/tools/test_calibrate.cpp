@@ -160,6 +160,24 @@ TEST_F(CalibrateTool, MissingBoardShotIsNamed) {
     EXPECT_FALSE(fs::exists(dir_ + "/cal.yaml"));
 }
 
+// Board shots in another format the docs list (TIFF and BMP: lossless, so the result is the same).
+TEST_F(CalibrateTool, BoardShotsInOtherListedFormatsCalibrate) {
+    const std::string s = copyShots();
+    for (bool high : {false, true}) {
+        const std::string png = io::shotsBoardPath(s, high, Side::Right);
+        cv::Mat img;
+        ASSERT_EQ(io::readImage(png, img), "");
+        const std::string other = png.substr(0, png.size() - 4) + (high ? ".bmp" : ".tif");
+        ASSERT_EQ(io::writeImage(other, img), "");
+        fs::remove(png);
+    }
+    const std::string out = dir_ + "/formats.yaml";
+    const ToolRun r =
+        runCalibrate("--shots '" + s + "' --out '" + out + "' --low-height-mm 800 --high-height-mm 1300");
+    EXPECT_EQ(r.exitCode, 0) << r.err;
+    EXPECT_TRUE(fs::exists(out));
+}
+
 TEST_F(CalibrateTool, BlankBoardShotIsNamedAndNothingIsWritten) {
     const std::string s = copyShots();
     const std::string blank = io::shotsBoardPath(s, false, Side::Right);
