@@ -129,9 +129,13 @@ public:
             else frame = &raw_;
         }
         if (frame->size() != out.size() || frame->type() != out.type()) {
-            detail = std::string(sideName(side_)) + " frame " + std::to_string(st[i].index) + " is " +
-                     std::to_string(frame->cols) + "x" + std::to_string(frame->rows) +
-                     ", unlike the recording's first frame";
+            const std::string where = rec_->opt.preload ? rec_->opt.dir + ": " + sideName(side_) + " frame " +
+                                                              std::to_string(st[i].index)
+                                                        : readers_[0]->framePath(side_, i);
+            detail = where + ": the image is " + std::to_string(frame->cols) + "x" +
+                     std::to_string(frame->rows) + (frame->depth() == CV_16U ? " 16-bit" : " 8-bit") +
+                     ", unlike the recording's first " + std::to_string(out.cols) + "x" +
+                     std::to_string(out.rows) + (out.depth() == CV_16U ? " 16-bit" : " 8-bit") + " frame";
             ++counters_.errorFrames;
             return GrabStatus::Skipped;
         }

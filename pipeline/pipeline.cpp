@@ -25,6 +25,22 @@ namespace {
 
 using io::monoNowNs;
 
+// A skipped frame's reason without its numbers (file, frame index, size) is its cause: true the
+// first time a cause is seen. Bounded: a source inventing causes cannot grow the list.
+bool newSkipCause(std::vector<std::string>& seen, const std::string& detail) {
+    std::string cause;
+    for (char c : detail) {
+        const bool digit = c >= '0' && c <= '9';
+        if (!digit)
+            cause += c;
+        else if (cause.empty() || cause.back() != '#')
+            cause += '#';
+    }
+    if (std::find(seen.begin(), seen.end(), cause) != seen.end() || seen.size() >= 32) return false;
+    seen.push_back(cause);
+    return true;
+}
+
 std::int64_t wallNowNs() {
     timespec ts{};
     ::clock_gettime(CLOCK_REALTIME, &ts);
@@ -156,6 +172,7 @@ struct Pipeline::Impl {
         std::int64_t backoffMs = opt.reconnectMinMs, nextOpenNs = 0, lastFrameNs = monoNowNs();
         bool everOpened = false, failingToOpen = false;
         std::string detail;
+        std::vector<std::string> skipCauses;  // why frames were skipped, as newSkipCause keeps them
         while (running.load()) {
             beat(me);
             if (!src.isOpen()) {
@@ -241,7 +258,15 @@ struct Pipeline::Impl {
                 }
                 break;
             case io::GrabStatus::Skipped:
-                log->debug("{}: frame skipped: {}", src.name(), detail);
+                // Said once per cause (a camera sending broken frames would flood the log), the
+                // rest at debug; every one is counted (errorFrames).
+                if (newSkipCause(skipCauses, detail))
+                    log->warn(
+                        "{}: frame skipped, counted as an error frame: {} (further frames skipped for this "
+                        "cause are logged at debug level)",
+                        src.name(), detail);
+                else
+                    log->debug("{}: frame skipped: {}", src.name(), detail);
                 break;
             case io::GrabStatus::Lost:
                 cameraDown(k, detail.empty() ? "the device is gone" : detail);

@@ -5,16 +5,20 @@
 
 #include <filesystem>
 #include <map>
+#include <memory>
+#include <sstream>
 #include <thread>
 
 #include <unistd.h>
 
 #include <opencv2/core.hpp>
+#include <spdlog/sinks/ostream_sink.h>
 
 #include "core/measure/pairing.h"
 #include "core/synth/renderer.h"
 #include "core/synth/scene.h"
 #include "tests/support/synth_scenes.h"
+#include "io/log.h"
 #include "io/recording.h"
 #include "io/replay_source.h"
 #include "io/synthetic_source.h"
@@ -265,6 +269,71 @@ TEST_F(PipelineTest, AStalledStageStopsItsBeatsOnly) {
     EXPECT_EQ(b1[static_cast<size_t>(StageThread::Fuse)], b0[static_cast<size_t>(StageThread::Fuse)]);
     EXPECT_GT(b1[static_cast<size_t>(StageThread::Pair)], b0[static_cast<size_t>(StageThread::Pair)]);
     EXPECT_GT(b1[static_cast<size_t>(StageThread::Publish)], b0[static_cast<size_t>(StageThread::Publish)]);
+}
+
+int countOf(const std::string& text, const std::string& what) {
+    int n = 0;
+    for (size_t p = text.find(what); p != std::string::npos; p = text.find(what, p + 1)) ++n;
+    return n;
+}
+
+// Broken frames in the middle of a replay (a truncated PNG, twice, and a frame of another size):
+// skipped, each counted as an error frame of its camera, the log naming the file once per cause;
+// every other pair is measured.
+TEST_F(PipelineTest, BadFramesInAReplayAreNamedCountedAndSkipped) {
+    const std::string rec = dir_ + "/broken";
+    fs::remove_all(rec);
+    fs::copy(dir_ + "/recording", rec, fs::copy_options::recursive);
+    io::RecordingReader reader;
+    ASSERT_EQ(reader.open(rec), "");
+    const auto& ls = reader.stamps(Side::Left);
+    const auto& rs = reader.stamps(Side::Right);
+    ASSERT_GE(ls.size(), 8u);
+    ASSERT_GE(rs.size(), 8u);
+    const std::string truncated[2] = {reader.framePath(Side::Left, 3), reader.framePath(Side::Left, 5)};
+    const std::string otherSize = reader.framePath(Side::Right, 4);
+    for (const std::string& f : truncated) fs::resize_file(f, fs::file_size(f) / 2);
+    ASSERT_EQ(io::writeImage(otherSize, cv::Mat(100, 60, CV_8UC1, cv::Scalar(90))), "");
+    // The pairs of the frames that remain.
+    std::vector<measure::StampRef> left, right;
+    for (size_t i = 0; i < ls.size(); ++i)
+        if (i != 3 && i != 5) left.push_back({ls[i].monoNs, ls[i].index, static_cast<std::int64_t>(i)});
+    for (size_t i = 0; i < rs.size(); ++i)
+        if (i != 4) right.push_back({rs[i].monoNs, rs[i].index, static_cast<std::int64_t>(i)});
+    const auto pairs = measure::pairAll(left, right, measure::halfMedianIntervalNs(refsOf(ls)));
+
+    std::ostringstream log;
+    auto sink = std::make_shared<spdlog::sinks::ostream_sink_mt>(log);
+    io::moduleLogger("pipeline")->sinks().push_back(sink);
+    io::ReplayOptions ro;
+    ro.dir = rec;
+    ro.maxPace = true;
+    std::array<io::FrameSourcePtr, 2> src;
+    ASSERT_EQ(io::openReplay(ro, src[0], src[1]), "");
+    CollectingSink got;
+    Pipeline pipe(engine(), std::move(src), PipelineOptions{}, {&got});
+    pipe.start();
+    ASSERT_TRUE(pipe.waitFinished(std::chrono::minutes(5)));
+    pipe.stop();
+    auto& sinks = io::moduleLogger("pipeline")->sinks();
+    sinks.erase(std::remove(sinks.begin(), sinks.end(), sink), sinks.end());
+
+    const PipelineStats s = pipe.stats();
+    EXPECT_EQ(s.camera[0].errorFrames, 2);
+    EXPECT_EQ(s.camera[1].errorFrames, 1);
+    const std::string text = log.str();
+    EXPECT_EQ(countOf(text, truncated[0]), 1) << text;  // the first of its cause, named
+    EXPECT_EQ(countOf(text, "frame skipped, counted as an error frame"), 2) << text;
+    EXPECT_NE(text.find(truncated[0] + ": cannot decode image"), std::string::npos) << text;
+    EXPECT_NE(text.find(otherSize + ": the image is 60x100 8-bit, unlike the recording's first 676x380"),
+              std::string::npos)
+        << text;
+    const auto all = got.all();
+    ASSERT_EQ(all.size(), pairs.size());
+    for (size_t i = 0; i < all.size(); ++i) {
+        EXPECT_EQ(all[i].leftIndex, pairs[i].left.index) << "pair " << i;
+        EXPECT_EQ(all[i].rightIndex, pairs[i].right.index) << "pair " << i;
+    }
 }
 
 }  // namespace
