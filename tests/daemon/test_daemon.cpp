@@ -428,6 +428,29 @@ std::string writeConfig(const std::string& path, const std::string& dir, const s
     return path;
 }
 
+// systemctl status says when the CSV cannot take rows, with the count (the replay looping at its
+// recorded pace into /dev/full, where every write fails with ENOSPC).
+TEST_F(Daemon, TheStatusLineCountsRowsTheCsvCouldNotTake) {
+    testsupport::NotifyListener listener;
+    std::vector<std::string> args = serviceArgs(dir_, freePort(), writeConfig(dir_ + "/full.yaml", dir_));
+    args.insert(args.end(), {"--csv", "/dev/full"});
+    DaemonProcess d(args, {"NOTIFY_SOCKET=" + listener.notifySocket()}, dir_ + "/fullstatus.err");
+    std::optional<std::string> status;
+    for (std::size_t from = 0, at = 0;; from = at + 1) {
+        const auto m = listener.waitFor("STATUS=", std::chrono::seconds(60), from, &at);
+        if (!m) break;
+        if (const auto v = m->value("STATUS"); v && v->find("CSV NOT WRITING, ") != std::string::npos) {
+            status = v;
+            break;
+        }
+    }
+    ASSERT_TRUE(status) << readText(dir_ + "/fullstatus.err");
+    EXPECT_NE(status->find(" rows not written"), std::string::npos) << *status;
+    EXPECT_EQ(d.terminate(), 0);
+    EXPECT_EQ(countOf(readText(dir_ + "/fullstatus.err"), "could not write rows"), 1)
+        << readText(dir_ + "/fullstatus.err");
+}
+
 TEST_F(Daemon, NotifiesReadyOnlyOnceServingFeedsTheWatchdogAndStopsCleanly) {
     testsupport::NotifyListener listener;
     const int port = freePort();
