@@ -93,17 +93,24 @@ std::string CsvAppender::openFile() {
         const std::string ours = header_.substr(0, header_.size() - 1);
         if (eol == std::string::npos && ours.rfind(head, 0) == 0) {
             size = 0;  // an incomplete header of ours, nothing after it: start the file again
+        } else if (first != ours && ours.rfind(first + ",", 0) == 0) {
+            // Our own file of an earlier version (the header only gains columns at its end): set
+            // aside as a rotation would, so an upgrade neither mixes formats nor stops the service.
+            ::close(fd);
+            const std::string lacks = ours.substr(first.size() + 1);
+            if (std::string err = shiftFiles(); !err.empty())
+                return path_ + ": written by an earlier version (its header lacks the columns " + lacks +
+                       ") and cannot be set aside (" + err + "): move it away or name another file";
+            moduleLogger("output")->warn(
+                "{}: written by an earlier version (its header lacks the columns {}): moved to {}.1, a new "
+                "file begun",
+                path_, lacks, path_);
+            return openFile();
         } else if (first != ours) {
             ::close(fd);
-            std::string why =
-                ours.rfind(first + ",", 0) == 0
-                    ? "written by an earlier version (its header lacks the columns " +
-                          ours.substr(first.size() + 1) + ")"
-                    : "its first line is not the header this program writes (docs/formats.md): " +
-                          quoted(first);
-            return path_ + ": " + why +
-                   "; appending would mix two formats in one file: move it away (e.g. mv " + path_ + " " +
-                   path_ + ".old) or name another file";
+            return path_ + ": its first line is not the header this program writes (docs/formats.md): " +
+                   quoted(first) + "; appending would mix two formats in one file: move it away (e.g. mv " +
+                   path_ + " " + path_ + ".old) or name another file";
         } else if (const std::int64_t end = endOfLastLine(fd, size); end < size) {
             // A row cut short by a crash of an earlier run: not data, and the next row would join it.
             moduleLogger("output")->warn(
@@ -180,16 +187,22 @@ void CsvAppender::failed(int err) {
             path_, std::strerror(err), errnoHint(err));
 }
 
+std::string CsvAppender::shiftFiles() {
+    auto numbered = [this](int i) { return path_ + "." + std::to_string(i); };
+    const int keep = std::max(1, opt_.keepCount);
+    ::unlink(numbered(keep).c_str());
+    for (int i = keep - 1; i >= 1; --i) ::rename(numbered(i).c_str(), numbered(i + 1).c_str());
+    if (::rename(path_.c_str(), numbered(1).c_str()) != 0)
+        return "cannot rename it to " + numbered(1) + ": " + std::strerror(errno);
+    return {};
+}
+
 void CsvAppender::rotate() {
     auto log = moduleLogger("output");
-    auto numbered = [this](int i) { return path_ + "." + std::to_string(i); };
-    ::unlink(numbered(opt_.keepCount).c_str());
-    for (int i = opt_.keepCount - 1; i >= 1; --i) ::rename(numbered(i).c_str(), numbered(i + 1).c_str());
-    if (::rename(path_.c_str(), numbered(1).c_str()) != 0) {
+    if (std::string err = shiftFiles(); !err.empty()) {
         // Said once; the rows go on into the file as it is (growing past its limit, losing nothing).
         rotateFailed_ = true;
-        log->error("{}: cannot rotate to {}: {}; appending to it past output.csv_max_mb", path_, numbered(1),
-                   std::strerror(errno));
+        log->error("{}: {}; appending to it past output.csv_max_mb", path_, err);
         return;
     }
     ::close(fd_);
@@ -199,7 +212,7 @@ void CsvAppender::rotate() {
         log->error("after rotating: {}", err);
         return;
     }
-    log->info("{}: rotated (the previous file is {}, {} kept)", path_, numbered(1), opt_.keepCount);
+    log->info("{}: rotated (the previous file is {}.1, {} kept)", path_, path_, opt_.keepCount);
 }
 
 }  // namespace hotgauge::io

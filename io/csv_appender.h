@@ -2,8 +2,10 @@
 // daemon's measurement CSV (docs/formats.md) is one.
 //
 // - open() appends to an existing file with our header (a restart keeps the history), writes the
-//   header to a new or empty file, and refuses a file with any other header rather than mix two
-//   formats in one file. A last row left incomplete by a crash is cut off (it is not data).
+//   header to a new or empty file, sets a file of an earlier version of ours (its header a prefix
+//   of ours: columns are only ever added at the end) aside as a rotation would, and refuses a
+//   file with any other header rather than mix two formats in one file. A last row left
+//   incomplete by a crash is cut off (it is not data).
 // - A row is written whole or not at all: one write(2) of the complete line; when that writes
 //   only part of it (the disk filled up in the middle), the part is cut off again, so the file
 //   never holds half of one row joined to the next once space returns. Rows not written are
@@ -48,6 +50,8 @@ class CsvAppender {
   private:
     [[nodiscard]] std::string openFile();
     [[nodiscard]] bool writeWhole(const std::string& line);
+    // PATH to PATH.1 (PATH.1 to PATH.2, ...; the oldest beyond keepCount removed). "" or why not.
+    [[nodiscard]] std::string shiftFiles();
     void rotate();
     void failed(int err);
 

@@ -84,13 +84,21 @@ TEST_F(CsvAppenderTest, AFileWithAnotherHeaderIsRefusedAndLeftAlone) {
     EXPECT_NE(err.find("'time,value'"), std::string::npos) << err;
     EXPECT_NE(err.find("move it away"), std::string::npos) << err;
     EXPECT_EQ(readText(path_), "time,value\n1,2\n");
+}
 
-    // An earlier version's header (fewer columns): named as such, with the missing columns.
+// Our own file of an earlier version (its header lacks the newest columns): set aside as a
+// rotation would, a new file begun, nothing lost and no formats mixed.
+TEST_F(CsvAppenderTest, AFileOfAnEarlierVersionIsSetAsideAndANewOneBegun) {
+    std::ofstream(path_ + ".1") << kHeader << row(0);  // an older rotated file moves on
     std::ofstream(path_) << "a,b\n1,2\n";
-    const std::string older = f.open(path_, kHeader);
-    EXPECT_NE(older.find("earlier version"), std::string::npos) << older;
-    EXPECT_NE(older.find("lacks the columns c"), std::string::npos) << older;
-    EXPECT_EQ(readText(path_), "a,b\n1,2\n");
+    CsvAppender f;
+    ASSERT_EQ(f.open(path_, kHeader), "");
+    EXPECT_TRUE(f.append(row(1)));
+    EXPECT_EQ(readText(path_), kHeader + row(1));
+    EXPECT_EQ(readText(path_ + ".1"), "a,b\n1,2\n");
+    EXPECT_EQ(readText(path_ + ".2"), kHeader + row(0));
+    EXPECT_EQ(countOf(log_.str(), "written by an earlier version (its header lacks the columns c)"), 1)
+        << log_.str();
 }
 
 TEST_F(CsvAppenderTest, AnIncompleteLastRowOfAnEarlierRunIsCutOff) {
