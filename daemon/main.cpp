@@ -39,6 +39,12 @@ namespace {
 
 constexpr int kSummaryPeriodS = 10;
 
+// One camera in the summary: every way a frame can miss being measured, so none is lost unseen.
+std::string cameraFigures(const pipeline::CameraHealth& c) {
+    return fmt::format("{} ({} dropped, {} unpaired, {} bad frames)", c.up ? "up" : "DOWN", c.dropped,
+                       c.unpaired, c.errorFrames);
+}
+
 std::string summaryLine(const pipeline::PipelineStats& s, const pipeline::PublishedMeasurement& last,
                         const pipeline::AlarmState& alarms) {
     char diameter[64] = "no valid diameter";
@@ -50,13 +56,14 @@ std::string summaryLine(const pipeline::PipelineStats& s, const pipeline::Publis
     if (alarms.active & pipeline::kOver) a += " OVER";
     if (alarms.active & pipeline::kWarning) a += " WARNING";
     char buf[640];
-    std::snprintf(buf, sizeof buf,
-                  "%s; alarms%s (%lld raised); %.1f pairs/s, %lld published (%lld valid); latency p99 %.1f ms; cameras: "
-                  "left %s (%lld dropped), right %s (%lld dropped); pairing error p99 %.2f ms; resident %.1f MiB",
-                  diameter, a.empty() ? " none" : a.c_str(), static_cast<long long>(alarms.raisedCount), s.pairRateHz, static_cast<long long>(s.published), static_cast<long long>(s.valid),
-                  s.latency.p99Ms, s.camera[0].up ? "up" : "DOWN", static_cast<long long>(s.camera[0].dropped),
-                  s.camera[1].up ? "up" : "DOWN", static_cast<long long>(s.camera[1].dropped), s.pairSkew.p99Ms,
-                  pipeline::memoryFigures().rss);
+    std::snprintf(
+        buf, sizeof buf,
+        "%s; alarms%s (%lld raised); %.1f pairs/s, %lld published (%lld valid); "
+        "latency p99 %.1f ms; cameras: left %s, right %s; pairing error p99 %.2f ms; resident %.1f MiB",
+        diameter, a.empty() ? " none" : a.c_str(), static_cast<long long>(alarms.raisedCount), s.pairRateHz,
+        static_cast<long long>(s.published), static_cast<long long>(s.valid), s.latency.p99Ms,
+        cameraFigures(s.camera[0]).c_str(), cameraFigures(s.camera[1]).c_str(), s.pairSkew.p99Ms,
+        pipeline::memoryFigures().rss);
     return buf;
 }
 

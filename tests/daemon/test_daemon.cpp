@@ -184,6 +184,11 @@ TEST_F(Daemon, ReplayAtMaxPaceBehindAStalledStageWritesEveryPair) {
         << readText(dir_ + "/stall.err");
     EXPECT_EQ(readText(dir_ + "/stall.csv"), readText(dir_ + "/stall_measure.csv"))
         << readText(dir_ + "/stall.err");
+    // The summary shows every way a frame can miss being measured (the pairs lost before were unpaired).
+    const std::string err = readText(dir_ + "/stall.err");
+    EXPECT_NE(err.find("left up (0 dropped, 0 unpaired, 0 bad frames), right up (0 dropped, 0 unpaired"),
+              std::string::npos)
+        << err;
 }
 
 // A restart (a watchdog's, a reboot's) appends to the CSV: the history stays, the header is not
