@@ -2,6 +2,7 @@
 #include "io/recording.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -29,12 +30,13 @@ std::string timestampsPath(const std::string& dir, Side side) {
 }
 
 // The image formats docs/formats.md lists, each in lower and upper case as cameras' software
-// writes either.
+// writes either (a named file is looked for in these; a folder's files match in any case).
 constexpr const char* kImageExtensions[] = {".png", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp", ".pgm",
                                             ".PNG", ".JPG", ".JPEG", ".TIF", ".TIFF", ".BMP", ".PGM"};
 
 bool hasImageExtension(const fs::path& p) {
-    const std::string ext = p.extension().string();
+    std::string ext = p.extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
     return std::any_of(std::begin(kImageExtensions), std::end(kImageExtensions),
                        [&](const char* e) { return ext == e; });
 }

@@ -205,6 +205,12 @@ TEST(Shots, BoardShotsInTheListedFormatsAreFound) {
     ASSERT_TRUE(cv::imwrite((d / "boards" / "high" / "right.bmp").string(), pattern(3, CV_8U)));
     const std::string two = findShotsBoard(d.string(), true, Side::Right, path);
     EXPECT_NE(two.find("two images for one shot"), std::string::npos) << two;
+    // A folder's images (the intrinsics shots) match in any case.
+    fs::create_directories(d / "views");
+    ASSERT_TRUE(cv::imwrite((d / "views" / "a.Png").string(), pattern(4, CV_8U)));
+    ASSERT_TRUE(cv::imwrite((d / "views" / "b.tif").string(), pattern(5, CV_8U)));
+    std::ofstream(d / "views" / "notes.txt") << "not an image\n";
+    EXPECT_EQ(listImages((d / "views").string()).size(), 2u);
 }
 
 TEST(AtomicFile, ReplacesWholeFileAndLeavesNoTemporary) {
