@@ -220,6 +220,43 @@ TEST_F(Daemon, TheCsvIsAppendedAcrossRestartsAndAForeignOneIsRefused) {
     EXPECT_EQ(readText(foreign), "time;diameter\n1;190\n");
 }
 
+// Rotation as configured (output.csv_max_mb, output.csv_keep_count): every file starts with the
+// header and stays within the size, and the newest files hold the newest rows in order.
+TEST_F(Daemon, TheCsvIsRotatedAtItsSizeKeepingTheNewestFiles) {
+    const auto m = runTool("measure --calibration " + quote(dir_ + "/cal.yaml") + " --recording " +
+                           quote(dir_ + "/recording") + " --csv " + quote(dir_ + "/rotate_measure.csv"));
+    ASSERT_EQ(m.exitCode, 0) << m.err;
+    std::istringstream in(readText(dir_ + "/rotate_measure.csv"));
+    std::string header;
+    std::getline(in, header);
+    std::vector<std::string> rows;
+    for (std::string line; std::getline(in, line);) rows.push_back(line);
+    ASSERT_GE(rows.size(), 8u);
+    // Room for the header and two rows a file (rows are about the same length).
+    const size_t maxBytes = header.size() + 1 + 2 * (rows[0].size() + 1) + 4;
+    std::ofstream(dir_ + "/rotate.yaml")
+        << "version: 1\noutput: {csv_max_mb: " << maxBytes * 1e-6 << ", csv_keep_count: 2}\n";
+    const std::string csv = dir_ + "/rotate.csv";
+    DaemonProcess d({"--config", dir_ + "/rotate.yaml", "--calibration", dir_ + "/cal.yaml", "--replay",
+                     dir_ + "/recording", "--pace", "max", "--csv", csv, "--modbus-bind",
+                     "127.0.0.1:" + std::to_string(freePort())},
+                    {}, dir_ + "/rotate.err");
+    ASSERT_EQ(d.wait(300), 0) << readText(dir_ + "/rotate.err");
+    std::vector<std::string> kept;  // oldest file first
+    for (const std::string& f : {csv + ".2", csv + ".1", csv}) {
+        const std::string text = readText(f);
+        EXPECT_LE(text.size(), maxBytes) << f;
+        EXPECT_EQ(text.rfind(header + "\n", 0), 0u) << f;
+        std::istringstream lines(text.substr(std::min(text.size(), header.size() + 1)));
+        for (std::string line; std::getline(lines, line);) kept.push_back(line);
+    }
+    EXPECT_FALSE(fs::exists(csv + ".3"));
+    ASSERT_GE(kept.size(), 4u);
+    ASSERT_LE(kept.size(), rows.size());
+    EXPECT_EQ(kept,
+              std::vector<std::string>(rows.end() - static_cast<std::ptrdiff_t>(kept.size()), rows.end()));
+}
+
 // A CSV that cannot take a single row (/dev/full: every write fails with ENOSPC): the daemon
 // measures on, says so once, and counts every row it could not write in its summary (the STATUS
 // line says the same, from the same figures).
