@@ -41,6 +41,18 @@ bool hasImageExtension(const fs::path& p) {
                        [&](const char* e) { return ext == e; });
 }
 
+// True for a .png file that does not end with the IEND chunk every complete PNG ends with.
+bool isTruncatedPng(const std::string& path) {
+    std::string ext = fs::path(path).extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+    if (ext != ".png") return false;
+    static constexpr unsigned char kEnd[12] = {0, 0, 0, 0, 'I', 'E', 'N', 'D', 0xAE, 0x42, 0x60, 0x82};
+    std::ifstream in(path, std::ios::binary);
+    unsigned char tail[12] = {};
+    if (!in.seekg(-12, std::ios::end) || !in.read(reinterpret_cast<char*>(tail), 12)) return true;
+    return std::memcmp(tail, kEnd, sizeof kEnd) != 0;
+}
+
 // The one file STEM.<image extension> there is: "" or why not (none, or several to choose from).
 std::string findImage(const std::string& stem, std::string& path) {
     std::vector<std::string> found;
@@ -235,6 +247,12 @@ std::string readImage(const std::string& path, cv::Mat& image) {
     std::error_code ec;
     if (!fs::exists(path, ec)) return path + ": no such file";
     if (!fs::is_regular_file(path, ec)) return path + ": not a regular file";
+    // A PNG cut short (copied while written, a disk that filled up) is told by its missing end
+    // chunk before libpng sees it: libpng would print a bare "Read Error" to stderr, naming nothing.
+    if (isTruncatedPng(path))
+        return path +
+               ": cannot decode image: a truncated PNG (its end chunk is missing: cut short while "
+               "being written or copied?)";
     try {
         image = cv::imread(path, cv::IMREAD_UNCHANGED);
     } catch (const cv::Exception& e) {

@@ -1,8 +1,12 @@
 // Recording folder format: write/read round trip, CSV validation, missing and corrupt frames.
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <unistd.h>
 
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
 
@@ -117,6 +121,25 @@ TEST(Recording, MissingAndCorruptFramesAreNamed) {
     const std::string err = r.readFrame(Side::Right, 1, img);
     EXPECT_NE(err.find("000001.png"), std::string::npos) << err;
     EXPECT_NE(err.find("cannot decode"), std::string::npos) << err;
+    // Cut short further on (past the header, as a copy in progress leaves it): named as truncated,
+    // and nothing of libpng's own ("libpng error: Read Error", naming no file) on stderr.
+    const fs::path cut = d / "left" / "000001.png";
+    fs::resize_file(cut, fs::file_size(cut) / 2);
+    const std::string errPath = (d / "stderr.txt").string();
+    std::fflush(stderr);
+    const int saved = ::dup(2);
+    const int to = ::open(errPath.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    ::dup2(to, 2);
+    const std::string cutErr = r.readFrame(Side::Left, 1, img);
+    std::fflush(stderr);
+    ::dup2(saved, 2);
+    ::close(saved);
+    ::close(to);
+    EXPECT_NE(cutErr.find(cut.string() + ": cannot decode image: a truncated PNG"), std::string::npos)
+        << cutErr;
+    std::ifstream errIn(errPath);
+    const std::string stray((std::istreambuf_iterator<char>(errIn)), std::istreambuf_iterator<char>());
+    EXPECT_EQ(stray, "");
     // Remove a listed frame: open refuses and names it.
     fs::remove(d / "left" / "000000.png");
     RecordingReader r2;
