@@ -147,8 +147,8 @@ bool CsvAppender::append(const std::string& row) {
     headerWritten_ = true;
     if (!writing_.load()) {
         writing_.store(true);
-        moduleLogger("output")->info("{}: writing again; could not write {} rows while it failed", path_,
-                                     failedSince_);
+        moduleLogger("output")->info("{}: writing again; could not write {} rows while it failed ({})", path_,
+                                     failedSince_, errnoHint(failedErrno_));
         failedSince_ = 0;
     }
     return true;
@@ -180,6 +180,7 @@ bool CsvAppender::writeWhole(const std::string& line) {
 void CsvAppender::failed(int err) {
     rowsNotWritten_.fetch_add(1, std::memory_order_relaxed);
     ++failedSince_;
+    failedErrno_ = err;
     if (writing_.exchange(false))
         moduleLogger("output")->error(
             "{}: could not write rows: {} ({}); counting the rows not written until it "

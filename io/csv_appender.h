@@ -63,6 +63,7 @@ class CsvAppender {
     bool tornBytes_ = false;        // part of a failed row could not be cut off (done before the next write)
     std::int64_t sizeBytes_ = 0;    // the file's size after the last whole row
     std::int64_t failedSince_ = 0;  // rows not written in the current failure
+    int failedErrno_ = 0;           // why the last of them was not
     bool rotateFailed_ = false;
     std::atomic<std::int64_t> rowsNotWritten_{0};
     std::atomic<bool> writing_{true};

@@ -137,8 +137,12 @@ TEST_F(CsvAppenderTest, AFullDiskLosesWholeRowsOnlyCountedAndLoggedOnceEachWay) 
     EXPECT_TRUE(f.writing());
     EXPECT_EQ(readText(path_), kHeader + row(1) + row(2) + row(6));  // no part of row 3
     EXPECT_EQ(countOf(log_.str(), "could not write rows"), 1) << log_.str();
-    EXPECT_EQ(countOf(log_.str(), "file size limit reached"), 1) << log_.str();
-    EXPECT_EQ(countOf(log_.str(), "writing again; could not write 3 rows"), 1) << log_.str();
+    EXPECT_EQ(countOf(log_.str(), "could not write rows: File too large (file size limit reached)"), 1)
+        << log_.str();
+    EXPECT_EQ(countOf(log_.str(),
+                      "writing again; could not write 3 rows while it failed (file size limit reached)"),
+              1)
+        << log_.str();
 }
 
 // /dev/full: every write fails with ENOSPC. Counted, said once, no error at open.
