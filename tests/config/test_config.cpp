@@ -288,7 +288,8 @@ TEST(Schema, EveryKeyNamesItsUnitOrWhatItCounts) {
     const std::map<std::string, std::string> unitSuffix = {
         {"mm", "_mm"},   {"px", "_px"},   {"deg", "_deg"},     {"ms", "_ms"},     {"s", "_s"},
         {"Hz", "_hz"},   {"ppm", "_ppm"}, {"us", "_us"},       {"ns", "_ns"},     {"electrons", "_electrons"},
-        {"bits", "_bits"}, {"mm/m", "_mm_per_m"}, {"mm/s", "_mm_per_s"}, {"%", "_percent"}};
+        {"bits", "_bits"}, {"mm/m", "_mm_per_m"}, {"mm/s", "_mm_per_s"}, {"%", "_percent"},
+        {"MB", "_mb"}};
     const std::vector<std::string> dimensionless = {"_fraction", "_count", "_coefficient", "_exponent", "_mode",
                                                     "_path", "_file", "_dir", "_address", "_id", "_register"};
     const std::set<std::string> named = {"k1", "k2", "p1", "p2", "k3", "version", "seed", "level"};
