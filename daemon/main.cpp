@@ -42,6 +42,12 @@ namespace {
 
 constexpr int kSummaryPeriodS = 10;
 
+// One camera in the summary: every way a frame can miss being measured, so none is lost unseen.
+std::string cameraFigures(const pipeline::CameraHealth& c) {
+    return fmt::format("{} ({} dropped, {} unpaired, {} bad frames)", c.up ? "up" : "DOWN", c.dropped,
+                       c.unpaired, c.errorFrames);
+}
+
 std::string summaryLine(const pipeline::PipelineStats& s, const pipeline::PublishedMeasurement& last,
                         const pipeline::AlarmState& alarms) {
     char diameter[64] = "no valid diameter";
@@ -53,13 +59,14 @@ std::string summaryLine(const pipeline::PipelineStats& s, const pipeline::Publis
     if (alarms.active & pipeline::kOver) a += " OVER";
     if (alarms.active & pipeline::kWarning) a += " WARNING";
     char buf[640];
-    std::snprintf(buf, sizeof buf,
-                  "%s; alarms%s (%lld raised); %.1f pairs/s, %lld published (%lld valid); latency p99 %.1f ms; cameras: "
-                  "left %s (%lld dropped), right %s (%lld dropped); pairing error p99 %.2f ms; resident %.1f MiB",
-                  diameter, a.empty() ? " none" : a.c_str(), static_cast<long long>(alarms.raisedCount), s.pairRateHz, static_cast<long long>(s.published), static_cast<long long>(s.valid),
-                  s.latency.p99Ms, s.camera[0].up ? "up" : "DOWN", static_cast<long long>(s.camera[0].dropped),
-                  s.camera[1].up ? "up" : "DOWN", static_cast<long long>(s.camera[1].dropped), s.pairSkew.p99Ms,
-                  pipeline::memoryFigures().rss);
+    std::snprintf(
+        buf, sizeof buf,
+        "%s; alarms%s (%lld raised); %.1f pairs/s, %lld published (%lld valid); "
+        "latency p99 %.1f ms; cameras: left %s, right %s; pairing error p99 %.2f ms; resident %.1f MiB",
+        diameter, a.empty() ? " none" : a.c_str(), static_cast<long long>(alarms.raisedCount), s.pairRateHz,
+        static_cast<long long>(s.published), static_cast<long long>(s.valid), s.latency.p99Ms,
+        cameraFigures(s.camera[0]).c_str(), cameraFigures(s.camera[1]).c_str(), s.pairSkew.p99Ms,
+        pipeline::memoryFigures().rss);
     return buf;
 }
 
@@ -134,9 +141,16 @@ Setpoints initialSetpoints(const config::Config& cfg, const std::string& path, s
 
 using hotgauge::io::monoNowNs;
 
+// The CSV's trouble for the status and the summary ("" when every row was written).
+std::string csvTrouble(const pipeline::CsvFileSink* csv) {
+    if (!csv || csv->rowsNotWritten() == 0) return {};
+    return fmt::format("; CSV {}{} rows not written", csv->writing() ? "" : "NOT WRITING, ",
+                       csv->rowsNotWritten());
+}
+
 // STATUS= for systemctl status: one line, at most 200 bytes.
 std::string statusText(const pipeline::PipelineStats& s, const pipeline::PublishedMeasurement& last,
-                       const pipeline::AlarmState& alarms) {
+                       const pipeline::AlarmState& alarms, const pipeline::CsvFileSink* csv) {
     char d[64];
     if (last.sequence && last.m.valid) std::snprintf(d, sizeof d, "%.3f mm", last.m.diameterMm);
     else std::snprintf(d, sizeof d, "no valid diameter");
@@ -147,7 +161,7 @@ std::string statusText(const pipeline::PipelineStats& s, const pipeline::Publish
     char buf[256];
     std::snprintf(buf, sizeof buf, "%s; cameras L %s R %s; alarms%s; %.1f pairs/s", d, s.camera[0].up ? "ok" : "DOWN",
                   s.camera[1].up ? "ok" : "DOWN", a.empty() ? " none" : a.c_str(), s.pairRateHz);
-    return service::statusLine(buf);
+    return service::statusLine(buf + csvTrouble(csv));
 }
 
 // SIGHUP: the file re-read and checked completely; what can change live changes between two
@@ -246,7 +260,9 @@ int main(int argc, char** argv) {
     ap.flag("--loop", &loop, "with --replay: start again at the end (source.replay_loop_mode loop)");
     ap.text("--pace", "recorded|max", &pace, "with --replay: at its timestamps, or every pair as fast as measured");
     ap.text("--log-level", "LEVEL", &logLevel, "trace, debug, info, warn, error, critical or off (overrides logging.level)");
-    ap.text("--csv", "FILE", &csvPath, "append every measurement to this CSV (overrides output.csv_file)");
+    ap.text("--csv", "FILE", &csvPath,
+            "append every measurement to this CSV (overrides output.csv_file; a new file gets the "
+            "header, a file with another header is refused: exit 73)");
     ap.text("--modbus-bind", "ADDR:PORT", &modbusBind,
             "serve the registers here (overrides plc.listen_address; default 127.0.0.1:1502)");
     pipeline::tuneAllocatorForSteadyState();
@@ -398,9 +414,15 @@ int main(int argc, char** argv) {
     pipeline::LatestMeasurement latest;
     pipeline::CsvFileSink csv;
     std::vector<pipeline::MeasurementSink*> sinks{&latest, &plc};
+    const pipeline::CsvFileSink* csvSink = nullptr;  // null: no CSV configured
     if (!cfg.output.csvFile.empty()) {
-        if (std::string err = csv.open(cfg.output.csvFile); !err.empty()) return ap.fail(tools::kExitCantCreat, err);
+        io::CsvAppenderOptions co;
+        co.maxBytes = static_cast<std::int64_t>(cfg.output.csvMaxMb * 1e6);
+        co.keepCount = cfg.output.csvKeepCount;
+        if (std::string err = csv.open(cfg.output.csvFile, co); !err.empty())
+            return ap.fail(tools::kExitCantCreat, err);
         sinks.push_back(&csv);
+        csvSink = &csv;
     }
     measure::MeasureOptions measureOpt = config::measureOptions(cfg);
     if (std::string err = io::configureEdgeMap(cfg.measurement.srfModelFile, measureOpt); !err.empty())
@@ -443,7 +465,7 @@ int main(int argc, char** argv) {
     for (int t = 0; t < pipeline::kThreadCount; ++t) names.emplace_back(pipeline::threadName(t));
     service::WatchdogMonitor watchdog(notifier.watchdogPeriodUs(), names);
     (void)watchdog.update(pipe.beats(), monoNowNs());
-    if (!notifier.ready(statusText(pipe.stats(), latest.latest(), plc.alarms())))
+    if (!notifier.ready(statusText(pipe.stats(), latest.latest(), plc.alarms(), csvSink)))
         log->warn("READY=1 could not be sent: {}", notifier.lastError());
     log->info("ready{}", watchdog.enabled() ? fmt::format(" (watchdog every {:.1f} s)", watchdog.periodUs() * 1e-6) : "");
 
@@ -466,7 +488,7 @@ int main(int argc, char** argv) {
             (void)notifier.reloading("reloading " + (configPath.empty() ? std::string("(no file)") : configPath));
             const std::string why = reloadConfig(configPath, withOverrides, cfg, calibration, pipe, plc, *log);
             if (why.empty()) {
-                (void)notifier.ready(statusText(pipe.stats(), latest.latest(), plc.alarms()));
+                (void)notifier.ready(statusText(pipe.stats(), latest.latest(), plc.alarms(), csvSink));
             } else {
                 log->error("reload refused, the running config stays: {}", why);
                 (void)notifier.ready(service::statusLine("reload refused: " + why));
@@ -491,16 +513,16 @@ int main(int argc, char** argv) {
             if (v.stalled) log->error("{}: the watchdog is no longer fed, systemd will restart the service", watchdog.describeStall());
             else log->info("every stage is turning again");
             (void)notifier.status(v.stalled ? service::statusLine("STALLED: " + watchdog.describeStall())
-                                            : statusText(st, latest.latest(), plc.alarms()));
+                                            : statusText(st, latest.latest(), plc.alarms(), csvSink));
             lastStatusNs = now;
         }
         if (!v.stalled && now - lastStatusNs >= 2'000'000'000) {
-            (void)notifier.status(statusText(st, latest.latest(), plc.alarms()));
+            (void)notifier.status(statusText(st, latest.latest(), plc.alarms(), csvSink));
             lastStatusNs = now;
         }
         if (now - lastSummaryNs >= kSummaryPeriodS * 1'000'000'000LL) {
             lastSummaryNs = now;
-            std::string line = summaryLine(st, latest.latest(), plc.alarms());
+            std::string line = summaryLine(st, latest.latest(), plc.alarms()) + csvTrouble(csvSink);
             if (pusher)
                 line += pusher->reachable() ? fmt::format("; PLC push ok ({} writes)", pusher->writes())
                                             : fmt::format("; PLC push UNREACHABLE ({} failures)", pusher->failures());
@@ -511,6 +533,6 @@ int main(int argc, char** argv) {
     plc.stopHeartbeat();
     if (pusher) pusher->stop();
     server.stop();
-    log->info("stopped: {}", summaryLine(pipe.stats(), latest.latest(), plc.alarms()));
+    log->info("stopped: {}{}", summaryLine(pipe.stats(), latest.latest(), plc.alarms()), csvTrouble(csvSink));
     return tools::kExitOk;
 }

@@ -25,6 +25,28 @@ namespace {
 
 using io::monoNowNs;
 
+// A skipped frame's reason without its numbers (file, frame index, size) is its cause: true the
+// first time a cause is seen. Bounded: a source inventing causes cannot grow the list.
+bool newSkipCause(std::vector<std::string>& seen, const std::string& detail) {
+    std::string cause;
+    for (char c : detail) {
+        const bool digit = c >= '0' && c <= '9';
+        if (!digit)
+            cause += c;
+        else if (cause.empty() || cause.back() != '#')
+            cause += '#';
+    }
+    if (std::find(seen.begin(), seen.end(), cause) != seen.end() || seen.size() >= 32) return false;
+    seen.push_back(cause);
+    return true;
+}
+
+std::int64_t wallNowNs() {
+    timespec ts{};
+    ::clock_gettime(CLOCK_REALTIME, &ts);
+    return ts.tv_sec * 1'000'000'000LL + ts.tv_nsec;
+}
+
 }  // namespace
 
 struct Pipeline::Impl {
@@ -150,6 +172,7 @@ struct Pipeline::Impl {
         std::int64_t backoffMs = opt.reconnectMinMs, nextOpenNs = 0, lastFrameNs = monoNowNs();
         bool everOpened = false, failingToOpen = false;
         std::string detail;
+        std::vector<std::string> skipCauses;  // why frames were skipped, as newSkipCause keeps them
         while (running.load()) {
             beat(me);
             if (!src.isOpen()) {
@@ -235,7 +258,15 @@ struct Pipeline::Impl {
                 }
                 break;
             case io::GrabStatus::Skipped:
-                log->debug("{}: frame skipped: {}", src.name(), detail);
+                // Said once per cause (a camera sending broken frames would flood the log), the
+                // rest at debug; every one is counted (errorFrames).
+                if (newSkipCause(skipCauses, detail))
+                    log->warn(
+                        "{}: frame skipped, counted as an error frame: {} (further frames skipped for this "
+                        "cause are logged at debug level)",
+                        src.name(), detail);
+                else
+                    log->debug("{}: frame skipped: {}", src.name(), detail);
                 break;
             case io::GrabStatus::Lost:
                 cameraDown(k, detail.empty() ? "the device is gone" : detail);
@@ -300,10 +331,13 @@ struct Pipeline::Impl {
             pools[side]->release(static_cast<int>(s.position));
             ++cams[side].unpaired;
         });
+        bool ended[2] = {false, false};
         while (running.load()) {
             beat(StageThread::Pair);
             bool any = false;
             for (int k = 0; k < 2; ++k) {
+                // Read before the ring is emptied: once it is set, the camera's last frame is in the ring.
+                const bool endedNow = cams[k].ended.load();
                 while (auto slot = captureRing[k].tryPop()) {
                     const FrameSlot& fs = pools[k]->slot(*slot);
                     const measure::StampRef ref{fs.info.monoNs, fs.info.sequence, *slot};
@@ -311,15 +345,24 @@ struct Pipeline::Impl {
                     else pairer.pushRight(ref);
                     any = true;
                 }
+                if (endedNow && !ended[k]) pairer.markEnded(k);
+                ended[k] = endedNow;
             }
-            pairer.expire(maxWaitNs);
             // A camera that is down delivers nothing: the other's frames are decided now.
             const bool oneDown = cams[0].down.load() || cams[1].down.load();
+            // Every pair whose frames are here first: while the stage waited for a free job, both
+            // rings filled, and expiring before pairing dropped frames whose partners had come.
             while (auto p = pairer.next(oneDown)) {
                 if (!sendPair(*p, live)) return;
             }
-            const bool ended = cams[0].ended.load() && cams[1].ended.load();
-            if (ended && captureRing[0].empty() && captureRing[1].empty()) {
+            // Only live cameras expire: a replay at max pace delivers every frame, later but
+            // surely, and its end is known (markEnded), so waiting loses nothing.
+            if (live) {
+                pairer.expire(maxWaitNs);
+                while (auto p = pairer.next(oneDown))
+                    if (!sendPair(*p, live)) return;
+            }
+            if (ended[0] && ended[1]) {
                 while (auto p = pairer.next(true))
                     if (!sendPair(*p, live)) return;
                 pairDone.store(true);
@@ -426,6 +469,7 @@ struct Pipeline::Impl {
             p.rightIndex = job.info[1].sequence;
             p.leftMonoNs = job.info[0].monoNs;
             p.rightMonoNs = job.info[1].monoNs;
+            p.leftUtcNs = live[0] ? wallNowNs() - (now - job.info[0].monoNs) : 0;
             p.publishedMonoNs = now;
             // From the capture timestamp when it is this host's clock now, else from arrival.
             std::int64_t captured = 0;

@@ -165,6 +165,114 @@ TEST_F(Daemon, ReplayAtMaxPaceWritesTheSameCsvAsMeasure) {
     EXPECT_NE(readText(dir_ + "/replay.err").find("measured to its end"), std::string::npos);
 }
 
+// The same under an artificially slowed stage (the register stage stalled 1.5 s as the replay
+// starts, the test hook of docs/operations.md): the rings fill behind it and the pair stage then
+// takes several frames of each camera at once. The pairing wait is one frame period here, so
+// that frames queued two deep would expire, as four deep did with the default on a loaded
+// machine; a replay at max pace waits for every pair instead.
+TEST_F(Daemon, ReplayAtMaxPaceBehindAStalledStageWritesEveryPair) {
+    const auto m = runTool("measure --calibration " + quote(dir_ + "/cal.yaml") + " --recording " +
+                           quote(dir_ + "/recording") + " --csv " + quote(dir_ + "/stall_measure.csv"));
+    ASSERT_EQ(m.exitCode, 0) << m.err;
+    std::ofstream(dir_ + "/stall.yaml") << "version: 1\npairing: {max_wait_ms: 34}\n";
+    DaemonProcess d({"--config", dir_ + "/stall.yaml", "--calibration", dir_ + "/cal.yaml", "--replay",
+                     dir_ + "/recording", "--pace", "max", "--csv", dir_ + "/stall.csv", "--modbus-bind",
+                     "127.0.0.1:" + std::to_string(freePort())},
+                    {"HOTGAUGE_TEST_STALL=register:0:1500"}, dir_ + "/stall.err");
+    ASSERT_EQ(d.wait(300), 0) << readText(dir_ + "/stall.err");
+    EXPECT_NE(readText(dir_ + "/stall.err").find("stalling the register stage"), std::string::npos)
+        << readText(dir_ + "/stall.err");
+    EXPECT_EQ(readText(dir_ + "/stall.csv"), readText(dir_ + "/stall_measure.csv"))
+        << readText(dir_ + "/stall.err");
+    // The summary shows every way a frame can miss being measured (the pairs lost before were unpaired).
+    const std::string err = readText(dir_ + "/stall.err");
+    EXPECT_NE(err.find("left up (0 dropped, 0 unpaired, 0 bad frames), right up (0 dropped, 0 unpaired"),
+              std::string::npos)
+        << err;
+}
+
+// A restart (a watchdog's, a reboot's) appends to the CSV: the history stays, the header is not
+// repeated. A file with another header is refused (exit 73) and left as it was.
+TEST_F(Daemon, TheCsvIsAppendedAcrossRestartsAndAForeignOneIsRefused) {
+    const auto m = runTool("measure --calibration " + quote(dir_ + "/cal.yaml") + " --recording " +
+                           quote(dir_ + "/recording") + " --csv " + quote(dir_ + "/append_measure.csv"));
+    ASSERT_EQ(m.exitCode, 0) << m.err;
+    const std::string once = readText(dir_ + "/append_measure.csv");
+    const std::string rows = once.substr(once.find('\n') + 1);
+    const std::string csv = dir_ + "/append.csv";
+    for (int run = 0; run < 2; ++run) {
+        DaemonProcess d({"--calibration", dir_ + "/cal.yaml", "--replay", dir_ + "/recording", "--pace",
+                         "max", "--csv", csv, "--modbus-bind", "127.0.0.1:" + std::to_string(freePort())},
+                        {}, dir_ + "/append.err");
+        ASSERT_EQ(d.wait(300), 0) << readText(dir_ + "/append.err");
+    }
+    EXPECT_EQ(readText(csv), once + rows);
+
+    const std::string foreign = dir_ + "/foreign.csv";
+    std::ofstream(foreign) << "time;diameter\n1;190\n";
+    DaemonProcess d({"--calibration", dir_ + "/cal.yaml", "--replay", dir_ + "/recording", "--pace", "max",
+                     "--csv", foreign, "--modbus-bind", "127.0.0.1:" + std::to_string(freePort())},
+                    {}, dir_ + "/foreign.err");
+    EXPECT_EQ(d.wait(120), 73);
+    const std::string err = readText(dir_ + "/foreign.err");
+    EXPECT_NE(err.find(foreign + ": its first line is not the header"), std::string::npos) << err;
+    EXPECT_NE(err.find("move it away"), std::string::npos) << err;
+    EXPECT_EQ(readText(foreign), "time;diameter\n1;190\n");
+}
+
+// Rotation as configured (output.csv_max_mb, output.csv_keep_count): every file starts with the
+// header and stays within the size, and the newest files hold the newest rows in order.
+TEST_F(Daemon, TheCsvIsRotatedAtItsSizeKeepingTheNewestFiles) {
+    const auto m = runTool("measure --calibration " + quote(dir_ + "/cal.yaml") + " --recording " +
+                           quote(dir_ + "/recording") + " --csv " + quote(dir_ + "/rotate_measure.csv"));
+    ASSERT_EQ(m.exitCode, 0) << m.err;
+    std::istringstream in(readText(dir_ + "/rotate_measure.csv"));
+    std::string header;
+    std::getline(in, header);
+    std::vector<std::string> rows;
+    for (std::string line; std::getline(in, line);) rows.push_back(line);
+    ASSERT_GE(rows.size(), 8u);
+    // Room for the header and two rows a file (rows are about the same length).
+    const size_t maxBytes = header.size() + 1 + 2 * (rows[0].size() + 1) + 4;
+    std::ofstream(dir_ + "/rotate.yaml")
+        << "version: 1\noutput: {csv_max_mb: " << maxBytes * 1e-6 << ", csv_keep_count: 2}\n";
+    const std::string csv = dir_ + "/rotate.csv";
+    DaemonProcess d({"--config", dir_ + "/rotate.yaml", "--calibration", dir_ + "/cal.yaml", "--replay",
+                     dir_ + "/recording", "--pace", "max", "--csv", csv, "--modbus-bind",
+                     "127.0.0.1:" + std::to_string(freePort())},
+                    {}, dir_ + "/rotate.err");
+    ASSERT_EQ(d.wait(300), 0) << readText(dir_ + "/rotate.err");
+    std::vector<std::string> kept;  // oldest file first
+    for (const std::string& f : {csv + ".2", csv + ".1", csv}) {
+        const std::string text = readText(f);
+        EXPECT_LE(text.size(), maxBytes) << f;
+        EXPECT_EQ(text.rfind(header + "\n", 0), 0u) << f;
+        std::istringstream lines(text.substr(std::min(text.size(), header.size() + 1)));
+        for (std::string line; std::getline(lines, line);) kept.push_back(line);
+    }
+    EXPECT_FALSE(fs::exists(csv + ".3"));
+    ASSERT_GE(kept.size(), 4u);
+    ASSERT_LE(kept.size(), rows.size());
+    EXPECT_EQ(kept,
+              std::vector<std::string>(rows.end() - static_cast<std::ptrdiff_t>(kept.size()), rows.end()));
+}
+
+// A CSV that cannot take a single row (/dev/full: every write fails with ENOSPC): the daemon
+// measures on, says so once, and counts every row it could not write in its summary (the STATUS
+// line says the same, from the same figures).
+TEST_F(Daemon, RowsTheDiskCannotTakeAreCountedAndSaidOnce) {
+    DaemonProcess d({"--calibration", dir_ + "/cal.yaml", "--replay", dir_ + "/recording", "--pace", "max",
+                     "--csv", "/dev/full", "--modbus-bind", "127.0.0.1:" + std::to_string(freePort())},
+                    {}, dir_ + "/full.err");
+    ASSERT_EQ(d.wait(300), 0) << readText(dir_ + "/full.err");
+    const std::string err = readText(dir_ + "/full.err");
+    EXPECT_EQ(countOf(err, "could not write rows"), 1) << err;
+    EXPECT_EQ(countOf(err, "(disk full)"), 1) << err;
+    const auto pairs = static_cast<int>(readCsv(dir_ + "/recording/left_timestamps.csv").size()) - 1;
+    EXPECT_NE(err.find("CSV NOT WRITING, " + std::to_string(pairs) + " rows not written"), std::string::npos)
+        << err;
+}
+
 TEST_F(Daemon, BadInputGetsItsExitCodeAndAClearMessage) {
     // A config error: exit 78 (systemd's RestartPreventExitStatus), naming file, line and key.
     std::ofstream(dir_ + "/bad.yaml") << "version: 1\npairing:\n  tolerance_ms: -3\n";
@@ -222,11 +330,16 @@ struct FakeCameraDaemon {
             err);
     }
     void command(const std::string& line) const { std::ofstream(ctl, std::ios::app) << line << "\n"; }
+    // A valid CSV row of a live camera: its time_utc (the 11th column) is given.
+    static bool validLiveRow(const std::vector<std::string>& r) {
+        return r.size() == 11 && r[0] != "timestamp_ns" && r[9] == "1" && r[10].size() == 24 &&
+               r[10].back() == 'Z';
+    }
     // Valid CSV rows with a left timestamp after `ns`.
     [[nodiscard]] int validRowsAfter(std::int64_t ns) const {
         int n = 0;
         for (const auto& r : readCsv(csv))
-            if (r.size() == 10 && r[0] != "timestamp_ns" && r[9] == "1" && std::stoll(r[0]) > ns) ++n;
+            if (validLiveRow(r) && std::stoll(r[0]) > ns) ++n;
         return n;
     }
 };
@@ -254,7 +367,7 @@ TEST_F(Daemon, ACameraUnpluggedAndPluggedBackIsReportedOnceAndMeasuredAgain) {
     EXPECT_GE(after, 3) << readText(cams.err);
     int within5s = 0;
     for (const auto& r : readCsv(cams.csv))
-        if (r.size() == 10 && r[0] != "timestamp_ns" && r[9] == "1") {
+        if (FakeCameraDaemon::validLiveRow(r)) {
             const std::int64_t t = std::stoll(r[0]);
             within5s += t > replugNs && t < replugNs + 5'000'000'000LL;
         }
@@ -355,6 +468,29 @@ std::vector<std::string> serviceArgs(const std::string& dir, int port, const std
 std::string writeConfig(const std::string& path, const std::string& dir, const std::string& extra = "") {
     std::ofstream(path) << "version: 1\nstation: {state_dir: " << dir << "/state}\n" << extra;
     return path;
+}
+
+// systemctl status says when the CSV cannot take rows, with the count (the replay looping at its
+// recorded pace into /dev/full, where every write fails with ENOSPC).
+TEST_F(Daemon, TheStatusLineCountsRowsTheCsvCouldNotTake) {
+    testsupport::NotifyListener listener;
+    std::vector<std::string> args = serviceArgs(dir_, freePort(), writeConfig(dir_ + "/full.yaml", dir_));
+    args.insert(args.end(), {"--csv", "/dev/full"});
+    DaemonProcess d(args, {"NOTIFY_SOCKET=" + listener.notifySocket()}, dir_ + "/fullstatus.err");
+    std::optional<std::string> status;
+    for (std::size_t from = 0, at = 0;; from = at + 1) {
+        const auto m = listener.waitFor("STATUS=", std::chrono::seconds(60), from, &at);
+        if (!m) break;
+        if (const auto v = m->value("STATUS"); v && v->find("CSV NOT WRITING, ") != std::string::npos) {
+            status = v;
+            break;
+        }
+    }
+    ASSERT_TRUE(status) << readText(dir_ + "/fullstatus.err");
+    EXPECT_NE(status->find(" rows not written"), std::string::npos) << *status;
+    EXPECT_EQ(d.terminate(), 0);
+    EXPECT_EQ(countOf(readText(dir_ + "/fullstatus.err"), "could not write rows"), 1)
+        << readText(dir_ + "/fullstatus.err");
 }
 
 TEST_F(Daemon, NotifiesReadyOnlyOnceServingFeedsTheWatchdogAndStopsCleanly) {
