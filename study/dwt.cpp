@@ -89,18 +89,17 @@ inline int offsetOf(int taps, DwtBoundary b) { return b == DwtBoundary::Symmetri
 // The filter kernels: every output is a sum over the taps of a coefficient times a source run
 // (a shifted even/odd half-line, or a whole row). They go block by block of one 64-byte vector
 // (16 floats, 8 doubles; one AVX-512 register, two AVX2 ones), keeping the block's accumulators
-// in registers over all taps and storing each output once. The previous form, a multiply-add
-// over the whole run per tap, read and wrote every output once per tap: 16 times for db8.
-// The sums run over the taps in ascending order, as before. Always inlined: so they are
+// in registers over all taps and storing each output once (a multiply-add pass over the whole
+// run per tap would read and write every output 16 times for db8). The sums run over the taps
+// in ascending order. Always inlined: so they are
 // compiled into each AVX clone of their callers instead of as baseline code.
 // The vector type only passes between always-inline functions of this file, so GCC's note that
 // its by-value ABI differs between targets does not apply.
 #pragma GCC diagnostic ignored "-Wpsabi"
 
-// 32 bytes: one AVX2 register, two SSE2 ones, half an AVX-512 one. With 64-byte vectors the AVX2
-// clone ran 6x slower (bench_fusion built for x86-64-v3 without clones: DWT16 121.7 -> 19.2 ms,
-// DWT2 24.0 -> 11.2 ms), as GCC 12 lowers the halves badly; on AVX-512 the two widths measured
-// the same within the noise (DWT16 17.9-21.9 ms at 64, 19.3-20.1 ms at 32, runs alternated).
+// 32 bytes: one AVX2 register, two SSE2 ones, half an AVX-512 one. GCC 12 lowers the halves of
+// 64-byte vectors badly for AVX2 (several times slower there), and on AVX-512 the two widths run
+// alike (figures: docs/performance.md).
 template <typename T>
 struct Lanes {
     typedef T V __attribute__((vector_size(32)));

@@ -52,7 +52,7 @@ typedef std::int64_t VecI __attribute__((vector_size(8 * kLanes)));  // lane mas
 // Then log2 x = e + lc + log2(1 + r), r = m inv - 1 in one FMA, |r| <= 1/33 (a rounding of
 // 2^-53 |r|), and log2(1 + r) = r p(r), p the degree-7 minimax polynomial of log2(1 + r) / r on
 // |r| <= 1/33 (Remez exchange in 60-digit decimals: study/log2_minimax.py), whose error
-// there is 8.9e-16 on p, 2.7e-17 on r p (the series to r^10 before it: three more operations
+// there is 8.9e-16 on p, 2.7e-17 on r p (the series to r^10 would take three more operations
 // per logarithm for 7e-18). The errors: lc's rounding <= 5.6e-17, the polynomial's 2.7e-17, its
 // evaluation ~2e-17, lc + r p rounds at its own scale (< 1), adding e last half an ulp of the
 // result. No division: the atanh form below needs one per logarithm, and a 512-bit division has

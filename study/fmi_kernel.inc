@@ -32,9 +32,8 @@ namespace lanes = HOTGAUGE_FMI_ISA;
 [[gnu::always_inline]] inline VecD vmin(const VecD& a, const VecD& b) { return a < b ? a : b; }
 [[gnu::always_inline]] inline VecD vmax(const VecD& a, const VecD& b) { return a > b ? a : b; }
 
-// Table entries at integer lanes: one gather instruction on AVX-512 and AVX2 (8 % less time for
-// all of FMI than kLanes scalar loads on AVX-512), scalar loads elsewhere (GCC has no portable
-// gather).
+// Table entries at integer lanes: one gather instruction on AVX-512 and AVX2 (cheaper than kLanes
+// scalar loads there), scalar loads elsewhere (GCC has no portable gather).
 typedef std::int32_t VecI32 __attribute__((vector_size(4 * kLanes)));
 [[gnu::always_inline]] inline VecD lookup(const double* t, const VecI32& idx) {
 #if HOTGAUGE_FMI_AVX512
@@ -136,7 +135,7 @@ template <int L>
     constexpr int window = L == 1 ? 1 : L == 9 ? 3 : L == 25 ? 5 : 7;
     static_assert(window * window == L);
     // The normalisation in 32-bit integer lanes: the table indices need no conversion from
-    // double (one per lane and entry before), and window equality is a bitwise test.
+    // double (which would cost one per lane and entry), and window equality is a bitwise test.
     VecI32* xi = w.x;
     int k = 0;
     for (int dc = 0; dc < window; ++dc)  // column-major, as MATLAB's sub(:)
@@ -245,7 +244,7 @@ inline constexpr double kPackK = 1024.0, kDdUnits = 4.0 * kPackK * kPackK;
 // S_{L-k}), so both cases share the code.
 // In two halves: boundCells (the cells, the mixing weight) and windowFmi (the cells' logarithms),
 // so that fmiRow can run the other pair's first half while this pair's mixing weight waits for
-// its divisions and square root (0.89x of the time of one pair after the other).
+// its divisions and square root, instead of waiting for them.
 template <int L>
 struct PairCells {
     VecD mass[2 * L - 1], dd[2 * L - 1];  // each cell's bound mass and d_i d_j

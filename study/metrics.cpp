@@ -311,7 +311,7 @@ double detail::featureMutualInformationWith(const FmiKernel& kernel, const cv::M
     const FmiRowSum rowSumOf = kernel.rowSum;
     std::vector<double> rowSum(static_cast<size_t>(M - 2 * w), 0.0);
     // Stripes of rows; each keeps the feature rows of its current window rows in a small ring
-    // (whole feature images were 3 x 16 MB at 2.7K, and their page faults cost ~20 % of FMI).
+    // (whole feature images would be 3 x 16 MB at 2.7K, and their page faults cost ~20 % of FMI).
     constexpr int kStripes = 16;
     cv::parallel_for_(cv::Range(0, kStripes), [&](const cv::Range& range) {
         std::vector<int> ring(static_cast<size_t>(3 * window * cols));

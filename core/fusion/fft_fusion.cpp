@@ -36,8 +36,8 @@ void initFftw() {
 // plan per column of the half spectrum) allocated 193 times per pair. Without buffering the
 // planner takes strided codelets (`dft-directbuf`, buffer on the stack); plans that had not
 // buffered are the same plan, bit for bit (tests/alloc counts fuse()'s allocations; docs/fusion.md).
-// Measured plans keep FFTW's choice: at 2704x1520 its buffered column plans were the faster
-// (transforms 100 vs 134 ms, median of 15 interleaved, loaded machine) and do not allocate per column.
+// Measured plans keep FFTW's choice: at 2704x1520 its buffered column plans are the faster
+// (docs/performance.md) and do not allocate per column.
 unsigned flagsOf(FftPlanEffort e) {
     switch (e) {
         case FftPlanEffort::Estimate: return FFTW_ESTIMATE | FFTW_NO_BUFFERING;
