@@ -87,11 +87,10 @@ inline int mapInverse(long q, int n, DwtBoundary b) {
 inline int offsetOf(int taps, DwtBoundary b) { return b == DwtBoundary::Symmetric ? 1 : taps / 2; }
 
 // The filter kernels: every output is a sum over the taps of a coefficient times a source run
-// (a shifted even/odd half-line, or a whole row). They go block by block of one 64-byte vector
-// (16 floats, 8 doubles; one AVX-512 register, two AVX2 ones), keeping the block's accumulators
-// in registers over all taps and storing each output once (a multiply-add pass over the whole
-// run per tap would read and write every output 16 times for db8). The sums run over the taps
-// in ascending order. Always inlined: so they are
+// (a shifted even/odd half-line, or a whole row). They go block by block of one vector (Lanes
+// below), keeping the block's accumulators in registers over all taps and storing each output
+// once (a multiply-add pass over the whole run per tap would read and write every output 16
+// times for db8). The sums run over the taps in ascending order. Always inlined: so they are
 // compiled into each AVX clone of their callers instead of as baseline code.
 // The vector type only passes between always-inline functions of this file, so GCC's note that
 // its by-value ABI differs between targets does not apply.
