@@ -2,6 +2,7 @@
 #include "pipeline/tolerance.h"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 
 namespace hotgauge::pipeline {
@@ -13,7 +14,6 @@ void ToleranceAlarms::step(One& a, bool beyond, bool inside) {
             a.raw = true;
             a.run = 0;
             a.latched = opt_.latched;
-            ++state_.raisedCount;
         }
     } else {
         a.run = inside ? a.run + 1 : 0;
@@ -47,6 +47,8 @@ unsigned ToleranceAlarms::update(bool valid, double d, const Setpoints& sp) {
     if (over_.raw || over_.latched) active |= kOver;
     if (warning_.raw || warning_.latched) active |= kWarning;
     state_.active = active;
+    // Counted as the PLC sees them: a rise hidden by a latched alarm still on is not a new alarm.
+    state_.raisedCount += std::popcount(active & ~before);
     return before ^ active;
 }
 

@@ -25,7 +25,7 @@ enum AlarmBit : unsigned { kUnder = 1u, kOver = 2u, kWarning = 4u };
 
 struct AlarmState {
     unsigned active = 0;        // AlarmBit mask as shown to the PLC (latched ones included)
-    std::int64_t raisedCount = 0;  // alarms raised since start (each under/over/warning rise)
+    std::int64_t raisedCount = 0;  // alarms raised since start: one per bit of `active` turning on
 };
 
 // Debounce and hysteresis per alarm: a condition must hold for debounceCount consecutive valid

@@ -2,6 +2,7 @@
 // (head and tail excluded, reset per bar) against hand-worked sequences.
 #include <gtest/gtest.h>
 
+#include <bit>
 #include <cmath>
 
 #include "pipeline/tolerance.h"
@@ -61,6 +62,32 @@ TEST(ToleranceAlarms, LatchedAlarmsStayUntilAcknowledgedAndTheCauseIsGone) {
     EXPECT_EQ(a.state().raisedCount, 2);
 }
 
+// Register 19 counts alarms as the PLC sees them: one per status bit turning on. A latched alarm
+// whose condition returns before it was acknowledged is still the same alarm to the PLC.
+TEST(ToleranceAlarms, RaisedCountIsOnePerOnTransitionSeenLatchedOrNot) {
+    const Setpoints sp = product();
+    for (bool latched : {false, true}) {
+        ToleranceAlarms a(AlarmOptions{1, 0.0, latched});
+        unsigned ons = 0;
+        unsigned shown = 0;
+        // under, back, under, back, under: three rises of the condition
+        for (double d : {188.0, 190.0, 188.0, 190.0, 188.0}) {
+            a.update(true, d, sp);
+            ons += std::popcount(a.state().active & ~shown);
+            shown = a.state().active;
+        }
+        EXPECT_EQ(a.state().raisedCount, latched ? 1 : 3) << "latched " << latched;
+        EXPECT_EQ(a.state().raisedCount, ons) << "latched " << latched;
+        // Acknowledged once the cause is gone, the next rise is a new alarm in both modes.
+        a.update(true, 190.0, sp);
+        a.acknowledge();
+        shown = a.state().active;
+        EXPECT_EQ(shown, 0u);
+        a.update(true, 188.0, sp);
+        EXPECT_EQ(a.state().raisedCount, latched ? 2 : 4) << "latched " << latched;
+    }
+}
+
 TEST(ToleranceAlarms, WarningBandIsBetweenTheWarningFractionAndTheTolerance) {
     ToleranceAlarms a(AlarmOptions{1, 0.0, false});
     const Setpoints sp = product();  // warning below 189.5 (down to 189.0) and above 191.0 (up to 192.0)
@@ -86,6 +113,15 @@ TEST(Setpoints, NonsenseIsRefusedWithAReason) {
     s = product();
     s.warningFraction = 1.5;
     EXPECT_NE(checkSetpoints(s), "");
+    // -0.0 passes `< 0` but is no tolerance anyone means (it printed as "--0.000").
+    for (double Setpoints::*field :
+         {&Setpoints::toleranceMinusMm, &Setpoints::tolerancePlusMm, &Setpoints::warningFraction}) {
+        s = product();
+        s.*field = -0.0;
+        EXPECT_NE(checkSetpoints(s), "");
+        s.*field = 0.0;
+        EXPECT_EQ(checkSetpoints(s), "");
+    }
     s = product();
     s.productId = 70000;
     EXPECT_NE(checkSetpoints(s), "");
