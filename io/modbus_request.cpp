@@ -25,12 +25,33 @@ void putHeader(std::vector<uint8_t>& out, const uint8_t* request, size_t pduSize
     out.push_back(request[6]);
 }
 
-FrameOutcome exceptionResponse(const uint8_t* request, size_t frameSize, uint8_t code,
+// What the outcome says of the request itself (unit, function, start, quantity).
+FrameOutcome describe(const uint8_t* request, FrameOutcome o) {
+    o.unitId = request[6];
+    o.function = request[7];
+    if (o.function == kReadHolding || o.function == kReadInput || o.function == kWriteMultiple) {
+        o.start = be16(request + kMbapSize + 1);
+        o.quantity = be16(request + kMbapSize + 3);
+    } else if (o.function == kWriteSingle) {
+        o.start = be16(request + kMbapSize + 1);
+        o.quantity = 1;
+    }
+    return o;
+}
+
+FrameOutcome exceptionResponse(const uint8_t* request, size_t frameSize, uint8_t code, Refusal why,
                                std::vector<uint8_t>& out) {
     putHeader(out, request, 2);
     out.push_back(static_cast<uint8_t>(request[7] | 0x80));
     out.push_back(code);
-    return {Frame::Answered, frameSize, code, ""};
+    FrameOutcome o{Frame::Answered, frameSize, code, ""};
+    o.refusal = why;
+    return describe(request, o);
+}
+
+// A write the table refused: 02 is the table's own (no writable range), anything else the handler's.
+Refusal writeRefusal(uint8_t code) {
+    return code == kIllegalAddress ? Refusal::BadAddress : Refusal::ByHandler;
 }
 
 FrameOutcome malformed(const char* reason) { return {Frame::Malformed, 0, 0, reason}; }
@@ -73,7 +94,11 @@ FrameOutcome handleFrame(std::span<const uint8_t> in, RegisterTable& table, uint
         }
     }
     if (in.size() < frameSize) return {};
-    if (p[6] != unitId && p[6] != kUnitIdNotSignificant) return {Frame::Dropped, frameSize, 0, ""};
+    if (p[6] != unitId && p[6] != kUnitIdNotSignificant) {
+        FrameOutcome o{Frame::Dropped, frameSize, 0, ""};
+        o.refusal = Refusal::WrongUnit;
+        return describe(p, o);
+    }
 
     const uint8_t fc = p[7];
     const uint8_t* pdu = p + kMbapSize;
@@ -82,10 +107,10 @@ FrameOutcome handleFrame(std::span<const uint8_t> in, RegisterTable& table, uint
         case kReadInput: {
             const uint16_t start = be16(pdu + 1), quantity = be16(pdu + 3);
             if (quantity == 0 || quantity > kMaxReadQuantity)
-                return exceptionResponse(p, frameSize, kIllegalValue, out);
+                return exceptionResponse(p, frameSize, kIllegalValue, Refusal::BadQuantity, out);
             std::array<uint16_t, kMaxReadQuantity> words{};
             if (!table.read(start, std::span<uint16_t>(words.data(), quantity)))
-                return exceptionResponse(p, frameSize, kIllegalAddress, out);
+                return exceptionResponse(p, frameSize, kIllegalAddress, Refusal::BadAddress, out);
             putHeader(out, p, 2u + 2u * quantity);
             out.push_back(fc);
             out.push_back(static_cast<uint8_t>(2 * quantity));
@@ -95,7 +120,7 @@ FrameOutcome handleFrame(std::span<const uint8_t> in, RegisterTable& table, uint
         case kWriteSingle: {
             const uint16_t start = be16(pdu + 1), value = be16(pdu + 3);
             const uint8_t code = table.write(start, std::span<const uint16_t>(&value, 1));
-            if (code != 0) return exceptionResponse(p, frameSize, code, out);
+            if (code != 0) return exceptionResponse(p, frameSize, code, writeRefusal(code), out);
             // The normal response echoes the request (spec §6.6).
             putHeader(out, p, 5);
             out.insert(out.end(), pdu, pdu + 5);
@@ -105,11 +130,11 @@ FrameOutcome handleFrame(std::span<const uint8_t> in, RegisterTable& table, uint
             const uint16_t start = be16(pdu + 1), quantity = be16(pdu + 3);
             const uint8_t byteCount = pdu[5];
             if (quantity == 0 || quantity > kMaxWriteQuantity || byteCount != 2u * quantity)
-                return exceptionResponse(p, frameSize, kIllegalValue, out);
+                return exceptionResponse(p, frameSize, kIllegalValue, Refusal::BadQuantity, out);
             std::array<uint16_t, kMaxWriteQuantity> words{};
             for (uint16_t i = 0; i < quantity; ++i) words[i] = be16(pdu + 6 + 2 * i);
             const uint8_t code = table.write(start, std::span<const uint16_t>(words.data(), quantity));
-            if (code != 0) return exceptionResponse(p, frameSize, code, out);
+            if (code != 0) return exceptionResponse(p, frameSize, code, writeRefusal(code), out);
             putHeader(out, p, 5);
             out.push_back(fc);
             put16(out, start);
@@ -117,7 +142,7 @@ FrameOutcome handleFrame(std::span<const uint8_t> in, RegisterTable& table, uint
             return {Frame::Answered, frameSize, 0, ""};
         }
         default:
-            return exceptionResponse(p, frameSize, kIllegalFunction, out);
+            return exceptionResponse(p, frameSize, kIllegalFunction, Refusal::BadFunction, out);
     }
 }
 

@@ -30,11 +30,25 @@ enum class Frame {
     Malformed,   // the stream cannot be trusted from here on: close the connection
 };
 
+// Why a well-framed request was not served, for the counts and the first-of-each log line.
+enum class Refusal {
+    None,
+    WrongUnit,    // for another unit id: dropped, not answered
+    BadFunction,  // exception 01
+    BadAddress,   // exception 02: outside the table, or a write outside the writable ranges
+    BadQuantity,  // exception 03 for the quantity or the FC 16 byte count
+    ByHandler,    // a write handler refused the value (its code: 03, 04)
+};
+
 struct FrameOutcome {
     Frame frame = Frame::Incomplete;
     size_t consumed = 0;      // bytes of the input the frame took (Answered, Dropped)
     uint8_t exception = 0;    // the exception code answered, 0 for a normal response
     const char* reason = "";  // why it is Malformed, for the log
+    Refusal refusal = Refusal::None;
+    // The request, for a log line that says what was refused (Answered, Dropped).
+    uint8_t unitId = 0, function = 0;
+    uint16_t start = 0, quantity = 0;
 };
 
 // Looks at the frame at the front of `in` and handles it: a read is answered from the table, a write goes

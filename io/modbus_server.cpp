@@ -79,7 +79,9 @@ struct ModbusServer::Impl {
     std::vector<Connection> conns;
 
     std::atomic<int64_t> clientsNow{0}, accepted{0}, closedIdle{0}, evicted{0}, requests{0}, exceptions{0},
-        malformed{0}, wrongUnit{0}, closedOverflow{0}, closedByPeer{0};
+        malformed{0}, wrongUnit{0}, closedOverflow{0}, closedByPeer{0}, badAddress{0}, badFunction{0},
+        badQuantity{0}, refusedByHandler{0};
+    bool refusalLogged[6] = {};  // per modbus::Refusal: its first occurrence is logged, all are counted
     int64_t acceptPausedUntilMs = 0;
     bool acceptPausedLogged = false;
     int64_t lastWarnMs = -kWarnEveryMs;
@@ -106,6 +108,59 @@ struct ModbusServer::Impl {
         } else {
             ++warnsHeld;
             log->debug("{} sent a malformed frame ({}): connection closed", c.peer, reason);
+        }
+    }
+
+    // Counts a refused request by cause and logs the first of each cause with its client, so a
+    // PLC programmer sees e.g. "requests for unit 2 ignored (configured 1)" once, not a flood.
+    void noteRefusal(const Connection& c, const modbus::FrameOutcome& r) {
+        using modbus::Refusal;
+        std::atomic<int64_t>* counter = nullptr;
+        switch (r.refusal) {
+            case Refusal::None:
+                return;
+            case Refusal::WrongUnit:
+                counter = &wrongUnit;
+                break;
+            case Refusal::BadAddress:
+                counter = &badAddress;
+                break;
+            case Refusal::BadFunction:
+                counter = &badFunction;
+                break;
+            case Refusal::BadQuantity:
+                counter = &badQuantity;
+                break;
+            case Refusal::ByHandler:
+                counter = &refusedByHandler;
+                break;
+        }
+        ++*counter;
+        bool& logged = refusalLogged[static_cast<int>(r.refusal)];
+        if (logged) return;
+        logged = true;
+        const char* later = "; further ones are counted, not logged";
+        switch (r.refusal) {
+            case Refusal::WrongUnit:
+                log->warn(
+                    "requests for unit {} ignored (configured {}; 255 is answered too): first from {}{}",
+                    r.unitId, options.unitId, c.peer, later);
+                break;
+            case Refusal::BadAddress:
+                log->warn("{} {} registers {}..{}: illegal data address (exception 02; the map is 0..{}){}",
+                          c.peer, r.function == 0x03 || r.function == 0x04 ? "read" : "wrote", r.start,
+                          r.start + std::max<int>(r.quantity, 1) - 1, table.count() - 1, later);
+                break;
+            case Refusal::BadFunction:
+                log->warn("{} used function code {}: not served (exception 01; 03, 04, 06 and 16 are){}",
+                          c.peer, r.function, later);
+                break;
+            case Refusal::BadQuantity:
+                log->warn("{} asked function {} for {} registers from {}: illegal quantity (exception 03){}",
+                          c.peer, r.function, r.quantity, r.start, later);
+                break;
+            default:  // the handler logs why it refused a value
+                break;
         }
     }
 
@@ -168,10 +223,8 @@ struct ModbusServer::Impl {
                 return;
             }
             used += r.consumed;
-            if (r.frame == modbus::Frame::Dropped) {
-                ++wrongUnit;
-                continue;
-            }
+            noteRefusal(c, r);
+            if (r.frame == modbus::Frame::Dropped) continue;
             ++requests;
             if (r.exception != 0) ++exceptions;
             ++c.requests;
@@ -394,6 +447,10 @@ ModbusServerStats ModbusServer::stats() const {
     s.wrongUnit = m.wrongUnit;
     s.closedOverflow = m.closedOverflow;
     s.closedByPeer = m.closedByPeer;
+    s.badAddress = m.badAddress;
+    s.badFunction = m.badFunction;
+    s.badQuantity = m.badQuantity;
+    s.refusedByHandler = m.refusedByHandler;
     return s;
 }
 

@@ -27,6 +27,9 @@ struct ModbusServerStats {
             malformed = 0, wrongUnit = 0;
     int64_t closedOverflow = 0;  // closed because their responses piled up unread
     int64_t closedByPeer = 0;    // closed by the client (or a socket error)
+    // Requests refused with an exception, per cause (wrongUnit above: the ones not answered).
+    int64_t badAddress = 0, badFunction = 0, badQuantity = 0;
+    int64_t refusedByHandler = 0;  // a value the register map's write handler refused (03, 04)
 };
 
 // Thread-bound to its own thread once started; start(), stop(), stats() and boundPort() may be called from

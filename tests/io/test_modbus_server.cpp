@@ -1,10 +1,13 @@
 // The request handler's exact bytes (framing, function codes, exceptions) and the server over real sockets:
 // start-up errors, buffering, malformed frames closing only their connection, atomic block updates.
 #include <gtest/gtest.h>
+#include <spdlog/sinks/ringbuffer_sink.h>
 
+#include <algorithm>
 #include <atomic>
 #include <thread>
 
+#include "io/log.h"
 #include "io/modbus_request.h"
 #include "io/modbus_server.h"
 #include "tests/modbus/raw_client.h"
@@ -274,6 +277,57 @@ TEST(ModbusServer, ServesOverTcpAndReportsClients) {
     ASSERT_EQ(changes.size(), 2u);
     EXPECT_EQ(changes[0], std::make_pair(localName, true));
     EXPECT_EQ(changes[1], std::make_pair(localName, false));
+}
+
+// Refused requests leave a trace: counted per cause, the first of each logged with its client.
+TEST(ModbusServer, RefusalsAreCountedPerCauseAndTheFirstOfEachLogged) {
+    auto sink = std::make_shared<spdlog::sinks::ringbuffer_sink_mt>(200);
+    sink->set_pattern("%l %v");
+    moduleLogger("modbus")->sinks().push_back(sink);
+    Fixture f;
+    ModbusServer s(f.table, testOptions());
+    ASSERT_EQ(s.start(), "");
+    std::string peer;
+    {
+        testing::RawClient c(s.boundPort());
+        ASSERT_TRUE(c.connected());
+        sockaddr_in me{};
+        socklen_t len = sizeof me;
+        getsockname(c.fd(), reinterpret_cast<sockaddr*>(&me), &len);
+        peer = "127.0.0.1:" + std::to_string(ntohs(me.sin_port));
+        uint16_t tid = 1;
+        for (int i = 0; i < 3; ++i) {
+            ASSERT_TRUE(c.send(frame(tid++, 2, readPdu(3, 0, 1))));  // unit 2: dropped
+            ASSERT_TRUE(c.send(frame(tid, 1, readPdu(3, 38, 5))));   // past the table: 02
+            EXPECT_EQ(*c.recvFrame(), exceptionFrame(tid++, 3, 2));
+            ASSERT_TRUE(c.send(frame(tid, 1, Bytes{0x2B, 0x0E, 0x01, 0x00, 0x00})));  // FC 43: 01
+            EXPECT_EQ(*c.recvFrame(), exceptionFrame(tid++, 0x2B, 1));
+            ASSERT_TRUE(c.send(frame(tid, 1, readPdu(4, 0, 126))));  // more than 125: 03
+            EXPECT_EQ(*c.recvFrame(), exceptionFrame(tid++, 4, 3));
+            ASSERT_TRUE(c.send(frame(tid, 1, writeMultiplePdu(10, {0xDEAD}))));  // the handler's 03
+            EXPECT_EQ(*c.recvFrame(), exceptionFrame(tid++, 16, 3));
+        }
+    }
+    ASSERT_TRUE(testing::waitUntil([&] { return s.stats().clientsNow == 0; }));
+    const ModbusServerStats st = s.stats();
+    EXPECT_EQ(st.wrongUnit, 3);
+    EXPECT_EQ(st.badAddress, 3);
+    EXPECT_EQ(st.badFunction, 3);
+    EXPECT_EQ(st.badQuantity, 3);
+    EXPECT_EQ(st.refusedByHandler, 3);
+    s.stop();
+    auto count = [&](const std::string& needle) {
+        int n = 0;
+        for (const std::string& l : sink->last_formatted()) n += l.find(needle) != std::string::npos;
+        return n;
+    };
+    EXPECT_EQ(count("requests for unit 2 ignored (configured 1"), 1);
+    EXPECT_EQ(count("first from " + peer), 1);
+    EXPECT_EQ(count(peer + " read registers 38..42: illegal data address"), 1);
+    EXPECT_EQ(count(peer + " used function code 43"), 1);
+    EXPECT_EQ(count(peer + " asked function 4 for 126 registers from 0: illegal quantity"), 1);
+    auto& sinks = moduleLogger("modbus")->sinks();
+    sinks.erase(std::remove(sinks.begin(), sinks.end(), sink), sinks.end());
 }
 
 TEST(ModbusServer, MalformedFrameClosesOnlyItsConnection) {
