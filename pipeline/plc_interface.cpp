@@ -1,8 +1,10 @@
 // The register map kept from the publications, the heartbeat, and the PLC's setpoint writes.
 #include "pipeline/plc_interface.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <ctime>
 #include <limits>
 
@@ -28,11 +30,19 @@ const char* alarmName(unsigned bit) {
 
 }  // namespace
 
-PlcInterface::PlcInterface(io::RegisterTable& table, const PlcOptions& options, const Setpoints& initial)
-    : table_(table), opt_(options), setpoints_(asRegistered(initial)), alarms_(options.alarms), bars_(options.bars) {
+PlcInterface::PlcInterface(io::RegisterTable& table, const PlcOptions& options, const Setpoints& initial,
+                           bool fromPlc)
+    : table_(table),
+      opt_(options),
+      setpoints_(asRegistered(initial)),
+      alarms_(options.alarms),
+      bars_(options.bars),
+      plcInForce_(fromPlc) {
     std::lock_guard<std::mutex> lock(mutex_);
     writeMeasurementBlock();
     writeSetpointBlock();
+    writeIdentityBlock();
+    writeGapRegister(0);
     table_.setWritable(reg::kSetpoints, reg::kSetpointBlock,
                        [this](std::uint16_t start, std::span<const std::uint16_t> words) { return onWrite(start, words); });
 }
@@ -44,6 +54,38 @@ void PlcInterface::putFloat(std::uint16_t* block, std::uint16_t offset, double v
 }
 void PlcInterface::putUint32(std::uint16_t* block, std::uint16_t offset, std::uint32_t v) const {
     io::encodeUint32(v, opt_.wordOrder, block + offset);
+}
+
+void MaxGapWindow::tick(std::int64_t monoNs) {
+    if (lastNs_ >= 0) {
+        const std::int64_t gap = monoNs - lastNs_;
+        // A smaller gap before a larger one can never be the maximum again: only decreasing gaps stay.
+        while (!gaps_.empty() && gaps_.back().second <= gap) gaps_.pop_back();
+        gaps_.emplace_back(monoNs, gap);
+    }
+    lastNs_ = monoNs;
+    while (!gaps_.empty() && gaps_.front().first < monoNs - windowNs_) gaps_.pop_front();
+}
+
+void PlcInterface::writeIdentityBlock() {
+    std::uint16_t b[reg::kIdentityBlock] = {};
+    b[reg::kMapVersion - reg::kIdentity] = kRegisterMapVersion;
+    int major = 0, minor = 0, patch = 0;
+    (void)std::sscanf(HOTGAUGE_VERSION, "%d.%d.%d", &major, &minor, &patch);
+    b[reg::kSoftwareMajor - reg::kIdentity] = static_cast<std::uint16_t>(major);
+    b[reg::kSoftwareMinor - reg::kIdentity] = static_cast<std::uint16_t>(minor);
+    b[reg::kSoftwarePatch - reg::kIdentity] = static_cast<std::uint16_t>(patch);
+    putFloat(b, reg::kTestFloat - reg::kIdentity, kTestPatternFloat);
+    b[reg::kTestWord - reg::kIdentity] = kTestPatternWord;
+    table_.update(reg::kIdentity, std::span<const std::uint16_t>(b, reg::kIdentityBlock));
+    const std::uint16_t kept = opt_.setpointsKept ? 1 : 0;
+    table_.update(reg::kSetpointsKept, std::span<const std::uint16_t>(&kept, 1));
+}
+
+void PlcInterface::writeGapRegister(std::int64_t gapNs) {
+    std::uint16_t b[2];
+    putUint32(b, 0, static_cast<std::uint32_t>(std::clamp<std::int64_t>(gapNs / 1'000'000, 0, 0xFFFFFFFFLL)));
+    table_.update(reg::kHeartbeatMaxGapMs, std::span<const std::uint16_t>(b, 2));
 }
 
 void PlcInterface::writeMeasurementBlock() {
@@ -65,6 +107,8 @@ void PlcInterface::writeMeasurementBlock() {
     if (last_.cameraUp[1]) status |= kStatusRightOk;
     if (calibrated_) status |= kStatusCalibrated;
     if (last_.sequence && (!last_.cameraUp[0] || !last_.cameraUp[1])) status |= kStatusDegraded;
+    if (opt_.simulatedInput) status |= kStatusSimulated;
+    if (!opt_.setpointsKept) status |= kStatusSetpointsNotKept;
     b[reg::kStatus] = status;
     b[reg::kSequence] = static_cast<std::uint16_t>(last_.sequence & 0xFFFF);
     b[reg::kHeartbeat] = heartbeat_;
@@ -121,7 +165,7 @@ void PlcInterface::publish(const PublishedMeasurement& p) {
     writeMeasurementBlock();
 }
 
-void PlcInterface::health(const PipelineStats& s) {
+void PlcInterface::health(const PipelineStats& s, const ServiceHealth& service) {
     std::uint16_t b[reg::kHealthBlock] = {};
     auto u32 = [](std::int64_t v) { return static_cast<std::uint32_t>(v & 0xFFFFFFFF); };
     putUint32(b, reg::kLeftFrames - reg::kHealth, u32(s.camera[0].frames));
@@ -135,10 +179,26 @@ void PlcInterface::health(const PipelineStats& s) {
     putUint32(b, reg::kPublished - reg::kHealth, u32(s.published));
     putUint32(b, reg::kUnpaired - reg::kHealth, u32(s.camera[0].unpaired + s.camera[1].unpaired));
     table_.update(reg::kHealth, std::span<const std::uint16_t>(b, reg::kHealthBlock));
+
+    std::uint16_t b2[reg::kHealth2Block] = {};
+    putUint32(b2, reg::kCsvRowsNotWritten - reg::kHealth2, u32(service.csvRowsNotWritten));
+    putUint32(b2, reg::kLeftErrorFrames - reg::kHealth2, u32(s.camera[0].errorFrames));
+    putUint32(b2, reg::kRightErrorFrames - reg::kHealth2, u32(s.camera[1].errorFrames));
+    putUint32(b2, reg::kRefusedWrongUnit - reg::kHealth2, u32(service.refusedWrongUnit));
+    putUint32(b2, reg::kRefusedBadAddress - reg::kHealth2, u32(service.refusedBadAddress));
+    putUint32(b2, reg::kRefusedBadFunction - reg::kHealth2, u32(service.refusedBadFunction));
+    putUint32(b2, reg::kRefusedBadQuantity - reg::kHealth2, u32(service.refusedBadQuantity));
+    std::int64_t savesFailed = 0;
+    {
+        std::lock_guard<std::mutex> lock(mutex_);
+        savesFailed = savesFailed_;
+    }
+    putUint32(b2, reg::kSetpointSavesFailed - reg::kHealth2, u32(savesFailed));
+    table_.update(reg::kHealth2, std::span<const std::uint16_t>(b2, reg::kHealth2Block));
 }
 
 std::uint8_t PlcInterface::onWrite(std::uint16_t start, std::span<const std::uint16_t> words) {
-    constexpr std::uint8_t kIllegalValue = 3;
+    constexpr std::uint8_t kIllegalValue = 3, kDeviceFailure = 4;
     auto log = io::moduleLogger("plc");
     const int first = start - reg::kSetpoints, last = first + static_cast<int>(words.size()) - 1;
     // A float is two registers: writing one half would apply a value the PLC never meant.
@@ -155,8 +215,9 @@ std::uint8_t PlcInterface::onWrite(std::uint16_t start, std::span<const std::uin
     if (!table_.read(reg::kSetpoints, std::span<std::uint16_t>(b, reg::kSetpointBlock))) return kIllegalValue;
     for (size_t i = 0; i < words.size(); ++i) b[first + static_cast<int>(i)] = words[i];
     const bool ackWritten = first <= 9 && 9 <= last;
-    if (ackWritten && b[9] > 1) {
-        log->warn("PLC wrote {} to the acknowledge register {}: only 1 acknowledges; refused", b[9], reg::kAcknowledge);
+    if (ackWritten && b[9] != 1) {
+        log->warn("PLC wrote {} to the acknowledge register {}: only 1 acknowledges; refused (exception 03)",
+                  b[9], reg::kAcknowledge);
         return kIllegalValue;
     }
     Setpoints s;
@@ -169,14 +230,28 @@ std::uint8_t PlcInterface::onWrite(std::uint16_t start, std::span<const std::uin
         log->warn("PLC setpoints refused (exception 03): {}", why);
         return kIllegalValue;
     }
-    if (!(s == setpoints_)) {
-        setpoints_ = s;
-        log->info("setpoints from the PLC: product {}, nominal {:.3f} mm, -{:.3f}/+{:.3f} mm, warning at {:.0f} % of the "
-                  "tolerance; applied from the next measurement",
-                  s.productId, s.nominalMm, s.toleranceMinusMm, s.tolerancePlusMm, 100.0 * s.warningFraction);
+    // The PLC's first write takes over from the config's defaults even with the same values (a
+    // reload must not change them then), so it is kept too.
+    const bool setpointsWritten = first <= 8;
+    if (setpointsWritten && (!(s == setpoints_) || !plcInForce_)) {
+        // Kept first, applied after: a PLC told "done" must find the same setpoints after a restart.
         if (opt_.persist)
-            if (std::string err = opt_.persist(s); !err.empty())
-                log->error("the setpoints apply but could not be kept for a restart: {}", err);
+            if (std::string err = opt_.persist(s); !err.empty()) {
+                ++savesFailed_;
+                log->error(
+                    "PLC setpoints refused (exception 04) and not applied: they could not be kept for a "
+                    "restart: {}",
+                    err);
+                return kDeviceFailure;
+            }
+        setpoints_ = s;
+        plcInForce_ = true;
+        log->info(
+            "setpoints from the PLC: product {}, nominal {:.3f} mm, -{:.3f}/+{:.3f} mm, warning at {:.0f} % "
+            "of the "
+            "tolerance; applied from the next measurement{}",
+            s.productId, s.nominalMm, s.toleranceMinusMm, s.tolerancePlusMm, 100.0 * s.warningFraction,
+            opt_.setpointsKept ? "" : " (not kept over a restart: the state dir is not usable)");
     }
     if (ackWritten && b[9] == 1) {
         const unsigned cleared = alarms_.acknowledge();
@@ -189,16 +264,25 @@ std::uint8_t PlcInterface::onWrite(std::uint16_t start, std::span<const std::uin
 
 void PlcInterface::startHeartbeat() {
     if (beating_.exchange(true)) return;
-    beat_ = std::thread([this] {
-        auto next = std::chrono::steady_clock::now();
-        while (beating_.load()) {
-            next += std::chrono::milliseconds(100);
-            std::this_thread::sleep_until(next);
-            std::lock_guard<std::mutex> lock(mutex_);
-            ++heartbeat_;
-            writeMeasurementBlock();
-        }
-    });
+    beat_ = std::thread([this] { beat(); });
+}
+
+void PlcInterface::beat() {
+    using std::chrono::steady_clock;
+    constexpr auto kPeriod = std::chrono::milliseconds(100);
+    auto next = steady_clock::now() + kPeriod;
+    while (beating_.load()) {
+        std::this_thread::sleep_until(next);
+        const auto now = steady_clock::now();
+        // Ticks missed by a stall (SIGSTOP, an overloaded machine) are not made up in a burst: the
+        // heartbeat counts ticks served, so a stall shows as a pause and in the gap register.
+        next = now - next >= kPeriod ? now + kPeriod : next + kPeriod;
+        std::lock_guard<std::mutex> lock(mutex_);
+        ++heartbeat_;
+        gaps_.tick(monoNowNs());
+        writeMeasurementBlock();
+        writeGapRegister(gaps_.maxGapNs());
+    }
 }
 
 void PlcInterface::stopHeartbeat() {
@@ -224,6 +308,22 @@ void PlcInterface::setRules(const AlarmOptions& alarms, const BarStatisticsOptio
     opt_.bars = bars;
     alarms_.setOptions(alarms);
     bars_.setOptions(bars);
+}
+
+DefaultsOutcome PlcInterface::setDefaults(const Setpoints& defaults) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const Setpoints d = asRegistered(defaults);
+    if (plcInForce_) return DefaultsOutcome::PlcSetpointsInForce;
+    if (d == setpoints_) return DefaultsOutcome::Unchanged;
+    setpoints_ = d;
+    writeSetpointBlock();
+    writeMeasurementBlock();
+    return DefaultsOutcome::Applied;
+}
+
+bool PlcInterface::plcSetpointsInForce() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return plcInForce_;
 }
 
 void PlcInterface::setCalibrated(bool loaded) {

@@ -8,6 +8,7 @@
 #pragma once
 
 #include <atomic>
+#include <deque>
 #include <functional>
 #include <memory>
 #include <mutex>
@@ -33,12 +34,32 @@ inline constexpr std::uint16_t kLeftFrames = 30, kLeftDropped = 32, kLeftReconne
                                kRightDropped = 38, kRightReconnects = 40, kPairRate = 42, kLatencyP99 = 44,
                                kPublished = 46, kUnpaired = 48;
 inline constexpr std::uint16_t kHealthBlock = 20;
+// The second health block, 50..79: what the first had no room for. 50..65 and 68 are written by
+// health(), 66..67 by the heartbeat thread (two blocks of their own, never overlapping).
+inline constexpr std::uint16_t kHealth2 = 50;
+inline constexpr std::uint16_t kCsvRowsNotWritten = 50, kLeftErrorFrames = 52, kRightErrorFrames = 54,
+                               kRefusedWrongUnit = 56, kRefusedBadAddress = 58, kRefusedBadFunction = 60,
+                               kRefusedBadQuantity = 62, kSetpointSavesFailed = 64, kHeartbeatMaxGapMs = 66,
+                               kSetpointsKept = 68;
+inline constexpr std::uint16_t kHealth2Block = 16;  // 50..65 (health())
+// Identification and the test pattern, 80..99: fixed from start, for checking a PLC's setup.
+inline constexpr std::uint16_t kIdentity = 80;
+inline constexpr std::uint16_t kMapVersion = 80, kSoftwareMajor = 81, kSoftwareMinor = 82,
+                               kSoftwarePatch = 83, kTestFloat = 84, kTestWord = 86;
+inline constexpr std::uint16_t kIdentityBlock = 20;
 inline constexpr std::uint16_t kSetpoints = 100;  // 100..109
 inline constexpr std::uint16_t kNominal = 100, kTolMinus = 102, kTolPlus = 104, kWarning = 106, kProductId = 108,
                                kAcknowledge = 109;
 inline constexpr std::uint16_t kSetpointBlock = 10;
 inline constexpr std::uint16_t kTableSize = 110;
 }  // namespace reg
+
+// Version of this register map (register 80): 1 was 0..49 and 100..109 alone; 2 added 50..99.
+inline constexpr std::uint16_t kRegisterMapVersion = 2;
+// The test pattern (registers 84..86): a float whose four bytes all differ, in the configured word
+// order, and a word whose two bytes differ, so a wrong order or an address off by one shows.
+inline constexpr float kTestPatternFloat = 123456.0f;  // 0x47F12000
+inline constexpr std::uint16_t kTestPatternWord = 0x1234;
 
 // Status bits of register 6.
 enum StatusBit : std::uint16_t {
@@ -51,6 +72,32 @@ enum StatusBit : std::uint16_t {
     kStatusRightOk = 1u << 6,
     kStatusCalibrated = 1u << 7,
     kStatusDegraded = 1u << 8,
+    kStatusSimulated = 1u << 9,          // the frames come from a replay or the synthetic station
+    kStatusSetpointsNotKept = 1u << 10,  // the state dir is not usable: setpoints are lost at a restart
+};
+
+// What the service around the pipeline counts, for the second health block (50..65).
+struct ServiceHealth {
+    std::int64_t csvRowsNotWritten = 0;
+    // Modbus requests refused, per cause (io::ModbusServerStats).
+    std::int64_t refusedWrongUnit = 0, refusedBadAddress = 0, refusedBadFunction = 0, refusedBadQuantity = 0;
+};
+
+// The longest gap between two heartbeat ticks within a sliding window (register 66-67): a stall
+// of the whole process (SIGSTOP, swapping) shows here even after the heartbeat runs again.
+// Thread-bound (the heartbeat thread).
+class MaxGapWindow {
+  public:
+    explicit MaxGapWindow(std::int64_t windowNs) : windowNs_(windowNs) {}
+    // One tick at `monoNs` (non-decreasing); the first only starts the count.
+    void tick(std::int64_t monoNs);
+    // The longest gap between two ticks of which the later is within the window before the last tick.
+    [[nodiscard]] std::int64_t maxGapNs() const { return gaps_.empty() ? 0 : gaps_.front().second; }
+
+  private:
+    std::int64_t windowNs_;
+    std::int64_t lastNs_ = -1;
+    std::deque<std::pair<std::int64_t, std::int64_t>> gaps_;  // (tick, gap before it), gaps decreasing
 };
 
 struct PlcOptions {
@@ -58,36 +105,52 @@ struct PlcOptions {
     Setpoints defaults;             // until the PLC writes its own (or the persisted ones)
     AlarmOptions alarms;
     BarStatisticsOptions bars;
-    // Called with the setpoints' file text whenever the PLC changed them; returns "" or why the
-    // file could not be written (logged; the setpoints still apply).
+    // Called whenever the PLC changed the setpoints, to keep them for a restart; returns "" or
+    // why they could not be kept: the write is then refused (exception 04) and not applied. Empty:
+    // they are not kept (setpointsKept false, or a test).
     std::function<std::string(const Setpoints&)> persist;
+    bool setpointsKept = true;    // false: the state dir is not usable (status bit 10, register 68)
+    bool simulatedInput = false;  // replay or synthetic frames (status bit 9)
 };
+
+// What a reloaded config's tolerance defaults did (setDefaults).
+enum class DefaultsOutcome { Unchanged, Applied, PlcSetpointsInForce };
 
 class PlcInterface final : public MeasurementSink {
 public:
-    // `table` must have reg::kTableSize registers; the setpoint range becomes writable.
-    PlcInterface(io::RegisterTable& table, const PlcOptions& options, const Setpoints& initial);
-    ~PlcInterface() override;
+  // `table` must have reg::kTableSize registers; the setpoint range becomes writable. `fromPlc`:
+  // the initial setpoints are the PLC's (kept from the last run), not the config's defaults.
+  PlcInterface(io::RegisterTable& table, const PlcOptions& options, const Setpoints& initial,
+               bool fromPlc = false);
+  ~PlcInterface() override;
 
-    void publish(const PublishedMeasurement& p) override;
-    // Health registers from the pipeline's figures (called by the owner, e.g. once a second).
-    void health(const PipelineStats& s);
-    // Heartbeat (register 8) and measurement age (10-11) every 100 ms, whatever happens.
-    void startHeartbeat();
-    void stopHeartbeat();
+  void publish(const PublishedMeasurement& p) override;
+  // Health registers from the pipeline's figures (called by the owner, e.g. once a second).
+  void health(const PipelineStats& s, const ServiceHealth& service = {});
+  // Heartbeat (register 8) and measurement age (10-11) every 100 ms, whatever happens.
+  void startHeartbeat();
+  void stopHeartbeat();
 
-    [[nodiscard]] Setpoints setpoints() const;
-    [[nodiscard]] AlarmState alarms() const;
-    [[nodiscard]] BarSummary bars() const;
-    // A change of calibration state (bit 7).
-    void setCalibrated(bool loaded);
-    // A reloaded config's alarm and bar rules (state kept; the setpoints stay the PLC's).
-    void setRules(const AlarmOptions& alarms, const BarStatisticsOptions& bars);
+  [[nodiscard]] Setpoints setpoints() const;
+  [[nodiscard]] AlarmState alarms() const;
+  [[nodiscard]] BarSummary bars() const;
+  // A change of calibration state (bit 7).
+  void setCalibrated(bool loaded);
+  // A reloaded config's alarm and bar rules (state kept; the setpoints stay the PLC's).
+  void setRules(const AlarmOptions& alarms, const BarStatisticsOptions& bars);
+  // A reloaded config's tolerance defaults: they apply when no PLC setpoint is in force (the PLC
+  // never wrote, nor did it before a restart); the PLC's setpoints, once written, stay.
+  DefaultsOutcome setDefaults(const Setpoints& defaults);
+  // True once the setpoints in force are the PLC's.
+  [[nodiscard]] bool plcSetpointsInForce() const;
 
 private:
     std::uint8_t onWrite(std::uint16_t start, std::span<const std::uint16_t> words);
     void writeMeasurementBlock();  // with mutex_ held
     void writeSetpointBlock();     // with mutex_ held
+    void writeIdentityBlock();
+    void writeGapRegister(std::int64_t gapNs);  // with mutex_ held
+    void beat();                                // the heartbeat thread
     void putFloat(std::uint16_t* block, std::uint16_t offset, double v) const;
     void putUint32(std::uint16_t* block, std::uint16_t offset, std::uint32_t v) const;
 
@@ -100,6 +163,9 @@ private:
     PublishedMeasurement last_;
     std::int64_t lastMonoNs_ = 0;  // when the last measurement was published
     std::uint16_t heartbeat_ = 0;
+    MaxGapWindow gaps_{60'000'000'000LL};  // the last minute
+    bool plcInForce_ = false;
+    std::int64_t savesFailed_ = 0;
     bool calibrated_ = true;
     std::atomic<bool> beating_{false};
     std::thread beat_;

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <thread>
 #include <vector>
 
@@ -33,11 +34,12 @@ std::vector<std::uint16_t> regs(const io::RegisterTable& t, std::uint16_t a, std
 }
 
 struct Fixture {
-    explicit Fixture(io::WordOrder wordOrder = io::WordOrder::ABCD, AlarmOptions alarms = {1, 0.0, false}) {
-        PlcOptions o;
+    explicit Fixture(io::WordOrder wordOrder = io::WordOrder::ABCD, AlarmOptions alarms = {1, 0.0, false},
+                     PlcOptions o = {}, bool fromPlc = false) {
         o.wordOrder = wordOrder;
         o.alarms = alarms;
         o.persist = [this](const Setpoints& s) {
+            if (!saveError.empty()) return saveError;
             persisted.push_back(s);
             return std::string();
         };
@@ -46,7 +48,7 @@ struct Fixture {
         sp.toleranceMinusMm = 1.0;
         sp.tolerancePlusMm = 1.0;
         sp.warningFraction = 0.8;
-        plc = std::make_unique<PlcInterface>(table, o, sp);
+        plc = std::make_unique<PlcInterface>(table, o, sp, fromPlc);
         order = wordOrder;
     }
     float f(std::uint16_t a) const { return io::decodeFloat32(regs(table, a, 2).data(), order); }
@@ -59,8 +61,19 @@ struct Fixture {
     io::RegisterTable table{reg::kTableSize};
     io::WordOrder order;
     std::vector<Setpoints> persisted;
+    std::string saveError;  // what persist answers; "" = saved
     std::unique_ptr<PlcInterface> plc;
 };
+
+std::vector<std::uint16_t> productWords(const Fixture& fx, float nominal) {
+    std::vector<std::uint16_t> w;
+    for (float v : {nominal, 0.5f, 0.5f, 0.6f}) {
+        const auto x = fx.floatWords(v);
+        w.insert(w.end(), x.begin(), x.end());
+    }
+    w.push_back(42);
+    return w;
+}
 
 TEST(PlcInterface, MeasurementBlockCarriesTheValuesAndStatus) {
     for (io::WordOrder order : {io::WordOrder::ABCD, io::WordOrder::CDAB, io::WordOrder::BADC, io::WordOrder::DCBA}) {
@@ -115,6 +128,9 @@ TEST(PlcInterface, SetpointWritesAreValidatedAppliedAndPersisted) {
     EXPECT_EQ(fx.table.write(reg::kNominal, std::vector<std::uint16_t>{0x4316}), 3);  // FC 06 of a float's high word
     EXPECT_FLOAT_EQ(fx.f(reg::kNominal), 150.0f);
     EXPECT_EQ(fx.table.write(reg::kAcknowledge, std::vector<std::uint16_t>{2}), 3);
+    EXPECT_EQ(fx.table.write(reg::kAcknowledge, std::vector<std::uint16_t>{0}), 3);  // only 1 acknowledges
+    const auto negZero = fx.floatWords(-0.0f);
+    EXPECT_EQ(fx.table.write(reg::kTolPlus, negZero), 3);
     EXPECT_EQ(fx.persisted.size(), 1u);
     // The measurement registers are not writable: exception 02 (the table's rule).
     EXPECT_EQ(fx.table.write(reg::kDiameter, std::vector<std::uint16_t>{0, 0}), 2);
@@ -152,6 +168,126 @@ TEST(PlcInterface, HeartbeatAdvancesWithoutMeasurementsAndAgeGrows) {
     EXPECT_GT(io::decodeUint32(regs(fx.table, reg::kAgeMs, 2).data(), io::WordOrder::ABCD), 1000u);
     EXPECT_EQ(regs(fx.table, reg::kSequence, 1)[0], 1);  // the heartbeat rewrites the block, not the values
     EXPECT_FLOAT_EQ(fx.f(reg::kDiameter), 190.0f);
+}
+
+// Registers 80..86: what a PLC programmer checks on the first connection (docs/registers.md).
+TEST(PlcInterface, IdentityAndTestPatternInEveryWordOrder) {
+    for (io::WordOrder order :
+         {io::WordOrder::ABCD, io::WordOrder::CDAB, io::WordOrder::BADC, io::WordOrder::DCBA}) {
+        Fixture fx(order);
+        EXPECT_EQ(regs(fx.table, reg::kMapVersion, 1)[0], kRegisterMapVersion);
+        int major = -1, minor = -1, patch = -1;
+        ASSERT_EQ(std::sscanf(HOTGAUGE_VERSION, "%d.%d.%d", &major, &minor, &patch), 3);
+        EXPECT_EQ(
+            regs(fx.table, reg::kSoftwareMajor, 3),
+            std::vector<std::uint16_t>({static_cast<std::uint16_t>(major), static_cast<std::uint16_t>(minor),
+                                        static_cast<std::uint16_t>(patch)}));
+        EXPECT_EQ(fx.f(reg::kTestFloat), 123456.0f);
+        EXPECT_EQ(regs(fx.table, reg::kTestWord, 1)[0], 0x1234);
+    }
+    // The words themselves, as the docs list them per order.
+    const std::vector<std::pair<io::WordOrder, std::vector<std::uint16_t>>> words = {
+        {io::WordOrder::ABCD, {0x47F1, 0x2000}},
+        {io::WordOrder::CDAB, {0x2000, 0x47F1}},
+        {io::WordOrder::BADC, {0xF147, 0x0020}},
+        {io::WordOrder::DCBA, {0x0020, 0xF147}}};
+    for (const auto& [order, w] : words) {
+        Fixture fx(order);
+        EXPECT_EQ(regs(fx.table, reg::kTestFloat, 2), w);
+    }
+}
+
+TEST(PlcInterface, SimulatedInputAndUnkeptSetpointsShowInTheStatus) {
+    PlcOptions o;
+    o.simulatedInput = true;
+    o.setpointsKept = false;
+    Fixture fx(io::WordOrder::ABCD, {1, 0.0, false}, o);
+    fx.plc->publish(measured(1, 190.0));
+    const std::uint16_t st = regs(fx.table, reg::kStatus, 1)[0];
+    EXPECT_TRUE(st & kStatusSimulated);
+    EXPECT_TRUE(st & kStatusSetpointsNotKept);
+    EXPECT_EQ(regs(fx.table, reg::kSetpointsKept, 1)[0], 0);
+    Fixture live;
+    live.plc->publish(measured(1, 190.0));
+    EXPECT_FALSE(regs(live.table, reg::kStatus, 1)[0] & (kStatusSimulated | kStatusSetpointsNotKept));
+    EXPECT_EQ(regs(live.table, reg::kSetpointsKept, 1)[0], 1);
+}
+
+// A save that fails is not acknowledged: exception 04, nothing applied, counted in 64-65.
+TEST(PlcInterface, SetpointsThatCannotBeKeptAreRefusedWithException04) {
+    Fixture fx;
+    fx.saveError = "cannot create /state/setpoints.yaml.tmp.1: Read-only file system";
+    EXPECT_EQ(fx.table.write(reg::kNominal, productWords(fx, 150.0f)), 4);
+    EXPECT_FLOAT_EQ(fx.f(reg::kNominal), 190.0f);
+    EXPECT_EQ(fx.plc->setpoints().nominalMm, 190.0);
+    EXPECT_FALSE(fx.plc->plcSetpointsInForce());
+    fx.plc->health(PipelineStats{});
+    EXPECT_EQ(io::decodeUint32(regs(fx.table, reg::kSetpointSavesFailed, 2).data(), io::WordOrder::ABCD), 1u);
+    fx.saveError.clear();
+    EXPECT_EQ(fx.table.write(reg::kNominal, productWords(fx, 150.0f)), 0);
+    EXPECT_FLOAT_EQ(fx.f(reg::kNominal), 150.0f);
+}
+
+// The config's tolerance.* are defaults: a reload applies them until the PLC writes its own.
+TEST(PlcInterface, ReloadedDefaultsApplyOnlyUntilThePlcWrites) {
+    Fixture fx;
+    Setpoints d = fx.plc->setpoints();
+    d.nominalMm = 200.0;
+    EXPECT_EQ(fx.plc->setDefaults(d), DefaultsOutcome::Applied);
+    EXPECT_FLOAT_EQ(fx.f(reg::kNominal), 200.0f);
+    EXPECT_EQ(fx.plc->setDefaults(d), DefaultsOutcome::Unchanged);
+    ASSERT_EQ(fx.table.write(reg::kNominal, productWords(fx, 150.0f)), 0);
+    d.nominalMm = 210.0;
+    EXPECT_EQ(fx.plc->setDefaults(d), DefaultsOutcome::PlcSetpointsInForce);
+    EXPECT_FLOAT_EQ(fx.f(reg::kNominal), 150.0f);
+    // Setpoints kept from the last run are the PLC's as well.
+    Fixture kept(io::WordOrder::ABCD, {1, 0.0, false}, {}, true);
+    EXPECT_EQ(kept.plc->setDefaults(d), DefaultsOutcome::PlcSetpointsInForce);
+    EXPECT_FLOAT_EQ(kept.f(reg::kNominal), 190.0f);
+}
+
+TEST(PlcInterface, SecondHealthBlockCarriesTheServiceFigures) {
+    Fixture fx;
+    PipelineStats s;
+    s.camera[0].errorFrames = 3;
+    s.camera[1].errorFrames = 70000;
+    ServiceHealth h;
+    h.csvRowsNotWritten = 12;
+    h.refusedWrongUnit = 5;
+    h.refusedBadAddress = 6;
+    h.refusedBadFunction = 7;
+    h.refusedBadQuantity = 8;
+    fx.plc->health(s, h);
+    auto u32 = [&](std::uint16_t a) {
+        return io::decodeUint32(regs(fx.table, a, 2).data(), io::WordOrder::ABCD);
+    };
+    EXPECT_EQ(u32(reg::kCsvRowsNotWritten), 12u);
+    EXPECT_EQ(u32(reg::kLeftErrorFrames), 3u);
+    EXPECT_EQ(u32(reg::kRightErrorFrames), 70000u);
+    EXPECT_EQ(u32(reg::kRefusedWrongUnit), 5u);
+    EXPECT_EQ(u32(reg::kRefusedBadAddress), 6u);
+    EXPECT_EQ(u32(reg::kRefusedBadFunction), 7u);
+    EXPECT_EQ(u32(reg::kRefusedBadQuantity), 8u);
+}
+
+TEST(MaxGapWindow, LongestGapOfTheLastMinute) {
+    MaxGapWindow w(60'000'000'000LL);
+    const std::int64_t ms = 1'000'000;
+    std::int64_t t = 0;
+    w.tick(t);
+    EXPECT_EQ(w.maxGapNs(), 0);
+    for (int i = 0; i < 10; ++i) w.tick(t += 100 * ms);
+    EXPECT_EQ(w.maxGapNs(), 100 * ms);
+    w.tick(t += 8000 * ms);  // a stall of 8 s
+    for (int i = 0; i < 100; ++i) w.tick(t += 100 * ms);
+    EXPECT_EQ(w.maxGapNs(), 8000 * ms);
+    w.tick(t += 300 * ms);
+    EXPECT_EQ(w.maxGapNs(), 8000 * ms);
+    // A minute after the stall's end only the later gaps count.
+    for (int i = 0; i < 600; ++i) w.tick(t += 100 * ms);
+    EXPECT_EQ(w.maxGapNs(), 300 * ms);
+    for (int i = 0; i < 600; ++i) w.tick(t += 100 * ms);
+    EXPECT_EQ(w.maxGapNs(), 100 * ms);
 }
 
 }  // namespace
