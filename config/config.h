@@ -29,6 +29,9 @@ struct StationConfig {
     // Where the daemon keeps what it learns (the PLC's setpoints): "" = $STATE_DIRECTORY (set by
     // systemd's StateDirectory=) or /var/lib/hotgauge.
     std::string stateDir;
+    // "required": hotgauged does not start (exit 73) when the state dir cannot be written;
+    // "optional": it starts, says so, and the PLC's setpoints apply without being kept.
+    std::string stateDirMode = "required";
 };
 
 // One real camera. A zero size means "take it from the images"; intrinsics, when given, override

@@ -11,6 +11,7 @@ station:
   high_board_height_mm: 500             # mm, [-100000, 100000]: board surface height in the high position; must exceed the low one
   calibration_file: ""                  # text: the station's calibration (hotgauge calibrate); empty in synthetic mode: calibrated from the rendered shots
   state_dir: ""                         # text: where the PLC's setpoints are kept over restarts; empty = $STATE_DIRECTORY or /var/lib/hotgauge
+  state_dir_mode: required              # one of required, optional: required = hotgauged exits 73 at start when the state dir cannot be written; optional = it starts with status bit 10 set and the PLC's setpoints apply without being kept over a restart
   # The calibration checkerboard, counted in inner corners as OpenCV's pattern size is (10 x 7
   # squares have 9 x 6 inner corners). The synthetic scene uses the same board.
   board:

@@ -186,10 +186,27 @@ std::vector<SectionInfo> buildSections() {
              "board surface height in the low position, in the plant's datum"},
             {"high_board_height_mm", &StationConfig::highBoardHeightMm, "mm", closed(-kWorldMm, kWorldMm),
              "board surface height in the high position; must exceed the low one"},
-            {"calibration_file", &StationConfig::calibrationFile, "", {},
-             "the station's calibration (hotgauge calibrate); empty in synthetic mode: calibrated from the rendered shots"},
-            {"state_dir", &StationConfig::stateDir, "", {},
-             "where the PLC's setpoints are kept over restarts; empty = $STATE_DIRECTORY or /var/lib/hotgauge"},
+            {"calibration_file",
+             &StationConfig::calibrationFile,
+             "",
+             {},
+             "the station's calibration (hotgauge calibrate); empty in synthetic mode: calibrated from the "
+             "rendered shots"},
+            {"state_dir",
+             &StationConfig::stateDir,
+             "",
+             {},
+             "where the PLC's setpoints are kept over restarts; empty = $STATE_DIRECTORY or "
+             "/var/lib/hotgauge"},
+            {"state_dir_mode",
+             &StationConfig::stateDirMode,
+             "",
+             {},
+             "required = hotgauged exits 73 at start when the state dir cannot be written; optional = it "
+             "starts with "
+             "status bit 10 set and the PLC's setpoints apply without being kept over a restart",
+             false,
+             {"required", "optional"}},
         }));
     s.push_back(makeSection<BoardSpec>(
         "station.board",

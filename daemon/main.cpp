@@ -1,13 +1,14 @@
 // hotgauged: the measuring daemon. Two cameras (V4L2, a replayed recording or the synthetic
 // station), the measuring pipeline, the measurements published as they come.
+#include <pthread.h>
+
 #include <algorithm>
 #include <csignal>
-#include <functional>
-#include <cstdlib>
-#include <filesystem>
 #include <cstdio>
+#include <cstdlib>
 #include <ctime>
-#include <pthread.h>
+#include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -15,11 +16,14 @@
 #include "config/config.h"
 #include "config/setpoints_file.h"
 #include "core/synth/rendered_calibration.h"
+#include "daemon/sd_notify.h"
+#include "daemon/watchdog.h"
 #include "io/atomic_file.h"
 #include "io/log.h"
 #include "io/modbus_client.h"
 #include "io/modbus_server.h"
 #include "io/mono_clock.h"
+#include "io/printable.h"
 #include "io/replay_source.h"
 #include "io/srf_model.h"
 #include "io/synthetic_source.h"
@@ -28,8 +32,6 @@
 #include "pipeline/pipeline.h"
 #include "pipeline/plc_interface.h"
 #include "pipeline/sinks.h"
-#include "daemon/sd_notify.h"
-#include "daemon/watchdog.h"
 #include "tools/args.h"
 #include "tools/commands.h"
 
@@ -97,39 +99,84 @@ std::string stateDirOf(const config::Config& cfg) {
     return "/var/lib/hotgauge";
 }
 
-// The setpoints the PLC last wrote, or the config's. A damaged file is kept aside (never lost)
-// and the config's values apply.
-Setpoints initialSetpoints(const config::Config& cfg, const std::string& path, spdlog::logger& log) {
+// The config's tolerance.*: the setpoints until the PLC writes its own.
+Setpoints configSetpoints(const config::Config& cfg) {
     Setpoints s;
     s.nominalMm = cfg.tolerance.nominalMm;
     s.toleranceMinusMm = cfg.tolerance.toleranceMinusMm;
     s.tolerancePlusMm = cfg.tolerance.tolerancePlusMm;
     s.warningFraction = cfg.tolerance.warningFraction;
     s.productId = cfg.tolerance.productId;
-    std::error_code ec;
-    if (!std::filesystem::exists(path, ec)) return s;
-    const std::string text = [&] {
-        std::FILE* f = std::fopen(path.c_str(), "rb");
-        std::string t;
-        if (!f) return t;
-        char buf[4096];
-        for (size_t n; (n = std::fread(buf, 1, sizeof buf, f)) > 0;) t.append(buf, n);
-        std::fclose(f);
-        return t;
-    }();
-    const config::SetpointsResult r = config::parseSetpointsYaml(text, path);
-    if (r.setpoints) {
-        log.info("setpoints kept from the last run ({}): product {}, nominal {:.3f} mm", path, r.setpoints->productId,
-                 r.setpoints->nominalMm);
-        return *r.setpoints;
-    }
-    const std::string aside = path + ".bad";
-    std::filesystem::rename(path, aside, ec);
-    log.error("{}; using the config's tolerance until the PLC writes setpoints (the file is kept as {})", r.error, aside);
     return s;
 }
 
+// How many damaged setpoints files are kept aside (setpoints.yaml.bad.N, the newest).
+constexpr int kBadFilesKept = 10;
+
+struct InitialSetpoints {
+    Setpoints values;
+    bool fromPlc = false;  // kept from the last run (the PLC's), not the config's defaults
+};
+
+// The setpoints the PLC last wrote, or the config's. A damaged file is kept aside under a new
+// number (never lost, never overwriting an older one) and the config's values apply.
+InitialSetpoints initialSetpoints(const config::Config& cfg, const std::string& path, spdlog::logger& log) {
+    InitialSetpoints init{configSetpoints(cfg), false};
+    std::error_code ec;
+    if (!std::filesystem::exists(path, ec)) return init;
+    std::string text, readError;
+    if (!io::readWholeFile(path, text, readError)) {
+        log.error("{}; using the config's tolerance until the PLC writes setpoints",
+                  io::printable(readError));
+        return init;
+    }
+    const config::SetpointsResult r = config::parseSetpointsYaml(text, path);
+    if (r.setpoints) {
+        log.info("setpoints kept from the last run ({}): product {}, nominal {:.3f} mm", io::printable(path),
+                 r.setpoints->productId, r.setpoints->nominalMm);
+        return {*r.setpoints, true};
+    }
+    std::string moveError;
+    const std::string aside = io::moveAside(path, kBadFilesKept, moveError);
+    log.error("{}; using the config's tolerance until the PLC writes setpoints ({})", io::printable(r.error),
+              aside.empty() ? io::printable(moveError) : "the file is kept as " + io::printable(aside));
+    return init;
+}
+
+// Start-up: the state dir must take the setpoints' saves. "" when it does or when it need not
+// (station.state_dir_mode optional: `kept` false, a warning), else the exit message.
+std::string prepareStateDir(const config::Config& cfg, const std::string& dir,
+                            const std::string& setpointsPath, bool& kept, spdlog::logger& log) {
+    kept = true;
+    if (std::string err = io::checkWritableDirectory(dir); !err.empty()) {
+        if (cfg.station.stateDirMode == "required")
+            return "the state dir for the PLC's setpoints: " + io::printable(err) +
+                   " (station.state_dir_mode: optional runs without keeping them)";
+        kept = false;
+        log.warn(
+            "the state dir is not usable: {}; the PLC's setpoints apply but are not kept over a restart "
+            "(station.state_dir_mode optional; status bit 10 set)",
+            io::printable(err));
+        return {};
+    }
+    for (const std::string& f : io::removeStaleTemporaries(setpointsPath))
+        log.info("removed {}, left by a process stopped while writing it", io::printable(f));
+    return {};
+}
+
 using hotgauge::io::monoNowNs;
+
+// The service's figures for the second health block (registers 50-65).
+pipeline::ServiceHealth serviceHealth(const io::ModbusServer& server) {
+    const io::ModbusServerStats m = server.stats();
+    pipeline::ServiceHealth h;
+    h.csvRowsNotWritten = 0;  // the CSV sink's count, once it keeps one
+    h.refusedWrongUnit = m.wrongUnit;
+    h.refusedBadAddress = m.badAddress;
+    h.refusedBadFunction = m.badFunction;
+    h.refusedBadQuantity = m.badQuantity;
+    return h;
+}
 
 // STATUS= for systemctl status: one line, at most 200 bytes.
 std::string statusText(const pipeline::PipelineStats& s, const pipeline::PublishedMeasurement& last,
@@ -147,8 +194,18 @@ std::string statusText(const pipeline::PipelineStats& s, const pipeline::Publish
     return service::statusLine(buf);
 }
 
+bool isSetpointDefault(const std::string& key) {
+    for (const char* d :
+         {"tolerance.nominal_mm", "tolerance.tolerance_minus_mm", "tolerance.tolerance_plus_mm",
+          "tolerance.warning_fraction", "tolerance.product_id"})
+        if (key == d) return true;
+    return false;
+}
+
 // SIGHUP: the file re-read and checked completely; what can change live changes between two
-// measurements, what needs a restart is named and keeps its running value. "" or why refused.
+// measurements, what needs a restart is named and keeps its running value. The config's
+// tolerance setpoints are defaults: they apply while no PLC setpoint is in force, else the PLC's
+// stay (and the log says so). "" or why refused.
 std::string reloadConfig(const std::string& path, const std::function<config::Config(config::Config)>& withOverrides,
                          config::Config& running, const calib::StationCalibration& calibration, pipeline::Pipeline& pipe,
                          pipeline::PlcInterface& plc, spdlog::logger& log) {
@@ -168,12 +225,7 @@ std::string reloadConfig(const std::string& path, const std::function<config::Co
             if (k.rfind(p, 0) == 0) return true;
         return false;
     };
-    std::string applied, restart;
     config::Config effective = running;
-    for (const std::string& k : changed) {
-        std::string& list = live(k) ? applied : restart;
-        list += list.empty() ? k : ", " + k;
-    }
     effective.measurement = next.measurement;
     effective.tolerance = next.tolerance;
     effective.barStatistics = next.barStatistics;
@@ -188,8 +240,24 @@ std::string reloadConfig(const std::string& path, const std::function<config::Co
                   effective.tolerance.latch == "latched"},
                  {effective.barStatistics.startCount, effective.barStatistics.endCount,
                   effective.barStatistics.headExclusionS, effective.barStatistics.tailExclusionS});
+    const bool defaultsChanged = std::any_of(changed.begin(), changed.end(), isSetpointDefault);
+    const bool plcHolds = defaultsChanged && plc.setDefaults(configSetpoints(effective)) ==
+                                                 pipeline::DefaultsOutcome::PlcSetpointsInForce;
+    std::string applied, restart, held;
+    for (const std::string& k : changed) {
+        std::string& list = !live(k) ? restart : plcHolds && isSetpointDefault(k) ? held : applied;
+        list += list.empty() ? k : ", " + k;
+    }
     running = effective;
     if (!applied.empty()) log.info("SIGHUP: {} re-read; applied from the next measurement: {}", path, applied);
+    if (!held.empty()) {
+        const Setpoints sp = plc.setpoints();
+        log.info(
+            "SIGHUP: {} re-read; not applied: {}: the PLC's setpoints stay in force (product {}, nominal "
+            "{:.3f} "
+            "mm, -{:.3f}/+{:.3f} mm); the config's tolerance setpoints are defaults until the PLC writes",
+            path, held, sp.productId, sp.nominalMm, sp.toleranceMinusMm, sp.tolerancePlusMm);
+    }
     if (!restart.empty())
         log.warn("SIGHUP: these need a restart to take effect (systemctl restart hotgauged) and keep their running "
                  "values: {}",
@@ -225,7 +293,9 @@ int main(int argc, char** argv) {
     std::string configPath, calibrationPath, replayDir, pace, logLevel, csvPath, modbusBind;
     bool loop = false;
     tools::ArgParser ap(
-        "", "--config FILE [--calibration FILE] [--replay DIR [--loop] [--pace recorded|max]] [--log-level LEVEL]",
+        "",
+        "--config FILE [--calibration FILE] [--replay DIR [--loop] [--pace recorded|max]] [--log-level "
+        "LEVEL]",
         "The hotgauge measuring daemon: takes frame pairs from two cameras, measures the bar's diameter\n"
         "in each and publishes it. The config (hotgauge check-config FILE validates it) says where the\n"
         "frames come from (source.camera_mode: v4l2, replay or synthetic) and everything else; the\n"
@@ -233,7 +303,7 @@ int main(int argc, char** argv) {
         "synthetic station rendered live, calibrated from its own rendered checkerboard shots.\n"
         "Stops on SIGTERM or SIGINT; a replay played once stops at its end.",
         "exit codes: 0 stopped cleanly, 1 could not start (calibration, output), 64 bad command line,\n"
-        "66 an input is missing, 78 bad configuration",
+        "66 an input is missing, 73 the state dir or an output cannot be written, 78 bad configuration",
         "hotgauged");
     ap.text("--config", "FILE", &configPath, "the configuration (default: the embedded defaults)");
     ap.text("--calibration", "FILE", &calibrationPath, "station calibration (overrides station.calibration_file)");
@@ -281,6 +351,13 @@ int main(int argc, char** argv) {
     sigaddset(&signals, SIGINT);
     sigaddset(&signals, SIGHUP);
     pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+
+    // ---- the state dir (before the long start-up steps: a setpoint the PLC writes must be kept)
+    const std::string stateDir = stateDirOf(cfg);
+    const std::string setpointsPath = stateDir + "/setpoints.yaml";
+    bool setpointsKept = true;
+    if (std::string err = prepareStateDir(cfg, stateDir, setpointsPath, setpointsKept, *log); !err.empty())
+        return ap.fail(tools::kExitCantCreat, err);
 
     // ---- calibration
     calib::StationCalibration calibration;
@@ -332,19 +409,20 @@ int main(int argc, char** argv) {
 
     // ---- the PLC interface: registers, setpoints, the server
     io::RegisterTable table(pipeline::reg::kTableSize);
-    const std::string stateDir = stateDirOf(cfg);
-    const std::string setpointsPath = stateDir + "/setpoints.yaml";
     pipeline::PlcOptions plcOptions;
     plcOptions.wordOrder = *io::parseWordOrder(cfg.plc.wordOrder);
     plcOptions.alarms = {cfg.tolerance.debounceCount, cfg.tolerance.hysteresisFraction, cfg.tolerance.latch == "latched"};
     plcOptions.bars = {cfg.barStatistics.startCount, cfg.barStatistics.endCount, cfg.barStatistics.headExclusionS,
                        cfg.barStatistics.tailExclusionS};
-    plcOptions.persist = [setpointsPath, stateDir](const Setpoints& sp) {
-        std::error_code ec;
-        std::filesystem::create_directories(stateDir, ec);
-        return io::writeFileAtomically(setpointsPath, config::renderSetpointsYaml(sp));
-    };
-    pipeline::PlcInterface plc(table, plcOptions, initialSetpoints(cfg, setpointsPath, *log));
+    plcOptions.simulatedInput = cfg.source.mode != "v4l2";
+    plcOptions.setpointsKept = setpointsKept;
+    if (setpointsKept)
+        plcOptions.persist = [setpointsPath](const Setpoints& sp) {
+            return io::writeFileAtomically(setpointsPath, config::renderSetpointsYaml(sp));
+        };
+    const InitialSetpoints initial = setpointsKept ? initialSetpoints(cfg, setpointsPath, *log)
+                                                   : InitialSetpoints{configSetpoints(cfg), false};
+    pipeline::PlcInterface plc(table, plcOptions, initial.values, initial.fromPlc);
     io::ModbusServerOptions mo;
     mo.bindAddress = modbusHost;
     mo.port = modbusPort;
@@ -463,7 +541,7 @@ int main(int argc, char** argv) {
         }
         const std::int64_t now = monoNowNs();
         const pipeline::PipelineStats st = pipe.stats();
-        plc.health(st);
+        plc.health(st, serviceHealth(server));
         const service::WatchdogVerdict v = watchdog.update(pipe.beats(), now);
         if (v.ping && !notifier.watchdog() && !notifyFailed) {
             notifyFailed = true;

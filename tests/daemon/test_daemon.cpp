@@ -1,7 +1,13 @@
 // The real hotgauged as a plant runs it: on a replay (the same diameters as `hotgauge measure`),
 // on bad input (clear error, right exit code, nothing started), and on two V4L2 cameras (the
 // fake device of docs/cameras.md) with one pulled out and put back.
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <spawn.h>
+#include <sys/socket.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -17,15 +23,9 @@
 #include <thread>
 #include <vector>
 
-#include <fcntl.h>
-#include <netinet/in.h>
-#include <spawn.h>
-#include <sys/socket.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include "io/mono_clock.h"
 #include "tests/daemon/notify_listener.h"
+#include "tests/modbus/raw_client.h"
 #include "tests/support/station.h"
 #include "tests/support/tool_run.h"
 
@@ -517,7 +517,10 @@ std::string mbpoll(int port, const std::string& args) {
 
 // The value mbpoll prints for 1-based register `n` ("[1]: \t190.062").
 double mbpollValue(const std::string& out, int n) {
-    const std::string key = "[" + std::to_string(n) + "]:";
+    // Appended piece by piece: GCC 12 warns falsely (-Wrestrict) about "[" + std::string.
+    std::string key = "[";
+    key += std::to_string(n);
+    key += "]:";
     const auto p = out.find(key);
     return p == std::string::npos ? std::nan("") : std::atof(out.c_str() + p + key.size());
 }
@@ -618,6 +621,211 @@ TEST_F(Daemon, ThirdPartyClientsReadTheMapInEveryWordOrderAndSetTheTolerance) {
     ASSERT_TRUE(listener.waitFor("READY=1", std::chrono::seconds(120)));
     EXPECT_NE(pymodbus(port, "hr:108:1").find("hr 108 7"), std::string::npos);
     EXPECT_EQ(d.terminate(), 0);
+}
+
+// ---- the PLC interface tells the truth ------------------------------------------------------------
+
+// A daemon on the replay, serving on `port`, ready (READY=1); `extra` config lines.
+struct ServingDaemon {
+    ServingDaemon(const std::string& dir, const std::string& name, const std::string& extra, int port_)
+        : port(port_),
+          err(dir + "/" + name + ".err"),
+          d(serviceArgs(dir, port, writeConfig(dir + "/" + name + ".yaml", dir, extra)),
+            {"NOTIFY_SOCKET=" + listener.notifySocket()}, err) {
+        ready = listener.waitFor("READY=1", std::chrono::seconds(120)).has_value();
+    }
+    std::string log() const { return readText(err); }
+    // Waits (bounded) for `text` in the log.
+    bool logs(const std::string& text) const {
+        for (int i = 0; i < 200; ++i) {
+            if (log().find(text) != std::string::npos) return true;
+            std::this_thread::sleep_for(std::chrono::milliseconds(50));
+        }
+        return false;
+    }
+    testsupport::NotifyListener listener;
+    int port;
+    std::string err;
+    DaemonProcess d;
+    bool ready = false;
+};
+
+std::uint16_t reg16(int port, std::uint16_t addr) {
+    io::testing::RawClient c(port);
+    const auto w = c.readRegisters(3, addr, 1);
+    EXPECT_TRUE(w.has_value());
+    return w ? (*w)[0] : 0;
+}
+
+// Item 10: what a PLC programmer checks on day one, read as docs/registers.md's recipe reads it.
+TEST_F(Daemon, FirstConnectionRecipeReadsIdentityAndTestPatternWithMbpollAndPymodbus) {
+    for (const std::string order : {"ABCD", "CDAB"}) {
+        SCOPED_TRACE(order);
+        ServingDaemon g(dir_, "first-" + order, "plc: {word_order_mode: " + order + "}\n", freePort());
+        ASSERT_TRUE(g.ready) << g.log();
+        // mbpoll counts from 1: -r 81 is register 80.
+        const std::string ids = mbpoll(g.port, "-t 3 -r 81 -c 7 -1 127.0.0.1");
+        EXPECT_EQ(mbpollValue(ids, 81), 2.0) << ids;  // the map's version
+        int major = -1, minor = -1, patch = -1;
+        ASSERT_EQ(std::sscanf(HOTGAUGE_VERSION, "%d.%d.%d", &major, &minor, &patch), 3);
+        EXPECT_EQ(mbpollValue(ids, 82), major) << ids;
+        EXPECT_EQ(mbpollValue(ids, 83), minor) << ids;
+        EXPECT_EQ(mbpollValue(ids, 84), patch) << ids;
+        EXPECT_EQ(mbpollValue(ids, 87), 0x1234) << ids;
+        // mbpoll's float: -B is ABCD, without it CDAB (low word first).
+        const std::string f = mbpoll(
+            g.port, std::string("-t 3:float ") + (order == "ABCD" ? "-B " : "") + "-r 85 -c 1 -1 127.0.0.1");
+        EXPECT_EQ(mbpollValue(f, 85), 123456.0) << f;
+        // pymodbus' decoder in that order, and the raw words.
+        const std::string p = pymodbus(g.port, "f32:84:" + order + " ir:86:1");
+        EXPECT_NE(p.find("f32 84 " + order + " 123456.0"), std::string::npos) << p;
+        EXPECT_NE(p.find("ir 86 4660"), std::string::npos) << p;
+        // The input is a replay: status bit 9 says so.
+        EXPECT_TRUE(reg16(g.port, 6) & (1u << 9));
+        EXPECT_EQ(g.d.terminate(), 0) << g.log();
+    }
+}
+
+// Item 11: a stopped daemon's heartbeat does not make up the ticks it missed, and the longest gap
+// of the last minute shows the stop.
+TEST_F(Daemon, HeartbeatCountsTicksServedAndTheGapRegisterShowsAStop) {
+    ServingDaemon g(dir_, "beat", "", freePort());
+    ASSERT_TRUE(g.ready) << g.log();
+    io::testing::RawClient c(g.port);
+    auto read = [&](std::uint16_t a, std::uint16_t n) {
+        const auto w = c.readRegisters(3, a, n);
+        EXPECT_TRUE(w.has_value());
+        return w.value_or(std::vector<std::uint16_t>(n, 0));
+    };
+    const auto gapBefore = read(66, 2);
+    EXPECT_LT((gapBefore[0] << 16 | gapBefore[1]), 1000) << "a gap of a second before any stop";
+    const std::uint16_t h0 = read(8, 1)[0];
+    const std::int64_t t0 = monoNowNs();
+    g.d.signal(SIGSTOP);
+    std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+    const std::int64_t stoppedNs = monoNowNs() - t0;
+    g.d.signal(SIGCONT);
+    // The next tick after the stop: the heartbeat moves on by one, not by the 15 it missed.
+    std::uint16_t h1 = h0;
+    for (int i = 0; i < 400 && h1 == h0; ++i) {
+        h1 = read(8, 1)[0];
+        if (h1 == h0) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    const std::int64_t runningNs = monoNowNs() - t0 - stoppedNs;  // time the daemon could run
+    const int served = static_cast<std::uint16_t>(h1 - h0);
+    EXPECT_GE(served, 1);
+    EXPECT_LE(served, 2 + runningNs / 100'000'000) << "missed ticks were made up in a burst";
+    const auto gap = read(66, 2);
+    const std::uint32_t gapMs = static_cast<std::uint32_t>(gap[0]) << 16 | gap[1];
+    EXPECT_GE(gapMs, 1400u);
+    EXPECT_LT(gapMs, 60000u);
+    EXPECT_EQ(g.d.terminate(), 0) << g.log();
+}
+
+// Item 3: a state dir that cannot take the setpoints stops the start (73) or, when optional, is
+// reported to the PLC; a save that fails while running is answered with exception 04.
+TEST_F(Daemon, SetpointsThatCannotBeKeptAreNeverAcknowledged) {
+    const std::string file = dir_ + "/state-is-a-file";
+    std::ofstream(file) << "x";
+    const int port = freePort();
+    const std::string cfg = dir_ + "/state-file.yaml";
+    std::ofstream(cfg) << "version: 1\nstation: {state_dir: " << file << "}\n";
+    DaemonProcess bad(serviceArgs(dir_, port, cfg), {}, dir_ + "/state-file.err");
+    EXPECT_EQ(bad.wait(120), 73);
+    const std::string why = readText(dir_ + "/state-file.err");
+    EXPECT_NE(why.find(file + " is not a folder"), std::string::npos) << why;
+    EXPECT_FALSE(portAnswers(port));
+
+    std::ofstream(cfg) << "version: 1\nstation: {state_dir: " << file << ", state_dir_mode: optional}\n";
+    {
+        testsupport::NotifyListener listener;
+        DaemonProcess d(serviceArgs(dir_, port, cfg), {"NOTIFY_SOCKET=" + listener.notifySocket()},
+                        dir_ + "/state-optional.err");
+        ASSERT_TRUE(listener.waitFor("READY=1", std::chrono::seconds(120)))
+            << readText(dir_ + "/state-optional.err");
+        EXPECT_TRUE(reg16(port, 6) & (1u << 10));
+        EXPECT_EQ(reg16(port, 68), 0);
+        EXPECT_NE(readText(dir_ + "/state-optional.err").find("not kept over a restart"), std::string::npos);
+        EXPECT_EQ(d.terminate(), 0);
+    }
+
+    // A usable dir that stops being one while running: the save fails, the PLC hears 04.
+    ServingDaemon g(dir_, "state-lost", "", freePort());
+    ASSERT_TRUE(g.ready) << g.log();
+    EXPECT_FALSE(reg16(g.port, 6) & (1u << 10));
+    EXPECT_EQ(reg16(g.port, 68), 1);
+    fs::remove_all(dir_ + "/state");
+    std::ofstream(dir_ + "/state") << "in the way";
+    EXPECT_NE(pymodbus(g.port, "w16:100:17219,0").find("w16 100 exception 4"), std::string::npos);  // 195.0f
+    EXPECT_NE(pymodbus(g.port, "f32:100:ABCD").find("f32 100 ABCD 190.0"), std::string::npos);  // not applied
+    EXPECT_TRUE(g.logs("refused (exception 04) and not applied"));
+    const auto h = pymodbus(g.port, "hr:64:2");
+    bool counted = false;
+    for (int i = 0; i < 50 && !counted; ++i) {
+        counted = pymodbus(g.port, "hr:64:2").find("hr 64 0 1") != std::string::npos;
+        if (!counted) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    EXPECT_TRUE(counted) << h;
+    EXPECT_EQ(g.d.terminate(), 0) << g.log();
+    fs::remove(dir_ + "/state");
+}
+
+// Item 6: the config's tolerance setpoints are defaults: a reload applies them until the PLC
+// writes, and then says that the PLC's stay.
+TEST_F(Daemon, ReloadedToleranceAppliesUntilThePlcWritesThenThePlcsSetpointsStay) {
+    ServingDaemon g(dir_, "reload-tol", "", freePort());
+    ASSERT_TRUE(g.ready) << g.log();
+    const std::string cfg = dir_ + "/reload-tol.yaml";
+    writeConfig(cfg, dir_, "tolerance: {nominal_mm: 200}\n");
+    g.d.signal(SIGHUP);
+    EXPECT_TRUE(g.logs("applied from the next measurement: tolerance.nominal_mm")) << g.log();
+    EXPECT_NE(pymodbus(g.port, "f32:100:ABCD").find("f32 100 ABCD 200.0"), std::string::npos);
+    // The PLC writes its nominal (195.0f); a reload no longer moves it.
+    EXPECT_NE(pymodbus(g.port, "w16:100:17219,0").find("w16 100 ok"), std::string::npos);
+    writeConfig(cfg, dir_, "tolerance: {nominal_mm: 210}\n");
+    g.d.signal(SIGHUP);
+    EXPECT_TRUE(g.logs(
+        "not applied: tolerance.nominal_mm: the PLC's setpoints stay in force (product 0, nominal 195.000"))
+        << g.log();
+    EXPECT_EQ(countOf(g.log(), "applied from the next measurement: tolerance.nominal_mm"), 1) << g.log();
+    EXPECT_NE(pymodbus(g.port, "f32:100:ABCD").find("f32 100 ABCD 195.0"), std::string::npos);
+    EXPECT_EQ(g.d.terminate(), 0) << g.log();
+}
+
+// Item 17: a damaged setpoints file (a duplicate key, a key with a line break) is kept aside under
+// a new number at each start, its key escaped in the log; a killed save's temporary is removed.
+TEST_F(Daemon, DamagedSetpointsFilesAreKeptAsideNumberedAndQuotedSafely) {
+    const std::string state = dir_ + "/state";
+    fs::create_directories(state);
+    const std::string good =
+        "format: hotgauge-setpoints\nversion: 1\nnominal_mm: 150\ntolerance_minus_mm: 1\n"
+        "tolerance_plus_mm: 1\nwarning_fraction: 0.8\nproduct_id: 3\n";
+    std::ofstream(state + "/setpoints.yaml") << good << "nominal_mm: 160\n";
+    std::ofstream(state + "/setpoints.yaml.tmp.999999") << "half a save";
+    {
+        ServingDaemon g(dir_, "bad-1", "", freePort());
+        ASSERT_TRUE(g.ready) << g.log();
+        EXPECT_NE(g.log().find("nominal_mm: duplicate key (first at line 3)"), std::string::npos) << g.log();
+        EXPECT_NE(g.log().find("kept as " + state + "/setpoints.yaml.bad.1"), std::string::npos) << g.log();
+        EXPECT_NE(g.log().find("removed " + state + "/setpoints.yaml.tmp.999999"), std::string::npos)
+            << g.log();
+        EXPECT_EQ(g.d.terminate(), 0);
+    }
+    EXPECT_FALSE(fs::exists(state + "/setpoints.yaml.tmp.999999"));
+    std::ofstream(state + "/setpoints.yaml")
+        << good << "\"x\\n2026-01-01 00:00:00.000 error [plc] forged\": 1\n";
+    {
+        ServingDaemon g(dir_, "bad-2", "", freePort());
+        ASSERT_TRUE(g.ready) << g.log();
+        const std::string log = g.log();
+        EXPECT_NE(log.find("x\\n2026-01-01 00:00:00.000 error [plc] forged: unknown key"), std::string::npos)
+            << log;
+        EXPECT_EQ(log.find("\n2026-01-01 00:00:00.000 error [plc] forged"), std::string::npos) << log;
+        EXPECT_NE(log.find("kept as " + state + "/setpoints.yaml.bad.2"), std::string::npos) << log;
+        EXPECT_EQ(g.d.terminate(), 0);
+    }
+    EXPECT_TRUE(fs::exists(state + "/setpoints.yaml.bad.1"));
+    EXPECT_NE(readText(state + "/setpoints.yaml.bad.1").find("nominal_mm: 160"), std::string::npos);
 }
 
 }  // namespace
