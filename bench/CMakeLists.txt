@@ -3,9 +3,6 @@ file(GLOB HOTGAUGE_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/b
 foreach(src ${HOTGAUGE_BENCH_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  if(name STREQUAL "bench_modbus")
-    target_link_libraries(${name} PRIVATE hotgauge_modbus)  # the transport alone: no OpenCV to build
-  else()
-    target_link_libraries(${name} PRIVATE hotgauge_pipeline hotgauge_config hotgauge_io hotgauge_core)
-  endif()
+  # bench_modbus too: its setpoint-writer run serves the real register map (pipeline/plc_interface.h).
+  target_link_libraries(${name} PRIVATE hotgauge_pipeline hotgauge_config hotgauge_io hotgauge_core)
 endforeach()

@@ -1,6 +1,7 @@
 // Modbus TCP framing and the four function codes hotgauge serves (03, 04, 06, 16), written from the specs.
 #include "io/modbus_request.h"
 
+#include <algorithm>
 #include <array>
 
 namespace hotgauge::io::modbus {
@@ -49,9 +50,44 @@ FrameOutcome exceptionResponse(const uint8_t* request, size_t frameSize, uint8_t
     return describe(request, o);
 }
 
+// The response to FC 06 or FC 16: the request's header and first five PDU bytes (function, address and
+// value or quantity: both echo them), or the exception.
+void appendWriteResponse(const uint8_t* request, uint8_t code, std::vector<uint8_t>& out) {
+    if (code != 0) {
+        putHeader(out, request, 2);
+        out.push_back(static_cast<uint8_t>(request[7] | 0x80));
+        out.push_back(code);
+        return;
+    }
+    putHeader(out, request, 5);
+    out.insert(out.end(), request + kMbapSize, request + kMbapSize + 5);
+}
+
 // A write the table refused: 02 is the table's own (no writable range), anything else the handler's.
 Refusal writeRefusal(uint8_t code) {
     return code == kIllegalAddress ? Refusal::BadAddress : Refusal::ByHandler;
+}
+
+// A write through the table, answered now or, with `later`, when its handler finishes.
+FrameOutcome writeThrough(const uint8_t* p, size_t frameSize, RegisterTable& table, uint16_t start,
+                          std::span<const uint16_t> words, const LaterReply& later,
+                          std::vector<uint8_t>& out) {
+    uint8_t code = 0;
+    if (later) {
+        std::array<uint8_t, kMbapSize + 5> request{};
+        std::copy(p, p + request.size(), request.begin());
+        code = table.write(start, words, [request, later](uint8_t c) {
+            std::vector<uint8_t> response;
+            appendWriteResponse(request.data(), c, response);
+            later(std::move(response));
+        });
+        if (code == RegisterTable::kDeferred) return describe(p, {Frame::Deferred, frameSize, 0, ""});
+    } else {
+        code = table.write(start, words);
+    }
+    if (code != 0) return exceptionResponse(p, frameSize, code, writeRefusal(code), out);
+    appendWriteResponse(p, 0, out);
+    return describe(p, {Frame::Answered, frameSize, 0, ""});
 }
 
 FrameOutcome malformed(const char* reason) { return {Frame::Malformed, 0, 0, reason}; }
@@ -72,7 +108,7 @@ size_t fixedPduSize(uint8_t fc) {
 }  // namespace
 
 FrameOutcome handleFrame(std::span<const uint8_t> in, RegisterTable& table, uint8_t unitId,
-                         std::vector<uint8_t>& out) {
+                         std::vector<uint8_t>& out, const LaterReply& later) {
     // The header is judged as soon as its fields are in: a client sending garbage is closed at once instead
     // of holding a slot while we wait for a length's worth of bytes.
     if (in.size() < 6) return {};
@@ -118,13 +154,9 @@ FrameOutcome handleFrame(std::span<const uint8_t> in, RegisterTable& table, uint
             return {Frame::Answered, frameSize, 0, ""};
         }
         case kWriteSingle: {
-            const uint16_t start = be16(pdu + 1), value = be16(pdu + 3);
-            const uint8_t code = table.write(start, std::span<const uint16_t>(&value, 1));
-            if (code != 0) return exceptionResponse(p, frameSize, code, writeRefusal(code), out);
             // The normal response echoes the request (spec §6.6).
-            putHeader(out, p, 5);
-            out.insert(out.end(), pdu, pdu + 5);
-            return {Frame::Answered, frameSize, 0, ""};
+            const uint16_t start = be16(pdu + 1), value = be16(pdu + 3);
+            return writeThrough(p, frameSize, table, start, std::span<const uint16_t>(&value, 1), later, out);
         }
         case kWriteMultiple: {
             const uint16_t start = be16(pdu + 1), quantity = be16(pdu + 3);
@@ -133,13 +165,8 @@ FrameOutcome handleFrame(std::span<const uint8_t> in, RegisterTable& table, uint
                 return exceptionResponse(p, frameSize, kIllegalValue, Refusal::BadQuantity, out);
             std::array<uint16_t, kMaxWriteQuantity> words{};
             for (uint16_t i = 0; i < quantity; ++i) words[i] = be16(pdu + 6 + 2 * i);
-            const uint8_t code = table.write(start, std::span<const uint16_t>(words.data(), quantity));
-            if (code != 0) return exceptionResponse(p, frameSize, code, writeRefusal(code), out);
-            putHeader(out, p, 5);
-            out.push_back(fc);
-            put16(out, start);
-            put16(out, quantity);
-            return {Frame::Answered, frameSize, 0, ""};
+            return writeThrough(p, frameSize, table, start, std::span<const uint16_t>(words.data(), quantity),
+                                later, out);
         }
         default:
             return exceptionResponse(p, frameSize, kIllegalFunction, Refusal::BadFunction, out);

@@ -4,6 +4,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <span>
 #include <vector>
 
@@ -27,6 +28,7 @@ enum class Frame {
     Incomplete,  // not a whole frame yet (nothing consumed): wait for more bytes
     Answered,    // one request consumed, its response (normal or exception) appended to out
     Dropped,     // one request for another unit id (not ours, not 0xFF) consumed, not answered
+    Deferred,    // one write consumed; its response goes to the LaterReply when its handler finishes
     Malformed,   // the stream cannot be trusted from here on: close the connection
 };
 
@@ -58,7 +60,13 @@ struct FrameOutcome {
 // client frames differently from us, so Malformed too. Within a well-framed request: unknown function code →
 // exception 01; quantity 0 or too many, FC 16 byte count ≠ 2 × quantity → 03; range past the table or not
 // writable → 02; a write handler's refusal → its code. Reentrant (the table is thread-safe).
+//
+// A server that must not wait for a write handler (one that keeps the value on disk first) gives
+// `later`: a write whose handler defers is then Deferred, and its complete response ADU (normal or
+// exception) is passed to `later`, once, from the thread that finished it. Without `later`, such a
+// write is waited for.
+using LaterReply = std::function<void(std::vector<uint8_t> response)>;
 [[nodiscard]] FrameOutcome handleFrame(std::span<const uint8_t> in, RegisterTable& table, uint8_t unitId,
-                                       std::vector<uint8_t>& out);
+                                       std::vector<uint8_t>& out, const LaterReply& later = {});
 
 }  // namespace hotgauge::io::modbus

@@ -16,6 +16,7 @@
 #include <cerrno>
 #include <chrono>
 #include <cstring>
+#include <mutex>
 #include <thread>
 #include <vector>
 
@@ -65,6 +66,17 @@ struct ModbusServer::Impl {
         size_t outSent = 0;         // bytes of `out` already sent
         int64_t lastRequestMs = 0;  // connect time, then the last complete request: "idle" is measured from here
         int64_t requests = 0;       // requests answered on this connection (for another unit id: not counted)
+        uint64_t id = 0;            // this server's number for it: a deferred reply finds it by this
+        bool waiting = false;      // a deferred write is not answered yet: its later requests wait (in order)
+        modbus::LaterReply later;  // where a deferred write's response is posted (the mailbox)
+    };
+    // Responses of deferred writes, posted from the thread that finished them; the server thread
+    // takes them when woken. Shared with those threads, so a late one after stop() finds it closed.
+    struct Mailbox {
+        std::mutex m;
+        std::vector<std::pair<uint64_t, std::vector<uint8_t>>> replies;
+        int wakeFd = -1;
+        bool open = false;
     };
 
     RegisterTable& table;
@@ -77,6 +89,8 @@ struct ModbusServer::Impl {
     std::atomic<bool> stopping{false};
     std::thread thread;
     std::vector<Connection> conns;
+    std::shared_ptr<Mailbox> mailbox = std::make_shared<Mailbox>();
+    uint64_t nextConnectionId = 1;
 
     std::atomic<int64_t> clientsNow{0}, accepted{0}, closedIdle{0}, evicted{0}, requests{0}, exceptions{0},
         malformed{0}, wrongUnit{0}, closedOverflow{0}, closedByPeer{0}, badAddress{0}, badFunction{0},
@@ -206,11 +220,16 @@ struct ModbusServer::Impl {
             return;
         }
         c.in.insert(c.in.end(), buf, buf + n);
+        serveFrames(c);
+    }
+
+    // Handles the complete requests in `c.in`, in order, up to a write whose answer comes later.
+    void serveFrames(Connection& c) {
         size_t used = 0;
-        while (true) {
+        while (!c.waiting) {
             const std::span<const uint8_t> rest(c.in.data() + used, c.in.size() - used);
             const modbus::FrameOutcome r =
-                modbus::handleFrame(rest, table, static_cast<uint8_t>(options.unitId), c.out);
+                modbus::handleFrame(rest, table, static_cast<uint8_t>(options.unitId), c.out, c.later);
             if (r.frame == modbus::Frame::Incomplete) break;
             if (r.frame == modbus::Frame::Malformed) {
                 ++malformed;
@@ -225,6 +244,7 @@ struct ModbusServer::Impl {
             used += r.consumed;
             noteRefusal(c, r);
             if (r.frame == modbus::Frame::Dropped) continue;
+            if (r.frame == modbus::Frame::Deferred) c.waiting = true;
             ++requests;
             if (r.exception != 0) ++exceptions;
             ++c.requests;
@@ -232,6 +252,39 @@ struct ModbusServer::Impl {
         }
         c.in.erase(c.in.begin(), c.in.begin() + static_cast<std::ptrdiff_t>(used));
         flush(c);
+    }
+
+    // Deferred writes' responses, to their connections (gone ones are skipped); then what those
+    // connections sent while they waited.
+    void deliverLater() {
+        std::vector<std::pair<uint64_t, std::vector<uint8_t>>> replies;
+        {
+            std::lock_guard<std::mutex> lock(mailbox->m);
+            replies.swap(mailbox->replies);
+        }
+        for (auto& [id, bytes] : replies) {
+            auto it = std::find_if(conns.begin(), conns.end(),
+                                   [id = id](const Connection& c) { return c.id == id; });
+            if (it == conns.end() || it->fd < 0) continue;
+            if (bytes.size() > modbus::kMbapSize && (bytes[modbus::kMbapSize] & 0x80)) {
+                ++exceptions;
+                ++refusedByHandler;
+            }
+            it->out.insert(it->out.end(), bytes.begin(), bytes.end());
+            it->waiting = false;
+            it->lastRequestMs = nowMs();
+            serveFrames(*it);
+        }
+    }
+
+    modbus::LaterReply laterFor(uint64_t id) const {
+        return [mb = mailbox, id](std::vector<uint8_t> response) {
+            std::lock_guard<std::mutex> lock(mb->m);
+            if (!mb->open) return;
+            mb->replies.emplace_back(id, std::move(response));
+            const uint64_t one = 1;
+            (void)!::write(mb->wakeFd, &one, sizeof one);
+        };
     }
 
     void acceptAll() {
@@ -263,6 +316,8 @@ struct ModbusServer::Impl {
             c.fd = fd;
             c.peer = peerName(addr);
             c.lastRequestMs = nowMs();
+            c.id = nextConnectionId++;
+            c.later = laterFor(c.id);
             conns.push_back(std::move(c));
             ++clientsNow;
             ++accepted;
@@ -302,7 +357,9 @@ struct ModbusServer::Impl {
             int64_t nextDeadline = now + 1000;
             if (acceptPausedUntilMs > now) nextDeadline = acceptPausedUntilMs;
             for (const Connection& c : conns) {
-                fds.push_back({c.fd, static_cast<short>(POLLIN | (c.out.empty() ? 0 : POLLOUT)), 0});
+                // A connection waiting for a deferred answer is not read: its requests stay in the socket.
+                fds.push_back(
+                    {c.fd, static_cast<short>((c.waiting ? 0 : POLLIN) | (c.out.empty() ? 0 : POLLOUT)), 0});
                 nextDeadline = std::min(nextDeadline, c.lastRequestMs + options.idleTimeoutMs);
             }
             const int timeout = static_cast<int>(std::clamp<int64_t>(nextDeadline - now, 0, 1000));
@@ -316,6 +373,7 @@ struct ModbusServer::Impl {
                 (void)!::read(wakeFd, &v, sizeof v);
             }
             if (stopping.load()) break;
+            deliverLater();
             // fds[2 + i] belongs to conns[i]: new connections are appended only after this loop.
             for (size_t i = 0; i < conns.size(); ++i) {
                 Connection& c = conns[i];
@@ -413,6 +471,11 @@ std::string ModbusServer::start() {
     }
     m.listenFd = fd;
     m.stopping = false;
+    {
+        std::lock_guard<std::mutex> lock(m.mailbox->m);
+        m.mailbox->wakeFd = m.wakeFd;
+        m.mailbox->open = true;
+    }
     m.log->info("serving Modbus TCP on {} (unit id {}, at most {} clients, idle timeout {} ms)",
                 o.bindAddress + ":" + std::to_string(m.port.load()), o.unitId, o.maxClients, o.idleTimeoutMs);
     m.thread = std::thread([&m] { m.run(); });
@@ -426,6 +489,12 @@ void ModbusServer::stop() {
     const uint64_t one = 1;
     (void)!::write(m.wakeFd, &one, sizeof one);
     m.thread.join();
+    {
+        std::lock_guard<std::mutex> lock(m.mailbox->m);
+        m.mailbox->open = false;
+        m.mailbox->wakeFd = -1;
+        m.mailbox->replies.clear();
+    }
     ::close(m.listenFd);
     ::close(m.wakeFd);
     m.listenFd = m.wakeFd = -1;

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cassert>
+#include <memory>
 
 namespace hotgauge::io {
 
@@ -25,6 +26,13 @@ bool RegisterTable::read(uint16_t start, std::span<uint16_t> out) const {
 }
 
 void RegisterTable::setWritable(uint16_t start, uint16_t count, WriteHandler handler) {
+    if (!handler) return;
+    setWritableDeferrable(
+        start, count,
+        [h = std::move(handler)](uint16_t s, std::span<const uint16_t> w, const Done&) { return h(s, w); });
+}
+
+void RegisterTable::setWritableDeferrable(uint16_t start, uint16_t count, DeferrableHandler handler) {
     const uint32_t end = std::min<uint32_t>(static_cast<uint32_t>(start) + count, words_.size());
     if (start >= end || !handler) return;
     std::lock_guard<std::mutex> lock(mutex_);
@@ -32,9 +40,27 @@ void RegisterTable::setWritable(uint16_t start, uint16_t count, WriteHandler han
 }
 
 uint8_t RegisterTable::write(uint16_t start, std::span<const uint16_t> words) {
+    struct Wait {
+        std::mutex m;
+        std::condition_variable cv;
+        int code = -1;
+    };
+    auto wait = std::make_shared<Wait>();
+    const uint8_t code = write(start, words, [wait](uint8_t c) {
+        std::lock_guard<std::mutex> lock(wait->m);
+        wait->code = c;
+        wait->cv.notify_all();
+    });
+    if (code != kDeferred) return code;
+    std::unique_lock<std::mutex> lock(wait->m);
+    wait->cv.wait(lock, [&] { return wait->code >= 0; });
+    return static_cast<uint8_t>(wait->code);
+}
+
+uint8_t RegisterTable::write(uint16_t start, std::span<const uint16_t> words, const Done& done) {
     if (words.empty()) return 3;
     const uint32_t end = static_cast<uint32_t>(start) + static_cast<uint32_t>(words.size());
-    WriteHandler handler;
+    DeferrableHandler handler;
     {
         std::lock_guard<std::mutex> lock(mutex_);
         for (const Writable& w : writable_) {
@@ -45,7 +71,7 @@ uint8_t RegisterTable::write(uint16_t start, std::span<const uint16_t> words) {
         }
     }
     if (!handler) return 2;
-    return handler(start, words);
+    return handler(start, words, done);
 }
 
 uint16_t RegisterTable::count() const { return static_cast<uint16_t>(words_.size()); }

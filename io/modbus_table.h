@@ -1,6 +1,7 @@
 // The register table a Modbus server serves: one array read as input and holding registers, writable ranges.
 #pragma once
 
+#include <condition_variable>
 #include <cstdint>
 #include <functional>
 #include <mutex>
@@ -29,16 +30,29 @@ class RegisterTable {
     using WriteHandler = std::function<uint8_t(uint16_t start, std::span<const uint16_t> words)>;
     void setWritable(uint16_t start, uint16_t count, WriteHandler handler);
 
+    // A write that finishes on another thread (kept on disk before it is answered, say): the handler
+    // returns kDeferred and later calls `done` exactly once, from any thread, with 0 or the exception code;
+    // or it answers at once by returning the code (then `done` is not called).
+    static constexpr uint8_t kDeferred = 0xFF;
+    using Done = std::function<void(uint8_t code)>;
+    using DeferrableHandler =
+        std::function<uint8_t(uint16_t start, std::span<const uint16_t> words, const Done& done)>;
+    void setWritableDeferrable(uint16_t start, uint16_t count, DeferrableHandler handler);
+
     // A client's write: 0 when the range's handler accepted it, else the Modbus exception code (2 when no
     // writable range holds all of it). The handler runs without the table's lock held, so it may update().
+    // A deferred write is waited for.
     [[nodiscard]] uint8_t write(uint16_t start, std::span<const uint16_t> words);
+    // The same, but a deferred write returns kDeferred at once and its code goes to `done` (a server
+    // thread that must not wait). Any other return: `done` is not called.
+    [[nodiscard]] uint8_t write(uint16_t start, std::span<const uint16_t> words, const Done& done);
 
     [[nodiscard]] uint16_t count() const;
 
   private:
     struct Writable {
         uint32_t start = 0, count = 0;
-        WriteHandler handler;
+        DeferrableHandler handler;
     };
     mutable std::mutex mutex_;
     std::vector<uint16_t> words_;

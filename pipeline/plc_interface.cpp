@@ -1,6 +1,8 @@
 // The register map kept from the publications, the heartbeat, and the PLC's setpoint writes.
 #include "pipeline/plc_interface.h"
 
+#include <pthread.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -43,11 +45,26 @@ PlcInterface::PlcInterface(io::RegisterTable& table, const PlcOptions& options, 
     writeSetpointBlock();
     writeIdentityBlock();
     writeGapRegister(0);
-    table_.setWritable(reg::kSetpoints, reg::kSetpointBlock,
-                       [this](std::uint16_t start, std::span<const std::uint16_t> words) { return onWrite(start, words); });
+    if (opt_.persist)
+        saver_ = std::thread([this] {
+            pthread_setname_np(pthread_self(), "hg-setpoints");
+            save();
+        });
+    table_.setWritableDeferrable(
+        reg::kSetpoints, reg::kSetpointBlock,
+        [this](std::uint16_t start, std::span<const std::uint16_t> words,
+               const io::RegisterTable::Done& done) { return onWrite(start, words, done); });
 }
 
-PlcInterface::~PlcInterface() { stopHeartbeat(); }
+PlcInterface::~PlcInterface() {
+    stopHeartbeat();
+    {
+        std::lock_guard<std::mutex> q(saveMutex_);
+        saverStop_ = true;
+    }
+    saveCv_.notify_one();
+    if (saver_.joinable()) saver_.join();
+}
 
 void PlcInterface::putFloat(std::uint16_t* block, std::uint16_t offset, double v) const {
     io::encodeFloat32(static_cast<float>(v), opt_.wordOrder, block + offset);
@@ -197,8 +214,9 @@ void PlcInterface::health(const PipelineStats& s, const ServiceHealth& service) 
     table_.update(reg::kHealth2, std::span<const std::uint16_t>(b2, reg::kHealth2Block));
 }
 
-std::uint8_t PlcInterface::onWrite(std::uint16_t start, std::span<const std::uint16_t> words) {
-    constexpr std::uint8_t kIllegalValue = 3, kDeviceFailure = 4;
+std::uint8_t PlcInterface::onWrite(std::uint16_t start, std::span<const std::uint16_t> words,
+                                   const io::RegisterTable::Done& done) {
+    constexpr std::uint8_t kIllegalValue = 3;
     auto log = io::moduleLogger("plc");
     const int first = start - reg::kSetpoints, last = first + static_cast<int>(words.size()) - 1;
     // A float is two registers: writing one half would apply a value the PLC never meant.
@@ -211,9 +229,9 @@ std::uint8_t PlcInterface::onWrite(std::uint16_t start, std::span<const std::uin
         }
     }
     std::lock_guard<std::mutex> lock(mutex_);
-    std::uint16_t b[reg::kSetpointBlock] = {};
-    if (!table_.read(reg::kSetpoints, std::span<std::uint16_t>(b, reg::kSetpointBlock))) return kIllegalValue;
-    for (size_t i = 0; i < words.size(); ++i) b[first + static_cast<int>(i)] = words[i];
+    std::array<std::uint16_t, reg::kSetpointBlock> b = latestWords_;
+    if (inFlight_ == 0 && !table_.read(reg::kSetpoints, b)) return kIllegalValue;
+    for (size_t i = 0; i < words.size(); ++i) b[static_cast<size_t>(first) + i] = words[i];
     const bool ackWritten = first <= 9 && 9 <= last;
     if (ackWritten && b[9] != 1) {
         log->warn("PLC wrote {} to the acknowledge register {}: only 1 acknowledges; refused (exception 03)",
@@ -221,45 +239,92 @@ std::uint8_t PlcInterface::onWrite(std::uint16_t start, std::span<const std::uin
         return kIllegalValue;
     }
     Setpoints s;
-    s.nominalMm = io::decodeFloat32(b + 0, opt_.wordOrder);
-    s.toleranceMinusMm = io::decodeFloat32(b + 2, opt_.wordOrder);
-    s.tolerancePlusMm = io::decodeFloat32(b + 4, opt_.wordOrder);
-    s.warningFraction = io::decodeFloat32(b + 6, opt_.wordOrder);
+    s.nominalMm = io::decodeFloat32(&b[0], opt_.wordOrder);
+    s.toleranceMinusMm = io::decodeFloat32(&b[2], opt_.wordOrder);
+    s.tolerancePlusMm = io::decodeFloat32(&b[4], opt_.wordOrder);
+    s.warningFraction = io::decodeFloat32(&b[6], opt_.wordOrder);
     s.productId = b[8];
     if (std::string why = checkSetpoints(s); !why.empty()) {
         log->warn("PLC setpoints refused (exception 03): {}", why);
         return kIllegalValue;
     }
     // The PLC's first write takes over from the config's defaults even with the same values (a
-    // reload must not change them then), so it is kept too.
+    // reload must not change them then), so it is kept too; and a value equal to one still being
+    // saved is not on disk yet either.
     const bool setpointsWritten = first <= 8;
-    if (setpointsWritten && (!(s == setpoints_) || !plcInForce_)) {
+    const bool change = setpointsWritten && (inFlight_ > 0 || !(s == setpoints_) || !plcInForce_);
+    if (change && opt_.persist) {
         // Kept first, applied after: a PLC told "done" must find the same setpoints after a restart.
-        if (opt_.persist)
-            if (std::string err = opt_.persist(s); !err.empty()) {
-                ++savesFailed_;
-                log->error(
-                    "PLC setpoints refused (exception 04) and not applied: they could not be kept for a "
-                    "restart: {}",
-                    err);
-                return kDeviceFailure;
-            }
-        setpoints_ = s;
-        plcInForce_ = true;
-        log->info(
-            "setpoints from the PLC: product {}, nominal {:.3f} mm, -{:.3f}/+{:.3f} mm, warning at {:.0f} % "
-            "of the "
-            "tolerance; applied from the next measurement{}",
-            s.productId, s.nominalMm, s.toleranceMinusMm, s.tolerancePlusMm, 100.0 * s.warningFraction,
-            opt_.setpointsKept ? "" : " (not kept over a restart: the state dir is not usable)");
+        b[9] = 0;
+        latestWords_ = b;
+        ++inFlight_;
+        {
+            std::lock_guard<std::mutex> q(saveMutex_);
+            saveQueue_.push_back({s, ackWritten, done});
+        }
+        saveCv_.notify_one();
+        return io::RegisterTable::kDeferred;
     }
-    if (ackWritten && b[9] == 1) {
-        const unsigned cleared = alarms_.acknowledge();
-        log->info("alarms acknowledged by the PLC{}", cleared ? "; latched alarms cleared" : "");
-    }
+    if (change) applyFromPlc(s, 1);
+    if (ackWritten) acknowledgeFromPlc();
     writeSetpointBlock();
     writeMeasurementBlock();
     return 0;
+}
+
+void PlcInterface::applyFromPlc(const Setpoints& s, int writes) {
+    const bool changed = !(s == setpoints_);
+    setpoints_ = s;
+    plcInForce_ = true;
+    if (!changed) return;
+    io::moduleLogger("plc")->info(
+        "setpoints from the PLC: product {}, nominal {:.3f} mm, -{:.3f}/+{:.3f} mm, warning at {:.0f} % of "
+        "the "
+        "tolerance; applied from the next measurement{}{}",
+        s.productId, s.nominalMm, s.toleranceMinusMm, s.tolerancePlusMm, 100.0 * s.warningFraction,
+        writes > 1 ? fmt::format(" ({} writes during one save: the latest kept)", writes) : "",
+        opt_.setpointsKept ? "" : " (not kept over a restart: the state dir is not usable)");
+}
+
+void PlcInterface::acknowledgeFromPlc() {
+    const unsigned cleared = alarms_.acknowledge();
+    io::moduleLogger("plc")->info("alarms acknowledged by the PLC{}",
+                                  cleared ? "; latched alarms cleared" : "");
+}
+
+void PlcInterface::save() {
+    for (;;) {
+        std::vector<SaveRequest> batch;
+        {
+            std::unique_lock<std::mutex> q(saveMutex_);
+            saveCv_.wait(q, [this] { return saverStop_ || !saveQueue_.empty(); });
+            if (saveQueue_.empty()) return;  // stopping, nothing left to answer
+            batch.swap(saveQueue_);
+        }
+        const Setpoints latest = batch.back().values;
+        const std::string err = opt_.persist(latest);
+        {
+            std::lock_guard<std::mutex> lock(mutex_);
+            inFlight_ -= static_cast<int>(batch.size());
+            if (err.empty()) {
+                applyFromPlc(latest, static_cast<int>(batch.size()));
+                for (const SaveRequest& r : batch)
+                    if (r.acknowledge) acknowledgeFromPlc();
+                writeSetpointBlock();
+                writeMeasurementBlock();
+            } else {
+                savesFailed_ += static_cast<std::int64_t>(batch.size());
+                io::moduleLogger("plc")->error(
+                    "PLC setpoints refused (exception 04) and not applied: they could not be kept for a "
+                    "restart: {}",
+                    err);
+            }
+        }
+        // Answered outside the lock: the server's reply path must never wait for the register map.
+        constexpr std::uint8_t kDeviceFailure = 4;
+        for (const SaveRequest& r : batch)
+            if (r.done) r.done(err.empty() ? 0 : kDeviceFailure);
+    }
 }
 
 void PlcInterface::startHeartbeat() {

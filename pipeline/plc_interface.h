@@ -3,17 +3,21 @@
 // setpoints the PLC writes (validated, applied from the next measurement, persisted).
 //
 // Thread-safety: publish() from the publish thread; the Modbus server's thread calls the write
-// handler; the heartbeat thread ticks every 100 ms; health() from the owner. One mutex guards
-// the state all of them change; every register write of a measurement is one table update.
+// handler; the heartbeat thread ticks every 100 ms; the saver thread keeps setpoints on disk;
+// health() from the owner. One mutex guards the state all of them change; every register write
+// of a measurement is one table update.
 #pragma once
 
+#include <array>
 #include <atomic>
+#include <condition_variable>
 #include <deque>
 #include <functional>
 #include <memory>
 #include <mutex>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "core/setpoints.h"
 #include "io/modbus_table.h"
@@ -145,30 +149,52 @@ public:
   [[nodiscard]] bool plcSetpointsInForce() const;
 
 private:
-    std::uint8_t onWrite(std::uint16_t start, std::span<const std::uint16_t> words);
-    void writeMeasurementBlock();  // with mutex_ held
-    void writeSetpointBlock();     // with mutex_ held
-    void writeIdentityBlock();
-    void writeGapRegister(std::int64_t gapNs);  // with mutex_ held
-    void beat();                                // the heartbeat thread
-    void putFloat(std::uint16_t* block, std::uint16_t offset, double v) const;
-    void putUint32(std::uint16_t* block, std::uint16_t offset, std::uint32_t v) const;
+  std::uint8_t onWrite(std::uint16_t start, std::span<const std::uint16_t> words,
+                       const io::RegisterTable::Done& done);
+  void applyFromPlc(const Setpoints& s, int writes);  // with mutex_ held
+  void acknowledgeFromPlc();                          // with mutex_ held
+  void save();                                        // the saver thread
+  void writeMeasurementBlock();                       // with mutex_ held
+  void writeSetpointBlock();                          // with mutex_ held
+  void writeIdentityBlock();
+  void writeGapRegister(std::int64_t gapNs);  // with mutex_ held
+  void beat();                                // the heartbeat thread
+  void putFloat(std::uint16_t* block, std::uint16_t offset, double v) const;
+  void putUint32(std::uint16_t* block, std::uint16_t offset, std::uint32_t v) const;
 
-    io::RegisterTable& table_;
-    PlcOptions opt_;
-    mutable std::mutex mutex_;
-    Setpoints setpoints_;
-    ToleranceAlarms alarms_;
-    BarStatistics bars_;
-    PublishedMeasurement last_;
-    std::int64_t lastMonoNs_ = 0;  // when the last measurement was published
-    std::uint16_t heartbeat_ = 0;
-    MaxGapWindow gaps_{60'000'000'000LL};  // the last minute
-    bool plcInForce_ = false;
-    std::int64_t savesFailed_ = 0;
-    bool calibrated_ = true;
-    std::atomic<bool> beating_{false};
-    std::thread beat_;
+  io::RegisterTable& table_;
+  PlcOptions opt_;
+  mutable std::mutex mutex_;
+  Setpoints setpoints_;
+  ToleranceAlarms alarms_;
+  BarStatistics bars_;
+  PublishedMeasurement last_;
+  std::int64_t lastMonoNs_ = 0;  // when the last measurement was published
+  std::uint16_t heartbeat_ = 0;
+  MaxGapWindow gaps_{60'000'000'000LL};  // the last minute
+  bool plcInForce_ = false;
+  std::int64_t savesFailed_ = 0;
+  bool calibrated_ = true;
+  std::atomic<bool> beating_{false};
+  std::thread beat_;
+
+  // Setpoint saves (with fsync) run on a thread of their own so the Modbus server keeps serving
+  // the pollers; a write is answered once its value is on disk (or refused with 04). Writes that
+  // arrive during a save are saved together: the latest value wins, each gets its answer.
+  struct SaveRequest {
+      Setpoints values;
+      bool acknowledge = false;
+      io::RegisterTable::Done done;
+  };
+  std::mutex saveMutex_;
+  std::condition_variable saveCv_;
+  std::vector<SaveRequest> saveQueue_;  // guarded by saveMutex_
+  bool saverStop_ = false;              // guarded by saveMutex_
+  std::thread saver_;
+  // Guarded by mutex_: writes handed to the saver and not yet answered, and the setpoint words
+  // they leave (the next write merges with these, not with the registers still in force).
+  int inFlight_ = 0;
+  std::array<std::uint16_t, reg::kSetpointBlock> latestWords_{};
 };
 
 }  // namespace hotgauge::pipeline

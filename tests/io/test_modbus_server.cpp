@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <mutex>
 #include <thread>
 
 #include "io/log.h"
@@ -328,6 +329,61 @@ TEST(ModbusServer, RefusalsAreCountedPerCauseAndTheFirstOfEachLogged) {
     EXPECT_EQ(count(peer + " asked function 4 for 126 registers from 0: illegal quantity"), 1);
     auto& sinks = moduleLogger("modbus")->sinks();
     sinks.erase(std::remove(sinks.begin(), sinks.end(), sink), sinks.end());
+}
+
+// A write whose handler finishes later (a save on another thread): other clients are served
+// meanwhile, the writer gets its answer when the handler says, and its next request after that.
+TEST(ModbusServer, DeferredWritesAreAnsweredLaterWhileOthersAreServed) {
+    RegisterTable table{20};
+    std::mutex m;
+    std::vector<RegisterTable::Done> pending;
+    table.setWritableDeferrable(
+        10, 4, [&](uint16_t start, std::span<const uint16_t> words, const RegisterTable::Done& done) {
+            if (words[0] == 0xDEAD) return uint8_t{3};  // refused at once
+            table.update(start, words);
+            std::lock_guard<std::mutex> lock(m);
+            pending.push_back(done);
+            return RegisterTable::kDeferred;
+        });
+    ModbusServer s(table, testOptions());
+    ASSERT_EQ(s.start(), "");
+    testing::RawClient writer(s.boundPort()), poller(s.boundPort());
+    // A write and a read pipelined in one segment: the read waits for the write's answer.
+    Bytes two = frame(1, 1, writeMultiplePdu(10, {7, 8}));
+    const Bytes read = frame(2, 1, readPdu(3, 10, 2));
+    two.insert(two.end(), read.begin(), read.end());
+    ASSERT_TRUE(writer.send(two));
+    ASSERT_TRUE(testing::waitUntil([&] {
+        std::lock_guard<std::mutex> lock(m);
+        return pending.size() == 1;
+    }));
+    for (int i = 0; i < 5; ++i)
+        EXPECT_EQ(poller.readRegisters(3, 0, 2, 1, static_cast<uint16_t>(100 + i)),
+                  (std::vector<uint16_t>{0, 0}));
+    EXPECT_FALSE(writer.recvFrame(200).has_value());  // not answered yet
+    {
+        std::lock_guard<std::mutex> lock(m);
+        std::thread([done = pending[0]] { done(0); }).join();  // from another thread, as the saver does
+    }
+    EXPECT_EQ(*writer.recvFrame(), (Bytes{0, 1, 0, 0, 0, 6, 1, 0x10, 0, 10, 0, 2}));
+    EXPECT_EQ(*writer.recvFrame(), (Bytes{0, 2, 0, 0, 0, 7, 1, 3, 4, 0, 7, 0, 8}));
+    // A deferred refusal (04) is an exception like any other; an immediate one (03) as before.
+    ASSERT_TRUE(writer.send(frame(3, 1, writeMultiplePdu(12, {1}))));
+    ASSERT_TRUE(testing::waitUntil([&] {
+        std::lock_guard<std::mutex> lock(m);
+        return pending.size() == 2;
+    }));
+    {
+        std::lock_guard<std::mutex> lock(m);
+        pending[1](4);
+    }
+    EXPECT_EQ(*writer.recvFrame(), exceptionFrame(3, 0x10, 4));
+    ASSERT_TRUE(writer.send(frame(4, 1, writeMultiplePdu(12, {0xDEAD}))));
+    EXPECT_EQ(*writer.recvFrame(), exceptionFrame(4, 0x10, 3));
+    s.stop();
+    // A late answer after the server stopped goes nowhere (no crash, no write to a closed fd).
+    std::lock_guard<std::mutex> lock(m);
+    pending[0](0);
 }
 
 TEST(ModbusServer, MalformedFrameClosesOnlyItsConnection) {

@@ -3,7 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <condition_variable>
 #include <cstdio>
+#include <mutex>
 #include <thread>
 #include <vector>
 
@@ -268,6 +270,77 @@ TEST(PlcInterface, SecondHealthBlockCarriesTheServiceFigures) {
     EXPECT_EQ(u32(reg::kRefusedBadAddress), 6u);
     EXPECT_EQ(u32(reg::kRefusedBadFunction), 7u);
     EXPECT_EQ(u32(reg::kRefusedBadQuantity), 8u);
+}
+
+// Item 14: saves run on the saver thread; the write's answer waits for its save, writes arriving
+// during a save are saved once together (the latest wins) and each is answered.
+TEST(PlcInterface, SetpointSavesAreAnsweredWhenOnDiskAndCoalesced) {
+    std::mutex m;
+    std::condition_variable cv;
+    bool release = false, entered = false;
+    std::vector<float> saved;
+    std::string failWith;
+    PlcOptions o;
+    o.persist = [&](const Setpoints& s) {
+        std::unique_lock<std::mutex> lock(m);
+        entered = true;
+        cv.notify_all();
+        cv.wait(lock, [&] { return release; });
+        saved.push_back(static_cast<float>(s.nominalMm));
+        return failWith;
+    };
+    io::RegisterTable table{reg::kTableSize};
+    PlcInterface plc(table, o, Setpoints{});
+    auto words = [](float v) {
+        std::vector<std::uint16_t> w(2);
+        io::encodeFloat32(v, io::WordOrder::ABCD, w.data());
+        return w;
+    };
+    std::vector<int> answers;
+    auto done = [&](std::uint8_t code) {
+        std::lock_guard<std::mutex> lock(m);
+        answers.push_back(code);
+        cv.notify_all();
+    };
+    auto nominal = [&] {
+        return io::decodeFloat32(regs(table, reg::kNominal, 2).data(), io::WordOrder::ABCD);
+    };
+    EXPECT_EQ(table.write(reg::kNominal, words(150.0f), done), io::RegisterTable::kDeferred);
+    // The first save is under way (blocked); more writes queue behind it.
+    {
+        std::unique_lock<std::mutex> lock(m);
+        ASSERT_TRUE(cv.wait_for(lock, std::chrono::seconds(20), [&] { return entered; }));
+    }
+    EXPECT_EQ(table.write(reg::kNominal, words(151.0f), done), io::RegisterTable::kDeferred);
+    // A write of another setpoint merges with the pending nominal, not the registers in force.
+    const auto tol = words(0.25f);
+    std::vector<std::uint16_t> w3 = words(152.0f);
+    w3.insert(w3.end(), tol.begin(), tol.end());
+    EXPECT_EQ(table.write(reg::kNominal, w3, done), io::RegisterTable::kDeferred);
+    EXPECT_EQ(table.write(reg::kTolPlus, words(0.5f), done), io::RegisterTable::kDeferred);
+    EXPECT_FLOAT_EQ(nominal(), 190.0f);  // nothing applied before it is on disk
+    {
+        std::unique_lock<std::mutex> lock(m);
+        release = true;
+        cv.notify_all();
+        ASSERT_TRUE(cv.wait_for(lock, std::chrono::seconds(20), [&] { return answers.size() == 4; }));
+    }
+    EXPECT_EQ(answers, std::vector<int>({0, 0, 0, 0}));
+    // One save for the first, one for the three that waited together (the latest of them).
+    ASSERT_EQ(saved.size(), 2u);
+    EXPECT_FLOAT_EQ(saved[0], 150.0f);
+    EXPECT_FLOAT_EQ(saved[1], 152.0f);
+    EXPECT_FLOAT_EQ(nominal(), 152.0f);
+    EXPECT_FLOAT_EQ(static_cast<float>(plc.setpoints().toleranceMinusMm), 0.25f);
+    EXPECT_FLOAT_EQ(static_cast<float>(plc.setpoints().tolerancePlusMm), 0.5f);
+    // A failed save: every write it carried is refused with 04, nothing applied.
+    {
+        std::lock_guard<std::mutex> lock(m);
+        failWith = "disk full";
+        answers.clear();
+    }
+    EXPECT_EQ(table.write(reg::kNominal, words(160.0f)), 4);  // the waiting form, as a test or tool uses it
+    EXPECT_FLOAT_EQ(nominal(), 152.0f);
 }
 
 TEST(MaxGapWindow, LongestGapOfTheLastMinute) {
