@@ -216,7 +216,7 @@ std::string reloadConfig(const std::string& path, const std::function<config::Co
     if (!io::setLogLevel(next.logging.level)) return "logging.level '" + next.logging.level + "' is not a level";
     const std::vector<std::string> changed = config::changedKeys(running, next);
     if (changed.empty()) {
-        log.info("SIGHUP: {} re-read, nothing changed", path);
+        log.info("SIGHUP: {} re-read, nothing changed", io::printable(path));
         return {};
     }
     // Live: the measurement, the alarm and bar rules, the tolerance defaults, the log level.
@@ -249,14 +249,15 @@ std::string reloadConfig(const std::string& path, const std::function<config::Co
         list += list.empty() ? k : ", " + k;
     }
     running = effective;
-    if (!applied.empty()) log.info("SIGHUP: {} re-read; applied from the next measurement: {}", path, applied);
+    if (!applied.empty())
+        log.info("SIGHUP: {} re-read; applied from the next measurement: {}", io::printable(path), applied);
     if (!held.empty()) {
         const Setpoints sp = plc.setpoints();
         log.info(
             "SIGHUP: {} re-read; not applied: {}: the PLC's setpoints stay in force (product {}, nominal "
             "{:.3f} "
             "mm, -{:.3f}/+{:.3f} mm); the config's tolerance setpoints are defaults until the PLC writes",
-            path, held, sp.productId, sp.nominalMm, sp.toleranceMinusMm, sp.tolerancePlusMm);
+            io::printable(path), held, sp.productId, sp.nominalMm, sp.toleranceMinusMm, sp.tolerancePlusMm);
     }
     if (!restart.empty())
         log.warn("SIGHUP: these need a restart to take effect (systemctl restart hotgauged) and keep their running "
@@ -318,11 +319,12 @@ int main(int argc, char** argv) {
     std::vector<std::string> args(argv + 1, argv + argc);
     if (const int rc = ap.parse(args); rc >= 0) return rc;
     if (!pace.empty() && pace != "recorded" && pace != "max")
-        return ap.fail(tools::kExitUsage, "--pace must be recorded or max, not '" + pace + "'");
+        return ap.fail(tools::kExitUsage,
+                       "--pace must be recorded or max, not '" + io::printable(pace) + "'");
 
     service::ServiceNotifier notifier;  // before any thread: it reads the environment once
     const config::ConfigResult loaded = config::loadConfigOrDefaults(configPath);
-    if (!loaded.ok()) return ap.fail(tools::kExitConfig, loaded.error);
+    if (!loaded.ok()) return ap.fail(tools::kExitConfig, io::printable(loaded.error));
     // The command line wins over the file, at start and at every reload.
     auto withOverrides = [&](config::Config c) {
         if (!calibrationPath.empty()) c.station.calibrationFile = calibrationPath;
@@ -338,9 +340,11 @@ int main(int argc, char** argv) {
     std::string modbusHost;
     int modbusPort = 0;
     if (!cfg.plc.listenAddress.empty() && !splitHostPort(cfg.plc.listenAddress, modbusHost, modbusPort))
-        return ap.fail(tools::kExitUsage, "--modbus-bind must be ADDR:PORT, not '" + cfg.plc.listenAddress + "'");
+        return ap.fail(tools::kExitUsage,
+                       "--modbus-bind must be ADDR:PORT, not '" + io::printable(cfg.plc.listenAddress) + "'");
     if (!io::setLogLevel(cfg.logging.level))
-        return ap.fail(tools::kExitUsage, "--log-level: '" + cfg.logging.level + "' is not a level");
+        return ap.fail(tools::kExitUsage,
+                       "--log-level: '" + io::printable(cfg.logging.level) + "' is not a level");
     auto log = io::moduleLogger("daemon");
     if (!notifier.setupError().empty()) log->warn("{}", notifier.setupError());
 
@@ -528,8 +532,8 @@ int main(int argc, char** argv) {
             if (why.empty()) {
                 (void)notifier.ready(statusText(pipe.stats(), latest.latest(), plc.alarms()));
             } else {
-                log->error("reload refused, the running config stays: {}", why);
-                (void)notifier.ready(service::statusLine("reload refused: " + why));
+                log->error("reload refused, the running config stays: {}", io::printable(why));
+                (void)notifier.ready(service::statusLine("reload refused: " + io::printable(why)));
                 lastStatusNs = monoNowNs();  // the refusal stays visible until the next status
             }
         }

@@ -599,7 +599,8 @@ TEST_F(Daemon, ThirdPartyClientsReadTheMapInEveryWordOrderAndSetTheTolerance) {
             }
             EXPECT_TRUE(clear) << readText(err);
             // A nonsense tolerance is refused with exception 03 and changes nothing.
-            EXPECT_NE(pymodbus(port, "w16:102:49024,0").find("exception 3"), std::string::npos);  // -1.0f
+            const std::string refused = pymodbus(port, "w16:102:49024,0");  // -1.0f
+            EXPECT_NE(refused.find("exception 3"), std::string::npos) << refused << readText(err);
             const std::string kept = readText(dir_ + "/state/setpoints.yaml");
             EXPECT_NE(kept.find("nominal_mm: 190"), std::string::npos) << kept;
             EXPECT_NE(kept.find("product_id: 7"), std::string::npos) << kept;
@@ -619,7 +620,8 @@ TEST_F(Daemon, ThirdPartyClientsReadTheMapInEveryWordOrderAndSetTheTolerance) {
     DaemonProcess d(serviceArgs(dir_, port, writeConfig(dir_ + "/plc-restart.yaml", dir_)),
                     {"NOTIFY_SOCKET=" + listener.notifySocket()}, dir_ + "/plc-restart.err");
     ASSERT_TRUE(listener.waitFor("READY=1", std::chrono::seconds(120)));
-    EXPECT_NE(pymodbus(port, "hr:108:1").find("hr 108 7"), std::string::npos);
+    const std::string kept = pymodbus(port, "hr:108:1");
+    EXPECT_NE(kept.find("hr 108 7"), std::string::npos) << kept << readText(dir_ + "/plc-restart.err");
     EXPECT_EQ(d.terminate(), 0);
 }
 
@@ -682,6 +684,29 @@ TEST_F(Daemon, FirstConnectionRecipeReadsIdentityAndTestPatternWithMbpollAndPymo
         EXPECT_NE(p.find("ir 86 4660"), std::string::npos) << p;
         // The input is a replay: status bit 9 says so.
         EXPECT_TRUE(reg16(g.port, 6) & (1u << 9));
+        if (order == "ABCD") {
+            // Item 16: a request for unit 2 and one past the map leave a trace: counted in 56-59, logged
+            // once.
+            io::testing::RawClient c(g.port);
+            for (int i = 0; i < 3; ++i) {
+                ASSERT_TRUE(c.send(
+                    io::testing::frame(static_cast<std::uint16_t>(i), 2, io::testing::readPdu(3, 0, 1))));
+                ASSERT_TRUE(c.send(io::testing::frame(static_cast<std::uint16_t>(10 + i), 1,
+                                                      io::testing::readPdu(3, 105, 10))));
+                ASSERT_TRUE(c.recvFrame().has_value());  // exception 02 (the unit-2 request gets no answer)
+            }
+            bool counted = false;
+            std::vector<std::uint16_t> w;
+            for (int i = 0; i < 100 && !counted; ++i) {
+                w = c.readRegisters(3, 56, 4).value_or(std::vector<std::uint16_t>(4, 0));
+                counted = w == std::vector<std::uint16_t>({0, 3, 0, 3});
+                if (!counted) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+            }
+            EXPECT_TRUE(counted) << w[1] << " " << w[3];
+            EXPECT_TRUE(g.logs("requests for unit 2 ignored (configured 1")) << g.log();
+            EXPECT_EQ(countOf(g.log(), "requests for unit 2 ignored"), 1) << g.log();
+            EXPECT_EQ(countOf(g.log(), "read registers 105..114: illegal data address"), 1) << g.log();
+        }
         EXPECT_EQ(g.d.terminate(), 0) << g.log();
     }
 }
