@@ -424,8 +424,8 @@ int main(int argc, char** argv) {
         plcOptions.persist = [setpointsPath](const Setpoints& sp) {
             return io::writeFileAtomically(setpointsPath, config::renderSetpointsYaml(sp));
         };
-    const InitialSetpoints initial = setpointsKept ? initialSetpoints(cfg, setpointsPath, *log)
-                                                   : InitialSetpoints{configSetpoints(cfg), false};
+    // Read also when the dir cannot be written (a read-only mount may still hold the last ones).
+    const InitialSetpoints initial = initialSetpoints(cfg, setpointsPath, *log);
     pipeline::PlcInterface plc(table, plcOptions, initial.values, initial.fromPlc);
     io::ModbusServerOptions mo;
     mo.bindAddress = modbusHost;
