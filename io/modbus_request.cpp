@@ -1,6 +1,7 @@
 // Modbus TCP framing and the four function codes hotgauge serves (03, 04, 06, 16), written from the specs.
 #include "io/modbus_request.h"
 
+#include <algorithm>
 #include <array>
 
 namespace hotgauge::io::modbus {
@@ -25,12 +26,68 @@ void putHeader(std::vector<uint8_t>& out, const uint8_t* request, size_t pduSize
     out.push_back(request[6]);
 }
 
-FrameOutcome exceptionResponse(const uint8_t* request, size_t frameSize, uint8_t code,
+// What the outcome says of the request itself (unit, function, start, quantity).
+FrameOutcome describe(const uint8_t* request, FrameOutcome o) {
+    o.unitId = request[6];
+    o.function = request[7];
+    if (o.function == kReadHolding || o.function == kReadInput || o.function == kWriteMultiple) {
+        o.start = be16(request + kMbapSize + 1);
+        o.quantity = be16(request + kMbapSize + 3);
+    } else if (o.function == kWriteSingle) {
+        o.start = be16(request + kMbapSize + 1);
+        o.quantity = 1;
+    }
+    return o;
+}
+
+FrameOutcome exceptionResponse(const uint8_t* request, size_t frameSize, uint8_t code, Refusal why,
                                std::vector<uint8_t>& out) {
     putHeader(out, request, 2);
     out.push_back(static_cast<uint8_t>(request[7] | 0x80));
     out.push_back(code);
-    return {Frame::Answered, frameSize, code, ""};
+    FrameOutcome o{Frame::Answered, frameSize, code, ""};
+    o.refusal = why;
+    return describe(request, o);
+}
+
+// The response to FC 06 or FC 16: the request's header and first five PDU bytes (function, address and
+// value or quantity: both echo them), or the exception.
+void appendWriteResponse(const uint8_t* request, uint8_t code, std::vector<uint8_t>& out) {
+    if (code != 0) {
+        putHeader(out, request, 2);
+        out.push_back(static_cast<uint8_t>(request[7] | 0x80));
+        out.push_back(code);
+        return;
+    }
+    putHeader(out, request, 5);
+    out.insert(out.end(), request + kMbapSize, request + kMbapSize + 5);
+}
+
+// A write the table refused: 02 is the table's own (no writable range), anything else the handler's.
+Refusal writeRefusal(uint8_t code) {
+    return code == kIllegalAddress ? Refusal::BadAddress : Refusal::ByHandler;
+}
+
+// A write through the table, answered now or, with `later`, when its handler finishes.
+FrameOutcome writeThrough(const uint8_t* p, size_t frameSize, RegisterTable& table, uint16_t start,
+                          std::span<const uint16_t> words, const LaterReply& later,
+                          std::vector<uint8_t>& out) {
+    uint8_t code = 0;
+    if (later) {
+        std::array<uint8_t, kMbapSize + 5> request{};
+        std::copy(p, p + request.size(), request.begin());
+        code = table.write(start, words, [request, later](uint8_t c) {
+            std::vector<uint8_t> response;
+            appendWriteResponse(request.data(), c, response);
+            later(std::move(response));
+        });
+        if (code == RegisterTable::kDeferred) return describe(p, {Frame::Deferred, frameSize, 0, ""});
+    } else {
+        code = table.write(start, words);
+    }
+    if (code != 0) return exceptionResponse(p, frameSize, code, writeRefusal(code), out);
+    appendWriteResponse(p, 0, out);
+    return describe(p, {Frame::Answered, frameSize, 0, ""});
 }
 
 FrameOutcome malformed(const char* reason) { return {Frame::Malformed, 0, 0, reason}; }
@@ -51,7 +108,7 @@ size_t fixedPduSize(uint8_t fc) {
 }  // namespace
 
 FrameOutcome handleFrame(std::span<const uint8_t> in, RegisterTable& table, uint8_t unitId,
-                         std::vector<uint8_t>& out) {
+                         std::vector<uint8_t>& out, const LaterReply& later) {
     // The header is judged as soon as its fields are in: a client sending garbage is closed at once instead
     // of holding a slot while we wait for a length's worth of bytes.
     if (in.size() < 6) return {};
@@ -73,7 +130,11 @@ FrameOutcome handleFrame(std::span<const uint8_t> in, RegisterTable& table, uint
         }
     }
     if (in.size() < frameSize) return {};
-    if (p[6] != unitId && p[6] != kUnitIdNotSignificant) return {Frame::Dropped, frameSize, 0, ""};
+    if (p[6] != unitId && p[6] != kUnitIdNotSignificant) {
+        FrameOutcome o{Frame::Dropped, frameSize, 0, ""};
+        o.refusal = Refusal::WrongUnit;
+        return describe(p, o);
+    }
 
     const uint8_t fc = p[7];
     const uint8_t* pdu = p + kMbapSize;
@@ -82,10 +143,10 @@ FrameOutcome handleFrame(std::span<const uint8_t> in, RegisterTable& table, uint
         case kReadInput: {
             const uint16_t start = be16(pdu + 1), quantity = be16(pdu + 3);
             if (quantity == 0 || quantity > kMaxReadQuantity)
-                return exceptionResponse(p, frameSize, kIllegalValue, out);
+                return exceptionResponse(p, frameSize, kIllegalValue, Refusal::BadQuantity, out);
             std::array<uint16_t, kMaxReadQuantity> words{};
             if (!table.read(start, std::span<uint16_t>(words.data(), quantity)))
-                return exceptionResponse(p, frameSize, kIllegalAddress, out);
+                return exceptionResponse(p, frameSize, kIllegalAddress, Refusal::BadAddress, out);
             putHeader(out, p, 2u + 2u * quantity);
             out.push_back(fc);
             out.push_back(static_cast<uint8_t>(2 * quantity));
@@ -93,31 +154,22 @@ FrameOutcome handleFrame(std::span<const uint8_t> in, RegisterTable& table, uint
             return {Frame::Answered, frameSize, 0, ""};
         }
         case kWriteSingle: {
-            const uint16_t start = be16(pdu + 1), value = be16(pdu + 3);
-            const uint8_t code = table.write(start, std::span<const uint16_t>(&value, 1));
-            if (code != 0) return exceptionResponse(p, frameSize, code, out);
             // The normal response echoes the request (spec §6.6).
-            putHeader(out, p, 5);
-            out.insert(out.end(), pdu, pdu + 5);
-            return {Frame::Answered, frameSize, 0, ""};
+            const uint16_t start = be16(pdu + 1), value = be16(pdu + 3);
+            return writeThrough(p, frameSize, table, start, std::span<const uint16_t>(&value, 1), later, out);
         }
         case kWriteMultiple: {
             const uint16_t start = be16(pdu + 1), quantity = be16(pdu + 3);
             const uint8_t byteCount = pdu[5];
             if (quantity == 0 || quantity > kMaxWriteQuantity || byteCount != 2u * quantity)
-                return exceptionResponse(p, frameSize, kIllegalValue, out);
+                return exceptionResponse(p, frameSize, kIllegalValue, Refusal::BadQuantity, out);
             std::array<uint16_t, kMaxWriteQuantity> words{};
             for (uint16_t i = 0; i < quantity; ++i) words[i] = be16(pdu + 6 + 2 * i);
-            const uint8_t code = table.write(start, std::span<const uint16_t>(words.data(), quantity));
-            if (code != 0) return exceptionResponse(p, frameSize, code, out);
-            putHeader(out, p, 5);
-            out.push_back(fc);
-            put16(out, start);
-            put16(out, quantity);
-            return {Frame::Answered, frameSize, 0, ""};
+            return writeThrough(p, frameSize, table, start, std::span<const uint16_t>(words.data(), quantity),
+                                later, out);
         }
         default:
-            return exceptionResponse(p, frameSize, kIllegalFunction, out);
+            return exceptionResponse(p, frameSize, kIllegalFunction, Refusal::BadFunction, out);
     }
 }
 

@@ -4,6 +4,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <span>
 #include <vector>
 
@@ -27,7 +28,18 @@ enum class Frame {
     Incomplete,  // not a whole frame yet (nothing consumed): wait for more bytes
     Answered,    // one request consumed, its response (normal or exception) appended to out
     Dropped,     // one request for another unit id (not ours, not 0xFF) consumed, not answered
+    Deferred,    // one write consumed; its response goes to the LaterReply when its handler finishes
     Malformed,   // the stream cannot be trusted from here on: close the connection
+};
+
+// Why a well-framed request was not served, for the counts and the first-of-each log line.
+enum class Refusal {
+    None,
+    WrongUnit,    // for another unit id: dropped, not answered
+    BadFunction,  // exception 01
+    BadAddress,   // exception 02: outside the table, or a write outside the writable ranges
+    BadQuantity,  // exception 03 for the quantity or the FC 16 byte count
+    ByHandler,    // a write handler refused the value (its code: 03, 04)
 };
 
 struct FrameOutcome {
@@ -35,6 +47,10 @@ struct FrameOutcome {
     size_t consumed = 0;      // bytes of the input the frame took (Answered, Dropped)
     uint8_t exception = 0;    // the exception code answered, 0 for a normal response
     const char* reason = "";  // why it is Malformed, for the log
+    Refusal refusal = Refusal::None;
+    // The request, for a log line that says what was refused (Answered, Dropped).
+    uint8_t unitId = 0, function = 0;
+    uint16_t start = 0, quantity = 0;
 };
 
 // Looks at the frame at the front of `in` and handles it: a read is answered from the table, a write goes
@@ -44,7 +60,13 @@ struct FrameOutcome {
 // client frames differently from us, so Malformed too. Within a well-framed request: unknown function code →
 // exception 01; quantity 0 or too many, FC 16 byte count ≠ 2 × quantity → 03; range past the table or not
 // writable → 02; a write handler's refusal → its code. Reentrant (the table is thread-safe).
+//
+// A server that must not wait for a write handler (one that keeps the value on disk first) gives
+// `later`: a write whose handler defers is then Deferred, and its complete response ADU (normal or
+// exception) is passed to `later`, once, from the thread that finished it. Without `later`, such a
+// write is waited for.
+using LaterReply = std::function<void(std::vector<uint8_t> response)>;
 [[nodiscard]] FrameOutcome handleFrame(std::span<const uint8_t> in, RegisterTable& table, uint8_t unitId,
-                                       std::vector<uint8_t>& out);
+                                       std::vector<uint8_t>& out, const LaterReply& later = {});
 
 }  // namespace hotgauge::io::modbus

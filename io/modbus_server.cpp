@@ -16,6 +16,7 @@
 #include <cerrno>
 #include <chrono>
 #include <cstring>
+#include <mutex>
 #include <thread>
 #include <vector>
 
@@ -67,6 +68,17 @@ struct ModbusServer::Impl {
         size_t outSent = 0;         // bytes of `out` already sent
         int64_t lastRequestMs = 0;  // connect time, then the last complete request: "idle" is measured from here
         int64_t requests = 0;       // requests answered on this connection (for another unit id: not counted)
+        uint64_t id = 0;            // this server's number for it: a deferred reply finds it by this
+        bool waiting = false;      // a deferred write is not answered yet: its later requests wait (in order)
+        modbus::LaterReply later;  // where a deferred write's response is posted (the mailbox)
+    };
+    // Responses of deferred writes, posted from the thread that finished them; the server thread
+    // takes them when woken. Shared with those threads, so a late one after stop() finds it closed.
+    struct Mailbox {
+        std::mutex m;
+        std::vector<std::pair<uint64_t, std::vector<uint8_t>>> replies;
+        int wakeFd = -1;
+        bool open = false;
     };
 
     RegisterTable& table;
@@ -79,9 +91,13 @@ struct ModbusServer::Impl {
     std::atomic<bool> stopping{false};
     std::thread thread;
     std::vector<Connection> conns;
+    std::shared_ptr<Mailbox> mailbox = std::make_shared<Mailbox>();
+    uint64_t nextConnectionId = 1;
 
     std::atomic<int64_t> clientsNow{0}, accepted{0}, closedIdle{0}, evicted{0}, requests{0}, exceptions{0},
-        malformed{0}, wrongUnit{0}, closedOverflow{0}, closedByPeer{0};
+        malformed{0}, wrongUnit{0}, closedOverflow{0}, closedByPeer{0}, badAddress{0}, badFunction{0},
+        badQuantity{0}, refusedByHandler{0};
+    bool refusalLogged[6] = {};  // per modbus::Refusal: its first occurrence is logged, all are counted
     int64_t acceptPausedUntilMs = 0;
     bool acceptPausedLogged = false;
     int64_t lastWarnMs = -kWarnEveryMs;
@@ -114,6 +130,59 @@ struct ModbusServer::Impl {
         } else {
             ++warnsHeld;
             log->debug("{} sent a malformed frame ({}): connection closed", c.peer, reason);
+        }
+    }
+
+    // Counts a refused request by cause and logs the first of each cause with its client, so a
+    // PLC programmer sees e.g. "requests for unit 2 ignored (configured 1)" once, not a flood.
+    void noteRefusal(const Connection& c, const modbus::FrameOutcome& r) {
+        using modbus::Refusal;
+        std::atomic<int64_t>* counter = nullptr;
+        switch (r.refusal) {
+            case Refusal::None:
+                return;
+            case Refusal::WrongUnit:
+                counter = &wrongUnit;
+                break;
+            case Refusal::BadAddress:
+                counter = &badAddress;
+                break;
+            case Refusal::BadFunction:
+                counter = &badFunction;
+                break;
+            case Refusal::BadQuantity:
+                counter = &badQuantity;
+                break;
+            case Refusal::ByHandler:
+                counter = &refusedByHandler;
+                break;
+        }
+        ++*counter;
+        bool& logged = refusalLogged[static_cast<int>(r.refusal)];
+        if (logged) return;
+        logged = true;
+        const char* later = "; further ones are counted, not logged";
+        switch (r.refusal) {
+            case Refusal::WrongUnit:
+                log->warn(
+                    "requests for unit {} ignored (configured {}; 255 is answered too): first from {}{}",
+                    r.unitId, options.unitId, c.peer, later);
+                break;
+            case Refusal::BadAddress:
+                log->warn("{} {} registers {}..{}: illegal data address (exception 02; the map is 0..{}){}",
+                          c.peer, r.function == 0x03 || r.function == 0x04 ? "read" : "wrote", r.start,
+                          r.start + std::max<int>(r.quantity, 1) - 1, table.count() - 1, later);
+                break;
+            case Refusal::BadFunction:
+                log->warn("{} used function code {}: not served (exception 01; 03, 04, 06 and 16 are){}",
+                          c.peer, r.function, later);
+                break;
+            case Refusal::BadQuantity:
+                log->warn("{} asked function {} for {} registers from {}: illegal quantity (exception 03){}",
+                          c.peer, r.function, r.quantity, r.start, later);
+                break;
+            default:  // the handler logs why it refused a value
+                break;
         }
     }
 
@@ -160,11 +229,16 @@ struct ModbusServer::Impl {
             return;
         }
         c.in.insert(c.in.end(), buf, buf + n);
+        serveFrames(c);
+    }
+
+    // Handles the complete requests in `c.in`, in order, up to a write whose answer comes later.
+    void serveFrames(Connection& c) {
         size_t used = 0;
-        while (true) {
+        while (!c.waiting) {
             const std::span<const uint8_t> rest(c.in.data() + used, c.in.size() - used);
             const modbus::FrameOutcome r =
-                modbus::handleFrame(rest, table, static_cast<uint8_t>(options.unitId), c.out);
+                modbus::handleFrame(rest, table, static_cast<uint8_t>(options.unitId), c.out, c.later);
             if (r.frame == modbus::Frame::Incomplete) break;
             if (r.frame == modbus::Frame::Malformed) {
                 ++malformed;
@@ -177,10 +251,9 @@ struct ModbusServer::Impl {
                 return;
             }
             used += r.consumed;
-            if (r.frame == modbus::Frame::Dropped) {
-                ++wrongUnit;
-                continue;
-            }
+            noteRefusal(c, r);
+            if (r.frame == modbus::Frame::Dropped) continue;
+            if (r.frame == modbus::Frame::Deferred) c.waiting = true;
             ++requests;
             if (r.exception != 0) ++exceptions;
             ++c.requests;
@@ -188,6 +261,39 @@ struct ModbusServer::Impl {
         }
         c.in.erase(c.in.begin(), c.in.begin() + static_cast<std::ptrdiff_t>(used));
         flush(c);
+    }
+
+    // Deferred writes' responses, to their connections (gone ones are skipped); then what those
+    // connections sent while they waited.
+    void deliverLater() {
+        std::vector<std::pair<uint64_t, std::vector<uint8_t>>> replies;
+        {
+            std::lock_guard<std::mutex> lock(mailbox->m);
+            replies.swap(mailbox->replies);
+        }
+        for (auto& [id, bytes] : replies) {
+            auto it = std::find_if(conns.begin(), conns.end(),
+                                   [id = id](const Connection& c) { return c.id == id; });
+            if (it == conns.end() || it->fd < 0) continue;
+            if (bytes.size() > modbus::kMbapSize && (bytes[modbus::kMbapSize] & 0x80)) {
+                ++exceptions;
+                ++refusedByHandler;
+            }
+            it->out.insert(it->out.end(), bytes.begin(), bytes.end());
+            it->waiting = false;
+            it->lastRequestMs = nowMs();
+            serveFrames(*it);
+        }
+    }
+
+    modbus::LaterReply laterFor(uint64_t id) const {
+        return [mb = mailbox, id](std::vector<uint8_t> response) {
+            std::lock_guard<std::mutex> lock(mb->m);
+            if (!mb->open) return;
+            mb->replies.emplace_back(id, std::move(response));
+            const uint64_t one = 1;
+            (void)!::write(mb->wakeFd, &one, sizeof one);
+        };
     }
 
     void acceptAll() {
@@ -219,6 +325,8 @@ struct ModbusServer::Impl {
             c.fd = fd;
             c.peer = peerName(addr);
             c.lastRequestMs = nowMs();
+            c.id = nextConnectionId++;
+            c.later = laterFor(c.id);
             conns.push_back(std::move(c));
             ++clientsNow;
             ++accepted;
@@ -297,7 +405,9 @@ struct ModbusServer::Impl {
                 nextDeadline = std::min(nextDeadline, summaryStartMs + options.connectionSummaryMs);
             if (acceptPausedUntilMs > now) nextDeadline = acceptPausedUntilMs;
             for (const Connection& c : conns) {
-                fds.push_back({c.fd, static_cast<short>(POLLIN | (c.out.empty() ? 0 : POLLOUT)), 0});
+                // A connection waiting for a deferred answer is not read: its requests stay in the socket.
+                fds.push_back(
+                    {c.fd, static_cast<short>((c.waiting ? 0 : POLLIN) | (c.out.empty() ? 0 : POLLOUT)), 0});
                 nextDeadline = std::min(nextDeadline, c.lastRequestMs + options.idleTimeoutMs);
             }
             const int timeout = static_cast<int>(std::clamp<int64_t>(nextDeadline - now, 0, 1000));
@@ -311,6 +421,7 @@ struct ModbusServer::Impl {
                 (void)!::read(wakeFd, &v, sizeof v);
             }
             if (stopping.load()) break;
+            deliverLater();
             // fds[2 + i] belongs to conns[i]: new connections are appended only after this loop.
             for (size_t i = 0; i < conns.size(); ++i) {
                 Connection& c = conns[i];
@@ -412,6 +523,11 @@ std::string ModbusServer::start() {
     }
     m.listenFd = fd;
     m.stopping = false;
+    {
+        std::lock_guard<std::mutex> lock(m.mailbox->m);
+        m.mailbox->wakeFd = m.wakeFd;
+        m.mailbox->open = true;
+    }
     m.log->info("serving Modbus TCP on {} (unit id {}, at most {} clients, idle timeout {} ms)",
                 o.bindAddress + ":" + std::to_string(m.port.load()), o.unitId, o.maxClients, o.idleTimeoutMs);
     m.thread = std::thread([&m] { m.run(); });
@@ -425,6 +541,12 @@ void ModbusServer::stop() {
     const uint64_t one = 1;
     (void)!::write(m.wakeFd, &one, sizeof one);
     m.thread.join();
+    {
+        std::lock_guard<std::mutex> lock(m.mailbox->m);
+        m.mailbox->open = false;
+        m.mailbox->wakeFd = -1;
+        m.mailbox->replies.clear();
+    }
     ::close(m.listenFd);
     ::close(m.wakeFd);
     m.listenFd = m.wakeFd = -1;
@@ -446,6 +568,10 @@ ModbusServerStats ModbusServer::stats() const {
     s.wrongUnit = m.wrongUnit;
     s.closedOverflow = m.closedOverflow;
     s.closedByPeer = m.closedByPeer;
+    s.badAddress = m.badAddress;
+    s.badFunction = m.badFunction;
+    s.badQuantity = m.badQuantity;
+    s.refusedByHandler = m.refusedByHandler;
     return s;
 }
 

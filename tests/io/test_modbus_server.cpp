@@ -1,10 +1,14 @@
 // The request handler's exact bytes (framing, function codes, exceptions) and the server over real sockets:
 // start-up errors, buffering, malformed frames closing only their connection, atomic block updates.
 #include <gtest/gtest.h>
+#include <spdlog/sinks/ringbuffer_sink.h>
 
+#include <algorithm>
 #include <atomic>
+#include <mutex>
 #include <thread>
 
+#include "io/log.h"
 #include "io/modbus_request.h"
 #include "io/modbus_server.h"
 #include "tests/modbus/raw_client.h"
@@ -274,6 +278,112 @@ TEST(ModbusServer, ServesOverTcpAndReportsClients) {
     ASSERT_EQ(changes.size(), 2u);
     EXPECT_EQ(changes[0], std::make_pair(localName, true));
     EXPECT_EQ(changes[1], std::make_pair(localName, false));
+}
+
+// Refused requests leave a trace: counted per cause, the first of each logged with its client.
+TEST(ModbusServer, RefusalsAreCountedPerCauseAndTheFirstOfEachLogged) {
+    auto sink = std::make_shared<spdlog::sinks::ringbuffer_sink_mt>(200);
+    sink->set_pattern("%l %v");
+    moduleLogger("modbus")->sinks().push_back(sink);
+    Fixture f;
+    ModbusServer s(f.table, testOptions());
+    ASSERT_EQ(s.start(), "");
+    std::string peer;
+    {
+        testing::RawClient c(s.boundPort());
+        ASSERT_TRUE(c.connected());
+        sockaddr_in me{};
+        socklen_t len = sizeof me;
+        getsockname(c.fd(), reinterpret_cast<sockaddr*>(&me), &len);
+        peer = "127.0.0.1:" + std::to_string(ntohs(me.sin_port));
+        uint16_t tid = 1;
+        for (int i = 0; i < 3; ++i) {
+            ASSERT_TRUE(c.send(frame(tid++, 2, readPdu(3, 0, 1))));  // unit 2: dropped
+            ASSERT_TRUE(c.send(frame(tid, 1, readPdu(3, 38, 5))));   // past the table: 02
+            EXPECT_EQ(*c.recvFrame(), exceptionFrame(tid++, 3, 2));
+            ASSERT_TRUE(c.send(frame(tid, 1, Bytes{0x2B, 0x0E, 0x01, 0x00, 0x00})));  // FC 43: 01
+            EXPECT_EQ(*c.recvFrame(), exceptionFrame(tid++, 0x2B, 1));
+            ASSERT_TRUE(c.send(frame(tid, 1, readPdu(4, 0, 126))));  // more than 125: 03
+            EXPECT_EQ(*c.recvFrame(), exceptionFrame(tid++, 4, 3));
+            ASSERT_TRUE(c.send(frame(tid, 1, writeMultiplePdu(10, {0xDEAD}))));  // the handler's 03
+            EXPECT_EQ(*c.recvFrame(), exceptionFrame(tid++, 16, 3));
+        }
+    }
+    ASSERT_TRUE(testing::waitUntil([&] { return s.stats().clientsNow == 0; }));
+    const ModbusServerStats st = s.stats();
+    EXPECT_EQ(st.wrongUnit, 3);
+    EXPECT_EQ(st.badAddress, 3);
+    EXPECT_EQ(st.badFunction, 3);
+    EXPECT_EQ(st.badQuantity, 3);
+    EXPECT_EQ(st.refusedByHandler, 3);
+    s.stop();
+    auto count = [&](const std::string& needle) {
+        int n = 0;
+        for (const std::string& l : sink->last_formatted()) n += l.find(needle) != std::string::npos;
+        return n;
+    };
+    EXPECT_EQ(count("requests for unit 2 ignored (configured 1"), 1);
+    EXPECT_EQ(count("first from " + peer), 1);
+    EXPECT_EQ(count(peer + " read registers 38..42: illegal data address"), 1);
+    EXPECT_EQ(count(peer + " used function code 43"), 1);
+    EXPECT_EQ(count(peer + " asked function 4 for 126 registers from 0: illegal quantity"), 1);
+    auto& sinks = moduleLogger("modbus")->sinks();
+    sinks.erase(std::remove(sinks.begin(), sinks.end(), sink), sinks.end());
+}
+
+// A write whose handler finishes later (a save on another thread): other clients are served
+// meanwhile, the writer gets its answer when the handler says, and its next request after that.
+TEST(ModbusServer, DeferredWritesAreAnsweredLaterWhileOthersAreServed) {
+    RegisterTable table{20};
+    std::mutex m;
+    std::vector<RegisterTable::Done> pending;
+    table.setWritableDeferrable(
+        10, 4, [&](uint16_t start, std::span<const uint16_t> words, const RegisterTable::Done& done) {
+            if (words[0] == 0xDEAD) return uint8_t{3};  // refused at once
+            table.update(start, words);
+            std::lock_guard<std::mutex> lock(m);
+            pending.push_back(done);
+            return RegisterTable::kDeferred;
+        });
+    ModbusServer s(table, testOptions());
+    ASSERT_EQ(s.start(), "");
+    testing::RawClient writer(s.boundPort()), poller(s.boundPort());
+    // A write and a read pipelined in one segment: the read waits for the write's answer.
+    Bytes two = frame(1, 1, writeMultiplePdu(10, {7, 8}));
+    const Bytes read = frame(2, 1, readPdu(3, 10, 2));
+    two.insert(two.end(), read.begin(), read.end());
+    ASSERT_TRUE(writer.send(two));
+    ASSERT_TRUE(testing::waitUntil([&] {
+        std::lock_guard<std::mutex> lock(m);
+        return pending.size() == 1;
+    }));
+    for (int i = 0; i < 5; ++i)
+        EXPECT_EQ(poller.readRegisters(3, 0, 2, 1, static_cast<uint16_t>(100 + i)),
+                  (std::vector<uint16_t>{0, 0}));
+    EXPECT_FALSE(writer.recvFrame(200).has_value());  // not answered yet
+    {
+        std::lock_guard<std::mutex> lock(m);
+        std::thread([done = pending[0]] { done(0); }).join();  // from another thread, as the saver does
+    }
+    EXPECT_EQ(*writer.recvFrame(), (Bytes{0, 1, 0, 0, 0, 6, 1, 0x10, 0, 10, 0, 2}));
+    EXPECT_EQ(*writer.recvFrame(), (Bytes{0, 2, 0, 0, 0, 7, 1, 3, 4, 0, 7, 0, 8}));
+    // A deferred refusal (04) is an exception like any other; an immediate one (03) as before.
+    ASSERT_TRUE(writer.send(frame(3, 1, writeMultiplePdu(12, {1}))));
+    ASSERT_TRUE(testing::waitUntil([&] {
+        std::lock_guard<std::mutex> lock(m);
+        return pending.size() == 2;
+    }));
+    {
+        std::lock_guard<std::mutex> lock(m);
+        pending[1](4);
+    }
+    EXPECT_EQ(*writer.recvFrame(), exceptionFrame(3, 0x10, 4));
+    ASSERT_TRUE(writer.send(frame(4, 1, writeMultiplePdu(12, {0xDEAD}))));
+    EXPECT_EQ(*writer.recvFrame(), exceptionFrame(4, 0x10, 3));
+    s.stop();
+    // A late answer after the server stopped goes nowhere (no crash, no write to a closed fd).
+    std::lock_guard<std::mutex> lock(m);
+    pending[0](0);
 }
 
 TEST(ModbusServer, MalformedFrameClosesOnlyItsConnection) {
