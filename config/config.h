@@ -23,6 +23,9 @@ struct StationConfig {
     // Board surface heights in the plant's datum; the gauge maps image positions between them.
     double lowBoardHeightMm = 0.0;
     double highBoardHeightMm = 500.0;
+    // Plant height of the cameras' optical centres as measured on site; 0 = not given. Calibration
+    // checks the cameras it finds against it (a second check of the board's scale).
+    double cameraHeightMm = 0.0;
     // The station's calibration (`hotgauge calibrate`); "" in synthetic mode: the daemon
     // calibrates from the rendered shots at start.
     std::string calibrationFile;

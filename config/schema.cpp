@@ -186,6 +186,8 @@ std::vector<SectionInfo> buildSections() {
              "board surface height in the low position, in the plant's datum"},
             {"high_board_height_mm", &StationConfig::highBoardHeightMm, "mm", closed(-kWorldMm, kWorldMm),
              "board surface height in the high position; must exceed the low one"},
+            {"camera_height_mm", &StationConfig::cameraHeightMm, "mm", closed(-kWorldMm, kWorldMm),
+             "plant height of the cameras' optical centres, checked by hotgauge calibrate; 0 = not checked"},
             {"calibration_file", &StationConfig::calibrationFile, "", {},
              "the station's calibration (hotgauge calibrate); empty in synthetic mode: calibrated from the rendered shots"},
             {"state_dir", &StationConfig::stateDir, "", {},

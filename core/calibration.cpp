@@ -254,6 +254,48 @@ BoardPose estimateBoardPose(const std::vector<cv::Point2f>& cornersPx, const Int
     return bp;
 }
 
+namespace {
+
+// The fit against what the plant says: the low->high separation and the cameras' heights. Every
+// distance the fit finds scales with the square size, so the message names the square size the
+// given heights imply (8 typed for 80 is the mistake this catches).
+std::vector<std::string> heightMismatches(const StationInput& in, const StationCalibration& cal) {
+    std::vector<std::string> off;
+    const double square = in.board.squareMm;
+    if (in.givenLowHeightMm && in.givenHighHeightMm) {
+        const double given = *in.givenHighHeightMm - *in.givenLowHeightMm;
+        const double diff = cal.highBoardHeightMm - given;
+        if (std::abs(diff) > in.separationToleranceMm) {
+            off.push_back(
+                fmt("the measured low->high board separation %.1f mm", cal.highBoardHeightMm) +
+                fmt(" differs from the given one (%.1f mm", given) +
+                fmt(" from the plant heights) by %+.1f mm", diff) +
+                fmt(", more than %.1f mm: check the heights, the board placement and the square size",
+                    in.separationToleranceMm) +
+                fmt(" (%.2f mm given; the heights imply", square) +
+                fmt(" %.2f mm)", square * given / cal.highBoardHeightMm));
+        }
+    }
+    if (in.givenCameraHeightMm) {
+        for (int s = 0; s < 2; ++s) {
+            const double measured = cal.cameras[static_cast<size_t>(s)].centreWorldMm()[2];
+            const double given = *in.givenCameraHeightMm - cal.plantDatumMm();  // above the low board
+            const double diff = measured - given;
+            if (std::abs(diff) <= in.cameraHeightToleranceMm) continue;
+            off.push_back(std::string("the ") + sideName(static_cast<Side>(s)) +
+                          fmt(" camera comes out %.1f mm above the low board", measured) +
+                          fmt(", the given camera height puts it %.1f mm above", given) +
+                          fmt(" (%+.1f mm", diff) +
+                          fmt(", more than %.1f mm): check the camera height", in.cameraHeightToleranceMm) +
+                          fmt(" and the square size (%.2f mm given; the camera height implies", square) +
+                          fmt(" %.2f mm)", measured > 0 ? square * given / measured : 0.0));
+        }
+    }
+    return off;
+}
+
+}  // namespace
+
 Pose lowBoardToWorld() { return Pose{cv::Matx33d(1, 0, 0, 0, -1, 0, 0, 0, -1), cv::Vec3d(0, 0, 0)}; }
 
 StationResult calibrateStation(const StationInput& in) {
@@ -347,16 +389,14 @@ StationResult calibrateStation(const StationInput& in) {
         return out;
     }
 
-    if (in.givenLowHeightMm && in.givenHighHeightMm) {
-        const double given = *in.givenHighHeightMm - *in.givenLowHeightMm;
-        const double diff = cal.highBoardHeightMm - given;
-        if (std::abs(diff) > in.separationToleranceMm) {
-            cal.warnings.push_back(fmt("the measured low->high board separation %.1f mm", cal.highBoardHeightMm) +
-                                   fmt(" differs from the given one (%.1f mm", given) +
-                                   fmt(" from the plant heights) by %+.1f mm", diff) +
-                                   fmt(", more than %.1f mm: check the heights and the board placement",
-                                       in.separationToleranceMm));
+    if (const std::vector<std::string> off = heightMismatches(in, cal); !off.empty()) {
+        if (!in.acceptHeightMismatch) {
+            out.heightMismatch = true;
+            out.error = off[0];
+            for (size_t i = 1; i < off.size(); ++i) out.error += "; " + off[i];
+            return out;
         }
+        cal.warnings.insert(cal.warnings.end(), off.begin(), off.end());
     }
     if (cal.highBoardTiltDeg > 1.0) {
         cal.warnings.push_back(fmt("the high board is tilted %.2f deg against the low one", cal.highBoardTiltDeg));

@@ -105,6 +105,13 @@ struct StationInput {
     std::optional<double> givenLowHeightMm;   // plant heights of the two board surfaces (datum)
     std::optional<double> givenHighHeightMm;
     double separationToleranceMm = 3.0;       // measured vs given low->high separation
+    // Plant height of the cameras' optical centres as measured on site (tape, drawing): a second
+    // check of the scale, since a wrong square size scales every distance the fit finds.
+    std::optional<double> givenCameraHeightMm;
+    double cameraHeightToleranceMm = 50.0;
+    // A disagreement with the given heights is an error (a wrong --square-mm calibrates otherwise
+    // "fine" and measures every bar at the wrong scale); accepted, it is a warning in the file.
+    bool acceptHeightMismatch = false;
 };
 
 struct CameraBoardView {
@@ -155,14 +162,16 @@ struct StationCalibration {
 
 struct StationResult {
     bool ok = false;
+    bool heightMismatch = false;  // failed only because the given heights disagree (see StationInput)
     std::string error;
     StationCalibration calibration;
 };
 
 // Board poses from each camera, the world frame on the low board, a joint refinement of both
 // camera poses and the high board's pose over all four shots, the left/right agreement on the
-// high board and the cross-check against the given heights (a warning when off by more than the
-// tolerance). Intrinsics bookkeeping (source, views) is left for the caller to fill.
+// high board and the cross-check against the given heights (an error when off by more than the
+// tolerance, unless accepted: then a warning). Intrinsics bookkeeping (source, views) is left for the caller
+// to fill.
 [[nodiscard]] StationResult calibrateStation(const StationInput& input);
 
 }  // namespace hotgauge::calib

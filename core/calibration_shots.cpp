@@ -44,6 +44,9 @@ ShotCalibration calibrateShots(const ShotSet& shots, const ShotOptions& opt) {
     in.givenLowHeightMm = opt.givenLowHeightMm;
     in.givenHighHeightMm = opt.givenHighHeightMm;
     in.separationToleranceMm = opt.separationToleranceMm;
+    in.givenCameraHeightMm = opt.givenCameraHeightMm;
+    in.cameraHeightToleranceMm = opt.cameraHeightToleranceMm;
+    in.acceptHeightMismatch = opt.acceptHeightMismatch;
     std::array<CameraCalibration, 2> cams;
     for (Side side : {Side::Left, Side::Right}) {
         const size_t k = static_cast<size_t>(sideIndex(side));
@@ -107,7 +110,7 @@ ShotCalibration calibrateShots(const ShotSet& shots, const ShotOptions& opt) {
         in.intrinsics[k] = cams[k].intrinsics;
     }
     const StationResult st = calibrateStation(in);
-    if (!st.ok) return failure(ShotError::Failed, st.error);
+    if (!st.ok) return failure(st.heightMismatch ? ShotError::HeightMismatch : ShotError::Failed, st.error);
     ShotCalibration out;
     out.calibration = st.calibration;
     for (size_t k = 0; k < 2; ++k) {

@@ -31,14 +31,18 @@ struct ShotOptions {
     BoardSpec board;
     std::optional<double> givenLowHeightMm, givenHighHeightMm;
     double separationToleranceMm = 3.0;
+    std::optional<double> givenCameraHeightMm;  // see StationInput
+    double cameraHeightToleranceMm = 50.0;
+    bool acceptHeightMismatch = false;
     IntrinsicsOptions intrinsics;
     std::function<void(const std::string&)> progress;  // one line per step; may be empty
 };
 
 enum class ShotError {
     None,
-    BadImage,  // an image that cannot be read or has the wrong size
-    Failed,    // board not found in a board shot, too few intrinsics views, station fit failed
+    BadImage,        // an image that cannot be read or has the wrong size
+    Failed,          // board not found in a board shot, too few intrinsics views, station fit failed
+    HeightMismatch,  // the fit disagrees with the given plant heights (not accepted)
 };
 
 struct ShotCalibration {

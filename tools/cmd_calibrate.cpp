@@ -28,30 +28,46 @@ constexpr const char* kToolVersion = "hotgauge " HOTGAUGE_VERSION;
 struct Options {
     std::string shotsDir, outPath, configPath;
     std::optional<BoardSpec> boardSize;  // only innerCorners set
-    std::optional<double> squareMm, lowMm, highMm;
+    std::optional<double> squareMm, lowMm, highMm, cameraMm;
     double toleranceMm = 3.0;
+    double cameraToleranceMm = 50.0;
+    bool acceptHeightMismatch = false;
 };
 
 // Returns -1 when parsed, else an exit code (after printing the reason).
 int parseArgs(const std::vector<std::string>& args, Options& o) {
     int boardX = 0, boardY = 0;
-    double squareMm = 0, lowMm = 0, highMm = 0;
-    ArgParser ap("calibrate", "calibrate --shots DIR --out FILE [options]",
-                 "Calibrates both cameras and the low/high board positions from a shots folder:\n"
-                 "  DIR/intrinsics/{left,right}/*.png   hand-held board views (optional when the\n"
-                 "                                      config gives a camera's intrinsics)\n"
-                 "  DIR/boards/{low,high}/{left,right}.png   the board lying at the two heights",
-                 "exit codes: 0 ok, 1 calibration failed (board not found, too few views), 64 bad command\n"
-                 "line, 65 bad images, 66 missing shots, 73 cannot write FILE, 78 bad config");
+    double squareMm = 0, lowMm = 0, highMm = 0, cameraMm = 0;
+    ArgParser ap(
+        "calibrate", "calibrate --shots DIR --out FILE [options]",
+        "Calibrates both cameras and the low/high board positions from a shots folder:\n"
+        "  DIR/intrinsics/{left,right}/*.png   hand-held board views (optional when the\n"
+        "                                      config gives a camera's intrinsics)\n"
+        "  DIR/boards/{low,high}/{left,right}.png   the board lying at the two heights",
+        "The plant heights of the two board surfaces are required (--low-height-mm and --high-height-mm,\n"
+        "or the config's station section): a measured separation that disagrees with them, as a wrong\n"
+        "--square-mm makes it, is an error and nothing is written.\n"
+        "exit codes: 0 ok, 1 calibration failed (board not found, too few views), 64 bad command\n"
+        "line, 65 bad images or the fit disagrees with the given heights, 66 missing shots, 73 cannot\n"
+        "write FILE, 78 bad config");
     ap.text("--shots", "DIR", &o.shotsDir, "the shots folder", true);
     ap.text("--out", "FILE", &o.outPath, "the calibration file to write (atomically)", true);
     ap.text("--config", "FILE", &o.configPath, "take the board, the heights and any camera intrinsics from it");
     ap.size("--board", "WxH", &boardX, &boardY, "inner corners of the board (default 9x6, or the config's)", 3, 100);
     ap.number("--square-mm", "S", &squareMm, "square size in mm (default 80, or the config's)");
-    ap.number("--low-height-mm", "H", &lowMm, "plant height of the low board surface (default: the config's)");
-    ap.number("--high-height-mm", "H", &highMm, "plant height of the high board surface (default: the config's)");
+    ap.number("--low-height-mm", "H", &lowMm,
+              "plant height of the low board surface (required, or the config's)");
+    ap.number("--high-height-mm", "H", &highMm,
+              "plant height of the high board surface (required, or the config's)");
     ap.number("--separation-tolerance-mm", "T", &o.toleranceMm,
-              "warn when the measured low->high separation differs from the given one by more than T (default 3)");
+              "the measured low->high separation may differ from the given one by T (default 3)");
+    ap.number(
+        "--camera-height-mm", "H", &cameraMm,
+        "plant height of the cameras' optical centres, checked (default: the config's camera_height_mm)");
+    ap.number("--camera-height-tolerance-mm", "T", &o.cameraToleranceMm,
+              "the cameras' measured heights may differ from the given one by T (default 50)");
+    ap.flag("--accept-height-mismatch", &o.acceptHeightMismatch,
+            "write the calibration although it disagrees with the given heights (a warning in the file)");
     if (const int rc = ap.parse(args); rc >= 0) return rc;
     if (ap.given("--board")) {
         BoardSpec b;
@@ -65,7 +81,10 @@ int parseArgs(const std::vector<std::string>& args, Options& o) {
     }
     if (ap.given("--low-height-mm")) o.lowMm = lowMm;
     if (ap.given("--high-height-mm")) o.highMm = highMm;
+    if (ap.given("--camera-height-mm")) o.cameraMm = cameraMm;
     if (!(o.toleranceMm > 0)) return ap.fail(kExitUsage, "--separation-tolerance-mm wants a positive number");
+    if (!(o.cameraToleranceMm > 0))
+        return ap.fail(kExitUsage, "--camera-height-tolerance-mm wants a positive number");
     return -1;
 }
 
@@ -123,7 +142,7 @@ void printSummary(const calib::StationCalibration& cal, const std::string& outPa
 int run(const Options& opt) {
     // ---- Configuration: board, heights, intrinsics.
     BoardSpec board;
-    std::optional<double> lowMm = opt.lowMm, highMm = opt.highMm;
+    std::optional<double> lowMm = opt.lowMm, highMm = opt.highMm, cameraMm = opt.cameraMm;
     std::array<std::optional<Intrinsics>, 2> given;
     std::array<std::optional<cv::Size>, 2> sizes;
     if (!opt.configPath.empty()) {
@@ -137,6 +156,7 @@ int run(const Options& opt) {
             lowMm = cr.config->station.lowBoardHeightMm;
             highMm = cr.config->station.highBoardHeightMm;
         }
+        if (!cameraMm && cr.config->station.cameraHeightMm != 0) cameraMm = cr.config->station.cameraHeightMm;
         for (Side s : {Side::Left, Side::Right}) {
             const config::CameraConfig& cc = cr.config->camera(s);
             const size_t k = static_cast<size_t>(sideIndex(s));
@@ -149,11 +169,15 @@ int run(const Options& opt) {
         board.innerCornersY = opt.boardSize->innerCornersY;
     }
     if (opt.squareMm) board.squareMm = *opt.squareMm;
-    if (lowMm.has_value() != highMm.has_value()) {
-        std::fprintf(stderr, "hotgauge calibrate: give both --low-height-mm and --high-height-mm, or neither\n");
+    if (!lowMm || !highMm) {
+        std::fprintf(
+            stderr,
+            "hotgauge calibrate: the plant heights of the board surfaces are required: give --low-height-mm "
+            "and --high-height-mm (or --config with station.low_board_height_mm and high_board_height_mm); "
+            "the measured separation is checked against them\n");
         return kExitUsage;
     }
-    if (lowMm && !(*highMm > *lowMm)) {
+    if (!(*highMm > *lowMm)) {
         std::fprintf(stderr, "hotgauge calibrate: the high board height (%g mm) must be above the low one (%g mm)\n",
                      *highMm, *lowMm);
         return kExitUsage;
@@ -201,9 +225,20 @@ int run(const Options& opt) {
     so.givenLowHeightMm = lowMm;
     so.givenHighHeightMm = highMm;
     so.separationToleranceMm = opt.toleranceMm;
+    so.givenCameraHeightMm = cameraMm;
+    so.cameraHeightToleranceMm = opt.cameraToleranceMm;
+    so.acceptHeightMismatch = opt.acceptHeightMismatch;
     so.progress = [](const std::string& line) { std::fprintf(stderr, "calibrate: %s\n", line.c_str()); };
     const calib::ShotCalibration sc = calib::calibrateShots(shots, so);
     if (!sc.ok()) {
+        if (sc.errorKind == calib::ShotError::HeightMismatch) {
+            std::fprintf(
+                stderr,
+                "hotgauge calibrate: %s\nhotgauge calibrate: nothing written; if the heights are right and "
+                "the fit is known good, --accept-height-mismatch writes it with this as a warning\n",
+                sc.error.c_str());
+            return kExitDataErr;
+        }
         std::fprintf(stderr, "hotgauge calibrate: %s\n", sc.error.c_str());
         return sc.errorKind == calib::ShotError::BadImage ? kExitDataErr : kExitFailure;
     }

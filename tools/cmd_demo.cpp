@@ -31,7 +31,14 @@ int runDemo(const std::vector<std::string>& args) {
     const std::string calPath = outDir + "/calibration.yaml";
     std::printf("\n== 2/3 calibrating from %s/shots\n", outDir.c_str());
     std::fflush(stdout);
-    if (int rc = runCalibrate({"--shots", outDir + "/shots", "--out", calPath}); rc != kExitOk) return rc;
+    // The rendered scene's boards lie at the default station's heights: the calibration checks its fit
+    // against them.
+    const config::StationConfig station = config::defaultConfig().station;
+    if (int rc = runCalibrate({"--shots", outDir + "/shots", "--out", calPath, "--low-height-mm",
+                               std::to_string(station.lowBoardHeightMm), "--high-height-mm",
+                               std::to_string(station.highBoardHeightMm)});
+        rc != kExitOk)
+        return rc;
 
     std::printf("\n== 3/3 measuring %s/recording\n", outDir.c_str());
     const config::CalibrationResult cal = config::loadCalibrationFile(calPath);

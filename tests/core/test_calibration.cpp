@@ -208,7 +208,7 @@ TEST(CalibStation, ExactCornersGiveExactGeometry) {
     EXPECT_LT(r.calibration.highLeftRightMaxMm, 0.05);
 }
 
-TEST(CalibStation, WarnsWhenGivenHeightsDisagree) {
+TEST(CalibStation, RefusesGivenHeightsThatDisagreeUnlessAccepted) {
     const StationTruth t;
     calib::StationInput in = t.input(0.02);
     in.givenLowHeightMm = 1000.0;
@@ -218,6 +218,11 @@ TEST(CalibStation, WarnsWhenGivenHeightsDisagree) {
     EXPECT_TRUE(r.calibration.warnings.empty());
     EXPECT_DOUBLE_EQ(r.calibration.plantDatumMm(), 1000.0);
     in.givenHighHeightMm = 1510.0;
+    r = calib::calibrateStation(in);
+    EXPECT_FALSE(r.ok);
+    EXPECT_TRUE(r.heightMismatch);
+    EXPECT_NE(r.error.find("separation"), std::string::npos) << r.error;
+    in.acceptHeightMismatch = true;
     r = calib::calibrateStation(in);
     ASSERT_TRUE(r.ok) << r.error;
     ASSERT_EQ(r.calibration.warnings.size(), 1u);

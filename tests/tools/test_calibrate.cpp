@@ -33,6 +33,9 @@ SceneSpec smallScene() {
 using testsupport::readText;
 using testsupport::ToolRun;
 
+// The plant heights the station's boards were rendered at (the default station's).
+const std::string kHeights = " --low-height-mm 0 --high-height-mm 500";
+
 ToolRun runCalibrate(const std::string& args) {
     return testsupport::runTool("calibrate " + args);
 }
@@ -107,14 +110,73 @@ TEST_F(CalibrateTool, CalibratesRenderedShotsAndWritesAValidFile) {
     EXPECT_EQ(cal.toolVersion, "hotgauge 0.1.0");
 }
 
-TEST_F(CalibrateTool, WarnsWhenTheGivenSeparationDisagrees) {
+TEST_F(CalibrateTool, RefusesASeparationThatDisagreesUnlessAccepted) {
     const std::string out = dir_ + "/cal.yaml";
-    const ToolRun r = runCalibrate("--shots '" + shots() + "' --out '" + out + "' --low-height-mm 0 --high-height-mm 520");
-    ASSERT_EQ(r.exitCode, 0) << r.err;
-    EXPECT_NE(r.err.find("WARNING: the measured low->high board separation"), std::string::npos) << r.err;
+    std::ofstream(out) << "previous calibration\n";
+    const std::string args =
+        "--shots '" + shots() + "' --out '" + out + "' --low-height-mm 0 --high-height-mm 520";
+    const ToolRun r = runCalibrate(args);
+    EXPECT_EQ(r.exitCode, 65) << r.err;
+    EXPECT_NE(r.err.find("the measured low->high board separation 500."), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("--accept-height-mismatch"), std::string::npos) << r.err;
+    EXPECT_EQ(readText(out), "previous calibration\n");  // nothing written
+
+    const ToolRun accepted = runCalibrate(args + " --accept-height-mismatch");
+    ASSERT_EQ(accepted.exitCode, 0) << accepted.err;
+    EXPECT_NE(accepted.err.find("WARNING: the measured low->high board separation"), std::string::npos)
+        << accepted.err;
     const config::CalibrationResult cr = config::loadCalibrationFile(out);
     ASSERT_TRUE(cr.ok()) << cr.error;
     EXPECT_EQ(cr.calibration->warnings.size(), 1u);
+}
+
+// 8 typed for 80: every distance the fit finds is ten times too small, so the 500 mm separation
+// comes out 50 mm and a 190 mm bar would measure 19 mm. The given heights catch it.
+TEST_F(CalibrateTool, AWrongSquareSizeIsRefusedAndTheRightOneNamed) {
+    const std::string out = dir_ + "/cal.yaml";
+    const ToolRun r = runCalibrate("--shots '" + shots() + "' --out '" + out + "' --square-mm 8" + kHeights);
+    EXPECT_EQ(r.exitCode, 65) << r.err;
+    EXPECT_NE(r.err.find("separation 50."), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("(8.00 mm given; the heights imply 80."), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(out));
+}
+
+TEST_F(CalibrateTool, TheBoardHeightsAreRequired) {
+    const std::string out = dir_ + "/cal.yaml";
+    ToolRun r = runCalibrate("--shots '" + shots() + "' --out '" + out + "'");
+    EXPECT_EQ(r.exitCode, 64) << r.err;
+    EXPECT_NE(r.err.find("the plant heights of the board surfaces are required"), std::string::npos) << r.err;
+    r = runCalibrate("--shots '" + shots() + "' --out '" + out + "' --low-height-mm 0");
+    EXPECT_EQ(r.exitCode, 64) << r.err;
+    EXPECT_FALSE(fs::exists(out));
+}
+
+TEST_F(CalibrateTool, ChecksTheCamerasAgainstTheGivenCameraHeight) {
+    // The cameras' true heights above the low board (the plant datum is the low board, 0 mm).
+    const SceneSpec spec = smallScene();
+    const Pose lowToSynth = synth::trueBoardToWorld(spec, false);
+    double trueZ[2];
+    for (Side s : {Side::Left, Side::Right}) {
+        const cv::Vec3d c = calib::lowBoardToWorld().toCamera(
+            lowToSynth.inverse().toCamera(synth::trueCamera(spec, s).centreWorld()));
+        trueZ[sideIndex(s)] = c[2];
+    }
+    const double mean = 0.5 * (trueZ[0] + trueZ[1]);
+    ASSERT_LT(std::abs(trueZ[0] - trueZ[1]), 20.0);  // one height fits both within the tolerance
+    const std::string out = dir_ + "/cal.yaml";
+    const std::string base = "--shots '" + shots() + "' --out '" + out + "'" + kHeights;
+    ToolRun r = runCalibrate(base + " --camera-height-mm " + std::to_string(mean));
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    fs::remove(out);
+
+    // Through the config's station.camera_height_mm, 400 mm off.
+    std::ofstream(dir_ + "/station.yaml")
+        << "version: 1\nstation:\n  camera_height_mm: " << mean + 400 << "\n";
+    r = runCalibrate("--shots '" + shots() + "' --out '" + out + "' --config '" + dir_ + "/station.yaml'");
+    EXPECT_EQ(r.exitCode, 65) << r.err;
+    EXPECT_NE(r.err.find("the left camera comes out"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("check the camera height"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(out));
 }
 
 TEST_F(CalibrateTool, IntrinsicsFromTheConfigMakeIntrinsicsShotsOptional) {
@@ -154,7 +216,7 @@ TEST_F(CalibrateTool, IntrinsicsFromTheConfigMakeIntrinsicsShotsOptional) {
 TEST_F(CalibrateTool, MissingBoardShotIsNamed) {
     const std::string s = copyShots();
     fs::remove(io::shotsBoardPath(s, true, Side::Right));
-    const ToolRun r = runCalibrate("--shots '" + s + "' --out '" + dir_ + "/cal.yaml'");
+    const ToolRun r = runCalibrate("--shots '" + s + "' --out '" + dir_ + "/cal.yaml'" + kHeights);
     EXPECT_EQ(r.exitCode, 66);
     EXPECT_NE(r.err.find(io::shotsBoardPath(s, true, Side::Right) + ": missing"), std::string::npos) << r.err;
     EXPECT_FALSE(fs::exists(dir_ + "/cal.yaml"));
@@ -166,7 +228,7 @@ TEST_F(CalibrateTool, BlankBoardShotIsNamedAndNothingIsWritten) {
     ASSERT_EQ(io::writeImage(blank, cv::Mat(760, 1352, CV_8UC1, cv::Scalar(200))), "");
     const std::string out = dir_ + "/cal.yaml";
     std::ofstream(out) << "previous calibration\n";
-    const ToolRun r = runCalibrate("--shots '" + s + "' --out '" + out + "'");
+    const ToolRun r = runCalibrate("--shots '" + s + "' --out '" + out + "'" + kHeights);
     EXPECT_EQ(r.exitCode, 1);
     EXPECT_NE(r.err.find(blank + ": checkerboard of 9 x 6 inner corners not found"), std::string::npos) << r.err;
     EXPECT_EQ(readText(out), "previous calibration\n");  // untouched
@@ -176,7 +238,7 @@ TEST_F(CalibrateTool, TooFewViewsStatesTheMinimum) {
     const std::string s = copyShots();
     const std::vector<std::string> views = io::listImages(io::shotsIntrinsicsDir(s, Side::Right));
     for (size_t i = 4; i < views.size(); ++i) fs::remove(views[i]);
-    const ToolRun r = runCalibrate("--shots '" + s + "' --out '" + dir_ + "/cal.yaml'");
+    const ToolRun r = runCalibrate("--shots '" + s + "' --out '" + dir_ + "/cal.yaml'" + kHeights);
     EXPECT_EQ(r.exitCode, 1);
     EXPECT_NE(r.err.find("right camera: too few views for the intrinsics: 4"), std::string::npos) << r.err;
     EXPECT_NE(r.err.find("at least 5"), std::string::npos) << r.err;
@@ -190,7 +252,7 @@ TEST_F(CalibrateTool, MismatchedImageSizeIsNamed) {
     ASSERT_EQ(io::readImage(victim, img), "");
     cv::resize(img, img, cv::Size(1280, 720));
     ASSERT_EQ(io::writeImage(victim, img), "");
-    const ToolRun r = runCalibrate("--shots '" + s + "' --out '" + dir_ + "/cal.yaml'");
+    const ToolRun r = runCalibrate("--shots '" + s + "' --out '" + dir_ + "/cal.yaml'" + kHeights);
     EXPECT_EQ(r.exitCode, 65);
     EXPECT_NE(r.err.find(victim + ": image is 1280 x 720 px"), std::string::npos) << r.err;
     EXPECT_FALSE(fs::exists(dir_ + "/cal.yaml"));
@@ -204,14 +266,14 @@ TEST_F(CalibrateTool, CommandLineConfigAndOutputErrors) {
     EXPECT_EQ(r.exitCode, 64);
     r = runCalibrate("--shots a --out b --board 9by6");
     EXPECT_EQ(r.exitCode, 64);
-    r = runCalibrate("--shots '" + dir_ + "/nowhere' --out '" + dir_ + "/cal.yaml'");
+    r = runCalibrate("--shots '" + dir_ + "/nowhere' --out '" + dir_ + "/cal.yaml'" + kHeights);
     EXPECT_EQ(r.exitCode, 66);
     EXPECT_NE(r.err.find("nowhere: no such shots folder"), std::string::npos) << r.err;
     std::ofstream(dir_ + "/broken.yaml") << "version: 1\nstation: [\n";
     r = runCalibrate("--shots '" + shots() + "' --out '" + dir_ + "/cal.yaml' --config '" + dir_ + "/broken.yaml'");
     EXPECT_EQ(r.exitCode, 78);
     EXPECT_NE(r.err.find("broken.yaml"), std::string::npos) << r.err;
-    r = runCalibrate("--shots '" + shots() + "' --out '" + dir_ + "/no/such/dir/cal.yaml'");
+    r = runCalibrate("--shots '" + shots() + "' --out '" + dir_ + "/no/such/dir/cal.yaml'" + kHeights);
     EXPECT_EQ(r.exitCode, 73) << r.err;
     EXPECT_NE(r.err.find("no/such/dir/cal.yaml"), std::string::npos) << r.err;
     r = runCalibrate("--help");
