@@ -38,6 +38,12 @@ foreach(module core config io pipeline tools daemon)
       target_link_libraries(test_${module} PRIVATE hotgauge_config hotgauge_io hotgauge_core GTest::gtest_main)
       add_dependencies(test_${module} hotgauge)  # the tool tests run the binary
     endif()
+    if(module STREQUAL "tools")
+      # test_watch: `hotgauge watch` against the pymodbus stand-in (tests/modbus) and a real hotgauged.
+      add_dependencies(test_${module} hotgauged)
+      target_compile_definitions(test_${module} PRIVATE HOTGAUGE_DAEMON="$<TARGET_FILE:hotgauged>"
+                                 HOTGAUGE_MODBUS_SCRIPTS="${CMAKE_CURRENT_SOURCE_DIR}/modbus")
+    endif()
     if(module STREQUAL "daemon")
       # Runs the real hotgauged, on replays and on the fake V4L2 cameras (defined below).
       add_dependencies(test_${module} hotgauged hotgauge_fake_v4l2)
