@@ -32,6 +32,12 @@ struct BoardDetection {
 // them in the canonical order. Reentrant; no I/O.
 [[nodiscard]] BoardDetection detectBoard(const cv::Mat& image, const BoardSpec& board);
 
+// The size the board was probably meant to have when `board` is not found in `image`: one
+// inner corner fewer each way, the squares counted instead of the inner corners (10 x 7 given
+// for a 9 x 6 board). A quick look (reduced scale, OpenCV's fast check), cheap next to the
+// search that failed; nullopt when that size is not there either. Reentrant; no I/O.
+[[nodiscard]] std::optional<BoardSpec> suggestBoardSize(const cv::Mat& image, const BoardSpec& board);
+
 // Puts a detected grid (OpenCV's order: rows of corners, any of the start corners or
 // mirrorings) into the canonical board order. The start corner is found from the colour of the
 // outer corner squares sampled in `grey` (8-bit); the mirror from the handedness in the image.

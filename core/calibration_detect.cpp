@@ -4,6 +4,7 @@
 #include <cmath>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
+#include <optional>
 
 #include "core/calibration.h"
 #include "core/image_util.h"
@@ -11,9 +12,27 @@
 namespace hotgauge::calib {
 namespace {
 
-// Images wider than this are searched at a reduced scale first: the detector's cost grows fast
-// with the image size, and at 5 m the 80 mm squares are still ~16 px wide at half resolution.
-constexpr int kDetectMaxWidthPx = 1400;
+// The quick first look (OpenCV's classic detector with its fast check) is at a scale no wider
+// than this: it finds a board in full view in ~20 ms, and gives up within ~1.5 s on a shot whose
+// board is not of the given size or not wholly in view, where at full resolution the classic
+// detector's search took 20 s (1352 px) to 2 minutes (2704 px) per shot. Small squares it misses
+// at that scale are left to the second look, findChessboardCornersSB at full resolution, whose
+// cost is bounded by the image (0.4-1 s at these sizes, found or not). Nothing slower is tried.
+constexpr int kQuickMaxWidthPx = 700;
+
+// The image reduced to at most kQuickMaxWidthPx wide, and the integer factor it was reduced by.
+int quickScale(const cv::Mat& grey, cv::Mat& small) {
+    int scale = 1;
+    while (grey.cols / scale > kQuickMaxWidthPx) ++scale;
+    if (scale > 1)
+        cv::resize(grey, small, cv::Size(grey.cols / scale, grey.rows / scale), 0, 0, cv::INTER_AREA);
+    else
+        small = grey;
+    return scale;
+}
+
+constexpr int kQuickFlags =
+    cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_FAST_CHECK;
 
 cv::Mat toGrey8(const cv::Mat& image) {
     cv::Mat grey;
@@ -197,6 +216,25 @@ OrderResult orderCornersCanonically(const std::vector<cv::Point2f>& detected, co
     return res;
 }
 
+std::optional<BoardSpec> suggestBoardSize(const cv::Mat& image, const BoardSpec& board) {
+    if (image.empty() || board.innerCornersX < 4 || board.innerCornersY < 4) return std::nullopt;
+    BoardSpec meant = board;
+    --meant.innerCornersX;
+    --meant.innerCornersY;
+    const cv::Mat grey = toGrey8(image);
+    cv::Mat small;
+    quickScale(grey, small);
+    std::vector<cv::Point2f> corners;
+    try {
+        if (!cv::findChessboardCorners(small, cv::Size(meant.innerCornersX, meant.innerCornersY), corners,
+                                       kQuickFlags))
+            return std::nullopt;
+    } catch (const cv::Exception&) {
+        return std::nullopt;
+    }
+    return meant;
+}
+
 BoardDetection detectBoard(const cv::Mat& image, const BoardSpec& board) {
     BoardDetection det;
     if (image.empty()) {
@@ -208,21 +246,15 @@ BoardDetection detectBoard(const cv::Mat& image, const BoardSpec& board) {
     std::vector<cv::Point2f> corners;
     bool found = false;
     try {
-        const int flags = cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_FAST_CHECK;
-        int scale = 1;
-        while (grey.cols / scale > kDetectMaxWidthPx) ++scale;
-        if (scale > 1) {
-            cv::Mat small;
-            cv::resize(grey, small, cv::Size(grey.cols / scale, grey.rows / scale), 0, 0, cv::INTER_AREA);
-            found = cv::findChessboardCorners(small, pattern, corners, flags);
-            if (found) {
-                // Pixel centres: full = (small + 0.5) * scale - 0.5.
-                for (cv::Point2f& p : corners) {
-                    p = (p + cv::Point2f(0.5f, 0.5f)) * static_cast<float>(scale) - cv::Point2f(0.5f, 0.5f);
-                }
+        cv::Mat small;
+        const int scale = quickScale(grey, small);
+        found = cv::findChessboardCorners(small, pattern, corners, kQuickFlags);
+        if (found) {
+            // Pixel centres: full = (small + 0.5) * scale - 0.5.
+            for (cv::Point2f& p : corners) {
+                p = (p + cv::Point2f(0.5f, 0.5f)) * static_cast<float>(scale) - cv::Point2f(0.5f, 0.5f);
             }
         }
-        if (!found) found = cv::findChessboardCorners(grey, pattern, corners, flags);
         if (!found) found = cv::findChessboardCornersSB(grey, pattern, corners, cv::CALIB_CB_EXHAUSTIVE);
         if (!found) {
             det.error = "checkerboard of " + std::to_string(pattern.width) + " x " + std::to_string(pattern.height) +

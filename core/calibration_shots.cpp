@@ -24,6 +24,36 @@ struct SizeGuard {
     }
 };
 
+// The first shots without the board are looked at for the board one inner corner smaller each
+// way (the squares counted instead of the inner corners): found in two of them, the calibration
+// stops and says so, rather than search every shot for a board of a size that is not there. Two,
+// because OpenCV can find a smaller grid inside a board that is only partly in view.
+class BoardSizeGuard {
+  public:
+    std::string check(const cv::Mat& img, const BoardDetection& d, const BoardSpec& board,
+                      const std::string& where) {
+        if (d.found) found_ = true;
+        if (d.found || found_ || looked_ >= kShotsLookedAt) return {};
+        ++looked_;
+        const std::optional<BoardSpec> meant = suggestBoardSize(img, board);
+        if (!meant || ++hits_ < kHitsToStop) return {};
+        const std::string given =
+            std::to_string(board.innerCornersX) + "x" + std::to_string(board.innerCornersY);
+        const std::string m =
+            std::to_string(meant->innerCornersX) + "x" + std::to_string(meant->innerCornersY);
+        return where + ": no checkerboard of " + given + " inner corners, but one of " + m +
+               " is there: did you mean " + m +
+               " (inner corners)? The board size (--board, station.board) counts the inner corners, where "
+               "the " +
+               "black and white squares meet: a board of " + given + " squares has " + m + " inner corners";
+    }
+
+  private:
+    static constexpr int kShotsLookedAt = 3, kHitsToStop = 2;
+    int looked_ = 0, hits_ = 0;
+    bool found_ = false;
+};
+
 const std::string& whereOf(const ShotImage& s) { return s.where.empty() ? s.name : s.where; }
 
 ShotCalibration failure(ShotError kind, std::string message) {
@@ -48,6 +78,7 @@ ShotCalibration calibrateShots(const ShotSet& shots, const ShotOptions& opt) {
     in.cameraHeightToleranceMm = opt.cameraHeightToleranceMm;
     in.acceptHeightMismatch = opt.acceptHeightMismatch;
     std::array<CameraCalibration, 2> cams;
+    BoardSizeGuard boardSize;
     for (Side side : {Side::Left, Side::Right}) {
         const size_t k = static_cast<size_t>(sideIndex(side));
         const char* name = sideName(side);
@@ -77,6 +108,8 @@ ShotCalibration calibrateShots(const ShotSet& shots, const ShotOptions& opt) {
                 if (std::string err = size.check(img, whereOf(views[i])); !err.empty())
                     return failure(ShotError::BadImage, err);
                 const BoardDetection d = detectBoard(img, opt.board);
+                if (std::string err = boardSize.check(img, d, opt.board, whereOf(views[i])); !err.empty())
+                    return failure(ShotError::Failed, err);
                 say(std::string(name) + " intrinsics " + std::to_string(i + 1) + "/" + std::to_string(views.size()) +
                     " " + views[i].name + ": " + (d.found ? "board found" : d.error));
                 if (d.found) found.push_back({views[i].name, d.cornersPx});
@@ -102,6 +135,8 @@ ShotCalibration calibrateShots(const ShotSet& shots, const ShotOptions& opt) {
             if (std::string err = shot.load(img); !err.empty()) return failure(ShotError::BadImage, err);
             if (std::string err = size.check(img, whereOf(shot)); !err.empty()) return failure(ShotError::BadImage, err);
             const BoardDetection d = detectBoard(img, opt.board);
+            if (std::string err = boardSize.check(img, d, opt.board, whereOf(shot)); !err.empty())
+                return failure(ShotError::Failed, err);
             if (!d.found) return failure(ShotError::Failed, whereOf(shot) + ": " + d.error);
             (high ? in.high[k] : in.low[k]) = {shot.name, d.cornersPx};
             say(std::string(name) + (high ? " high" : " low") + " board " + shot.name + ": board found");

@@ -258,6 +258,23 @@ TEST_F(CalibrateTool, MismatchedImageSizeIsNamed) {
     EXPECT_FALSE(fs::exists(dir_ + "/cal.yaml"));
 }
 
+// 10x7 is the squares of the station's board (9 x 6 inner corners): said at the second shot that
+// shows it, not after searching every shot for a board that is not there.
+TEST_F(CalibrateTool, SquaresGivenForInnerCornersAreNamedAtTheFirstShots) {
+    const std::string out = dir_ + "/cal.yaml";
+    const ToolRun r = runCalibrate("--shots '" + shots() + "' --out '" + out + "' --board 10x7" + kHeights);
+    EXPECT_EQ(r.exitCode, 1) << r.err;
+    EXPECT_NE(r.err.find("intrinsics/left/"), std::string::npos) << r.err;  // the shot is named
+    EXPECT_NE(
+        r.err.find("no checkerboard of 10x7 inner corners, but one of 9x6 is there: did you mean 9x6 (inner "
+                   "corners)?"),
+        std::string::npos)
+        << r.err;
+    EXPECT_EQ(r.err.find("left intrinsics 3/"), std::string::npos)
+        << "went on past the second shot: " << r.err;
+    EXPECT_FALSE(fs::exists(out));
+}
+
 TEST_F(CalibrateTool, CommandLineConfigAndOutputErrors) {
     ToolRun r = runCalibrate("--out x.yaml");
     EXPECT_EQ(r.exitCode, 64);
