@@ -377,6 +377,7 @@ int runWatch(const std::vector<std::string>& args) {
     Clock::time_point lastAt{};
     bool connected = false, live = false;
     std::string lastWhy = "not polled";
+    bool lastReachable = false;
     for (std::int64_t n = 0; !gStop && (count == 0 || n < count); ++n) {
         Screen sc;
         sc.target = address;
@@ -407,6 +408,7 @@ int runWatch(const std::vector<std::string>& args) {
         }
         live = sc.reachable && sc.why.empty();
         lastWhy = sc.why;
+        lastReachable = sc.reachable;
         const std::uint16_t st = sc.s.r[reg::kStatus];
         trend.push_back(live && (st & pipeline::kStatusValid) ? v.f(sc.s, reg::kDiameter) : std::nan(""));
         while (static_cast<std::int64_t>(trend.size()) > trendLength) trend.pop_front();
@@ -442,7 +444,8 @@ int runWatch(const std::vector<std::string>& args) {
     modbus_close(ctx);
     modbus_free(ctx);
     if (live) return kExitOk;
-    return ap.fail(kExitFailure, "the gauge at " + address + " was not live at the last poll: " + lastWhy);
+    if (!lastReachable) return ap.fail(kExitFailure, "cannot reach the gauge at " + address + ": " + lastWhy);
+    return ap.fail(kExitFailure, "the gauge at " + address + " is not live: " + lastWhy);
 }
 
 }  // namespace hotgauge::tools

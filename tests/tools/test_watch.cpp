@@ -228,7 +228,8 @@ TEST_F(Watch, AnUnreachableGaugeSaysSoAndExitsNonZero) {
     const std::string s = lastScreen(r);
     EXPECT_TRUE(has(s, "GAUGE NOT LIVE")) << s;
     EXPECT_TRUE(has(s, "CANNOT REACH THE GAUGE")) << s;
-    EXPECT_TRUE(has(r.err, "was not live at the last poll")) << r.err;
+    EXPECT_TRUE(has(r.err, "cannot reach the gauge at " + address + ": connecting: Connection refused"))
+        << r.err;
     const ToolRun once = watch(address, "--once");
     EXPECT_EQ(once.exitCode, 1) << once.err << once.out;
 }
@@ -243,6 +244,7 @@ TEST_F(Watch, AStoppedHeartbeatTakesTheValueOffTheScreen) {
     EXPECT_TRUE(has(screens[0], "value in tolerance")) << screens[0];  // not yet judged: one reading
     const std::string s = screens.back();
     EXPECT_TRUE(has(s, "THE GAUGE HAS STOPPED: heartbeat (register 8) stuck at 500")) << s;
+    EXPECT_TRUE(has(r.err, "is not live: heartbeat (register 8) stuck at 500")) << r.err;
     EXPECT_TRUE(has(s, "no value shown is current")) << s;
     EXPECT_TRUE(has(s, "(NOT current)")) << s;
     EXPECT_FALSE(has(s, "in tolerance")) << s;
