@@ -9,7 +9,7 @@ version: 1                              # required, [1, 1]: layout version of th
 station:
   low_board_height_mm: 0                # mm, [-100000, 100000]: board surface height in the low position, in the plant's datum
   high_board_height_mm: 500             # mm, [-100000, 100000]: board surface height in the high position; must exceed the low one
-  camera_height_mm: 0                   # mm, [-100000, 100000]: plant height of the cameras' optical centres; hotgauge calibrate checks both cameras against it; 0 = not checked
+  camera_height_mm: 0                   # mm, [-100000, 100000]: plant height of the cameras' optical centres, checked by hotgauge calibrate; 0 = not checked
   calibration_file: ""                  # text: the station's calibration (hotgauge calibrate); empty in synthetic mode: calibrated from the rendered shots
   state_dir: ""                         # text: where the PLC's setpoints are kept over restarts; empty = $STATE_DIRECTORY or /var/lib/hotgauge
   # The calibration checkerboard, counted in inner corners as OpenCV's pattern size is (10 x 7
