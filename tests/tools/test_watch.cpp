@@ -318,7 +318,7 @@ TEST_F(Watch, TheBellRingsOnceWhenAnAlarmRises) {
         const std::string out = dir_ + "/watch" + std::to_string(bell) + ".out";
         // The watch in the background; the alarm rises once it has shown two screens without it.
         std::thread w([&] {
-            runTo(out, "watch --plain --address " + g.address() + " --count 6 --interval-ms 200" +
+            runTo(out, "watch --plain --address " + g.address() + " --count 10 --interval-ms 200" +
                            (bell ? "" : " --no-bell"));
         });
         const bool shown = waitFor([&] { return screensOf(readText(out)).size() >= 2; }, 20000);
@@ -375,7 +375,7 @@ TEST_F(Watch, AKilledDaemonTurnsTheWholeScreenAndTheExitCode) {
     const std::string out = dir_ + "/watch.out";
     int rc = -1;
     std::thread w([&] {
-        rc = runTo(out, "watch --plain --no-bell --address " + address + " --count 8 --interval-ms 250");
+        rc = runTo(out, "watch --plain --no-bell --address " + address + " --count 12 --interval-ms 250");
     });
     const bool live = waitFor([&] { return has(readText(out), "deviation"); }, 30000);  // a live value
     daemon.kill();
