@@ -47,13 +47,15 @@ int parseArgs(const std::vector<std::string>& args, Options& o) {
         "The plant heights of the two board surfaces are required (--low-height-mm and --high-height-mm,\n"
         "or the config's station section): a measured separation that disagrees with them, as a wrong\n"
         "--square-mm makes it, is an error and nothing is written.\n"
-        "exit codes: 0 ok, 1 calibration failed (board not found, too few views), 64 bad command\n"
-        "line, 65 bad images or the fit disagrees with the given heights, 66 missing shots, 73 cannot\n"
-        "write FILE, 78 bad config");
+        "exit codes: 0 ok, 1 calibration failed (board not found or of another size, too few views),\n"
+        "64 bad command line, 65 bad images or the fit disagrees with the given heights, 66 missing\n"
+        "shots, 73 cannot write FILE, 78 bad config");
     ap.text("--shots", "DIR", &o.shotsDir, "the shots folder", true);
     ap.text("--out", "FILE", &o.outPath, "the calibration file to write (atomically)", true);
     ap.text("--config", "FILE", &o.configPath, "take the board, the heights and any camera intrinsics from it");
-    ap.size("--board", "WxH", &boardX, &boardY, "inner corners of the board (default 9x6, or the config's)", 3, 100);
+    ap.size("--board", "WxH", &boardX, &boardY,
+            "inner corners of the board, not squares: 10x7 squares are 9x6 (default 9x6, or the config's)", 3,
+            100);
     ap.number("--square-mm", "S", &squareMm, "square size in mm (default 80, or the config's)");
     ap.number("--low-height-mm", "H", &lowMm,
               "plant height of the low board surface (required, or the config's)");
