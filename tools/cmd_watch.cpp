@@ -326,6 +326,25 @@ bool judgeLatched(Tracker& t, const Snapshot& s, const View& v, Clock::time_poin
     return t.latchedPolls >= 2 && now - t.latchedSince >= std::chrono::milliseconds(1000);
 }
 
+// One poll: (re)connects when needed and reads the map into sc.s; sc.reachable, or sc.why.
+void poll(modbus_t* ctx, bool& connected, Screen& sc) {
+    if (!connected) {
+        if (modbus_connect(ctx) != 0) {
+            sc.why = std::string("connecting: ") + modbus_strerror(errno) +
+                     " (is hotgauged running? plc.listen_address?)";
+            return;
+        }
+        connected = true;
+    }
+    if (std::string err = readAll(ctx, sc.s); !err.empty()) {
+        sc.why = err;
+        modbus_close(ctx);
+        connected = false;
+        return;
+    }
+    sc.reachable = true;
+}
+
 }  // namespace
 
 int runWatch(const std::vector<std::string>& args) {
@@ -381,22 +400,7 @@ int runWatch(const std::vector<std::string>& args) {
     for (std::int64_t n = 0; !gStop && (count == 0 || n < count); ++n) {
         Screen sc;
         sc.target = address;
-        if (!connected) {
-            if (modbus_connect(ctx) == 0)
-                connected = true;
-            else
-                sc.why = std::string("connecting: ") + modbus_strerror(errno) +
-                         " (is hotgauged running? plc.listen_address?)";
-        }
-        if (connected) {
-            if (std::string err = readAll(ctx, sc.s); err.empty()) {
-                sc.reachable = true;
-            } else {
-                sc.why = err;
-                modbus_close(ctx);
-                connected = false;
-            }
-        }
+        poll(ctx, connected, sc);
         const Clock::time_point now = Clock::now();
         std::string o;
         if (colour) o += "\033[H\033[2J";
