@@ -34,8 +34,9 @@ struct BoardDetection {
 
 // The size the board was probably meant to have when `board` is not found in `image`: one
 // inner corner fewer each way, the squares counted instead of the inner corners (10 x 7 given
-// for a 9 x 6 board). A quick look (reduced scale, OpenCV's fast check), cheap next to the
-// search that failed; nullopt when that size is not there either. Reentrant; no I/O.
+// for a 9 x 6 board). A quick look (reduced scale, OpenCV's fast check; then the full-resolution
+// detector without its exhaustive search), cheap next to the search that failed; nullopt when
+// that size is not there either. Reentrant; no I/O.
 [[nodiscard]] std::optional<BoardSpec> suggestBoardSize(const cv::Mat& image, const BoardSpec& board);
 
 // Puts a detected grid (OpenCV's order: rows of corners, any of the start corners or

@@ -225,9 +225,12 @@ std::optional<BoardSpec> suggestBoardSize(const cv::Mat& image, const BoardSpec&
     cv::Mat small;
     quickScale(grey, small);
     std::vector<cv::Point2f> corners;
+    const cv::Size pattern(meant.innerCornersX, meant.innerCornersY);
     try {
-        if (!cv::findChessboardCorners(small, cv::Size(meant.innerCornersX, meant.innerCornersY), corners,
-                                       kQuickFlags))
+        // A board lying at 5 m has squares too small for the quick look: the full-resolution
+        // detector then, without its exhaustive search (bounded, a few hundred ms).
+        if (!cv::findChessboardCorners(small, pattern, corners, kQuickFlags) &&
+            !cv::findChessboardCornersSB(grey, pattern, corners, 0))
             return std::nullopt;
     } catch (const cv::Exception&) {
         return std::nullopt;

@@ -27,16 +27,19 @@ struct SizeGuard {
 // The first shots without the board are looked at for the board one inner corner smaller each
 // way (the squares counted instead of the inner corners): found in two of them, the calibration
 // stops and says so, rather than search every shot for a board of a size that is not there. Two,
-// because OpenCV can find a smaller grid inside a board that is only partly in view.
+// because OpenCV can find a smaller grid inside a board that is only partly in view (an
+// intrinsics view without the board is only rejected); a board shot without it ends the
+// calibration anyway, so one there is enough to say why.
 class BoardSizeGuard {
   public:
+    // `fatal`: a board shot, whose board not found ends the calibration anyway; one hit says why.
     std::string check(const cv::Mat& img, const BoardDetection& d, const BoardSpec& board,
-                      const std::string& where) {
+                      const std::string& where, bool fatal) {
         if (d.found) found_ = true;
         if (d.found || found_ || looked_ >= kShotsLookedAt) return {};
         ++looked_;
         const std::optional<BoardSpec> meant = suggestBoardSize(img, board);
-        if (!meant || ++hits_ < kHitsToStop) return {};
+        if (!meant || (++hits_ < kHitsToStop && !fatal)) return {};
         const std::string given =
             std::to_string(board.innerCornersX) + "x" + std::to_string(board.innerCornersY);
         const std::string m =
@@ -44,8 +47,9 @@ class BoardSizeGuard {
         return where + ": no checkerboard of " + given + " inner corners, but one of " + m +
                " is there: did you mean " + m +
                " (inner corners)? The board size (--board, station.board) counts the inner corners, where "
-               "the " +
-               "black and white squares meet: a board of " + given + " squares has " + m + " inner corners";
+               "the "
+               "black and white squares meet: a board of " +
+               given + " squares has " + m + " inner corners";
     }
 
   private:
@@ -108,7 +112,8 @@ ShotCalibration calibrateShots(const ShotSet& shots, const ShotOptions& opt) {
                 if (std::string err = size.check(img, whereOf(views[i])); !err.empty())
                     return failure(ShotError::BadImage, err);
                 const BoardDetection d = detectBoard(img, opt.board);
-                if (std::string err = boardSize.check(img, d, opt.board, whereOf(views[i])); !err.empty())
+                if (std::string err = boardSize.check(img, d, opt.board, whereOf(views[i]), false);
+                    !err.empty())
                     return failure(ShotError::Failed, err);
                 say(std::string(name) + " intrinsics " + std::to_string(i + 1) + "/" + std::to_string(views.size()) +
                     " " + views[i].name + ": " + (d.found ? "board found" : d.error));
@@ -135,7 +140,7 @@ ShotCalibration calibrateShots(const ShotSet& shots, const ShotOptions& opt) {
             if (std::string err = shot.load(img); !err.empty()) return failure(ShotError::BadImage, err);
             if (std::string err = size.check(img, whereOf(shot)); !err.empty()) return failure(ShotError::BadImage, err);
             const BoardDetection d = detectBoard(img, opt.board);
-            if (std::string err = boardSize.check(img, d, opt.board, whereOf(shot)); !err.empty())
+            if (std::string err = boardSize.check(img, d, opt.board, whereOf(shot), true); !err.empty())
                 return failure(ShotError::Failed, err);
             if (!d.found) return failure(ShotError::Failed, whereOf(shot) + ": " + d.error);
             (high ? in.high[k] : in.low[k]) = {shot.name, d.cornersPx};

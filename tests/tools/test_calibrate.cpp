@@ -211,6 +211,18 @@ TEST_F(CalibrateTool, IntrinsicsFromTheConfigMakeIntrinsicsShotsOptional) {
     EXPECT_EQ(bad.exitCode, 65) << bad.err;
     EXPECT_NE(bad.err.find("boards/low/left.png: image is 1352 x 760 px"), std::string::npos) << bad.err;
     EXPECT_FALSE(fs::exists(out + ".2"));
+
+    // Only board shots, the board's squares given: said at the first, which ends the calibration
+    // anyway (the board lies 5 m away: its squares are too small for the quick look at reduced scale).
+    const ToolRun squares = runCalibrate("--shots '" + s + "' --out '" + out + ".3' --config '" + dir_ +
+                                         "/station.yaml' --board 10x7");
+    EXPECT_EQ(squares.exitCode, 1) << squares.err;
+    EXPECT_NE(
+        squares.err.find("boards/low/left.png: no checkerboard of 10x7 inner corners, but one of 9x6 is "
+                         "there: did you mean 9x6 (inner corners)?"),
+        std::string::npos)
+        << squares.err;
+    EXPECT_FALSE(fs::exists(out + ".3"));
 }
 
 TEST_F(CalibrateTool, MissingBoardShotIsNamed) {
