@@ -32,6 +32,13 @@ struct BoardDetection {
 // them in the canonical order. Reentrant; no I/O.
 [[nodiscard]] BoardDetection detectBoard(const cv::Mat& image, const BoardSpec& board);
 
+// The size the board was probably meant to have when `board` is not found in `image`: one
+// inner corner fewer each way, the squares counted instead of the inner corners (10 x 7 given
+// for a 9 x 6 board). A quick look (reduced scale, OpenCV's fast check; then the full-resolution
+// detector without its exhaustive search), cheap next to the search that failed; nullopt when
+// that size is not there either. Reentrant; no I/O.
+[[nodiscard]] std::optional<BoardSpec> suggestBoardSize(const cv::Mat& image, const BoardSpec& board);
+
 // Puts a detected grid (OpenCV's order: rows of corners, any of the start corners or
 // mirrorings) into the canonical board order. The start corner is found from the colour of the
 // outer corner squares sampled in `grey` (8-bit); the mirror from the handedness in the image.
@@ -105,6 +112,13 @@ struct StationInput {
     std::optional<double> givenLowHeightMm;   // plant heights of the two board surfaces (datum)
     std::optional<double> givenHighHeightMm;
     double separationToleranceMm = 3.0;       // measured vs given low->high separation
+    // Plant height of the cameras' optical centres as measured on site (tape, drawing): a second
+    // check of the scale, since a wrong square size scales every distance the fit finds.
+    std::optional<double> givenCameraHeightMm;
+    double cameraHeightToleranceMm = 50.0;
+    // A disagreement with the given heights is an error (a wrong --square-mm calibrates otherwise
+    // "fine" and measures every bar at the wrong scale); accepted, it is a warning in the file.
+    bool acceptHeightMismatch = false;
 };
 
 struct CameraBoardView {
@@ -155,14 +169,16 @@ struct StationCalibration {
 
 struct StationResult {
     bool ok = false;
+    bool heightMismatch = false;  // failed only because the given heights disagree (see StationInput)
     std::string error;
     StationCalibration calibration;
 };
 
 // Board poses from each camera, the world frame on the low board, a joint refinement of both
 // camera poses and the high board's pose over all four shots, the left/right agreement on the
-// high board and the cross-check against the given heights (a warning when off by more than the
-// tolerance). Intrinsics bookkeeping (source, views) is left for the caller to fill.
+// high board and the cross-check against the given heights (an error when off by more than the
+// tolerance, unless accepted: then a warning). Intrinsics bookkeeping (source, views) is left for the caller
+// to fill.
 [[nodiscard]] StationResult calibrateStation(const StationInput& input);
 
 }  // namespace hotgauge::calib

@@ -44,6 +44,12 @@ foreach(module core study config io pipeline tools daemon)
       # The cv::dft fusion the product's FftFuser is held to (tests/support/fft_fusion_reference.h).
       target_sources(test_${module} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support/fft_fusion_reference.cpp)
     endif()
+    if(module STREQUAL "tools")
+      # test_watch: `hotgauge watch` against the pymodbus stand-in (tests/modbus) and a real hotgauged.
+      add_dependencies(test_${module} hotgauged)
+      target_compile_definitions(test_${module} PRIVATE HOTGAUGE_DAEMON="$<TARGET_FILE:hotgauged>"
+                                 HOTGAUGE_MODBUS_SCRIPTS="${CMAKE_CURRENT_SOURCE_DIR}/modbus")
+    endif()
     if(module STREQUAL "daemon")
       # Runs the real hotgauged, on replays and on the fake V4L2 cameras (defined below).
       add_dependencies(test_${module} hotgauged hotgauge_fake_v4l2)
