@@ -79,6 +79,36 @@ void checkListenAddress(const config::Config& c, bool files, const std::string& 
                   what + " (no drop-in in " + unitDir + " grants CAP_NET_BIND_SERVICE): " + how);
 }
 
+// station.state_dir, where the daemon keeps the PLC's setpoints (when the config names one; else
+// systemd's StateDirectory= makes it): a writable folder, or one the daemon can create. Looked at
+// only: check-config creates and writes nothing.
+void checkStateDir(const config::Config& c, Findings& f) {
+    namespace fs = std::filesystem;
+    const std::string& dir = c.station.stateDir;
+    if (dir.empty()) return;
+    std::error_code ec;
+    std::string why;
+    if (fs::exists(dir, ec)) {
+        if (!fs::is_directory(dir, ec))
+            why = dir + " is a file, not a folder";
+        else if (::access(dir.c_str(), W_OK) != 0)
+            why = dir + " cannot be written (" + std::strerror(errno) + ")";
+    } else {
+        fs::path parent = fs::path(dir).parent_path();
+        while (!parent.empty() && !fs::exists(parent, ec)) parent = parent.parent_path();
+        if (!parent.empty() && (!fs::is_directory(parent, ec) || ::access(parent.c_str(), W_OK) != 0))
+            why = dir + " does not exist and cannot be made in " + parent.string();
+    }
+    if (why.empty()) return;
+    if (c.station.stateDirMode == "required")
+        f.problem("station.state_dir", why +
+                                           ": hotgauged would exit 73 (station.state_dir_mode: optional runs "
+                                           "without keeping the PLC's setpoints)");
+    else
+        f.note("station.state_dir",
+               why + ": the PLC's setpoints would apply without being kept over a restart");
+}
+
 // What the daemon reads at start: the calibration (and the live cameras' sizes against it), the
 // edge model, the replayed recording, the CSV's folder.
 void checkFiles(const config::Config& c, Findings& f) {
@@ -114,6 +144,7 @@ void checkFiles(const config::Config& c, Findings& f) {
         else if (const std::string err = io::openReplay({c.source.replayDir}, left, right); !err.empty())
             f.problem("source.replay_dir", err);
     }
+    checkStateDir(c, f);
     if (const std::string& path = c.output.csvFile; !path.empty()) {
         const fs::path dir =
             fs::path(path).parent_path().empty() ? fs::path(".") : fs::path(path).parent_path();
@@ -138,7 +169,8 @@ int runCheckConfig(const std::vector<std::string>& args) {
                 "Then what hotgauged checks at start that needs no camera: the files the config names\n"
                 "exist and read as what they are (station.calibration_file, with the V4L2 cameras' sizes\n"
                 "against it; measurement.srf_model_file; source.replay_dir in replay mode; the folder of\n"
-                "output.csv_file is writable), plc.listen_address is a numeric address, and a port below\n"
+                "output.csv_file is writable; station.state_dir, when given, is a writable folder or can\n"
+                "be made), plc.listen_address is a numeric address, and a port below\n"
                 "1024 is flagged unless the unit's drop-in (low-port.conf) lets hotgauged bind it.\n"
                 "--no-files skips what depends on the machine (the files and the drop-in), for checking a\n"
                 "config away from the machine it is for.",

@@ -109,6 +109,29 @@ TEST_F(CheckConfigFiles, AMissingEdgeModelOrCsvFolderFails) {
         << r.err;
 }
 
+TEST_F(CheckConfigFiles, AStateDirThatIsAFileFailsUnlessOptional) {
+    std::ofstream(dir_ + "/a_file") << "not a folder\n";
+    ToolRun r = check("station: {state_dir: " + dir_ + "/a_file}\n");
+    EXPECT_EQ(r.exitCode, 78);
+    EXPECT_NE(
+        r.err.find("station.state_dir: " + dir_ + "/a_file is a file, not a folder: hotgauged would exit 73"),
+        std::string::npos)
+        << r.err;
+    r = check("station: {state_dir: " + dir_ + "/a_file/below}\n");  // cannot be made under a file
+    EXPECT_EQ(r.exitCode, 78);
+    EXPECT_NE(r.err.find("does not exist and cannot be made in " + dir_ + "/a_file"), std::string::npos)
+        << r.err;
+    r = check("station: {state_dir: " + dir_ + "/a_file, state_dir_mode: optional}\n");
+    EXPECT_EQ(r.exitCode, 0) << r.err;
+    EXPECT_NE(r.err.find("station.state_dir: note: "), std::string::npos) << r.err;
+    // A folder, or one the daemon can make, is fine; check-config makes nothing.
+    r = check("station: {state_dir: " + dir_ + "/empty}\n");
+    EXPECT_EQ(r.exitCode, 0) << r.err;
+    r = check("station: {state_dir: " + dir_ + "/new/state}\n");
+    EXPECT_EQ(r.exitCode, 0) << r.err;
+    EXPECT_FALSE(fs::exists(dir_ + "/new"));
+}
+
 TEST_F(CheckConfigFiles, AListenAddressMustBeNumeric) {
     const ToolRun r = check("plc: {listen_address: \"localhost:1502\"}\n", "--no-files");
     EXPECT_EQ(r.exitCode, 78);
