@@ -34,9 +34,11 @@ std::vector<Geometry> sweep(int pairs) {
         c.positionXMm = x, c.positionYMm = y, c.positionZMm = z;
     };
     add("across (default)", [](SceneSpec&) {});
-    add("along the bar (degenerate)", [&](SceneSpec& s) { place(s.left, 0, -1250, 5000), place(s.right, 0, 1250, 5000); },
-        false);
-    add("diagonal 45 deg", [&](SceneSpec& s) { place(s.left, -884, -884, 5000), place(s.right, 884, 884, 5000); });
+    add(
+        "along the bar (degenerate)",
+        [&](SceneSpec& s) { place(s.left, 0, -1250, 5000), place(s.right, 0, 1250, 5000); }, false);
+    add("diagonal 45 deg",
+        [&](SceneSpec& s) { place(s.left, -884, -884, 5000), place(s.right, 884, 884, 5000); });
     add("0 / 25 deg off vertical, z 4.5 / 5.2 m",
         [&](SceneSpec& s) { place(s.left, 0, 0, 4500), place(s.right, 2300, 0, 5200); });
     add("15 / 20 deg, z 4.7 / 5.4 m, offset y",
@@ -49,28 +51,31 @@ std::vector<Geometry> sweep(int pairs) {
     add("diameter 60 mm", [](SceneSpec& s) { s.bar.diameterMm = 60; });
     add("diameter 250 mm", [](SceneSpec& s) { s.bar.diameterMm = 250; });
     add("1920x1080 (f 1420)", [](SceneSpec& s) {
-        for (SynthCameraSpec* c : {&s.left, &s.right}) c->widthPx = 1920, c->heightPx = 1080, c->focalPx = 1420;
+        for (SynthCameraSpec* c : {&s.left, &s.right})
+            c->widthPx = 1920, c->heightPx = 1080, c->focalPx = 1420;
     });
     add("1920x1080, diameter 20 mm", [](SceneSpec& s) {
-        for (SynthCameraSpec* c : {&s.left, &s.right}) c->widthPx = 1920, c->heightPx = 1080, c->focalPx = 1420;
+        for (SynthCameraSpec* c : {&s.left, &s.right})
+            c->widthPx = 1920, c->heightPx = 1080, c->focalPx = 1420;
         s.bar.diameterMm = 20;
     });
     add("blur 0.7 px", [](SceneSpec& s) { s.sensor.blurSigmaPx = 0.7; });
     add("blur 1.5 px", [](SceneSpec& s) { s.sensor.blurSigmaPx = 1.5; });
-    add("noise x4 (2500 e-, read 1 %)", [](SceneSpec& s) {
-        s.sensor.fullWellElectrons = 2500, s.sensor.readNoiseFraction = 0.01;
-    });
+    add("noise x4 (2500 e-, read 1 %)",
+        [](SceneSpec& s) { s.sensor.fullWellElectrons = 2500, s.sensor.readNoiseFraction = 0.01; });
     add("limb darkening 0.6", [](SceneSpec& s) { s.bar.limbDarkening = 0.6; });
     add("partly saturated (gain 1.5)", [](SceneSpec& s) { s.sensor.exposureGain = 1.5; });
     add("steam (3 blobs)", [](SceneSpec& s) { s.steam.blobsPerFrame = 3; });
-    add("head entering (3 m/s)", [](SceneSpec& s) { s.bar.headStartMm = -700, s.bar.speedMmPerS = 3000; }, true,
-        std::max(pairs, 16));
+    add(
+        "head entering (3 m/s)", [](SceneSpec& s) { s.bar.headStartMm = -700, s.bar.speedMmPerS = 3000; },
+        true, std::max(pairs, 16));
     add("no bar", [](SceneSpec& s) { s.bar.absentFraction = 1.0; });
     return g;
 }
 
 bool quickSubset(const std::string& name) {
-    for (const char* k : {"across", "along", "diagonal", "diameter 20 mm", "saturated", "steam", "head", "no bar"})
+    for (const char* k :
+         {"across", "along", "diagonal", "diameter 20 mm", "saturated", "steam", "head", "no bar"})
         if (name.rfind(k, 0) == 0) return true;
     return false;
 }
@@ -83,13 +88,20 @@ int main(int argc, char** argv) {
     std::string only;
     bool thinFitsBlur = false;
     for (int i = 1; i < argc; ++i) {
-        if (!std::strcmp(argv[i], "--quick")) quick = true;
-        else if (!std::strcmp(argv[i], "--verbose")) verbose = true;
-        else if (!std::strcmp(argv[i], "--pairs") && i + 1 < argc) pairs = std::atoi(argv[++i]);
-        else if (!std::strcmp(argv[i], "--only") && i + 1 < argc) only = argv[++i];
-        else if (!std::strcmp(argv[i], "--thin-fits-blur")) thinFitsBlur = true;
+        if (!std::strcmp(argv[i], "--quick"))
+            quick = true;
+        else if (!std::strcmp(argv[i], "--verbose"))
+            verbose = true;
+        else if (!std::strcmp(argv[i], "--pairs") && i + 1 < argc)
+            pairs = std::atoi(argv[++i]);
+        else if (!std::strcmp(argv[i], "--only") && i + 1 < argc)
+            only = argv[++i];
+        else if (!std::strcmp(argv[i], "--thin-fits-blur"))
+            thinFitsBlur = true;
         else {
-            std::fprintf(stderr, "usage: bench_accuracy [--quick] [--pairs N] [--only SUBSTRING] [--verbose] [--thin-fits-blur]\n");
+            std::fprintf(stderr,
+                         "usage: bench_accuracy [--quick] [--pairs N] [--only SUBSTRING] [--verbose] "
+                         "[--thin-fits-blur]\n");
             return 64;
         }
     }
@@ -97,28 +109,33 @@ int main(int argc, char** argv) {
     measure::MeasureOptions options;
     options.profiles.thinBarFitsBlur = thinFitsBlur;
     measuretest::IntrinsicsCache cache;
-    std::printf("%-40s %5s %4s %7s %9s %9s %10s %9s %8s %6s\n", "geometry", "pairs", "bar", "valid%", "RMS mm", "max mm",
-                "planar mm", "height mm", "ms/pair", "s");
+    std::printf("%-40s %5s %4s %7s %9s %9s %10s %9s %8s %6s\n", "geometry", "pairs", "bar", "valid%",
+                "RMS mm", "max mm", "planar mm", "height mm", "ms/pair", "s");
     double se = 0, maxAll = 0, heightAll = 0;
     int withBar = 0, validWithBar = 0, validNoBar = 0, alongValid = 0, alongPairs = 0;
     std::vector<std::string> notes;
     for (const Geometry& g : sweep(pairs)) {
         if (quick && !quickSubset(g.name)) continue;
         if (!only.empty() && g.name.find(only) == std::string::npos) continue;
-        const measuretest::GeometryResult r = measuretest::runGeometry(g, options, &cache, [&](int i, const measuretest::PairOutcome& o) {
-            if (verbose)
-                std::printf("    pair %2d: truth %s %.3f z %.2f | %s d %.3f planar %.3f z %.2f qr %.1f prof %d sens %.2f res %.3f %s\n",
-                            i, o.truthPresent ? "bar" : "none", o.truthDiameterMm, o.truthHeightMm,
-                            o.m.valid ? "valid" : "INVALID", o.m.diameterMm, o.m.diameterPlanarMm, o.m.heightMm, o.m.qr,
-                            o.m.profiles, o.m.radiusSensitivity, o.m.residualMm, o.m.invalidReason.c_str());
-        });
+        const measuretest::GeometryResult r =
+            measuretest::runGeometry(g, options, &cache, [&](int i, const measuretest::PairOutcome& o) {
+                if (verbose)
+                    std::printf(
+                        "    pair %2d: truth %s %.3f z %.2f | %s d %.3f planar %.3f z %.2f qr %.1f prof %d "
+                        "sens %.2f res %.3f %s\n",
+                        i, o.truthPresent ? "bar" : "none", o.truthDiameterMm, o.truthHeightMm,
+                        o.m.valid ? "valid" : "INVALID", o.m.diameterMm, o.m.diameterPlanarMm, o.m.heightMm,
+                        o.m.qr, o.m.profiles, o.m.radiusSensitivity, o.m.residualMm,
+                        o.m.invalidReason.c_str());
+            });
         if (!r.error.empty()) {
             std::printf("%-40s calibration failed: %s\n", g.name.c_str(), r.error.c_str());
             notes.push_back(g.name + ": calibration failed");
             continue;
         }
-        std::printf("%-40s %5d %4d %6.0f%% %9.3f %9.3f %+10.3f %9.3f %8.1f %6.1f\n", r.name.c_str(), r.pairs, r.withBar,
-                    r.validPercent(), r.rmsMm, r.maxMm, r.planarRmsMm, r.heightMaxMm, r.measureMs, r.totalS);
+        std::printf("%-40s %5d %4d %6.0f%% %9.3f %9.3f %+10.3f %9.3f %8.1f %6.1f\n", r.name.c_str(), r.pairs,
+                    r.withBar, r.validPercent(), r.rmsMm, r.maxMm, r.planarRmsMm, r.heightMaxMm, r.measureMs,
+                    r.totalS);
         std::fflush(stdout);
         for (const auto& [why, count] : r.invalidReasons)
             if (g.expectValid) notes.push_back(g.name + ": " + std::to_string(count) + " x " + why);
@@ -137,13 +154,18 @@ int main(int argc, char** argv) {
     const double rms = validWithBar ? std::sqrt(se / validWithBar) : 0.0;
     const double pct = withBar ? 100.0 * validWithBar / withBar : 0.0;
     auto verdict = [](bool ok) { return ok ? "ok" : "MISSED"; };
-    std::printf("\nTargets (all geometries except the degenerate one, %d valid pairs with a bar):\n", validWithBar);
+    std::printf("\nTargets (all geometries except the degenerate one, %d valid pairs with a bar):\n",
+                validWithBar);
     std::printf("  diameter error RMS     %8.3f mm   target <= 0.2 mm   %s\n", rms, verdict(rms <= 0.2));
-    std::printf("  diameter error max     %8.3f mm   target <= 0.6 mm   %s\n", maxAll, verdict(maxAll <= 0.6));
+    std::printf("  diameter error max     %8.3f mm   target <= 0.6 mm   %s\n", maxAll,
+                verdict(maxAll <= 0.6));
     std::printf("  pairs with a bar valid %8.1f %%    target >= 95 %%     %s\n", pct, verdict(pct >= 95.0));
-    std::printf("  valid without a bar    %8d      target 0          %s\n", validNoBar, verdict(validNoBar == 0));
-    std::printf("  along the bar valid    %8d/%d    target 0          %s\n", alongValid, alongPairs, verdict(alongValid == 0));
-    std::printf("  height error max       %8.3f mm   target <= 2 mm     %s\n", heightAll, verdict(heightAll <= 2.0));
+    std::printf("  valid without a bar    %8d      target 0          %s\n", validNoBar,
+                verdict(validNoBar == 0));
+    std::printf("  along the bar valid    %8d/%d    target 0          %s\n", alongValid, alongPairs,
+                verdict(alongValid == 0));
+    std::printf("  height error max       %8.3f mm   target <= 2 mm     %s\n", heightAll,
+                verdict(heightAll <= 2.0));
     if (!notes.empty()) {
         std::printf("\nInvalid pairs with a bar:\n");
         for (const auto& n : notes) std::printf("  %s\n", n.c_str());

@@ -41,7 +41,8 @@ double medianMs(int runs, const std::function<void()>& f) {
 // A registered pair: a bright bar across the frame, the right view blurrier, both noisy.
 void makePair(cv::Size size, cv::Mat& a, cv::Mat& b) {
     a = cv::Mat(size, CV_32F, cv::Scalar(18));
-    cv::rectangle(a, cv::Rect(0, size.height * 2 / 5, size.width, size.height / 5), cv::Scalar(210), cv::FILLED);
+    cv::rectangle(a, cv::Rect(0, size.height * 2 / 5, size.width, size.height / 5), cv::Scalar(210),
+                  cv::FILLED);
     cv::GaussianBlur(a, b, cv::Size(0, 0), 3.0);
     cv::GaussianBlur(a, a, cv::Size(0, 0), 1.2);
     cv::Mat n(size, CV_32F);
@@ -118,7 +119,8 @@ double referenceWindow(const int* xs, const int* xf) {
 }
 
 // Pixel FMI over the whole windows centred on rows [r0, r1): sum and count.
-void referenceFmi(const cv::Mat& a, const cv::Mat& b, const cv::Mat& f, int r0, int r1, double& sum, long& n) {
+void referenceFmi(const cv::Mat& a, const cv::Mat& b, const cv::Mat& f, int r0, int r1, double& sum,
+                  long& n) {
     sum = 0, n = 0;
     for (int p = std::max(r0, 1); p < std::min(r1, a.rows - 1); ++p)
         for (int q = 1; q + 1 < a.cols; ++q) {
@@ -140,8 +142,9 @@ int main() {
     const cv::Size size(2704, 1520);
     cv::Mat a, b, fused;
     makePair(size, a, b);
-    std::printf("fusion bench, %dx%d, %d hardware threads (paper: MATLAB on an 8-core i7-9700K), load average %s\n",
-                size.width, size.height, cv::getNumberOfCPUs(), loadAverage().c_str());
+    std::printf(
+        "fusion bench, %dx%d, %d hardware threads (paper: MATLAB on an 8-core i7-9700K), load average %s\n",
+        size.width, size.height, cv::getNumberOfCPUs(), loadAverage().c_str());
 
     // ---- FFT fusion.
     const auto p0 = Clock::now();
@@ -160,9 +163,11 @@ int main() {
     line("DCT via FFTW real FFT, 2 threads", fftMs, 45, 1826);
     line("DCT via FFTW real FFT, 1 thread", fft1Ms, 45, 1826);
     line("baseline cv::dft (testsupport::fuseFftReference)", cvMs, 45, 1826);
-    std::printf("  speed-up over the cv::dft baseline: x%.2f (2 threads), x%.2f (1 thread)\n", cvMs / fftMs, cvMs / fft1Ms);
-    std::printf("  planning: %.0f ms with FFTW_MEASURE from scratch, %.1f ms with the wisdom imported (%zu bytes)\n",
-                planMs, replanMs, wisdom.size());
+    std::printf("  speed-up over the cv::dft baseline: x%.2f (2 threads), x%.2f (1 thread)\n", cvMs / fftMs,
+                cvMs / fft1Ms);
+    std::printf(
+        "  planning: %.0f ms with FFTW_MEASURE from scratch, %.1f ms with the wisdom imported (%zu bytes)\n",
+        planMs, replanMs, wisdom.size());
 
     // ---- DWT fusion.
     std::printf("\nDWT fusion, 3 levels, symmetric extension\n");
@@ -174,8 +179,11 @@ int main() {
         o.wavelet = ws[i];
         fusion::DwtFuser dwt(size, o);
         const double ms = medianMs(5, [&] { (void)dwt.fuse(a, b, fused); });
-        if (i == 2) line(names[i], ms, 60, paperDwt[i]);
-        else std::printf("  %-34s %8.1f ms   (no target; the paper's DWT2/DWT4 times are not at hand)\n", names[i], ms);
+        if (i == 2)
+            line(names[i], ms, 60, paperDwt[i]);
+        else
+            std::printf("  %-34s %8.1f ms   (no target; the paper's DWT2/DWT4 times are not at hand)\n",
+                        names[i], ms);
     }
 
     // ---- Metrics.
@@ -209,14 +217,16 @@ int main() {
     cv::setNumThreads(1);
     const double fmi1Ms = medianMs(3, [&] { (void)fusion::featureMutualInformation(a8, b8, f8); });
     cv::setNumThreads(threads);
-    std::printf("  FMI with 1 thread %.1f ms: half of it %.1f ms (2 threads above: %.1f ms, x%.2f of the half)\n",
-                fmi1Ms, fmi1Ms / 2, fmiMs, fmiMs / (fmi1Ms / 2));
+    std::printf(
+        "  FMI with 1 thread %.1f ms: half of it %.1f ms (2 threads above: %.1f ms, x%.2f of the half)\n",
+        fmi1Ms, fmi1Ms / 2, fmiMs, fmiMs / (fmi1Ms / 2));
     // Baseline: FMI by the definition (cell by cell), on a band of rows, scaled to the frame.
     const int bandRows = size.height / 16;
     double refSum = 0, mineOnBand = 0;
     long refN = 0;
     const auto r0 = Clock::now();
-    const int band0 = size.height / 2 - bandRows / 2;  // windows centred on rows band0 .. band0 + bandRows - 1
+    const int band0 =
+        size.height / 2 - bandRows / 2;  // windows centred on rows band0 .. band0 + bandRows - 1
     referenceFmi(a8, b8, f8, band0, band0 + bandRows, refSum, refN);
     const double refMs = std::chrono::duration<double, std::milli>(Clock::now() - r0).count() *
                          static_cast<double>(size.height - 2) / static_cast<double>(refN / (size.width - 2));
@@ -224,10 +234,12 @@ int main() {
         const cv::Rect band(0, band0 - 1, size.width, bandRows + 2);
         mineOnBand = fusion::featureMutualInformation(a8(band), b8(band), f8(band));
     }
-    std::printf("  baseline FMI, the definition cell by cell (std::log2, 1 thread; %d rows timed, scaled to the "
-                "frame): %.0f ms; FMI x%.0f faster, all metrics x%.0f\n",
-                bandRows, refMs, refMs / fmiMs, (refMs + total - fmiMs) / total);
-    std::printf("  on those rows: reference FMI %.12f, ours %.12f\n", refSum / static_cast<double>(refN), mineOnBand);
+    std::printf(
+        "  baseline FMI, the definition cell by cell (std::log2, 1 thread; %d rows timed, scaled to the "
+        "frame): %.0f ms; FMI x%.0f faster, all metrics x%.0f\n",
+        bandRows, refMs, refMs / fmiMs, (refMs + total - fmiMs) / total);
+    std::printf("  on those rows: reference FMI %.12f, ours %.12f\n", refSum / static_cast<double>(refN),
+                mineOnBand);
     // FMI's kernel is built per instruction set and the widest the CPU has is used: how a PC
     // without AVX-512 (or without AVX2) would fare, with the same threads.
     std::printf("  FMI by kernel build (used: %s):", fusion::detail::fmiKernel().isa);
@@ -237,13 +249,16 @@ int main() {
             continue;
         }
         double v = 0;
-        const double ms = medianMs(1, [&] { v = fusion::detail::featureMutualInformationWith(k, a8, b8, f8,
-                                                                                           fusion::FmiFeature::Pixels, 3); });
+        const double ms = medianMs(1, [&] {
+            v = fusion::detail::featureMutualInformationWith(k, a8, b8, f8, fusion::FmiFeature::Pixels, 3);
+        });
         // The builds differ only in their logarithm's last bits (docs/fusion.md): 1e-13 is what
         // the tests hold them to.
         const double diff = v - fmiValue;
-        if (std::abs(diff) <= 1e-13) std::printf("  %s (%d lanes) %.1f ms, value %+.0e;", k.isa, k.lanes, ms, diff);
-        else std::printf("  %s (%d lanes) %.1f ms, ANOTHER VALUE %.15f;", k.isa, k.lanes, ms, v);
+        if (std::abs(diff) <= 1e-13)
+            std::printf("  %s (%d lanes) %.1f ms, value %+.0e;", k.isa, k.lanes, ms, diff);
+        else
+            std::printf("  %s (%d lanes) %.1f ms, ANOTHER VALUE %.15f;", k.isa, k.lanes, ms, v);
     }
     std::printf("\n");
     std::printf("load average at the end: %s\n", loadAverage().c_str());

@@ -16,7 +16,8 @@ using namespace hotgauge;
 int main(int argc, char** argv) {
     int pairs = 20;
     for (int i = 1; i < argc; ++i) {
-        if (!std::strcmp(argv[i], "--pairs") && i + 1 < argc) pairs = std::max(1, std::atoi(argv[++i]));
+        if (!std::strcmp(argv[i], "--pairs") && i + 1 < argc)
+            pairs = std::max(1, std::atoi(argv[++i]));
         else {
             std::fprintf(stderr, "usage: bench_measure [--pairs N]\n");
             return 64;
@@ -35,7 +36,9 @@ int main(int argc, char** argv) {
     cv::setNumThreads(1);
     const measure::MeasureOptions options;
     using Clock = std::chrono::steady_clock;
-    auto msSince = [](Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); };
+    auto msSince = [](Clock::time_point t) {
+        return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
+    };
 
     const measure::MeasurementEngine engine(sc.calibration, options);
     measure::TrackState track;
@@ -53,11 +56,12 @@ int main(int argc, char** argv) {
     }
     const double baseMs = msSince(t1) / pairs;
 
-    std::printf("measure one 2704x1520 pair, 1 thread, %d pairs: %.1f ms per pair (target 20 ms)%s\n", pairs, ms,
-                ms <= 20.0 ? "" : "  ABOVE TARGET");
-    std::printf("baseline (engine and exact virtual boards rebuilt per pair): %.1f ms per pair; ratio %.2fx\n", baseMs,
-                baseMs / ms);
-    std::printf("result: %s, diameter %.3f mm (valid in baseline %d/%d)\n", m.valid ? "valid" : m.invalidReason.c_str(),
-                m.diameterMm, baseValid, pairs);
+    std::printf("measure one 2704x1520 pair, 1 thread, %d pairs: %.1f ms per pair (target 20 ms)%s\n", pairs,
+                ms, ms <= 20.0 ? "" : "  ABOVE TARGET");
+    std::printf(
+        "baseline (engine and exact virtual boards rebuilt per pair): %.1f ms per pair; ratio %.2fx\n",
+        baseMs, baseMs / ms);
+    std::printf("result: %s, diameter %.3f mm (valid in baseline %d/%d)\n",
+                m.valid ? "valid" : m.invalidReason.c_str(), m.diameterMm, baseValid, pairs);
     return 0;
 }

@@ -7,6 +7,8 @@
 //   4. resident memory over a run after warm-up (--rss-minutes, 10 for the figure).
 //
 //   bench_pipeline [--seconds S] [--rss-minutes M]
+#include <unistd.h>
+
 #include <atomic>
 #include <cerrno>
 #include <chrono>
@@ -16,15 +18,13 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <opencv2/core.hpp>
 #include <string>
 #include <thread>
-#include <unistd.h>
-
-#include <opencv2/core.hpp>
 
 #include "core/measure/pairing.h"
-#include "core/synth/renderer.h"
 #include "core/synth/rendered_calibration.h"
+#include "core/synth/renderer.h"
 #include "core/synth/scene.h"
 #include "io/recording.h"
 #include "io/replay_source.h"
@@ -63,8 +63,9 @@ void printAllocationsPerPair(std::int64_t pairs) {
         std::string name;
         std::getline(in, name);
         if (name.rfind("hg-", 0) != 0) continue;
-        const double perPair = static_cast<double>(gAllocations[static_cast<unsigned>(tid) % kTidSlots].load()) /
-                               static_cast<double>(std::max<std::int64_t>(pairs, 1));
+        const double perPair =
+            static_cast<double>(gAllocations[static_cast<unsigned>(tid) % kTidSlots].load()) /
+            static_cast<double>(std::max<std::int64_t>(pairs, 1));
         total += perPair;
         char buf[64];
         std::snprintf(buf, sizeof buf, "%s%s %.1f", line.empty() ? "" : ", ", name.c_str() + 3, perPair);
@@ -75,8 +76,9 @@ void printAllocationsPerPair(std::int64_t pairs) {
 
 void printMemoryLine(double minutes) {
     const pipeline::MemoryFigures m = pipeline::memoryFigures();
-    std::printf("   %5.1f min: RSS %.2f MiB (anonymous %.2f); malloc in use %.2f, heaps hold %.2f, mmap'd %.2f\n",
-                minutes, m.rss, m.rssAnon, m.heapInUse, m.heapHeld, m.heapMmapped);
+    std::printf(
+        "   %5.1f min: RSS %.2f MiB (anonymous %.2f); malloc in use %.2f, heaps hold %.2f, mmap'd %.2f\n",
+        minutes, m.rss, m.rssAnon, m.heapInUse, m.heapHeld, m.heapMmapped);
     std::fflush(stdout);
 }
 
@@ -97,8 +99,10 @@ Station makeStation(int w, int h, int count, const std::string& dir) {
     st.dir = dir;
     synth::Renderer r(st.spec);
     for (Side side : {Side::Left, Side::Right})
-        for (const synth::FrameTime& f : synth::frameSchedule(st.spec, side)) st.frames[sideIndex(side)].push_back(r.frame(side, f));
-    const std::optional<Intrinsics> given[2] = {r.camera(Side::Left).intrinsics, r.camera(Side::Right).intrinsics};
+        for (const synth::FrameTime& f : synth::frameSchedule(st.spec, side))
+            st.frames[sideIndex(side)].push_back(r.frame(side, f));
+    const std::optional<Intrinsics> given[2] = {r.camera(Side::Left).intrinsics,
+                                                r.camera(Side::Right).intrinsics};
     const calib::ShotCalibration sc = synth::calibrateRenderedStation(r, given);
     if (!sc.ok()) {
         std::fprintf(stderr, "calibration failed: %s\n", sc.error.c_str());
@@ -117,7 +121,8 @@ std::string writeRecording(const Station& st, double fps, const std::string& nam
     for (int k = 0; k < 2; ++k)
         for (size_t i = 0; i < st.frames[k].size(); ++i) {
             const std::int64_t ns = 1'000'000'000 + static_cast<std::int64_t>(i * 1e9 / fps) + k * 4'000'000;
-            if (std::string e = w.writeFrame(k == 0 ? Side::Left : Side::Right, {static_cast<std::int64_t>(i), ns}, st.frames[k][i]);
+            if (std::string e = w.writeFrame(k == 0 ? Side::Left : Side::Right,
+                                             {static_cast<std::int64_t>(i), ns}, st.frames[k][i]);
                 !e.empty())
                 std::fprintf(stderr, "%s\n", e.c_str()), std::exit(1);
         }
@@ -155,7 +160,8 @@ RunResult runPipeline(const Station& st, const std::string& rec, bool maxPace, d
     ro.maxPace = maxPace;
     ro.preload = true;
     std::array<io::FrameSourcePtr, 2> src;
-    if (std::string e = io::openReplay(ro, src[0], src[1]); !e.empty()) std::fprintf(stderr, "%s\n", e.c_str()), std::exit(1);
+    if (std::string e = io::openReplay(ro, src[0], src[1]); !e.empty())
+        std::fprintf(stderr, "%s\n", e.c_str()), std::exit(1);
     pipeline::LatestMeasurement latest;
     pipeline::Pipeline pipe(st.engine, std::move(src), pipeline::PipelineOptions{}, {&latest});
     pipe.start();
@@ -192,8 +198,8 @@ RunResult runPipeline(const Station& st, const std::string& rec, bool maxPace, d
     return r;
 }
 
-void printVerdict(const char* what, double value, const char* unit, double target, bool higherIsBetter, double baseline,
-                  const char* baselineName) {
+void printVerdict(const char* what, double value, const char* unit, double target, bool higherIsBetter,
+                  double baseline, const char* baselineName) {
     const bool met = higherIsBetter ? value >= target : value <= target;
     std::printf("%-48s %9.1f %-8s target %s %6.1f  -> %-6s | %s %.1f, ratio %.2fx\n", what, value, unit,
                 higherIsBetter ? ">=" : "<=", target, met ? "met" : "MISSED", baselineName, baseline,
@@ -205,8 +211,10 @@ void printVerdict(const char* what, double value, const char* unit, double targe
 int main(int argc, char** argv) {
     double seconds = 10, rssMinutes = 0.5;
     for (int i = 1; i < argc; ++i) {
-        if (!std::strcmp(argv[i], "--seconds") && i + 1 < argc) seconds = std::atof(argv[++i]);
-        else if (!std::strcmp(argv[i], "--rss-minutes") && i + 1 < argc) rssMinutes = std::atof(argv[++i]);
+        if (!std::strcmp(argv[i], "--seconds") && i + 1 < argc)
+            seconds = std::atof(argv[++i]);
+        else if (!std::strcmp(argv[i], "--rss-minutes") && i + 1 < argc)
+            rssMinutes = std::atof(argv[++i]);
         else {
             std::fprintf(stderr, "usage: bench_pipeline [--seconds S] [--rss-minutes M]\n");
             return 64;
@@ -218,7 +226,8 @@ int main(int argc, char** argv) {
     cv::setNumThreads(1);
     const std::string dir = "/tmp/hotgauge_bench_pipeline_" + std::to_string(::getpid());
     fs::create_directories(dir);
-    std::printf("bench_pipeline on %u cores, frames preloaded; load average at start: ", std::thread::hardware_concurrency());
+    std::printf("bench_pipeline on %u cores, frames preloaded; load average at start: ",
+                std::thread::hardware_concurrency());
     std::fflush(stdout);
     std::system("cut -d' ' -f1-3 /proc/loadavg");
 
@@ -233,19 +242,22 @@ int main(int argc, char** argv) {
         char what[96];
         std::snprintf(what, sizeof what, "%dx%d sustained (replay at max pace)", w, h);
         printVerdict(what, r.pairsPerSecond, "pairs/s", target, true, single, "single-threaded loop");
-        std::printf("   valid %lld of %lld; stage p99 ms: register %.1f, fuse %.1f, size %.1f, publish %.2f\n",
-                    static_cast<long long>(r.stats.valid), static_cast<long long>(r.stats.published),
-                    r.stats.stage[0].p99Ms, r.stats.stage[1].p99Ms, r.stats.stage[2].p99Ms, r.stats.stage[3].p99Ms);
+        std::printf(
+            "   valid %lld of %lld; stage p99 ms: register %.1f, fuse %.1f, size %.1f, publish %.2f\n",
+            static_cast<long long>(r.stats.valid), static_cast<long long>(r.stats.published),
+            r.stats.stage[0].p99Ms, r.stats.stage[1].p99Ms, r.stats.stage[2].p99Ms, r.stats.stage[3].p99Ms);
         if (w != 2704) continue;
         sustainable2704 = r.pairsPerSecond;
 
         // Cameras at 30 pairs/s: latency.
         const RunResult l = runPipeline(st, fast, false, 2.0, seconds);
-        printVerdict("latency p99 at 30 pairs/s (capture -> published)", l.stats.latency.p99Ms, "ms", 50.0, false,
-                     1000.0 / single, "one single-threaded measurement, ms");
-        std::printf("   measured %.1f pairs/s; latency p50 %.1f ms, max %.1f ms; drops left %lld right %lld\n",
-                    l.pairsPerSecond, l.stats.latency.p50Ms, l.stats.latency.maxMs,
-                    static_cast<long long>(l.stats.camera[0].dropped), static_cast<long long>(l.stats.camera[1].dropped));
+        printVerdict("latency p99 at 30 pairs/s (capture -> published)", l.stats.latency.p99Ms, "ms", 50.0,
+                     false, 1000.0 / single, "one single-threaded measurement, ms");
+        std::printf(
+            "   measured %.1f pairs/s; latency p50 %.1f ms, max %.1f ms; drops left %lld right %lld\n",
+            l.pairsPerSecond, l.stats.latency.p50Ms, l.stats.latency.maxMs,
+            static_cast<long long>(l.stats.camera[0].dropped),
+            static_cast<long long>(l.stats.camera[1].dropped));
 
         // Twice the sustainable rate.
         const double overFps = 2.0 * std::max(sustainable2704, 1.0);
@@ -259,28 +271,34 @@ int main(int argc, char** argv) {
             // flight at stop is released unpaired or counted as evicted by nobody: the remainder).
             const std::int64_t measured = o.stats.published;
             const std::int64_t inFlight = c.frames - measured - c.droppedEvicted - c.droppedBusy - c.unpaired;
-            std::printf("   %s: offered %lld = skipped by the source %lld + no buffer %lld + captured %lld; captured = "
-                        "measured %lld + evicted %lld + paired while busy %lld + unpaired %lld + in flight at stop %lld\n",
-                        k == 0 ? "left " : "right", static_cast<long long>(c.droppedBySource + c.droppedNoBuffer + c.frames),
-                        static_cast<long long>(c.droppedBySource), static_cast<long long>(c.droppedNoBuffer),
-                        static_cast<long long>(c.frames), static_cast<long long>(measured),
-                        static_cast<long long>(c.droppedEvicted), static_cast<long long>(c.droppedBusy),
-                        static_cast<long long>(c.unpaired),
-                        static_cast<long long>(inFlight));
+            std::printf(
+                "   %s: offered %lld = skipped by the source %lld + no buffer %lld + captured %lld; captured "
+                "= "
+                "measured %lld + evicted %lld + paired while busy %lld + unpaired %lld + in flight at stop "
+                "%lld\n",
+                k == 0 ? "left " : "right",
+                static_cast<long long>(c.droppedBySource + c.droppedNoBuffer + c.frames),
+                static_cast<long long>(c.droppedBySource), static_cast<long long>(c.droppedNoBuffer),
+                static_cast<long long>(c.frames), static_cast<long long>(measured),
+                static_cast<long long>(c.droppedEvicted), static_cast<long long>(c.droppedBusy),
+                static_cast<long long>(c.unpaired), static_cast<long long>(inFlight));
             accounted = accounted && inFlight >= 0 && inFlight <= 16;
         }
-        std::printf("   measured %.1f pairs/s; latency p99 %.1f ms (bounded: %s); largest queue seen %zu (capacity 4) -> %s\n",
-                    o.pairsPerSecond, o.stats.latency.p99Ms, o.stats.latency.maxMs < 1000 ? "yes" : "NO", o.maxQueue,
-                    accounted && o.maxQueue <= 4 && o.stats.latency.maxMs < 1000 ? "met" : "MISSED");
+        std::printf(
+            "   measured %.1f pairs/s; latency p99 %.1f ms (bounded: %s); largest queue seen %zu (capacity "
+            "4) -> %s\n",
+            o.pairsPerSecond, o.stats.latency.p99Ms, o.stats.latency.maxMs < 1000 ? "yes" : "NO", o.maxQueue,
+            accounted && o.maxQueue <= 4 && o.stats.latency.maxMs < 1000 ? "met" : "MISSED");
 
         // Memory after warm-up.
         std::printf("\nresident memory over %.1f min at 30 pairs/s after 5 s warm-up ...\n", rssMinutes);
         std::fflush(stdout);
         const RunResult m = runPipeline(st, fast, false, 5.0, rssMinutes * 60.0, true);
         const double spread = m.rssMaxMiB - m.rssMinMiB;
-        std::printf("   RSS start %.1f MiB, end %.1f MiB, min %.1f, max %.1f: spread %.2f MiB (target <= 2 MiB, i.e. "
-                    "+-1 MiB) -> %s\n",
-                    m.rssStartMiB, m.rssEndMiB, m.rssMinMiB, m.rssMaxMiB, spread, spread <= 2.0 ? "met" : "MISSED");
+        std::printf(
+            "   RSS start %.1f MiB, end %.1f MiB, min %.1f, max %.1f: spread %.2f MiB (target <= 2 MiB, i.e. "
+            "+-1 MiB) -> %s\n",
+            m.rssStartMiB, m.rssEndMiB, m.rssMinMiB, m.rssMaxMiB, spread, spread <= 2.0 ? "met" : "MISSED");
     }
     fs::remove_all(dir);
     return 0;

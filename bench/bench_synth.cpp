@@ -49,10 +49,12 @@ int main() {
     const Timing base = msPerPair(r, spec, 3);
     cv::setNumThreads(threads);
     std::printf("synth: first pair incl. ray tables %.0f ms\n", tablesMs);
-    std::printf("synth: %.1f ms per 2704x1520 pair with %d threads (target 1000 ms: %s); CPU %.1f ms per pair\n",
-                par.wallMs, threads, par.wallMs < 1000.0 ? "met" : "MISSED", par.cpuMs);
-    std::printf("synth: baseline 1 thread %.1f ms per pair (CPU %.1f ms); ratio baseline/parallel %.2f\n", base.wallMs,
-                base.cpuMs, base.wallMs / par.wallMs);
-    std::printf("synth: supersampled pixels in the last image %lld\n", static_cast<long long>(r.supersampledPixels()));
+    std::printf(
+        "synth: %.1f ms per 2704x1520 pair with %d threads (target 1000 ms: %s); CPU %.1f ms per pair\n",
+        par.wallMs, threads, par.wallMs < 1000.0 ? "met" : "MISSED", par.cpuMs);
+    std::printf("synth: baseline 1 thread %.1f ms per pair (CPU %.1f ms); ratio baseline/parallel %.2f\n",
+                base.wallMs, base.cpuMs, base.wallMs / par.wallMs);
+    std::printf("synth: supersampled pixels in the last image %lld\n",
+                static_cast<long long>(r.supersampledPixels()));
     return 0;
 }

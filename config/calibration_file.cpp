@@ -4,8 +4,8 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
-#include <charconv>
 #include <cctype>
+#include <charconv>
 #include <cmath>
 #include <fstream>
 #include <set>
@@ -52,11 +52,13 @@ std::string vec3(const cv::Vec3d& v) {
     return out;
 }
 
-void writePose(std::ostringstream& o, const std::string& ind, const char* key, const Pose& p, const char* comment) {
+void writePose(std::ostringstream& o, const std::string& ind, const char* key, const Pose& p,
+               const char* comment) {
     o << ind << key << ":  # " << comment << "\n";
     o << ind << "  rotation: [";
     for (int r = 0; r < 3; ++r) {
-        o << (r ? ", " : "") << "[" << num(p.R(r, 0)) << ", " << num(p.R(r, 1)) << ", " << num(p.R(r, 2)) << "]";
+        o << (r ? ", " : "") << "[" << num(p.R(r, 0)) << ", " << num(p.R(r, 1)) << ", " << num(p.R(r, 2))
+          << "]";
     }
     o << "]\n";
     o << ind << "  translation_mm: " << vec3(p.t) << "\n";
@@ -66,12 +68,15 @@ void writeCorners(std::ostringstream& o, const std::string& ind, const char* key
                   const std::vector<cv::Point2d>& c, int perRow) {
     o << ind << key << ":\n";
     for (size_t i = 0; i < c.size(); ++i) {
-        if (i % static_cast<size_t>(perRow) == 0) o << ind << "  - ";
-        else o << ", ";
+        if (i % static_cast<size_t>(perRow) == 0)
+            o << ind << "  - ";
+        else
+            o << ", ";
         // One line per row of the board; flow style keeps 54 corners readable.
         if (i % static_cast<size_t>(perRow) == 0) o << "[";
         o << "[" << num(c[i].x) << ", " << num(c[i].y) << "]";
-        if (i % static_cast<size_t>(perRow) == static_cast<size_t>(perRow) - 1 || i + 1 == c.size()) o << "]\n";
+        if (i % static_cast<size_t>(perRow) == static_cast<size_t>(perRow) - 1 || i + 1 == c.size())
+            o << "]\n";
     }
 }
 
@@ -80,7 +85,8 @@ void writeBoardView(std::ostringstream& o, const char* key, const calib::CameraB
     o << "      " << key << ":\n";
     o << ind << "image: " << quoted(v.image) << "\n";
     o << ind << "rms_px: " << num(v.rmsPx) << "  # reprojection RMS of this shot in the station fit\n";
-    writePose(o, ind, "board_to_camera", v.boardToCamera, "X_camera = R X_board + t (= world_to_camera * board_to_world)");
+    writePose(o, ind, "board_to_camera", v.boardToCamera,
+              "X_camera = R X_board + t (= world_to_camera * board_to_world)");
     o << ind << "# Corners in board order (row y = 0 first, x along each row), one board row per line.\n";
     writeCorners(o, ind, "corners_px", v.cornersPx, nx);
     o << ind << "# The same corners with the lens distortion removed (ideal pinhole, same camera matrix).\n";
@@ -94,7 +100,7 @@ struct Failure {
 };
 
 class Reader {
-public:
+  public:
     explicit Reader(std::string name) : name_(std::move(name)) {}
 
     [[noreturn]] void fail(const YAML::Node& at, const std::string& path, const std::string& why) const {
@@ -104,12 +110,14 @@ public:
     }
 
     // A mapping with exactly these keys allowed (no unknown, no duplicate).
-    void mapping(const YAML::Node& n, const std::string& path, std::initializer_list<const char*> allowed) const {
+    void mapping(const YAML::Node& n, const std::string& path,
+                 std::initializer_list<const char*> allowed) const {
         if (!n.IsMap()) fail(n, path, "expected a mapping");
         std::set<std::string> seen;
         for (const auto& kv : n) {
             const std::string k = kv.first.as<std::string>();
-            if (std::find_if(allowed.begin(), allowed.end(), [&](const char* a) { return k == a; }) == allowed.end()) {
+            if (std::find_if(allowed.begin(), allowed.end(), [&](const char* a) { return k == a; }) ==
+                allowed.end()) {
                 fail(kv.first, join(path, k), "unknown key");
             }
             if (!seen.insert(k).second) fail(kv.first, join(path, k), "duplicate key");
@@ -162,8 +170,9 @@ public:
 
     std::vector<double> reals(const YAML::Node& n, const std::string& path, size_t count) const {
         if (!n.IsSequence() || n.size() != count) {
-            fail(n, path, "expected a sequence of " + std::to_string(count) + " numbers" +
-                              (n.IsSequence() ? ", got " + std::to_string(n.size()) : ""));
+            fail(n, path,
+                 "expected a sequence of " + std::to_string(count) + " numbers" +
+                     (n.IsSequence() ? ", got " + std::to_string(n.size()) : ""));
         }
         std::vector<double> v;
         for (size_t i = 0; i < count; ++i) v.push_back(real(n[i], path + "[" + std::to_string(i) + "]"));
@@ -176,7 +185,8 @@ public:
     }
 
     cv::Matx33d matrix3(const YAML::Node& n, const std::string& path) const {
-        if (!n.IsSequence() || n.size() != 3) fail(n, path, "expected a 3 x 3 matrix (three rows of three numbers)");
+        if (!n.IsSequence() || n.size() != 3)
+            fail(n, path, "expected a 3 x 3 matrix (three rows of three numbers)");
         cv::Matx33d m;
         for (int r = 0; r < 3; ++r) {
             const std::vector<double> row = reals(n[r], path + "[" + std::to_string(r) + "]", 3);
@@ -202,17 +212,19 @@ public:
     std::vector<cv::Point2d> corners(const YAML::Node& n, const std::string& path, const BoardSpec& b) const {
         const int nx = b.innerCornersX, ny = b.innerCornersY;
         if (!n.IsSequence() || static_cast<int>(n.size()) != ny) {
-            fail(n, path, "expected " + std::to_string(ny) + " rows of " + std::to_string(nx) +
-                              " corners (the board's inner corners)" +
-                              (n.IsSequence() ? ", got " + std::to_string(n.size()) + " rows" : ""));
+            fail(n, path,
+                 "expected " + std::to_string(ny) + " rows of " + std::to_string(nx) +
+                     " corners (the board's inner corners)" +
+                     (n.IsSequence() ? ", got " + std::to_string(n.size()) + " rows" : ""));
         }
         std::vector<cv::Point2d> out;
         for (int y = 0; y < ny; ++y) {
             const std::string rp = path + "[" + std::to_string(y) + "]";
             const YAML::Node row = n[y];
             if (!row.IsSequence() || static_cast<int>(row.size()) != nx) {
-                fail(row, rp, "expected " + std::to_string(nx) + " corners" +
-                                  (row.IsSequence() ? ", got " + std::to_string(row.size()) : ""));
+                fail(row, rp,
+                     "expected " + std::to_string(nx) + " corners" +
+                         (row.IsSequence() ? ", got " + std::to_string(row.size()) : ""));
             }
             for (int x = 0; x < nx; ++x) {
                 const std::vector<double> xy = reals(row[x], rp + "[" + std::to_string(x) + "]", 2);
@@ -226,7 +238,7 @@ public:
         return path.empty() ? key : path + "." + key;
     }
 
-private:
+  private:
     std::string name_;
 };
 
@@ -248,7 +260,8 @@ void readBoardView(const Reader& rd, const YAML::Node& boards, const std::string
                 "does not equal world_to_camera * board_to_world (the file was edited inconsistently)");
     }
     v.cornersPx = rd.corners(rd.required(n, p, "corners_px"), p + ".corners_px", board);
-    v.cornersUndistortedPx = rd.corners(rd.required(n, p, "corners_undistorted_px"), p + ".corners_undistorted_px", board);
+    v.cornersUndistortedPx =
+        rd.corners(rd.required(n, p, "corners_undistorted_px"), p + ".corners_undistorted_px", board);
 }
 
 calib::StationCalibration parse(const Reader& rd, const YAML::Node& root) {
@@ -275,31 +288,39 @@ calib::StationCalibration parse(const Reader& rd, const YAML::Node& root) {
     cal.board.innerCornersY = rd.integer(rd.required(b, "board", "inner_corners_y"), "board.inner_corners_y");
     cal.board.squareMm = rd.real(rd.required(b, "board", "square_mm"), "board.square_mm");
     cal.board.marginMm = rd.real(rd.required(b, "board", "margin_mm"), "board.margin_mm");
-    if (cal.board.innerCornersX < 3 || cal.board.innerCornersX > 100) rd.fail(b["inner_corners_x"], "board.inner_corners_x", "must be 3..100");
-    if (cal.board.innerCornersY < 3 || cal.board.innerCornersY > 100) rd.fail(b["inner_corners_y"], "board.inner_corners_y", "must be 3..100");
+    if (cal.board.innerCornersX < 3 || cal.board.innerCornersX > 100)
+        rd.fail(b["inner_corners_x"], "board.inner_corners_x", "must be 3..100");
+    if (cal.board.innerCornersY < 3 || cal.board.innerCornersY > 100)
+        rd.fail(b["inner_corners_y"], "board.inner_corners_y", "must be 3..100");
     if (!(cal.board.squareMm > 0)) rd.fail(b["square_mm"], "board.square_mm", "must be positive");
     if (cal.board.marginMm < 0) rd.fail(b["margin_mm"], "board.margin_mm", "must not be negative");
 
     if (const YAML::Node ph = root["plant_heights"]; ph.IsDefined() && !ph.IsNull()) {
         rd.mapping(ph, "plant_heights", {"low_board_mm", "high_board_mm"});
-        cal.givenLowHeightMm = rd.real(rd.required(ph, "plant_heights", "low_board_mm"), "plant_heights.low_board_mm");
-        cal.givenHighHeightMm = rd.real(rd.required(ph, "plant_heights", "high_board_mm"), "plant_heights.high_board_mm");
+        cal.givenLowHeightMm =
+            rd.real(rd.required(ph, "plant_heights", "low_board_mm"), "plant_heights.low_board_mm");
+        cal.givenHighHeightMm =
+            rd.real(rd.required(ph, "plant_heights", "high_board_mm"), "plant_heights.high_board_mm");
     }
 
     const YAML::Node hb = rd.required(root, "", "high_board");
-    rd.mapping(hb, "high_board", {"board_to_world", "height_mm", "tilt_deg", "left_right_max_mm", "left_right_height_mm"});
+    rd.mapping(hb, "high_board",
+               {"board_to_world", "height_mm", "tilt_deg", "left_right_max_mm", "left_right_height_mm"});
     cal.highBoardToWorld = rd.pose(hb, "high_board", "board_to_world");
     cal.highBoardHeightMm = rd.real(rd.required(hb, "high_board", "height_mm"), "high_board.height_mm");
-    if (!(cal.highBoardHeightMm > 0)) rd.fail(hb["height_mm"], "high_board.height_mm", "must be above the low board (> 0)");
+    if (!(cal.highBoardHeightMm > 0))
+        rd.fail(hb["height_mm"], "high_board.height_mm", "must be above the low board (> 0)");
     cal.highBoardTiltDeg = rd.real(rd.required(hb, "high_board", "tilt_deg"), "high_board.tilt_deg");
-    cal.highLeftRightMaxMm = rd.real(rd.required(hb, "high_board", "left_right_max_mm"), "high_board.left_right_max_mm");
+    cal.highLeftRightMaxMm =
+        rd.real(rd.required(hb, "high_board", "left_right_max_mm"), "high_board.left_right_max_mm");
     cal.highLeftRightHeightMm =
         rd.real(rd.required(hb, "high_board", "left_right_height_mm"), "high_board.left_right_height_mm");
     cal.stationRmsPx = rd.real(rd.required(root, "", "station_rms_px"), "station_rms_px");
 
     const YAML::Node w = rd.required(root, "", "warnings");
     if (!w.IsSequence()) rd.fail(w, "warnings", "expected a sequence of strings");
-    for (size_t i = 0; i < w.size(); ++i) cal.warnings.push_back(rd.string(w[i], "warnings[" + std::to_string(i) + "]"));
+    for (size_t i = 0; i < w.size(); ++i)
+        cal.warnings.push_back(rd.string(w[i], "warnings[" + std::to_string(i) + "]"));
 
     const YAML::Node cams = rd.required(root, "", "cameras");
     rd.mapping(cams, "cameras", {"left", "right"});
@@ -307,23 +328,29 @@ calib::StationCalibration parse(const Reader& rd, const YAML::Node& root) {
         const std::string p = std::string("cameras.") + sideName(side);
         const YAML::Node c = rd.required(cams, "cameras", sideName(side));
         calib::CameraCalibration& cc = cal.cameras[static_cast<size_t>(sideIndex(side))];
-        rd.mapping(c, p, {"image_width_px", "image_height_px", "intrinsics", "world_to_camera", "centre_world_mm", "boards"});
+        rd.mapping(c, p,
+                   {"image_width_px", "image_height_px", "intrinsics", "world_to_camera", "centre_world_mm",
+                    "boards"});
         Intrinsics& in = cc.intrinsics;
         in.imageSize.width = rd.integer(rd.required(c, p, "image_width_px"), p + ".image_width_px");
         in.imageSize.height = rd.integer(rd.required(c, p, "image_height_px"), p + ".image_height_px");
         if (in.imageSize.width <= 0) rd.fail(c["image_width_px"], p + ".image_width_px", "must be positive");
-        if (in.imageSize.height <= 0) rd.fail(c["image_height_px"], p + ".image_height_px", "must be positive");
+        if (in.imageSize.height <= 0)
+            rd.fail(c["image_height_px"], p + ".image_height_px", "must be positive");
 
         const std::string ip = p + ".intrinsics";
         const YAML::Node i = rd.required(c, p, "intrinsics");
-        rd.mapping(i, ip, {"source", "camera_matrix_px", "distortion", "rms_px", "k3_fixed", "views_used", "views_rejected"});
+        rd.mapping(i, ip,
+                   {"source", "camera_matrix_px", "distortion", "rms_px", "k3_fixed", "views_used",
+                    "views_rejected"});
         cc.intrinsicsSource = rd.string(rd.required(i, ip, "source"), ip + ".source");
         if (cc.intrinsicsSource != "shots" && cc.intrinsicsSource != "config") {
             rd.fail(i["source"], ip + ".source", "must be 'shots' or 'config'");
         }
         const cv::Matx33d K = rd.matrix3(rd.required(i, ip, "camera_matrix_px"), ip + ".camera_matrix_px");
         if (K(0, 1) != 0 || K(1, 0) != 0 || K(2, 0) != 0 || K(2, 1) != 0 || K(2, 2) != 1) {
-            rd.fail(i["camera_matrix_px"], ip + ".camera_matrix_px", "must be [[fx, 0, cx], [0, fy, cy], [0, 0, 1]]");
+            rd.fail(i["camera_matrix_px"], ip + ".camera_matrix_px",
+                    "must be [[fx, 0, cx], [0, fy, cy], [0, 0, 1]]");
         }
         if (!(K(0, 0) > 0) || !(K(1, 1) > 0)) {
             rd.fail(i["camera_matrix_px"], ip + ".camera_matrix_px", "focal lengths fx, fy must be positive");
@@ -342,7 +369,8 @@ calib::StationCalibration parse(const Reader& rd, const YAML::Node& root) {
         cc.k3Fixed = rd.boolean(rd.required(i, ip, "k3_fixed"), ip + ".k3_fixed");
         if (const YAML::Node u = i["views_used"]; u.IsDefined() && !u.IsNull()) {
             if (!u.IsSequence()) rd.fail(u, ip + ".views_used", "expected a sequence of image names");
-            for (size_t k = 0; k < u.size(); ++k) cc.viewsUsed.push_back(rd.string(u[k], ip + ".views_used[" + std::to_string(k) + "]"));
+            for (size_t k = 0; k < u.size(); ++k)
+                cc.viewsUsed.push_back(rd.string(u[k], ip + ".views_used[" + std::to_string(k) + "]"));
         }
         if (const YAML::Node r = i["views_rejected"]; r.IsDefined() && !r.IsNull()) {
             if (!r.IsSequence()) rd.fail(r, ip + ".views_rejected", "expected a sequence");
@@ -359,12 +387,16 @@ calib::StationCalibration parse(const Reader& rd, const YAML::Node& root) {
         if (cv::norm(centre - cc.worldToCamera.centreWorld()) > 1e-3) {
             rd.fail(c["centre_world_mm"], p + ".centre_world_mm", "does not match world_to_camera");
         }
-        if (!(centre[2] > 0)) rd.fail(c["centre_world_mm"], p + ".centre_world_mm", "the camera must be above the low board (z > 0)");
+        if (!(centre[2] > 0))
+            rd.fail(c["centre_world_mm"], p + ".centre_world_mm",
+                    "the camera must be above the low board (z > 0)");
 
         const YAML::Node bs = rd.required(c, p, "boards");
         rd.mapping(bs, p + ".boards", {"low", "high"});
-        readBoardView(rd, bs, p + ".boards", "low", cal.board, cc.worldToCamera.compose(calib::lowBoardToWorld()), cc.low);
-        readBoardView(rd, bs, p + ".boards", "high", cal.board, cc.worldToCamera.compose(cal.highBoardToWorld), cc.high);
+        readBoardView(rd, bs, p + ".boards", "low", cal.board,
+                      cc.worldToCamera.compose(calib::lowBoardToWorld()), cc.low);
+        readBoardView(rd, bs, p + ".boards", "high", cal.board,
+                      cc.worldToCamera.compose(cal.highBoardToWorld), cc.high);
     }
     return cal;
 }
@@ -377,8 +409,11 @@ std::string renderCalibrationYaml(const calib::StationCalibration& cal) {
     o << "# hotgauge calibration of the two-camera station (every field: docs/calibration.md).\n"
          "# Units are in the key names: _mm millimetres, _px pixels, _deg degrees.\n"
          "# World frame: origin at inner corner 0 of the low board (the inner corner of its black outer\n"
-         "# corner square), x along the board's rows of " << nx << " corners, z up from the board towards the\n"
-         "# cameras; the low board's surface is z = 0. A pose A_to_B maps X_B = rotation * X_A + translation_mm.\n"
+         "# corner square), x along the board's rows of "
+      << nx
+      << " corners, z up from the board towards the\n"
+         "# cameras; the low board's surface is z = 0. A pose A_to_B maps X_B = rotation * X_A + "
+         "translation_mm.\n"
          "# Board frame: origin at corner 0, x along the rows, y along the columns, z into the board.\n";
     o << "format: " << kCalibrationFormat << "\n";
     o << "version: " << kCalibrationVersion << "\n";
@@ -396,13 +431,16 @@ std::string renderCalibrationYaml(const calib::StationCalibration& cal) {
         o << "  high_board_mm: " << num(*cal.givenHighHeightMm) << "\n";
     }
     o << "high_board:\n";
-    writePose(o, "  ", "board_to_world", cal.highBoardToWorld, "X_world = R X_board + t (the low board's is fixed: diag(1, -1, -1), 0)");
+    writePose(o, "  ", "board_to_world", cal.highBoardToWorld,
+              "X_world = R X_board + t (the low board's is fixed: diag(1, -1, -1), 0)");
     o << "  height_mm: " << num(cal.highBoardHeightMm) << "  # world z of the high board's centre\n";
     o << "  tilt_deg: " << num(cal.highBoardTiltDeg) << "  # angle between the two boards' normals\n";
     o << "  left_right_max_mm: " << num(cal.highLeftRightMaxMm)
       << "  # largest corner distance between the high board as located by each camera alone\n";
-    o << "  left_right_height_mm: " << num(cal.highLeftRightHeightMm) << "  # its height by the right camera minus by the left\n";
-    o << "station_rms_px: " << num(cal.stationRmsPx) << "  # joint fit of both cameras and the high board, four shots\n";
+    o << "  left_right_height_mm: " << num(cal.highLeftRightHeightMm)
+      << "  # its height by the right camera minus by the left\n";
+    o << "station_rms_px: " << num(cal.stationRmsPx)
+      << "  # joint fit of both cameras and the high board, four shots\n";
     o << "warnings:" << (cal.warnings.empty() ? " []" : "") << "\n";
     for (const std::string& w : cal.warnings) o << "  - " << quoted(w) << "\n";
     o << "cameras:\n";
@@ -413,12 +451,14 @@ std::string renderCalibrationYaml(const calib::StationCalibration& cal) {
         o << "    image_width_px: " << in.imageSize.width << "\n";
         o << "    image_height_px: " << in.imageSize.height << "\n";
         o << "    intrinsics:\n";
-        o << "      source: " << c.intrinsicsSource << "  # shots: cv::calibrateCamera on the intrinsics shots; config: given\n";
-        o << "      camera_matrix_px: [[" << num(in.fxPx) << ", 0, " << num(in.cxPx) << "], [0, " << num(in.fyPx) << ", "
-          << num(in.cyPx) << "], [0, 0, 1]]\n";
-        o << "      distortion: [" << num(in.k1) << ", " << num(in.k2) << ", " << num(in.p1) << ", " << num(in.p2) << ", "
-          << num(in.k3) << "]  # k1, k2, p1, p2, k3 (OpenCV model)\n";
-        o << "      rms_px: " << num(c.intrinsicsRmsPx) << "  # cv::calibrateCamera reprojection RMS (0 from config)\n";
+        o << "      source: " << c.intrinsicsSource
+          << "  # shots: cv::calibrateCamera on the intrinsics shots; config: given\n";
+        o << "      camera_matrix_px: [[" << num(in.fxPx) << ", 0, " << num(in.cxPx) << "], [0, "
+          << num(in.fyPx) << ", " << num(in.cyPx) << "], [0, 0, 1]]\n";
+        o << "      distortion: [" << num(in.k1) << ", " << num(in.k2) << ", " << num(in.p1) << ", "
+          << num(in.p2) << ", " << num(in.k3) << "]  # k1, k2, p1, p2, k3 (OpenCV model)\n";
+        o << "      rms_px: " << num(c.intrinsicsRmsPx)
+          << "  # cv::calibrateCamera reprojection RMS (0 from config)\n";
         o << "      k3_fixed: " << (c.k3Fixed ? "true" : "false") << "\n";
         o << "      views_used:" << (c.viewsUsed.empty() ? " []" : "") << "\n";
         for (const std::string& v : c.viewsUsed) o << "        - " << quoted(v) << "\n";
@@ -443,8 +483,8 @@ CalibrationResult loadCalibrationString(const std::string& text, const std::stri
         try {
             root = YAML::Load(text);
         } catch (const YAML::ParserException& e) {
-            res.error = name + ":" + std::to_string(e.mark.line + 1) + ":" + std::to_string(e.mark.column + 1) +
-                        ": not valid YAML: " + e.msg;
+            res.error = name + ":" + std::to_string(e.mark.line + 1) + ":" +
+                        std::to_string(e.mark.column + 1) + ": not valid YAML: " + e.msg;
             return res;
         }
         if (!root.IsMap()) {

@@ -33,11 +33,16 @@ Location toLocation(const YAML::Mark& mark) {
 
 const char* nodeKind(const YAML::Node& node) {
     switch (node.Type()) {
-        case YAML::NodeType::Map: return "a mapping";
-        case YAML::NodeType::Sequence: return "a sequence";
-        case YAML::NodeType::Scalar: return "a scalar";
-        case YAML::NodeType::Null: return "an empty value";
-        case YAML::NodeType::Undefined: break;
+        case YAML::NodeType::Map:
+            return "a mapping";
+        case YAML::NodeType::Sequence:
+            return "a sequence";
+        case YAML::NodeType::Scalar:
+            return "a scalar";
+        case YAML::NodeType::Null:
+            return "an empty value";
+        case YAML::NodeType::Undefined:
+            break;
     }
     return "nothing";
 }
@@ -113,7 +118,7 @@ std::optional<Location> tabIndent(const std::string& text, int lastLine) {
 }
 
 class Loader {
-public:
+  public:
     explicit Loader(const std::string& name) : name_(name) {}
 
     [[nodiscard]] ConfigResult load(const std::string& text) {
@@ -126,7 +131,7 @@ public:
         return result;
     }
 
-private:
+  private:
     bool fail(Location where, const std::string& path, const std::string& reason) {
         error_ = name_ + ":" + std::to_string(where.line) + ":" + std::to_string(where.column) + ": " +
                  (path.empty() ? "" : path + ": ") + reason;
@@ -148,8 +153,9 @@ private:
         }
         try {
             if (documents.empty() || documents[0].IsNull())
-                return fail({}, "", "the file is empty; a config needs at least 'version: " +
-                                        std::to_string(kConfigVersion) + "'");
+                return fail({}, "",
+                            "the file is empty; a config needs at least 'version: " +
+                                std::to_string(kConfigVersion) + "'");
             if (documents.size() > 1)
                 return fail(toLocation(documents[1].Mark()), "",
                             "a second YAML document ('---'); a config is one document");
@@ -195,8 +201,7 @@ private:
             }
         }
         for (const FieldInfo& f : section.fields) {
-            if (f.required && !seen.count(f.key))
-                return fail(where, f.path, "required key is missing");
+            if (f.required && !seen.count(f.key)) return fail(where, f.path, "required key is missing");
         }
         return true;
     }
@@ -269,7 +274,9 @@ private:
         // A quoted number is a string by YAML's rules and usually a template's mistake, so refuse it.
         const std::string& tag = value.Tag();
         const bool plain = tag == "?" || tag == "tag:yaml.org,2002:int" || tag == "tag:yaml.org,2002:float";
-        if (!plain) return fail(valueAt, f.path, std::string("expected ") + expected + ", got the string " + quoteValue(text));
+        if (!plain)
+            return fail(valueAt, f.path,
+                        std::string("expected ") + expected + ", got the string " + quoteValue(text));
 
         double number = 0.0;
         if (f.type == ValueType::Integer) {
@@ -283,11 +290,13 @@ private:
                 if (asReal == NumberParse::Ok || asReal == NumberParse::OutOfRange)
                     return fail(valueAt, f.path, "expected an integer, got " + quoteValue(text));
                 if (asReal == NumberParse::NonFinite)
-                    return fail(valueAt, f.path, "expected an integer, got the non-finite " + quoteValue(text));
+                    return fail(valueAt, f.path,
+                                "expected an integer, got the non-finite " + quoteValue(text));
                 return fail(valueAt, f.path, "expected an integer, got " + quoteValue(text));
             }
             number = static_cast<double>(integer);
-            if (!inRange(f, number)) return fail(valueAt, f.path, quoteValue(text) + " is outside " + formatRange(f));
+            if (!inRange(f, number))
+                return fail(valueAt, f.path, quoteValue(text) + " is outside " + formatRange(f));
             std::visit(
                 [integer](auto* target) {
                     using T = std::remove_pointer_t<decltype(target)>;
@@ -297,7 +306,8 @@ private:
             return true;
         }
         switch (parseReal(text, number)) {
-            case NumberParse::Ok: break;
+            case NumberParse::Ok:
+                break;
             case NumberParse::NonFinite:
                 return fail(valueAt, f.path, quoteValue(text) + " is not a finite number");
             case NumberParse::OutOfRange:
@@ -305,7 +315,8 @@ private:
             case NumberParse::NotANumber:
                 return fail(valueAt, f.path, "expected a number, got " + quoteValue(text));
         }
-        if (!inRange(f, number)) return fail(valueAt, f.path, quoteValue(text) + " is outside " + formatRange(f));
+        if (!inRange(f, number))
+            return fail(valueAt, f.path, quoteValue(text) + " is outside " + formatRange(f));
         *std::get<double*>(ref) = number;
         return true;
     }
@@ -351,7 +362,8 @@ std::vector<std::string> changedKeys(const Config& a, const Config& b) {
     Config x = a, y = b;  // bind() takes a mutable config
     std::vector<std::string> out;
     for (const SectionInfo& section : configSections()) {
-        if (section.optional && (section.present(x) || section.present(y)) && section.present(x) != section.present(y)) {
+        if (section.optional && (section.present(x) || section.present(y)) &&
+            section.present(x) != section.present(y)) {
             out.push_back(section.path);
             continue;
         }

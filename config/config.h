@@ -61,11 +61,13 @@ struct CameraConfig {
 
 // Where the daemon's frames come from.
 struct SourceConfig {
-    std::string mode = "synthetic";  // "v4l2" (cameras.*), "replay" (a recording), "synthetic" (rendered live)
-    std::string replayDir;           // recording folder (docs/formats.md) for mode replay
-    std::string replayLoop = "once"; // "once" or "loop"
+    std::string mode =
+        "synthetic";        // "v4l2" (cameras.*), "replay" (a recording), "synthetic" (rendered live)
+    std::string replayDir;  // recording folder (docs/formats.md) for mode replay
+    std::string replayLoop = "once";      // "once" or "loop"
     std::string replayPace = "recorded";  // "recorded" (its own timestamps) or "max" (as fast as measured)
-    std::string replayDecode = "each";    // "each" frame as it is replayed, or "preload" all into memory at start
+    std::string replayDecode =
+        "each";  // "each" frame as it is replayed, or "preload" all into memory at start
 };
 
 // The PLC interface (docs/registers.md).
@@ -145,7 +147,8 @@ struct LoggingConfig {
 struct Config {
     int version = kConfigVersion;
     StationConfig station;
-    std::array<CameraConfig, 2> cameras = {cameraOnDevice("/dev/video0"), cameraOnDevice("/dev/video1")};  // by sideIndex
+    std::array<CameraConfig, 2> cameras = {cameraOnDevice("/dev/video0"),
+                                           cameraOnDevice("/dev/video1")};  // by sideIndex
     // The synthetic scene. Its board and its board-shot heights are the station's (one physical
     // board), so synthetic.board and synthetic.calibration.{low,high}BoardZMm are copied from
     // `station` when the file is loaded; the scene's world frame is the plant's datum.

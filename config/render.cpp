@@ -35,7 +35,8 @@ void writeWrappedComment(std::ostringstream& out, const std::string& indent, con
 
 // Writes one section's keys and sub-sections. Absent optional sections are written commented
 // out, with their defaults, so the printed file still shows every key there is.
-void writeSection(std::ostringstream& out, Config& config, const SectionInfo& section, int depth, bool commented) {
+void writeSection(std::ostringstream& out, Config& config, const SectionInfo& section, int depth,
+                  bool commented) {
     const std::string indent(static_cast<size_t>(depth) * 2, ' ');
     const std::string lead = indent + (commented ? "# " : "");
     for (const FieldInfo& f : section.fields) {
@@ -44,7 +45,8 @@ void writeSection(std::ostringstream& out, Config& config, const SectionInfo& se
         out << line << "# " << fieldComment(f) << "\n";
     }
     for (const std::string& childKey : section.children) {
-        const SectionInfo& child = *findSection(section.path.empty() ? childKey : section.path + "." + childKey);
+        const SectionInfo& child =
+            *findSection(section.path.empty() ? childKey : section.path + "." + childKey);
         bool childCommented = commented;
         if (child.optional && !child.present(config)) {
             child.create(config);  // on our copy, for the defaults shown in the commented block

@@ -34,15 +34,19 @@ Range belowMax(double min, double max) { return {min, max, false, true}; }
 template <class S>
 ValueType valueTypeOf(const Member<S>& member) {
     switch (member.index()) {
-        case 0: return ValueType::Real;
-        case 4: return ValueType::Choice;
-        default: return ValueType::Integer;
+        case 0:
+            return ValueType::Real;
+        case 4:
+            return ValueType::Choice;
+        default:
+            return ValueType::Integer;
     }
 }
 
 // The fields of one table; `locate` (Config& -> S&) finds the struct the members belong to.
 template <class S, class Locate>
-std::vector<FieldInfo> makeFields(const std::string& sectionPath, Locate locate, const std::vector<Key<S>>& keys) {
+std::vector<FieldInfo> makeFields(const std::string& sectionPath, Locate locate,
+                                  const std::vector<Key<S>>& keys) {
     std::vector<FieldInfo> fields;
     for (const Key<S>& k : keys) {
         FieldInfo f;
@@ -83,12 +87,13 @@ SectionInfo makeSection(std::string path, std::string description, S& (*locate)(
 
 // A section that exists only when the file has it; `locate` finds the optional holding it.
 template <class S>
-SectionInfo makeOptionalSection(std::string path, std::string description, std::optional<S>& (*locate)(Config&),
-                                const std::vector<Key<S>>& keys) {
+SectionInfo makeOptionalSection(std::string path, std::string description,
+                                std::optional<S>& (*locate)(Config&), const std::vector<Key<S>>& keys) {
     SectionInfo section;
     section.key = lastComponent(path);
     // The fields reach through the optional, which create() fills before any field is touched.
-    section.fields = makeFields<S>(path, [locate](Config& c) -> S& { return *locate(c); }, keys);
+    section.fields = makeFields<S>(
+        path, [locate](Config& c) -> S& { return *locate(c); }, keys);
     section.path = std::move(path);
     section.description = std::move(description);
     section.optional = true;
@@ -136,16 +141,24 @@ const std::vector<Key<SynthCameraSpec>> kSynthCameraKeys = {
 
 const std::vector<Key<CameraConfig>> kCameraKeys = {
     {"width_px", &CameraConfig::widthPx, "px", closed(0, 65535), "image width; 0 = take it from the images"},
-    {"height_px", &CameraConfig::heightPx, "px", closed(0, 65535), "image height; 0 = take it from the images"},
+    {"height_px", &CameraConfig::heightPx, "px", closed(0, 65535),
+     "image height; 0 = take it from the images"},
     {"response_gamma_exponent", &CameraConfig::responseGamma, "", closed(1, 3),
      "the camera's response curve, undone before any edge model: 1 = linear, ~2.2 = consumer camera"},
     {"device_path", &CameraConfig::devicePath, "", {}, "V4L2 device node (source.camera_mode v4l2)"},
-    {"pixel_format_mode", &CameraConfig::pixelFormat, "", {},
-     "V4L2 pixel format asked for; a driver granting another is refused", false, {"GREY", "Y16", "YUYV", "MJPG"}},
-    {"frame_rate_hz", &CameraConfig::frameRateHz, "Hz", closed(0, 1000), "frame rate asked for; 0 = the driver's"},
+    {"pixel_format_mode",
+     &CameraConfig::pixelFormat,
+     "",
+     {},
+     "V4L2 pixel format asked for; a driver granting another is refused",
+     false,
+     {"GREY", "Y16", "YUYV", "MJPG"}},
+    {"frame_rate_hz", &CameraConfig::frameRateHz, "Hz", closed(0, 1000),
+     "frame rate asked for; 0 = the driver's"},
     {"exposure_us", &CameraConfig::exposureUs, "us", closed(0, 1.0e7),
      "exposure time (V4L2 absolute exposure, 100 us steps); 0 = leave the driver's"},
-    {"gain_count", &CameraConfig::gain, "", closed(-1, 1000000), "analogue gain in the driver's units; -1 = leave it"},
+    {"gain_count", &CameraConfig::gain, "", closed(-1, 1000000),
+     "analogue gain in the driver's units; -1 = leave it"},
     {"buffer_count", &CameraConfig::bufferCount, "", closed(2, 32), "mmap buffers queued to the driver"},
 };
 
@@ -282,14 +295,16 @@ std::vector<SectionInfo> buildSections() {
              "amplitude of smooth random motion across the axis"},
             {"height_jitter_mm", &BarSpec::heightJitterMm, "mm", closed(0, 1000),
              "amplitude of smooth random motion up and down"},
-            {"jitter_period_s", &BarSpec::jitterPeriodS, "s", aboveZero(1000), "correlation time of the jitter"},
+            {"jitter_period_s", &BarSpec::jitterPeriodS, "s", aboveZero(1000),
+             "correlation time of the jitter"},
             {"radiance_fraction", &BarSpec::radiance, "", closed(0, 4),
              "linear radiance of the bar as a fraction of sensor full scale"},
             {"limb_darkening_coefficient", &BarSpec::limbDarkening, "", closed(0, 1),
              "u in L = L0 (1 - u (1 - cos(emission angle)))"},
             {"scale_contrast_fraction", &BarSpec::scaleContrast, "", closed(0, 1),
              "relative amplitude of the surface scale texture"},
-            {"scale_size_mm", &BarSpec::scaleSizeMm, "mm", aboveZero(10000), "characteristic size of scale patches"},
+            {"scale_size_mm", &BarSpec::scaleSizeMm, "mm", aboveZero(10000),
+             "characteristic size of scale patches"},
             {"absent_fraction", &BarSpec::absentFraction, "", closed(0, 1),
              "fraction of frames with no bar in view (gaps between bars)"},
         }));
@@ -315,7 +330,8 @@ std::vector<SectionInfo> buildSections() {
         "synthetic.steam", "Steam or scale clouds between the cameras and the bar.",
         [](Config& c) -> SteamSpec& { return c.synthetic.steam; },
         {
-            {"blob_count", &SteamSpec::blobsPerFrame, "", closed(0, 1000), "clouds drawn in each frame; 0 = none"},
+            {"blob_count", &SteamSpec::blobsPerFrame, "", closed(0, 1000),
+             "clouds drawn in each frame; 0 = none"},
             {"radius_mm", &SteamSpec::radiusMm, "mm", aboveZero(kWorldMm), "radius of one cloud"},
             {"opacity_fraction", &SteamSpec::opacity, "", closed(0, 1), "opacity at a cloud's centre"},
             {"radiance_fraction", &SteamSpec::radiance, "", closed(0, 4),
@@ -379,11 +395,17 @@ std::vector<SectionInfo> buildSections() {
         "measurement", "How each frame pair is measured (docs/accuracy.md).",
         [](Config& c) -> MeasurementConfig& { return c.measurement; },
         {
-            {"board_interpolation_mode", &MeasurementConfig::boardInterpolation, "", {},
-             "virtual boards: exact = the board's 3-D pose interpolated; image = the paper's corner interpolation",
-             false, {"exact", "image"}},
+            {"board_interpolation_mode",
+             &MeasurementConfig::boardInterpolation,
+             "",
+             {},
+             "virtual boards: exact = the board's 3-D pose interpolated; image = the paper's corner "
+             "interpolation",
+             false,
+             {"exact", "image"}},
             {"virtual_board_count", &MeasurementConfig::virtualBoardCount, "", closed(3, 1001),
-             "virtual boards cached at start, from a little below the low board to a little above the high one"},
+             "virtual boards cached at start, from a little below the low board to a little above the high "
+             "one"},
             {"test_band_half_px", &MeasurementConfig::testBandHalfPx, "px", closed(4, 2000),
              "half length along the bar of the registration test band (the paper's P_re)"},
             {"measure_half_length_mm", &MeasurementConfig::measureHalfLengthMm, "mm", closed(20, kWorldMm),
@@ -402,13 +424,19 @@ std::vector<SectionInfo> buildSections() {
              "bar minus background, as a fraction of full scale, below which there is no bar"},
             {"max_residual_mm", &MeasurementConfig::maxResidualMm, "mm", aboveZero(1000),
              "the two cameras' silhouettes may disagree this much before a pair is not valid"},
-            {"max_radius_sensitivity_coefficient", &MeasurementConfig::maxRadiusSensitivity, "", aboveZero(1e6),
+            {"max_radius_sensitivity_coefficient", &MeasurementConfig::maxRadiusSensitivity, "",
+             aboveZero(1e6),
              "mm of radius per mm of edge error above which the geometry is degenerate (not valid)"},
             {"min_abs_qr_percent", &MeasurementConfig::minAbsQrPercent, "%", closed(0, 100),
              "registration quality |Q_R| below which a pair is not valid"},
-            {"srf_model_file", &MeasurementConfig::srfModelFile, "", {},
-             "structured random forest model (OpenCV ximgproc, .yml.gz) whose edge map locates the edges in the fused "
-             "band (the paper's edge step, planar diameter); empty = the model-fitted edge locator; a missing or bad "
+            {"srf_model_file",
+             &MeasurementConfig::srfModelFile,
+             "",
+             {},
+             "structured random forest model (OpenCV ximgproc, .yml.gz) whose edge map locates the edges in "
+             "the fused "
+             "band (the paper's edge step, planar diameter); empty = the model-fitted edge locator; a "
+             "missing or bad "
              "file stops start-up"},
         }));
     s.push_back(makeSection<PairingConfig>(
@@ -424,39 +452,78 @@ std::vector<SectionInfo> buildSections() {
         "source", "Where the daemon's frames come from (hotgauged; the offline tool reads recordings).",
         [](Config& c) -> SourceConfig& { return c.source; },
         {
-            {"camera_mode", &SourceConfig::mode, "", {},
-             "v4l2 = the live cameras of cameras.*; replay = a recording; synthetic = the scene of synthetic.* rendered live",
-             false, {"v4l2", "replay", "synthetic"}},
-            {"replay_dir", &SourceConfig::replayDir, "", {}, "recording folder replayed in replay mode (docs/formats.md)"},
-            {"replay_loop_mode", &SourceConfig::replayLoop, "", {}, "once = stop at its end; loop = start again",
-             false, {"once", "loop"}},
-            {"replay_pace_mode", &SourceConfig::replayPace, "", {},
-             "recorded = at its timestamps, dropping what cannot be measured; max = every pair, as fast as measured",
-             false, {"recorded", "max"}},
-            {"replay_decode_mode", &SourceConfig::replayDecode, "", {},
-             "each = decode every frame as it is replayed; preload = decode them all into memory at start (a 2.7K "
+            {"camera_mode",
+             &SourceConfig::mode,
+             "",
+             {},
+             "v4l2 = the live cameras of cameras.*; replay = a recording; synthetic = the scene of "
+             "synthetic.* rendered live",
+             false,
+             {"v4l2", "replay", "synthetic"}},
+            {"replay_dir",
+             &SourceConfig::replayDir,
+             "",
+             {},
+             "recording folder replayed in replay mode (docs/formats.md)"},
+            {"replay_loop_mode",
+             &SourceConfig::replayLoop,
+             "",
+             {},
+             "once = stop at its end; loop = start again",
+             false,
+             {"once", "loop"}},
+            {"replay_pace_mode",
+             &SourceConfig::replayPace,
+             "",
+             {},
+             "recorded = at its timestamps, dropping what cannot be measured; max = every pair, as fast as "
+             "measured",
+             false,
+             {"recorded", "max"}},
+            {"replay_decode_mode",
+             &SourceConfig::replayDecode,
+             "",
+             {},
+             "each = decode every frame as it is replayed; preload = decode them all into memory at start (a "
+             "2.7K "
              "PNG takes longer to decode than a frame period)",
-             false, {"each", "preload"}},
+             false,
+             {"each", "preload"}},
         }));
     s.push_back(makeSection<PlcConfig>(
         "plc", "The PLC interface: Modbus TCP server and client push (docs/registers.md).",
         [](Config& c) -> PlcConfig& { return c.plc; },
         {
-            {"listen_address", &PlcConfig::listenAddress, "", {},
-             "ADDR:PORT the Modbus TCP server listens on (a plant: its own interface, port 502); empty = no server"},
-            {"unit_id", &PlcConfig::unitId, "", closed(0, 255), "Modbus unit id answered (and 0xFF, the TCP guide's non-significant value); requests for others are ignored"},
-            {"word_order_mode", &PlcConfig::wordOrder, "", {},
-             "order of the two registers and their bytes in every 32-bit value; ABCD = high word first", false,
+            {"listen_address",
+             &PlcConfig::listenAddress,
+             "",
+             {},
+             "ADDR:PORT the Modbus TCP server listens on (a plant: its own interface, port 502); empty = no "
+             "server"},
+            {"unit_id", &PlcConfig::unitId, "", closed(0, 255),
+             "Modbus unit id answered (and 0xFF, the TCP guide's non-significant value); requests for others "
+             "are ignored"},
+            {"word_order_mode",
+             &PlcConfig::wordOrder,
+             "",
+             {},
+             "order of the two registers and their bytes in every 32-bit value; ABCD = high word first",
+             false,
              {"ABCD", "CDAB", "BADC", "DCBA"}},
             {"max_client_count", &PlcConfig::maxClients, "", closed(1, 256),
              "concurrent Modbus connections; at the cap the one idle longest gives way"},
-            {"idle_timeout_s", &PlcConfig::idleTimeoutS, "s", closed(1, 86400), "a silent connection is closed after this"},
-            {"push_address", &PlcConfig::pushAddress, "", {},
+            {"idle_timeout_s", &PlcConfig::idleTimeoutS, "s", closed(1, 86400),
+             "a silent connection is closed after this"},
+            {"push_address",
+             &PlcConfig::pushAddress,
+             "",
+             {},
              "HOST:PORT of a PLC whose holding registers get the measurement block (FC 16); empty = off"},
             {"push_unit_id", &PlcConfig::pushUnitId, "", closed(0, 255), "unit id of the PLC written to"},
             {"push_first_register", &PlcConfig::pushFirstRegister, "", closed(0, 65515),
              "first holding register in the PLC that gets register 0 of the block"},
-            {"push_period_ms", &PlcConfig::pushPeriodMs, "ms", closed(10, 60000), "how often the block is written"},
+            {"push_period_ms", &PlcConfig::pushPeriodMs, "ms", closed(10, 60000),
+             "how often the block is written"},
         }));
     s.push_back(makeSection<ToleranceConfig>(
         "tolerance",
@@ -464,17 +531,24 @@ std::vector<SectionInfo> buildSections() {
         [](Config& c) -> ToleranceConfig& { return c.tolerance; },
         {
             {"nominal_mm", &ToleranceConfig::nominalMm, "mm", aboveZero(5000), "nominal diameter"},
-            {"tolerance_minus_mm", &ToleranceConfig::toleranceMinusMm, "mm", closed(0, 1000), "allowed below nominal"},
-            {"tolerance_plus_mm", &ToleranceConfig::tolerancePlusMm, "mm", closed(0, 1000), "allowed above nominal"},
+            {"tolerance_minus_mm", &ToleranceConfig::toleranceMinusMm, "mm", closed(0, 1000),
+             "allowed below nominal"},
+            {"tolerance_plus_mm", &ToleranceConfig::tolerancePlusMm, "mm", closed(0, 1000),
+             "allowed above nominal"},
             {"warning_fraction", &ToleranceConfig::warningFraction, "", closed(0, 1),
              "the warning band starts at this fraction of the tolerance"},
-            {"product_id", &ToleranceConfig::productId, "", closed(0, 65535), "product number shown until the PLC sets one"},
+            {"product_id", &ToleranceConfig::productId, "", closed(0, 65535),
+             "product number shown until the PLC sets one"},
             {"debounce_count", &ToleranceConfig::debounceCount, "", closed(1, 1000),
              "consecutive valid measurements beyond a limit to raise an alarm (and inside it to clear one)"},
             {"hysteresis_fraction", &ToleranceConfig::hysteresisFraction, "", closed(0, 1),
              "of the tolerance: how far inside its limit a measurement must be to clear an alarm"},
-            {"latch_mode", &ToleranceConfig::latch, "", {},
-             "latched = alarms stay until acknowledged (register 109); unlatched = they clear by themselves", false,
+            {"latch_mode",
+             &ToleranceConfig::latch,
+             "",
+             {},
+             "latched = alarms stay until acknowledged (register 109); unlatched = they clear by themselves",
+             false,
              {"unlatched", "latched"}},
         }));
     s.push_back(makeSection<BarStatisticsConfig>(
@@ -491,9 +565,13 @@ std::vector<SectionInfo> buildSections() {
              "nor this long before it leaves"},
         }));
     s.push_back(makeSection<OutputConfig>(
-        "output", "What the daemon writes besides its registers.", [](Config& c) -> OutputConfig& { return c.output; },
+        "output", "What the daemon writes besides its registers.",
+        [](Config& c) -> OutputConfig& { return c.output; },
         {
-            {"csv_file", &OutputConfig::csvFile, "", {},
+            {"csv_file",
+             &OutputConfig::csvFile,
+             "",
+             {},
              "every published measurement appended as a CSV row (docs/formats.md); empty = none"},
             {"csv_max_mb", &OutputConfig::csvMaxMb, "MB", closed(0, 1e6),
              "past this size the CSV is renamed FILE.1 (FILE.1 to FILE.2, ...) and a new one begun with "
@@ -511,7 +589,12 @@ std::vector<SectionInfo> buildSections() {
     s.push_back(makeSection<LoggingConfig>(
         "logging", "Log output.", [](Config& c) -> LoggingConfig& { return c.logging; },
         {
-            {"level", &LoggingConfig::level, "", {}, "least severe message written", false,
+            {"level",
+             &LoggingConfig::level,
+             "",
+             {},
+             "least severe message written",
+             false,
              {"trace", "debug", "info", "warn", "error", "critical", "off"}},
         }));
 
@@ -548,9 +631,10 @@ std::vector<RuleInfo> buildRules() {
                      [side, cam](const Config& c) -> std::optional<Violation> {
                          const CameraConfig& k = c.cameras[side];
                          if ((k.widthPx == 0) == (k.heightPx == 0)) return {};
-                         return fail({k.widthPx == 0 ? cam + ".width_px" : cam + ".height_px",
-                                      k.widthPx == 0 ? cam + ".height_px" : cam + ".width_px"},
-                                     "width_px and height_px must both be 0 (take from the images) or both set");
+                         return fail(
+                             {k.widthPx == 0 ? cam + ".width_px" : cam + ".height_px",
+                              k.widthPx == 0 ? cam + ".height_px" : cam + ".width_px"},
+                             "width_px and height_px must both be 0 (take from the images) or both set");
                      }});
         r.push_back({cam + ".intrinsics: the principal point lies inside the image when its size is given.",
                      [side, cam](const Config& c) -> std::optional<Violation> {
@@ -567,45 +651,49 @@ std::vector<RuleInfo> buildRules() {
                          return {};
                      }});
     }
-    r.push_back({"The bar's underside (synthetic.bar.height_mm - diameter_mm / 2) is above synthetic.floor.z_mm.",
-                 [](const Config& c) -> std::optional<Violation> {
-                     const BarSpec& b = c.synthetic.bar;
-                     if (b.heightMm - b.diameterMm / 2 > c.synthetic.floor.zMm) return {};
-                     return fail({"synthetic.bar.height_mm", "synthetic.bar.diameter_mm", "synthetic.floor.z_mm"},
-                                 "the bar's underside (height_mm - diameter_mm / 2 = " +
-                                     formatReal(b.heightMm - b.diameterMm / 2) +
-                                     " mm) must be above the floor (synthetic.floor.z_mm " +
-                                     formatReal(c.synthetic.floor.zMm) + " mm)");
-                 }});
+    r.push_back(
+        {"The bar's underside (synthetic.bar.height_mm - diameter_mm / 2) is above synthetic.floor.z_mm.",
+         [](const Config& c) -> std::optional<Violation> {
+             const BarSpec& b = c.synthetic.bar;
+             if (b.heightMm - b.diameterMm / 2 > c.synthetic.floor.zMm) return {};
+             return fail({"synthetic.bar.height_mm", "synthetic.bar.diameter_mm", "synthetic.floor.z_mm"},
+                         "the bar's underside (height_mm - diameter_mm / 2 = " +
+                             formatReal(b.heightMm - b.diameterMm / 2) +
+                             " mm) must be above the floor (synthetic.floor.z_mm " +
+                             formatReal(c.synthetic.floor.zMm) + " mm)");
+         }});
     for (int side = 0; side < 2; ++side) {
         const std::string cam = std::string("synthetic.") + sides[side] + "_camera";
         auto spec = [side](const Config& c) -> const SynthCameraSpec& {
             return side == 0 ? c.synthetic.left : c.synthetic.right;
         };
-        r.push_back({cam + ".position_z_mm is above the bar's top and above station.high_board_height_mm.",
-                     [spec, cam](const Config& c) -> std::optional<Violation> {
-                         const double z = spec(c).positionZMm;
-                         const BarSpec& b = c.synthetic.bar;
-                         if (z <= b.heightMm + b.diameterMm / 2)
-                             return fail({cam + ".position_z_mm", "synthetic.bar.height_mm", "synthetic.bar.diameter_mm"},
-                                         "the camera (" + formatReal(z) + " mm) must be above the bar's top (" +
-                                             formatReal(b.heightMm + b.diameterMm / 2) + " mm)");
-                         if (z <= c.station.highBoardHeightMm)
-                             return fail({cam + ".position_z_mm", "station.high_board_height_mm"},
-                                         "the camera (" + formatReal(z) +
-                                             " mm) must be above the high board (station.high_board_height_mm " +
-                                             formatReal(c.station.highBoardHeightMm) + " mm)");
-                         return {};
-                     }});
+        r.push_back(
+            {cam + ".position_z_mm is above the bar's top and above station.high_board_height_mm.",
+             [spec, cam](const Config& c) -> std::optional<Violation> {
+                 const double z = spec(c).positionZMm;
+                 const BarSpec& b = c.synthetic.bar;
+                 if (z <= b.heightMm + b.diameterMm / 2)
+                     return fail(
+                         {cam + ".position_z_mm", "synthetic.bar.height_mm", "synthetic.bar.diameter_mm"},
+                         "the camera (" + formatReal(z) + " mm) must be above the bar's top (" +
+                             formatReal(b.heightMm + b.diameterMm / 2) + " mm)");
+                 if (z <= c.station.highBoardHeightMm)
+                     return fail({cam + ".position_z_mm", "station.high_board_height_mm"},
+                                 "the camera (" + formatReal(z) +
+                                     " mm) must be above the high board (station.high_board_height_mm " +
+                                     formatReal(c.station.highBoardHeightMm) + " mm)");
+                 return {};
+             }});
         r.push_back({cam + ": the look-at point differs from the position.",
                      [spec, cam](const Config& c) -> std::optional<Violation> {
                          const SynthCameraSpec& k = spec(c);
                          if (k.lookAtXMm != k.positionXMm || k.lookAtYMm != k.positionYMm ||
                              k.lookAtZMm != k.positionZMm)
                              return {};
-                         return fail({cam + ".look_at_x_mm", cam + ".look_at_y_mm", cam + ".look_at_z_mm",
-                                      cam + ".position_x_mm", cam + ".position_y_mm", cam + ".position_z_mm"},
-                                     "the look-at point equals the position, which leaves no viewing direction");
+                         return fail(
+                             {cam + ".look_at_x_mm", cam + ".look_at_y_mm", cam + ".look_at_z_mm",
+                              cam + ".position_x_mm", cam + ".position_y_mm", cam + ".position_z_mm"},
+                             "the look-at point equals the position, which leaves no viewing direction");
                      }});
         r.push_back({cam + ": the principal point (image centre plus offset) lies inside the image.",
                      [spec, cam](const Config& c) -> std::optional<Violation> {
@@ -628,20 +716,22 @@ std::vector<RuleInfo> buildRules() {
                                  "rollers wider than their pitch (roller_pitch_mm " +
                                      formatReal(c.synthetic.floor.rollerPitchMm) + ") would overlap");
                  }});
-    r.push_back({"synthetic.sensor.bit_depth_bits is 8 or 16.", [](const Config& c) -> std::optional<Violation> {
-                     const int b = c.synthetic.sensor.bitDepth;
-                     if (b == 8 || b == 16) return {};
-                     return fail({"synthetic.sensor.bit_depth_bits"}, "must be 8 or 16, not " + std::to_string(b));
-                 }});
-    r.push_back({"synthetic.timing.right_offset_ms is less than one frame period (1000 / fps_hz) in magnitude.",
-                 [](const Config& c) -> std::optional<Violation> {
-                     const double periodMs = 1000.0 / c.synthetic.timing.fps;
-                     if (std::abs(c.synthetic.timing.rightOffsetMs) < periodMs) return {};
-                     // Beyond a period the pairing would match the right frame to the wrong left one.
-                     return fail({"synthetic.timing.right_offset_ms", "synthetic.timing.fps_hz"},
-                                 "|right_offset_ms| must be less than one frame period (1000 / fps_hz = " +
-                                     formatReal(periodMs) + " ms)");
-                 }});
+    r.push_back(
+        {"synthetic.sensor.bit_depth_bits is 8 or 16.", [](const Config& c) -> std::optional<Violation> {
+             const int b = c.synthetic.sensor.bitDepth;
+             if (b == 8 || b == 16) return {};
+             return fail({"synthetic.sensor.bit_depth_bits"}, "must be 8 or 16, not " + std::to_string(b));
+         }});
+    r.push_back(
+        {"synthetic.timing.right_offset_ms is less than one frame period (1000 / fps_hz) in magnitude.",
+         [](const Config& c) -> std::optional<Violation> {
+             const double periodMs = 1000.0 / c.synthetic.timing.fps;
+             if (std::abs(c.synthetic.timing.rightOffsetMs) < periodMs) return {};
+             // Beyond a period the pairing would match the right frame to the wrong left one.
+             return fail({"synthetic.timing.right_offset_ms", "synthetic.timing.fps_hz"},
+                         "|right_offset_ms| must be less than one frame period (1000 / fps_hz = " +
+                             formatReal(periodMs) + " ms)");
+         }});
     r.push_back({"source.camera_mode v4l2 needs both cameras' width_px, height_px and distinct device_path.",
                  [](const Config& c) -> std::optional<Violation> {
                      if (c.source.mode != "v4l2") return {};
@@ -652,21 +742,25 @@ std::vector<RuleInfo> buildRules() {
                                          "a live camera needs its image size (width_px and height_px): the "
                                          "driver's granted size is checked against it");
                          if (c.cameras[k].devicePath.empty())
-                             return fail({cam + ".device_path", "source.camera_mode"}, "a live camera needs its device");
+                             return fail({cam + ".device_path", "source.camera_mode"},
+                                         "a live camera needs its device");
                      }
                      if (c.cameras[0].devicePath == c.cameras[1].devicePath)
-                         return fail({"cameras.right.device_path", "cameras.left.device_path"},
-                                     "both cameras are " + c.cameras[0].devicePath + "; each needs its own device");
+                         return fail(
+                             {"cameras.right.device_path", "cameras.left.device_path"},
+                             "both cameras are " + c.cameras[0].devicePath + "; each needs its own device");
                      return {};
                  }});
-    r.push_back({"tolerance.tolerance_minus_mm is below tolerance.nominal_mm.", [](const Config& c) -> std::optional<Violation> {
+    r.push_back({"tolerance.tolerance_minus_mm is below tolerance.nominal_mm.",
+                 [](const Config& c) -> std::optional<Violation> {
                      if (c.tolerance.toleranceMinusMm < c.tolerance.nominalMm) return {};
                      return fail({"tolerance.tolerance_minus_mm", "tolerance.nominal_mm"},
                                  "the minus tolerance must be below the nominal diameter");
                  }});
     r.push_back({"plc.listen_address and plc.push_address are HOST:PORT (or empty).",
                  [](const Config& c) -> std::optional<Violation> {
-                     for (const auto& [path, v] : {std::pair<const char*, const std::string*>{"plc.listen_address", &c.plc.listenAddress},
+                     for (const auto& [path, v] : {std::pair<const char*, const std::string*>{
+                                                       "plc.listen_address", &c.plc.listenAddress},
                                                    {"plc.push_address", &c.plc.pushAddress}}) {
                          if (v->empty()) continue;
                          const auto colon = v->rfind(':');
@@ -678,9 +772,11 @@ std::vector<RuleInfo> buildRules() {
                      }
                      return {};
                  }});
-    r.push_back({"source.camera_mode replay needs source.replay_dir.", [](const Config& c) -> std::optional<Violation> {
+    r.push_back({"source.camera_mode replay needs source.replay_dir.",
+                 [](const Config& c) -> std::optional<Violation> {
                      if (c.source.mode != "replay" || !c.source.replayDir.empty()) return {};
-                     return fail({"source.replay_dir", "source.camera_mode"}, "replay mode needs the recording folder");
+                     return fail({"source.replay_dir", "source.camera_mode"},
+                                 "replay mode needs the recording folder");
                  }});
     return r;
 }
@@ -732,9 +828,11 @@ std::string formatValue(const ValueRef& ref) {
             } else if constexpr (std::is_same_v<T, std::string>) {
                 // Names and paths read back as plain YAML scalars; anything else is quoted.
                 const std::string& v = *p;
-                bool plain = !v.empty() && (std::isalnum(static_cast<unsigned char>(v[0])) || v[0] == '/' || v[0] == '.');
+                bool plain = !v.empty() &&
+                             (std::isalnum(static_cast<unsigned char>(v[0])) || v[0] == '/' || v[0] == '.');
                 for (char ch : v)
-                    plain = plain && (std::isalnum(static_cast<unsigned char>(ch)) || ch == '_' || ch == '.' || ch == '/' || ch == '-');
+                    plain = plain && (std::isalnum(static_cast<unsigned char>(ch)) || ch == '_' ||
+                                      ch == '.' || ch == '/' || ch == '-');
                 if (plain) return v;
                 std::string q = "\"";
                 for (char ch : v) {
@@ -759,16 +857,20 @@ std::string formatRange(const FieldInfo& field) {
     auto bound = [&field](double v) {
         return field.type == ValueType::Integer ? std::to_string(static_cast<long long>(v)) : formatReal(v);
     };
-    return std::string(field.range.minOpen ? "(" : "[") + bound(field.range.min) + ", " + bound(field.range.max) +
-           (field.range.maxOpen ? ")" : "]");
+    return std::string(field.range.minOpen ? "(" : "[") + bound(field.range.min) + ", " +
+           bound(field.range.max) + (field.range.maxOpen ? ")" : "]");
 }
 
 const char* typeName(ValueType type) {
     switch (type) {
-        case ValueType::Real: return "real";
-        case ValueType::Integer: return "integer";
-        case ValueType::Choice: return "choice";
-        case ValueType::Text: return "text";
+        case ValueType::Real:
+            return "real";
+        case ValueType::Integer:
+            return "integer";
+        case ValueType::Choice:
+            return "choice";
+        case ValueType::Text:
+            return "text";
     }
     return "?";
 }

@@ -30,8 +30,8 @@ struct FieldInfo {
     std::string key;   // as written in YAML: "diameter_mm"
     std::string path;  // dotted from the top: "synthetic.bar.diameter_mm"
     ValueType type = ValueType::Real;
-    std::string unit;  // "mm", "px", ...; empty when dimensionless
-    Range range;       // for Real and Integer
+    std::string unit;                  // "mm", "px", ...; empty when dimensionless
+    Range range;                       // for Real and Integer
     std::vector<std::string> choices;  // for Choice (a string key without choices is Text)
     bool required = false;
     std::string description;

@@ -15,11 +15,12 @@ namespace hotgauge::config {
 std::string renderSetpointsYaml(const Setpoints& s) {
     char buf[512];
     // %.17g: every double reads back exactly.
-    std::snprintf(buf, sizeof buf,
-                  "# hotgauge setpoints, as the PLC last wrote them (Modbus registers 100-108); written by hotgauged.\n"
-                  "format: hotgauge-setpoints\nversion: 1\nnominal_mm: %.17g\ntolerance_minus_mm: %.17g\n"
-                  "tolerance_plus_mm: %.17g\nwarning_fraction: %.17g\nproduct_id: %d\n",
-                  s.nominalMm, s.toleranceMinusMm, s.tolerancePlusMm, s.warningFraction, s.productId);
+    std::snprintf(
+        buf, sizeof buf,
+        "# hotgauge setpoints, as the PLC last wrote them (Modbus registers 100-108); written by hotgauged.\n"
+        "format: hotgauge-setpoints\nversion: 1\nnominal_mm: %.17g\ntolerance_minus_mm: %.17g\n"
+        "tolerance_plus_mm: %.17g\nwarning_fraction: %.17g\nproduct_id: %d\n",
+        s.nominalMm, s.toleranceMinusMm, s.tolerancePlusMm, s.warningFraction, s.productId);
     return buf;
 }
 
@@ -57,7 +58,8 @@ std::optional<long long> strictInteger(const std::string& text) {
 SetpointsResult parseSetpointsYaml(const std::string& text, const std::string& name) {
     SetpointsResult r;
     auto at = [&](const YAML::Mark& m, const std::string& key, const std::string& why) {
-        r.error = name + ":" + std::to_string(m.line + 1) + ":" + std::to_string(m.column + 1) + ": " + key + ": " + why;
+        r.error = name + ":" + std::to_string(m.line + 1) + ":" + std::to_string(m.column + 1) + ": " + key +
+                  ": " + why;
         return r;
     };
     try {

@@ -164,8 +164,8 @@ IntrinsicsResult calibrateIntrinsics(const std::vector<NamedCorners>& views, cv:
     std::vector<const NamedCorners*> active;
     for (const NamedCorners& v : views) {
         if (v.cornersPx.size() != obj.size()) {
-            res.rejected.push_back({v.name, "has " + std::to_string(v.cornersPx.size()) + " corners, the board " +
-                                                std::to_string(obj.size())});
+            res.rejected.push_back({v.name, "has " + std::to_string(v.cornersPx.size()) +
+                                                " corners, the board " + std::to_string(obj.size())});
         } else {
             active.push_back(&v);
         }
@@ -189,8 +189,9 @@ IntrinsicsResult calibrateIntrinsics(const std::vector<NamedCorners>& views, cv:
         const int flags = res.k3Fixed ? cv::CALIB_FIX_K3 : 0;
         double rms = 0;
         try {
-            rms = cv::calibrateCamera(objs, imgs, imageSize, K, dist, rvecs, tvecs, stdIn, stdEx, perView, flags,
-                                      cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 200, 1e-12));
+            rms = cv::calibrateCamera(
+                objs, imgs, imageSize, K, dist, rvecs, tvecs, stdIn, stdEx, perView, flags,
+                cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 200, 1e-12));
         } catch (const cv::Exception& e) {
             res.error = std::string("cv::calibrateCamera failed: ") + e.what();
             return res;
@@ -207,7 +208,8 @@ IntrinsicsResult calibrateIntrinsics(const std::vector<NamedCorners>& views, cv:
         }
         std::vector<double> sorted = errs;
         std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(sorted.size() / 2), sorted.end());
-        const double limit = std::max(options.outlierFactor * sorted[sorted.size() / 2], options.outlierFloorPx);
+        const double limit =
+            std::max(options.outlierFactor * sorted[sorted.size() / 2], options.outlierFloorPx);
         std::vector<const NamedCorners*> kept;
         for (size_t i = 0; i < active.size(); ++i) {
             if (errs[i] > limit) {
@@ -231,14 +233,16 @@ IntrinsicsResult calibrateIntrinsics(const std::vector<NamedCorners>& views, cv:
     const Intrinsics& in = res.intrinsics;
     if (!(in.fxPx > 0) || !(in.fyPx > 0) || !std::isfinite(in.cxPx) || !std::isfinite(in.cyPx) ||
         !std::isfinite(in.k1 + in.k2 + in.p1 + in.p2 + in.k3)) {
-        res.error = "cv::calibrateCamera returned an invalid camera (focal or distortion not finite/positive)";
+        res.error =
+            "cv::calibrateCamera returned an invalid camera (focal or distortion not finite/positive)";
         return res;
     }
     res.ok = true;
     return res;
 }
 
-std::vector<cv::Point2d> undistortPixels(const std::vector<cv::Point2f>& cornersPx, const Intrinsics& intrinsics) {
+std::vector<cv::Point2d> undistortPixels(const std::vector<cv::Point2f>& cornersPx,
+                                         const Intrinsics& intrinsics) {
     CameraModel cam{intrinsics, Pose{}};
     std::vector<cv::Point2d> out;
     out.reserve(cornersPx.size());
@@ -327,8 +331,8 @@ StationResult calibrateStation(const StationInput& in) {
         for (int s = 0; s < 2; ++s) {
             for (const NamedCorners* nc : {&in.low[s], &in.high[s]}) {
                 if (nc->cornersPx.size() != obj.size()) {
-                    out.error = nc->name + ": " + std::to_string(nc->cornersPx.size()) + " corners, the board has " +
-                                std::to_string(obj.size());
+                    out.error = nc->name + ": " + std::to_string(nc->cornersPx.size()) +
+                                " corners, the board has " + std::to_string(obj.size());
                     return out;
                 }
             }
@@ -337,7 +341,8 @@ StationResult calibrateStation(const StationInput& in) {
             const BoardPose low = estimateBoardPose(in.low[s].cornersPx, cc.intrinsics, in.board);
             const BoardPose high = estimateBoardPose(in.high[s].cornersPx, cc.intrinsics, in.board);
             worldToCam[static_cast<size_t>(s)] = low.boardToCamera.compose(prob.lowToWorld.inverse());
-            highViaCam[static_cast<size_t>(s)] = worldToCam[static_cast<size_t>(s)].inverse().compose(high.boardToCamera);
+            highViaCam[static_cast<size_t>(s)] =
+                worldToCam[static_cast<size_t>(s)].inverse().compose(high.boardToCamera);
             prob.K[static_cast<size_t>(s)] = cc.intrinsics.cameraMatrix();
             prob.lowPx[static_cast<size_t>(s)] = undistortPixels(in.low[s].cornersPx, cc.intrinsics);
             prob.highPx[static_cast<size_t>(s)] = undistortPixels(in.high[s].cornersPx, cc.intrinsics);
@@ -364,7 +369,8 @@ StationResult calibrateStation(const StationInput& in) {
     cal.highLeftRightMaxMm = maxMm;
     cal.highLeftRightHeightMm = (zSum[1] - zSum[0]) / static_cast<double>(objd.size());
 
-    Pose highInit{nearestRotation(highViaCam[0].R + highViaCam[1].R), 0.5 * (highViaCam[0].t + highViaCam[1].t)};
+    Pose highInit{nearestRotation(highViaCam[0].R + highViaCam[1].R),
+                  0.5 * (highViaCam[0].t + highViaCam[1].t)};
     const JointProblem::Params p = prob.solve(JointProblem::pack(worldToCam[0], worldToCam[1], highInit));
     Eigen::VectorXd r;
     prob.residuals(p, r);
@@ -392,10 +398,12 @@ StationResult calibrateStation(const StationInput& in) {
     double zc = 0;
     for (const cv::Vec3d& X : objd) zc += cal.highBoardToWorld.toCamera(X)[2];
     cal.highBoardHeightMm = zc / static_cast<double>(objd.size());
-    const cv::Vec3d upHigh = -cv::Vec3d(cal.highBoardToWorld.R(0, 2), cal.highBoardToWorld.R(1, 2), cal.highBoardToWorld.R(2, 2));
+    const cv::Vec3d upHigh =
+        -cv::Vec3d(cal.highBoardToWorld.R(0, 2), cal.highBoardToWorld.R(1, 2), cal.highBoardToWorld.R(2, 2));
     cal.highBoardTiltDeg = std::acos(std::clamp(upHigh[2], -1.0, 1.0)) * 180.0 / CV_PI;
     if (!(cal.highBoardHeightMm > 0)) {
-        out.error = fmt("the high board comes out %.1f mm above the low one: it must be higher", cal.highBoardHeightMm);
+        out.error = fmt("the high board comes out %.1f mm above the low one: it must be higher",
+                        cal.highBoardHeightMm);
         return out;
     }
 
@@ -409,10 +417,12 @@ StationResult calibrateStation(const StationInput& in) {
         cal.warnings.insert(cal.warnings.end(), off.begin(), off.end());
     }
     if (cal.highBoardTiltDeg > 1.0) {
-        cal.warnings.push_back(fmt("the high board is tilted %.2f deg against the low one", cal.highBoardTiltDeg));
+        cal.warnings.push_back(
+            fmt("the high board is tilted %.2f deg against the low one", cal.highBoardTiltDeg));
     }
     if (cal.highLeftRightMaxMm > 5.0) {
-        cal.warnings.push_back(fmt("the two cameras disagree on the high board by up to %.1f mm", cal.highLeftRightMaxMm));
+        cal.warnings.push_back(
+            fmt("the two cameras disagree on the high board by up to %.1f mm", cal.highLeftRightMaxMm));
     }
     out.ok = true;
     return out;

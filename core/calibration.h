@@ -82,8 +82,8 @@ struct IntrinsicsResult {
 };
 
 // cv::calibrateCamera on the views, with one round of outlier-view rejection.
-[[nodiscard]] IntrinsicsResult calibrateIntrinsics(const std::vector<NamedCorners>& views,
-                                                   cv::Size imageSize, const BoardSpec& board,
+[[nodiscard]] IntrinsicsResult calibrateIntrinsics(const std::vector<NamedCorners>& views, cv::Size imageSize,
+                                                   const BoardSpec& board,
                                                    const IntrinsicsOptions& options = {});
 
 // ---- Board poses ---------------------------------------------------------------------------
@@ -109,9 +109,9 @@ struct StationInput {
     std::array<Intrinsics, 2> intrinsics;  // by sideIndex
     std::array<NamedCorners, 2> low;       // low board shot of each camera
     std::array<NamedCorners, 2> high;
-    std::optional<double> givenLowHeightMm;   // plant heights of the two board surfaces (datum)
+    std::optional<double> givenLowHeightMm;  // plant heights of the two board surfaces (datum)
     std::optional<double> givenHighHeightMm;
-    double separationToleranceMm = 3.0;       // measured vs given low->high separation
+    double separationToleranceMm = 3.0;  // measured vs given low->high separation
     // Plant height of the cameras' optical centres as measured on site (tape, drawing): a second
     // check of the scale, since a wrong square size scales every distance the fit finds.
     std::optional<double> givenCameraHeightMm;
@@ -157,7 +157,7 @@ struct StationCalibration {
     std::optional<double> givenLowHeightMm;
     std::optional<double> givenHighHeightMm;
     std::vector<std::string> warnings;
-    std::string createdUtc;   // filled by the tool that writes the file
+    std::string createdUtc;  // filled by the tool that writes the file
     std::string toolVersion;
 
     [[nodiscard]] const CameraCalibration& camera(Side s) const { return cameras[sideIndex(s)]; }

@@ -102,7 +102,7 @@ double cornerSquareDarkness(const std::vector<cv::Point2f>& c, int nx, int ny, c
                             int cy, int half) {
     const double ox = cx == 0 ? -0.5 : nx - 0.5;  // centre of the corner square, grid units
     const double oy = cy == 0 ? -0.5 : ny - 0.5;
-    const double ix = cx == 0 ? 1.0 : -1.0;       // inwards
+    const double ix = cx == 0 ? 1.0 : -1.0;  // inwards
     const double iy = cy == 0 ? 1.0 : -1.0;
     const double own = sampleMean(grey, gridToPixel(c, nx, ny, {ox, oy}), half);
     const double n1 = sampleMean(grey, gridToPixel(c, nx, ny, {ox + ix, oy}), half);
@@ -130,8 +130,12 @@ double minCornerSpacingPx(const std::vector<cv::Point2f>& c, int cols, int rows)
     for (int r = 0; r < rows; ++r) {
         for (int k = 0; k < cols; ++k) {
             const cv::Point2f p = c[static_cast<size_t>(r * cols + k)];
-            if (k + 1 < cols) best = std::min(best, static_cast<double>(cv::norm(c[static_cast<size_t>(r * cols + k + 1)] - p)));
-            if (r + 1 < rows) best = std::min(best, static_cast<double>(cv::norm(c[static_cast<size_t>((r + 1) * cols + k)] - p)));
+            if (k + 1 < cols)
+                best = std::min(best,
+                                static_cast<double>(cv::norm(c[static_cast<size_t>(r * cols + k + 1)] - p)));
+            if (r + 1 < rows)
+                best = std::min(
+                    best, static_cast<double>(cv::norm(c[static_cast<size_t>((r + 1) * cols + k)] - p)));
         }
     }
     return best;
@@ -144,7 +148,8 @@ std::vector<cv::Point3f> boardObjectPoints(const BoardSpec& board) {
     pts.reserve(static_cast<size_t>(boardCornerCount(board)));
     for (int y = 0; y < board.innerCornersY; ++y) {
         for (int x = 0; x < board.innerCornersX; ++x) {
-            pts.emplace_back(static_cast<float>(x * board.squareMm), static_cast<float>(y * board.squareMm), 0.0f);
+            pts.emplace_back(static_cast<float>(x * board.squareMm), static_cast<float>(y * board.squareMm),
+                             0.0f);
         }
     }
     return pts;
@@ -157,7 +162,8 @@ OrderResult orderCornersCanonically(const std::vector<cv::Point2f>& detected, co
     OrderResult res;
     const int nx = board.innerCornersX, ny = board.innerCornersY;
     if (nx < 3 || ny < 3 || static_cast<int>(detected.size()) != nx * ny) {
-        res.error = "expected " + std::to_string(nx * ny) + " corners, got " + std::to_string(detected.size());
+        res.error =
+            "expected " + std::to_string(nx * ny) + " corners, got " + std::to_string(detected.size());
         return res;
     }
     const int squaresX = nx + 1, squaresY = ny + 1;
@@ -201,14 +207,17 @@ OrderResult orderCornersCanonically(const std::vector<cv::Point2f>& detected, co
         res.error = "the corner grid is degenerate (no consistent handedness)";
         return res;
     }
-    std::sort(right.begin(), right.end(), [](const Candidate& a, const Candidate& b) { return a.score > b.score; });
+    std::sort(right.begin(), right.end(),
+              [](const Candidate& a, const Candidate& b) { return a.score > b.score; });
     // The right labelling sees every corner square with its expected colour (score ~ +contrast),
     // its half-turn sees every one wrong (~ -contrast). Demand a clear decision.
     const double margin = right.size() > 1 ? right[0].score - right[1].score : right[0].score;
     if (!(right[0].score > 4.0) || !(margin > 8.0)) {
-        res.error = "cannot tell which end of the board is which: the outer corner squares show no clear "
-                    "black/white contrast (contrast " + std::to_string(static_cast<int>(right[0].score)) +
-                    " grey levels; the board's white margin must be visible)";
+        res.error =
+            "cannot tell which end of the board is which: the outer corner squares show no clear "
+            "black/white contrast (contrast " +
+            std::to_string(static_cast<int>(right[0].score)) +
+            " grey levels; the board's white margin must be visible)";
         return res;
     }
     res.ok = true;
@@ -260,8 +269,8 @@ BoardDetection detectBoard(const cv::Mat& image, const BoardSpec& board) {
         }
         if (!found) found = cv::findChessboardCornersSB(grey, pattern, corners, cv::CALIB_CB_EXHAUSTIVE);
         if (!found) {
-            det.error = "checkerboard of " + std::to_string(pattern.width) + " x " + std::to_string(pattern.height) +
-                        " inner corners not found";
+            det.error = "checkerboard of " + std::to_string(pattern.width) + " x " +
+                        std::to_string(pattern.height) + " inner corners not found";
             return det;
         }
         const double spacing = minCornerSpacingPx(corners, pattern.width, pattern.height);

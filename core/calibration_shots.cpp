@@ -102,23 +102,28 @@ ShotCalibration calibrateShots(const ShotSet& shots, const ShotOptions& opt) {
             say(std::string(name) + " intrinsics from the configuration");
         } else {
             const std::vector<ShotImage>& views = shots.intrinsics[k];
-            if (views.empty()) return failure(ShotError::BadImage, std::string("no intrinsics shots for the ") + name +
-                                                                       " camera, and no intrinsics for it in a config");
+            if (views.empty())
+                return failure(ShotError::BadImage, std::string("no intrinsics shots for the ") + name +
+                                                        " camera, and no intrinsics for it in a config");
             std::vector<NamedCorners> found;
             std::vector<RejectedView> notFound;
             for (size_t i = 0; i < views.size(); ++i) {
                 cv::Mat img;
-                if (std::string err = views[i].load(img); !err.empty()) return failure(ShotError::BadImage, err);
+                if (std::string err = views[i].load(img); !err.empty())
+                    return failure(ShotError::BadImage, err);
                 if (std::string err = size.check(img, whereOf(views[i])); !err.empty())
                     return failure(ShotError::BadImage, err);
                 const BoardDetection d = detectBoard(img, opt.board);
                 if (std::string err = boardSize.check(img, d, opt.board, whereOf(views[i]), false);
                     !err.empty())
                     return failure(ShotError::Failed, err);
-                say(std::string(name) + " intrinsics " + std::to_string(i + 1) + "/" + std::to_string(views.size()) +
-                    " " + views[i].name + ": " + (d.found ? "board found" : d.error));
-                if (d.found) found.push_back({views[i].name, d.cornersPx});
-                else notFound.push_back({views[i].name, d.error});
+                say(std::string(name) + " intrinsics " + std::to_string(i + 1) + "/" +
+                    std::to_string(views.size()) + " " + views[i].name + ": " +
+                    (d.found ? "board found" : d.error));
+                if (d.found)
+                    found.push_back({views[i].name, d.cornersPx});
+                else
+                    notFound.push_back({views[i].name, d.error});
             }
             IntrinsicsResult r = calibrateIntrinsics(found, *size.size, opt.board, opt.intrinsics);
             r.rejected.insert(r.rejected.begin(), notFound.begin(), notFound.end());
@@ -138,7 +143,8 @@ ShotCalibration calibrateShots(const ShotSet& shots, const ShotOptions& opt) {
             const ShotImage& shot = high ? shots.high[k] : shots.low[k];
             cv::Mat img;
             if (std::string err = shot.load(img); !err.empty()) return failure(ShotError::BadImage, err);
-            if (std::string err = size.check(img, whereOf(shot)); !err.empty()) return failure(ShotError::BadImage, err);
+            if (std::string err = size.check(img, whereOf(shot)); !err.empty())
+                return failure(ShotError::BadImage, err);
             const BoardDetection d = detectBoard(img, opt.board);
             if (std::string err = boardSize.check(img, d, opt.board, whereOf(shot), true); !err.empty())
                 return failure(ShotError::Failed, err);

@@ -14,16 +14,16 @@
 namespace hotgauge::calib {
 
 struct ShotImage {
-    std::string name;  // recorded in the calibration (e.g. the path relative to the shots folder)
-    std::string where; // named in messages (e.g. the full path); empty = name
+    std::string name;   // recorded in the calibration (e.g. the path relative to the shots folder)
+    std::string where;  // named in messages (e.g. the full path); empty = name
     // Fills the image or returns an error message (which is passed on unchanged).
     std::function<std::string(cv::Mat&)> load;
 };
 
 struct ShotSet {
-    std::array<std::vector<ShotImage>, 2> intrinsics;        // by sideIndex; unused when given
+    std::array<std::vector<ShotImage>, 2> intrinsics;  // by sideIndex; unused when given
     std::array<std::optional<Intrinsics>, 2> givenIntrinsics;
-    std::array<std::optional<cv::Size>, 2> expectedSize;     // e.g. from the config
+    std::array<std::optional<cv::Size>, 2> expectedSize;  // e.g. from the config
     std::array<ShotImage, 2> low, high;
 };
 

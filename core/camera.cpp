@@ -6,13 +6,9 @@
 
 namespace hotgauge {
 
-cv::Matx33d Intrinsics::cameraMatrix() const {
-    return {fxPx, 0, cxPx, 0, fyPx, cyPx, 0, 0, 1};
-}
+cv::Matx33d Intrinsics::cameraMatrix() const { return {fxPx, 0, cxPx, 0, fyPx, cyPx, 0, 0, 1}; }
 
-cv::Mat Intrinsics::distortionCoeffs() const {
-    return (cv::Mat_<double>(1, 5) << k1, k2, p1, p2, k3);
-}
+cv::Mat Intrinsics::distortionCoeffs() const { return (cv::Mat_<double>(1, 5) << k1, k2, p1, p2, k3); }
 
 Intrinsics Intrinsics::fromOpenCv(const cv::Mat& K, const cv::Mat& dist, cv::Size size) {
     Intrinsics in;
@@ -31,12 +27,10 @@ Intrinsics Intrinsics::fromOpenCv(const cv::Mat& K, const cv::Mat& dist, cv::Siz
     return in;
 }
 
-Pose Pose::compose(const Pose& inner) const {
-    return Pose{R * inner.R, R * inner.t + t};
-}
+Pose Pose::compose(const Pose& inner) const { return Pose{R * inner.R, R * inner.t + t}; }
 
-Pose Pose::lookAt(const cv::Vec3d& centreWorld, const cv::Vec3d& targetWorld,
-                  const cv::Vec3d& upWorld, double rollDeg) {
+Pose Pose::lookAt(const cv::Vec3d& centreWorld, const cv::Vec3d& targetWorld, const cv::Vec3d& upWorld,
+                  double rollDeg) {
     const cv::Vec3d z = cv::normalize(targetWorld - centreWorld);
     // Image y points down, so the camera's y axis is "minus up" made orthogonal to z.
     cv::Vec3d y = -(upWorld - upWorld.dot(z) * z);

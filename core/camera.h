@@ -33,8 +33,8 @@ struct Pose {
 
     // A camera at centreWorld looking at targetWorld. The image's "up" (-y) is the
     // projection of upWorld; rollDeg then turns the camera about its optical axis.
-    static Pose lookAt(const cv::Vec3d& centreWorld, const cv::Vec3d& targetWorld,
-                       const cv::Vec3d& upWorld, double rollDeg);
+    static Pose lookAt(const cv::Vec3d& centreWorld, const cv::Vec3d& targetWorld, const cv::Vec3d& upWorld,
+                       double rollDeg);
 };
 
 struct CameraModel {

@@ -19,10 +19,10 @@ struct Settings {
     int maxIterations = 30;
     int triesPerIteration = 8;  // damping raised at most this often before an iteration gives up
     double lambdaStart = 1e-3;
-    double lambdaDown = 0.3;      // factor after an accepted step
-    double lambdaUp = 10.0;       // factor after a rejected or infeasible one
+    double lambdaDown = 0.3;  // factor after an accepted step
+    double lambdaUp = 10.0;   // factor after a rejected or infeasible one
     double lambdaMin = 1e-7;
-    double diagonalFloor = 0.0;   // added to the damped diagonal: a flat direction stays solvable
+    double diagonalFloor = 0.0;  // added to the damped diagonal: a flat direction stays solvable
 };
 
 // The damped step: (H with its diagonal times 1 + lambda, plus the floor) d = g.

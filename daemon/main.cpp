@@ -24,8 +24,8 @@
 #include "io/modbus_client.h"
 #include "io/modbus_server.h"
 #include "io/mono_clock.h"
-#include "io/process_setup.h"
 #include "io/printable.h"
+#include "io/process_setup.h"
 #include "io/replay_source.h"
 #include "io/srf_model.h"
 #include "io/synthetic_source.h"
@@ -52,7 +52,8 @@ std::string cameraFigures(const pipeline::CameraHealth& c) {
 std::string summaryLine(const pipeline::PipelineStats& s, const pipeline::PublishedMeasurement& last,
                         const pipeline::AlarmState& alarms) {
     char diameter[64] = "no valid diameter";
-    if (last.sequence && last.m.valid) std::snprintf(diameter, sizeof diameter, "diameter %.3f mm", last.m.diameterMm);
+    if (last.sequence && last.m.valid)
+        std::snprintf(diameter, sizeof diameter, "diameter %.3f mm", last.m.diameterMm);
     else if (last.sequence && !last.m.invalidReason.empty())
         std::snprintf(diameter, sizeof diameter, "not valid (%.40s)", last.m.invalidReason.c_str());
     std::string a;
@@ -198,15 +199,18 @@ pipeline::ServiceHealth serviceHealth(const io::ModbusServer& server, const pipe
 std::string statusText(const pipeline::PipelineStats& s, const pipeline::PublishedMeasurement& last,
                        const pipeline::AlarmState& alarms, const pipeline::CsvFileSink* csv) {
     char d[64];
-    if (last.sequence && last.m.valid) std::snprintf(d, sizeof d, "%.3f mm", last.m.diameterMm);
-    else std::snprintf(d, sizeof d, "no valid diameter");
+    if (last.sequence && last.m.valid)
+        std::snprintf(d, sizeof d, "%.3f mm", last.m.diameterMm);
+    else
+        std::snprintf(d, sizeof d, "no valid diameter");
     std::string a;
     if (alarms.active & pipeline::kUnder) a += " UNDER";
     if (alarms.active & pipeline::kOver) a += " OVER";
     if (alarms.active & pipeline::kWarning) a += " WARNING";
     char buf[256];
-    std::snprintf(buf, sizeof buf, "%s; cameras L %s R %s; alarms%s; %.1f pairs/s", d, s.camera[0].up ? "ok" : "DOWN",
-                  s.camera[1].up ? "ok" : "DOWN", a.empty() ? " none" : a.c_str(), s.pairRateHz);
+    std::snprintf(buf, sizeof buf, "%s; cameras L %s R %s; alarms%s; %.1f pairs/s", d,
+                  s.camera[0].up ? "ok" : "DOWN", s.camera[1].up ? "ok" : "DOWN",
+                  a.empty() ? " none" : a.c_str(), s.pairRateHz);
     return service::statusLine(buf + csvTrouble(csv));
 }
 
@@ -222,14 +226,16 @@ bool isSetpointDefault(const std::string& key) {
 // measurements, what needs a restart is named and keeps its running value. The config's
 // tolerance setpoints are defaults: they apply while no PLC setpoint is in force, else the PLC's
 // stay (and the log says so). "" or why refused.
-std::string reloadConfig(const std::string& path, const std::function<config::Config(config::Config)>& withOverrides,
-                         config::Config& running, const calib::StationCalibration& calibration, pipeline::Pipeline& pipe,
-                         pipeline::PlcInterface& plc, spdlog::logger& log) {
+std::string reloadConfig(const std::string& path,
+                         const std::function<config::Config(config::Config)>& withOverrides,
+                         config::Config& running, const calib::StationCalibration& calibration,
+                         pipeline::Pipeline& pipe, pipeline::PlcInterface& plc, spdlog::logger& log) {
     if (path.empty()) return "no --config file to re-read (the embedded defaults are running)";
     const config::ConfigResult r = config::loadConfigFile(path);
     if (!r.ok()) return r.error;
     config::Config next = withOverrides(*r.config);
-    if (!io::setLogLevel(next.logging.level)) return "logging.level '" + next.logging.level + "' is not a level";
+    if (!io::setLogLevel(next.logging.level))
+        return "logging.level '" + next.logging.level + "' is not a level";
     const std::vector<std::string> changed = config::changedKeys(running, next);
     if (changed.empty()) {
         log.info("SIGHUP: {} re-read, nothing changed", io::printable(path));
@@ -247,9 +253,11 @@ std::string reloadConfig(const std::string& path, const std::function<config::Co
     effective.barStatistics = next.barStatistics;
     effective.logging = next.logging;
     effective.service = next.service;
-    if (std::any_of(changed.begin(), changed.end(), [](const std::string& k) { return k.rfind("measurement.", 0) == 0; })) {
+    if (std::any_of(changed.begin(), changed.end(),
+                    [](const std::string& k) { return k.rfind("measurement.", 0) == 0; })) {
         measure::MeasureOptions mo = config::measureOptions(effective);
-        if (std::string err = io::configureEdgeMap(effective.measurement.srfModelFile, mo); !err.empty()) return err;
+        if (std::string err = io::configureEdgeMap(effective.measurement.srfModelFile, mo); !err.empty())
+            return err;
         pipe.setEngine(std::make_shared<const measure::MeasurementEngine>(calibration, mo));
     }
     plc.setRules({effective.tolerance.debounceCount, effective.tolerance.hysteresisFraction,
@@ -276,9 +284,11 @@ std::string reloadConfig(const std::string& path, const std::function<config::Co
             io::printable(path), held, sp.productId, sp.nominalMm, sp.toleranceMinusMm, sp.tolerancePlusMm);
     }
     if (!restart.empty())
-        log.warn("SIGHUP: these need a restart to take effect (systemctl restart hotgauged) and keep their running "
-                 "values: {}",
-                 restart);
+        log.warn(
+            "SIGHUP: these need a restart to take effect (systemctl restart hotgauged) and keep their "
+            "running "
+            "values: {}",
+            restart);
     return {};
 }
 
@@ -325,11 +335,14 @@ int main(int argc, char** argv) {
         tools::exitCodesHelp(), "hotgauged");
     ap.version(std::string("hotgauged ") + HOTGAUGE_VERSION);
     ap.text("--config", "FILE", &configPath, "the configuration (default: the embedded defaults)");
-    ap.text("--calibration", "FILE", &calibrationPath, "station calibration (overrides station.calibration_file)");
+    ap.text("--calibration", "FILE", &calibrationPath,
+            "station calibration (overrides station.calibration_file)");
     ap.text("--replay", "DIR", &replayDir, "replay this recording instead of the configured cameras");
     ap.flag("--loop", &loop, "with --replay: start again at the end (source.replay_loop_mode loop)");
-    ap.text("--pace", "recorded|max", &pace, "with --replay: at its timestamps, or every pair as fast as measured");
-    ap.text("--log-level", "LEVEL", &logLevel, "trace, debug, info, warn, error, critical or off (overrides logging.level)");
+    ap.text("--pace", "recorded|max", &pace,
+            "with --replay: at its timestamps, or every pair as fast as measured");
+    ap.text("--log-level", "LEVEL", &logLevel,
+            "trace, debug, info, warn, error, critical or off (overrides logging.level)");
     ap.text("--csv", "FILE", &csvPath,
             "append every measurement to this CSV (overrides output.csv_file; a new file gets the "
             "header, a file with another header is refused: exit 73)");
@@ -399,8 +412,9 @@ int main(int argc, char** argv) {
         calibration = *cal.calibration;
         log->info("calibration {}", cfg.station.calibrationFile);
     } else if (cfg.source.mode == "synthetic") {
-        log->info("calibrating the synthetic station from its rendered checkerboard shots (give "
-                  "station.calibration_file to skip this)");
+        log->info(
+            "calibrating the synthetic station from its rendered checkerboard shots (give "
+            "station.calibration_file to skip this)");
         (void)notifier.status("starting: calibrating the synthetic station");
         (void)notifier.extendTimeout(120'000'000);
         synth::Renderer renderer(cfg.synthetic);
@@ -409,7 +423,8 @@ int main(int argc, char** argv) {
         calibration = sc.calibration;
         log->info("synthetic station calibrated");
     } else {
-        return ap.fail(tools::kExitConfig, "no calibration: give station.calibration_file or --calibration FILE");
+        return ap.fail(tools::kExitConfig,
+                       "no calibration: give station.calibration_file or --calibration FILE");
     }
 
     // ---- sources
@@ -431,25 +446,28 @@ int main(int argc, char** argv) {
         io::makeSyntheticSources(cfg.synthetic, sources[0], sources[1]);
     } else {
         for (Side side : {Side::Left, Side::Right})
-            sources[static_cast<size_t>(sideIndex(side))] = io::makeV4l2Source(v4l2Settings(cfg.camera(side), side));
+            sources[static_cast<size_t>(sideIndex(side))] =
+                io::makeV4l2Source(v4l2Settings(cfg.camera(side), side));
     }
     for (int k = 0; k < 2; ++k) {
         const cv::Size want = calibration.camera(k == 0 ? Side::Left : Side::Right).intrinsics.imageSize;
         const cv::Size got = sources[static_cast<size_t>(k)]->format().size;
         if (want != got)
-            return ap.fail(tools::kExitConfig, sources[static_cast<size_t>(k)]->name() + " gives " +
-                                                   std::to_string(got.width) + "x" + std::to_string(got.height) +
-                                                   " frames but the calibration is for " + std::to_string(want.width) +
-                                                   "x" + std::to_string(want.height) + " (wrong calibration file?)");
+            return ap.fail(tools::kExitConfig,
+                           sources[static_cast<size_t>(k)]->name() + " gives " + std::to_string(got.width) +
+                               "x" + std::to_string(got.height) + " frames but the calibration is for " +
+                               std::to_string(want.width) + "x" + std::to_string(want.height) +
+                               " (wrong calibration file?)");
     }
 
     // ---- the PLC interface: registers, setpoints, the server
     io::RegisterTable table(pipeline::reg::kTableSize);
     pipeline::PlcOptions plcOptions;
     plcOptions.wordOrder = *io::parseWordOrder(cfg.plc.wordOrder);
-    plcOptions.alarms = {cfg.tolerance.debounceCount, cfg.tolerance.hysteresisFraction, cfg.tolerance.latch == "latched"};
-    plcOptions.bars = {cfg.barStatistics.startCount, cfg.barStatistics.endCount, cfg.barStatistics.headExclusionS,
-                       cfg.barStatistics.tailExclusionS};
+    plcOptions.alarms = {cfg.tolerance.debounceCount, cfg.tolerance.hysteresisFraction,
+                         cfg.tolerance.latch == "latched"};
+    plcOptions.bars = {cfg.barStatistics.startCount, cfg.barStatistics.endCount,
+                       cfg.barStatistics.headExclusionS, cfg.barStatistics.tailExclusionS};
     plcOptions.simulatedInput = cfg.source.mode != "v4l2";
     plcOptions.setpointsKept = setpointsKept;
     if (setpointsKept)
@@ -470,8 +488,8 @@ int main(int argc, char** argv) {
         // The server logs each client at debug (a few lines a second at most) and a summary of the
         // connections at info every 10 s: a connection storm cannot flood the journal.
         if (std::string err = server.start(); !err.empty()) return ap.fail(tools::kExitFailure, err);
-        log->info("serving the registers on {} (unit {}, word order {})", cfg.plc.listenAddress, cfg.plc.unitId,
-                  cfg.plc.wordOrder);
+        log->info("serving the registers on {} (unit {}, word order {})", cfg.plc.listenAddress,
+                  cfg.plc.unitId, cfg.plc.wordOrder);
     }
     plc.startHeartbeat();
     // Client push mode: the measurement block written to a PLC's holding registers.
@@ -479,7 +497,8 @@ int main(int argc, char** argv) {
     if (!cfg.plc.pushAddress.empty()) {
         io::ModbusPushOptions po;
         if (!splitHostPort(cfg.plc.pushAddress, po.host, po.port))
-            return ap.fail(tools::kExitConfig, "plc.push_address must be HOST:PORT, not '" + cfg.plc.pushAddress + "'");
+            return ap.fail(tools::kExitConfig,
+                           "plc.push_address must be HOST:PORT, not '" + cfg.plc.pushAddress + "'");
         po.unitId = cfg.plc.pushUnitId;
         po.sourceStart = 0;
         po.count = pipeline::reg::kMeasurementBlock;
@@ -487,8 +506,9 @@ int main(int argc, char** argv) {
         po.periodMs = static_cast<int>(cfg.plc.pushPeriodMs);
         pusher = std::make_unique<io::ModbusPusher>(table, po);
         pusher->start();
-        log->info("writing the measurement block to the PLC at {} (unit {}, from register {}) every {:.0f} ms",
-                  cfg.plc.pushAddress, cfg.plc.pushUnitId, cfg.plc.pushFirstRegister, cfg.plc.pushPeriodMs);
+        log->info(
+            "writing the measurement block to the PLC at {} (unit {}, from register {}) every {:.0f} ms",
+            cfg.plc.pushAddress, cfg.plc.pushUnitId, cfg.plc.pushFirstRegister, cfg.plc.pushPeriodMs);
     }
 
     // ---- sinks, engine, pipeline
@@ -528,8 +548,10 @@ int main(int argc, char** argv) {
         const pipeline::PipelineStats st = pipe.stats();
         if (st.camera[0].frames > 0 && st.camera[1].frames > 0) break;
         if (monoNowNs() - t0 > static_cast<std::int64_t>(cfg.service.cameraWaitS * 1e9)) {
-            log->warn("after {:.0f} s not both cameras deliver frames (left {}, right {}): running degraded until they do",
-                      cfg.service.cameraWaitS, st.camera[0].up ? "up" : "down", st.camera[1].up ? "up" : "down");
+            log->warn(
+                "after {:.0f} s not both cameras deliver frames (left {}, right {}): running degraded until "
+                "they do",
+                cfg.service.cameraWaitS, st.camera[0].up ? "up" : "down", st.camera[1].up ? "up" : "down");
             break;
         }
         siginfo_t info{};
@@ -548,7 +570,9 @@ int main(int argc, char** argv) {
     (void)watchdog.update(pipe.beats(), monoNowNs());
     if (!notifier.ready(statusText(pipe.stats(), latest.latest(), plc.alarms(), csvSink)))
         log->warn("READY=1 could not be sent: {}", notifier.lastError());
-    log->info("ready{}", watchdog.enabled() ? fmt::format(" (watchdog every {:.1f} s)", watchdog.periodUs() * 1e-6) : "");
+    log->info("ready{}", watchdog.enabled()
+                             ? fmt::format(" (watchdog every {:.1f} s)", watchdog.periodUs() * 1e-6)
+                             : "");
 
     std::int64_t lastSummaryNs = monoNowNs(), lastStatusNs = 0;
     bool notifyFailed = false;
@@ -566,8 +590,10 @@ int main(int argc, char** argv) {
             break;
         }
         if (sig == SIGHUP) {
-            (void)notifier.reloading("reloading " + (configPath.empty() ? std::string("(no file)") : configPath));
-            const std::string why = reloadConfig(configPath, withOverrides, cfg, calibration, pipe, plc, *log);
+            (void)notifier.reloading("reloading " +
+                                     (configPath.empty() ? std::string("(no file)") : configPath));
+            const std::string why =
+                reloadConfig(configPath, withOverrides, cfg, calibration, pipe, plc, *log);
             if (why.empty()) {
                 (void)notifier.ready(statusText(pipe.stats(), latest.latest(), plc.alarms(), csvSink));
             } else {
@@ -591,8 +617,11 @@ int main(int argc, char** argv) {
             log->error("WATCHDOG=1 could not be sent: {}", notifier.lastError());
         }
         if (v.stallChanged) {
-            if (v.stalled) log->error("{}: the watchdog is no longer fed, systemd will restart the service", watchdog.describeStall());
-            else log->info("every stage is turning again");
+            if (v.stalled)
+                log->error("{}: the watchdog is no longer fed, systemd will restart the service",
+                           watchdog.describeStall());
+            else
+                log->info("every stage is turning again");
             (void)notifier.status(v.stalled ? service::statusLine("STALLED: " + watchdog.describeStall())
                                             : statusText(st, latest.latest(), plc.alarms(), csvSink));
             lastStatusNs = now;
@@ -605,8 +634,9 @@ int main(int argc, char** argv) {
             lastSummaryNs = now;
             std::string line = summaryLine(st, latest.latest(), plc.alarms()) + csvTrouble(csvSink);
             if (pusher)
-                line += pusher->reachable() ? fmt::format("; PLC push ok ({} writes)", pusher->writes())
-                                            : fmt::format("; PLC push UNREACHABLE ({} failures)", pusher->failures());
+                line += pusher->reachable()
+                            ? fmt::format("; PLC push ok ({} writes)", pusher->writes())
+                            : fmt::format("; PLC push UNREACHABLE ({} failures)", pusher->failures());
             log->info("{}", line);
         }
     }

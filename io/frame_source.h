@@ -38,11 +38,16 @@ enum class GrabStatus {
 
 [[nodiscard]] constexpr const char* grabStatusName(GrabStatus s) {
     switch (s) {
-    case GrabStatus::Frame: return "frame";
-    case GrabStatus::Timeout: return "timeout";
-    case GrabStatus::Skipped: return "skipped";
-    case GrabStatus::Lost: return "lost";
-    case GrabStatus::End: return "end";
+        case GrabStatus::Frame:
+            return "frame";
+        case GrabStatus::Timeout:
+            return "timeout";
+        case GrabStatus::Skipped:
+            return "skipped";
+        case GrabStatus::Lost:
+            return "lost";
+        case GrabStatus::End:
+            return "end";
     }
     return "?";
 }
@@ -54,14 +59,14 @@ struct FrameInfo {
 
 // Cumulative since the source object was made (they survive close/open).
 struct FrameSourceCounters {
-    std::int64_t frames = 0;        // delivered as GrabStatus::Frame
-    std::int64_t droppedFrames = 0; // sequence gaps the source saw (frames the driver never gave)
-    std::int64_t errorFrames = 0;   // delivered as Skipped (error buffers, undecodable data)
-    std::int64_t opens = 0;         // successful open() calls
+    std::int64_t frames = 0;         // delivered as GrabStatus::Frame
+    std::int64_t droppedFrames = 0;  // sequence gaps the source saw (frames the driver never gave)
+    std::int64_t errorFrames = 0;    // delivered as Skipped (error buffers, undecodable data)
+    std::int64_t opens = 0;          // successful open() calls
 };
 
 class FrameSource {
-public:
+  public:
     virtual ~FrameSource() = default;
 
     // Identity for logs and status: "/dev/video0[left]", "replay:DIR[right]", "synthetic[left]".
@@ -76,7 +81,8 @@ public:
     // Waits at most timeoutMs for the next frame and writes it into `out`, which the caller
     // allocated with format() (a source never reallocates it). `detail` gets a short reason for
     // Skipped and Lost.
-    [[nodiscard]] virtual GrabStatus grab(cv::Mat& out, FrameInfo& info, int timeoutMs, std::string& detail) = 0;
+    [[nodiscard]] virtual GrabStatus grab(cv::Mat& out, FrameInfo& info, int timeoutMs,
+                                          std::string& detail) = 0;
     [[nodiscard]] virtual FrameSourceCounters counters() const = 0;
 };
 

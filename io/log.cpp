@@ -1,13 +1,13 @@
 // Module loggers sharing one stderr sink and one level.
 #include "io/log.h"
 
+#include <spdlog/pattern_formatter.h>
+#include <spdlog/sinks/stdout_sinks.h>
 #include <sys/stat.h>
 
 #include <cstdio>
 #include <cstdlib>
 #include <mutex>
-#include <spdlog/pattern_formatter.h>
-#include <spdlog/sinks/stdout_sinks.h>
 
 namespace hotgauge::io {
 namespace {
@@ -30,7 +30,7 @@ std::shared_ptr<spdlog::sinks::stderr_sink_mt> sharedSink() {
 // "%*": the line's syslog priority as sd-daemon(3) prefixes it (trace and debug 7, info 6, warn 4,
 // error 3, critical 2).
 class PriorityFlag final : public spdlog::custom_flag_formatter {
-public:
+  public:
     void format(const spdlog::details::log_msg& msg, const std::tm&, spdlog::memory_buf_t& dest) override {
         static constexpr const char* kPrefix[] = {"<7>", "<7>", "<6>", "<4>", "<3>", "<2>", "<6>"};
         const auto l = static_cast<size_t>(msg.level);
@@ -50,7 +50,8 @@ bool stderrIsTheJournal() {
         unsigned long long dev = 0, ino = 0;
         struct stat st {};
         return stream && std::sscanf(stream, "%llu:%llu", &dev, &ino) == 2 && ::fstat(2, &st) == 0 &&
-               static_cast<unsigned long long>(st.st_dev) == dev && static_cast<unsigned long long>(st.st_ino) == ino;
+               static_cast<unsigned long long>(st.st_dev) == dev &&
+               static_cast<unsigned long long>(st.st_ino) == ino;
     }();
     return journal;
 }
@@ -64,8 +65,10 @@ std::shared_ptr<spdlog::logger> moduleLogger(const std::string& module) {
     // Time, level and module: "2026-12-15 02:30:01.123 info  [pipeline] ..."; to the journal its
     // priority instead of the time (log.h).
     auto formatter = std::make_unique<spdlog::pattern_formatter>();
-    if (stderrIsTheJournal()) formatter->add_flag<PriorityFlag>('*').set_pattern("%*%-5l [%n] %v");
-    else formatter->set_pattern("%Y-%m-%d %H:%M:%S.%e %-5l [%n] %v");
+    if (stderrIsTheJournal())
+        formatter->add_flag<PriorityFlag>('*').set_pattern("%*%-5l [%n] %v");
+    else
+        formatter->set_pattern("%Y-%m-%d %H:%M:%S.%e %-5l [%n] %v");
     logger->set_formatter(std::move(formatter));
     logger->set_level(currentLevel());
     logger->flush_on(spdlog::level::info);

@@ -8,11 +8,11 @@
 // with the default SyslogLevelPrefix=yes), so `journalctl -p warning` finds the warnings.
 #pragma once
 
+#include <spdlog/spdlog.h>
+
 #include <cstdint>
 #include <memory>
 #include <string>
-
-#include <spdlog/spdlog.h>
 
 namespace hotgauge::io {
 
@@ -30,7 +30,7 @@ namespace hotgauge::io {
 // a storm writes a few lines a second at most and loses no count. One per cause (a peer
 // connecting, a malformed frame, ...). Thread-bound to its caller.
 class LogLimiter {
-public:
+  public:
     LogLimiter(int burst, std::int64_t periodMs) : burst_(burst), periodMs_(periodMs) {}
     // True when a line may be written at `nowMs` (a monotonic clock); `heldBack` then says how many
     // were held back since the last one written (0 otherwise).
@@ -38,7 +38,7 @@ public:
     // " (N more like this held back)" for `heldBack` > 0, else "".
     [[nodiscard]] static std::string heldBackText(std::int64_t heldBack);
 
-private:
+  private:
     int burst_;
     std::int64_t periodMs_;
     std::int64_t windowStartMs_ = 0;

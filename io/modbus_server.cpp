@@ -65,11 +65,12 @@ struct ModbusServer::Impl {
         int fd = -1;
         std::string peer;
         std::vector<uint8_t> in, out;
-        size_t outSent = 0;         // bytes of `out` already sent
-        int64_t lastRequestMs = 0;  // connect time, then the last complete request: "idle" is measured from here
-        int64_t requests = 0;       // requests answered on this connection (for another unit id: not counted)
-        uint64_t id = 0;            // this server's number for it: a deferred reply finds it by this
-        bool waiting = false;      // a deferred write is not answered yet: its later requests wait (in order)
+        size_t outSent = 0;  // bytes of `out` already sent
+        int64_t lastRequestMs =
+            0;                 // connect time, then the last complete request: "idle" is measured from here
+        int64_t requests = 0;  // requests answered on this connection (for another unit id: not counted)
+        uint64_t id = 0;       // this server's number for it: a deferred reply finds it by this
+        bool waiting = false;  // a deferred write is not answered yet: its later requests wait (in order)
         modbus::LaterReply later;  // where a deferred write's response is posted (the mailbox)
     };
     // Responses of deferred writes, posted from the thread that finished them; the server thread

@@ -114,15 +114,16 @@ std::string readCsv(const std::string& path, const char* header, size_t columns,
         if (line.empty()) continue;
         if (!sawHeader) {
             if (line != header) {
-                return path + ":" + std::to_string(lineNo) + ": header must be '" + header + "', found '" + line + "'";
+                return path + ":" + std::to_string(lineNo) + ": header must be '" + header + "', found '" +
+                       line + "'";
             }
             sawHeader = true;
             continue;
         }
         const std::vector<std::string> f = splitCsv(line);
         if (f.size() != columns) {
-            return path + ":" + std::to_string(lineNo) + ": expected " + std::to_string(columns) + " fields, found " +
-                   std::to_string(f.size());
+            return path + ":" + std::to_string(lineNo) + ": expected " + std::to_string(columns) +
+                   " fields, found " + std::to_string(f.size());
         }
         const std::string err = row(f, lineNo);
         if (!err.empty()) return path + ":" + std::to_string(lineNo) + ": " + err;
@@ -150,10 +151,13 @@ std::string readTimestampsCsv(const std::string& path, std::vector<FrameStamp>& 
     std::vector<FrameStamp> out;
     const std::string err = readCsv(path, kTimestampsHeader, 2, [&](const std::vector<std::string>& f, int) {
         FrameStamp st;
-        if (!parseInt64(f[0], st.index) || st.index < 0) return std::string("index '") + f[0] + "' is not a non-negative integer";
+        if (!parseInt64(f[0], st.index) || st.index < 0)
+            return std::string("index '") + f[0] + "' is not a non-negative integer";
         if (!parseInt64(f[1], st.monoNs)) return std::string("timestamp_ns '") + f[1] + "' is not an integer";
-        if (!out.empty() && st.index <= out.back().index) return std::string("index ") + f[0] + " does not increase";
-        if (!out.empty() && st.monoNs <= out.back().monoNs) return std::string("timestamp_ns ") + f[1] + " does not increase";
+        if (!out.empty() && st.index <= out.back().index)
+            return std::string("index ") + f[0] + " does not increase";
+        if (!out.empty() && st.monoNs <= out.back().monoNs)
+            return std::string("timestamp_ns ") + f[1] + " does not increase";
         out.push_back(st);
         return std::string();
     });
@@ -181,10 +185,11 @@ std::string readTruthCsv(const std::string& path, std::vector<TruthRow>& rows) {
         std::int64_t present = 0;
         if (!parseInt64(f[0], r.index)) return std::string("index '") + f[0] + "' is not an integer";
         if (!parseInt64(f[1], r.monoNs)) return std::string("timestamp_ns '") + f[1] + "' is not an integer";
-        if (!parseDouble(f[2], r.diameterMm) || !parseDouble(f[3], r.axisXMm) || !parseDouble(f[4], r.axisYMm) ||
-            !parseDouble(f[5], r.axisZMm))
+        if (!parseDouble(f[2], r.diameterMm) || !parseDouble(f[3], r.axisXMm) ||
+            !parseDouble(f[4], r.axisYMm) || !parseDouble(f[5], r.axisZMm))
             return std::string("diameter/axis fields must be numbers");
-        if (!parseInt64(f[6], present) || (present != 0 && present != 1)) return std::string("present must be 0 or 1");
+        if (!parseInt64(f[6], present) || (present != 0 && present != 1))
+            return std::string("present must be 0 or 1");
         r.present = present == 1;
         out.push_back(r);
         return std::string();
@@ -229,7 +234,8 @@ std::vector<std::string> listImages(const std::string& dir) {
 
 std::string writeImage(const std::string& path, const cv::Mat& image) {
     if (image.empty()) return path + ": refusing to write an empty image";
-    if (image.depth() != CV_8U && image.depth() != CV_16U) return path + ": only 8- and 16-bit images are written";
+    if (image.depth() != CV_8U && image.depth() != CV_16U)
+        return path + ": only 8- and 16-bit images are written";
     std::error_code ec;
     const fs::path parent = fs::path(path).parent_path();
     if (!parent.empty()) fs::create_directories(parent, ec);
@@ -258,8 +264,10 @@ std::string readImage(const std::string& path, cv::Mat& image) {
     } catch (const cv::Exception& e) {
         return path + ": cannot decode image: " + e.what();
     }
-    if (image.empty()) return path + ": cannot decode image (corrupt, truncated or not an image format OpenCV reads)";
-    if (image.depth() != CV_8U && image.depth() != CV_16U) return path + ": only 8- and 16-bit images are supported";
+    if (image.empty())
+        return path + ": cannot decode image (corrupt, truncated or not an image format OpenCV reads)";
+    if (image.depth() != CV_8U && image.depth() != CV_16U)
+        return path + ": only 8- and 16-bit images are supported";
     if (image.channels() == 4) cv::cvtColor(image, image, cv::COLOR_BGRA2BGR);
     return {};
 }
@@ -339,7 +347,8 @@ std::string RecordingReader::open(const std::string& dir, double fallbackFps) {
         const std::string csv = timestampsPath(dir, s);
         const bool haveCsv = fs::exists(csv, ec);
         if (fs::is_directory(frames, ec)) {
-            if (!haveCsv) return csv + ": missing (a PNG-sequence recording needs the timestamps of every frame)";
+            if (!haveCsv)
+                return csv + ": missing (a PNG-sequence recording needs the timestamps of every frame)";
             std::string err = readTimestampsCsv(csv, stamps_[k]);
             if (!err.empty()) return err;
             // One image format per camera, the first frame's.
@@ -378,7 +387,8 @@ std::string RecordingReader::open(const std::string& dir, double fallbackFps) {
             const double n = v->cap.get(cv::CAP_PROP_FRAME_COUNT);
             if (!(n > 0)) return video + ": frame count unknown; give a timestamps CSV";
             for (std::int64_t i = 0; i < static_cast<std::int64_t>(n); ++i)
-                stamps_[k].push_back({i, static_cast<std::int64_t>(std::llround(1e9 * static_cast<double>(i) / fallbackFps))});
+                stamps_[k].push_back(
+                    {i, static_cast<std::int64_t>(std::llround(1e9 * static_cast<double>(i) / fallbackFps))});
         }
         video_[k] = std::move(v);
     }

@@ -32,7 +32,7 @@ struct TruthRow {
 // ---- Recording folder: left/NNNNNN.png, right/NNNNNN.png (or another image format, one per
 // camera), {left,right}_timestamps.csv, truth.csv
 class RecordingWriter {
-public:
+  public:
     // Creates dir (and dir/left, dir/right). Returns an error message or "".
     [[nodiscard]] std::string open(const std::string& dir);
     // 8- or 16-bit, 1 or 3 channels. Frames of one camera must come in increasing index.
@@ -40,7 +40,7 @@ public:
     // Writes the timestamp CSVs and, when rows are given, truth.csv (each atomically).
     [[nodiscard]] std::string finish(const std::vector<TruthRow>& truth);
 
-private:
+  private:
     std::string dir_;
     std::vector<FrameStamp> stamps_[2];
 };
@@ -50,7 +50,7 @@ private:
 // (dir/left.<ext>, dir/right.<ext>, whatever OpenCV videoio opens) with the timestamp CSVs or,
 // when those are absent, a frame rate.
 class RecordingReader {
-public:
+  public:
     RecordingReader();
     ~RecordingReader();
     RecordingReader(const RecordingReader&) = delete;
@@ -69,7 +69,7 @@ public:
     [[nodiscard]] const std::vector<TruthRow>& truth() const { return truth_; }
     [[nodiscard]] const std::string& dir() const { return dir_; }
 
-private:
+  private:
     struct Video;
     std::string dir_;
     std::vector<FrameStamp> stamps_[2];

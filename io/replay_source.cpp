@@ -24,7 +24,7 @@ constexpr std::int64_t kNever = std::numeric_limits<std::int64_t>::max();
 // What both cameras' sources share: the timestamps, the replay's epoch and, at max pace, each
 // side's next timestamp, so the two deliver in the recording's global time order.
 class ReplayRecording {
-public:
+  public:
     ReplayOptions opt;
     std::vector<FrameStamp> stamps[2];
     std::vector<cv::Mat> preloaded[2];
@@ -40,8 +40,9 @@ public:
 namespace {
 
 class ReplaySource final : public FrameSource {
-public:
-    ReplaySource(std::shared_ptr<ReplayRecording> rec, Side side) : rec_(std::move(rec)), side_(side), k_(sideIndex(side)) {}
+  public:
+    ReplaySource(std::shared_ptr<ReplayRecording> rec, Side side)
+        : rec_(std::move(rec)), side_(side), k_(sideIndex(side)) {}
 
     std::string name() const override { return "replay:" + rec_->opt.dir + "[" + sideName(side_) + "]"; }
     FrameFormat format() const override { return rec_->format[k_]; }
@@ -98,7 +99,8 @@ public:
             // Behind the recording's clock (decoding is slower than its frame rate): skip to the
             // frame that is due now, as a camera's driver drops what nobody takes in time.
             while (pos_ + 1 < st.size() &&
-                   rec_->epochNs + (st[pos_ + 1].monoNs + pass_ * rec_->spanNs - rec_->firstNs) <= monoNowNs()) {
+                   rec_->epochNs + (st[pos_ + 1].monoNs + pass_ * rec_->spanNs - rec_->firstNs) <=
+                       monoNowNs()) {
                 ++pos_;
                 ++counters_.droppedFrames;
             }
@@ -115,7 +117,9 @@ public:
         publishNext();
         // Sequence numbers go on across passes, as a camera's would.
         info.sequence = st[i].index + pass_ * static_cast<std::int64_t>(st.back().index + 1);
-        info.monoNs = rec_->opt.maxPace ? stampNs : rec_->epochNs + (st[i].monoNs + pass_ * rec_->spanNs - rec_->firstNs);
+        info.monoNs = rec_->opt.maxPace
+                          ? stampNs
+                          : rec_->epochNs + (st[i].monoNs + pass_ * rec_->spanNs - rec_->firstNs);
         const cv::Mat* frame = nullptr;
         if (rec_->opt.preload) {
             frame = &rec_->preloaded[k_][i];
@@ -125,8 +129,10 @@ public:
                 ++counters_.errorFrames;
                 return GrabStatus::Skipped;
             }
-            if (raw_.channels() != 1) toGrey(raw_, grey_), frame = &grey_;
-            else frame = &raw_;
+            if (raw_.channels() != 1)
+                toGrey(raw_, grey_), frame = &grey_;
+            else
+                frame = &raw_;
         }
         if (frame->size() != out.size() || frame->type() != out.type()) {
             const std::string where = rec_->opt.preload ? rec_->opt.dir + ": " + sideName(side_) + " frame " +
@@ -144,13 +150,15 @@ public:
         return GrabStatus::Frame;
     }
 
-private:
+  private:
     void publishNext() {
         if (!rec_->opt.maxPace) return;
         const std::vector<FrameStamp>& st = rec_->stamps[k_];
         std::int64_t next = kNever;
-        if (pos_ < st.size()) next = st[pos_].monoNs + pass_ * rec_->spanNs;
-        else if (rec_->opt.loop && !st.empty()) next = st[0].monoNs + (pass_ + 1) * rec_->spanNs;
+        if (pos_ < st.size())
+            next = st[pos_].monoNs + pass_ * rec_->spanNs;
+        else if (rec_->opt.loop && !st.empty())
+            next = st[0].monoNs + (pass_ + 1) * rec_->spanNs;
         std::lock_guard<std::mutex> lock(rec_->mutex);
         rec_->nextNs[k_] = next;
         rec_->cv.notify_all();
@@ -179,7 +187,8 @@ std::string openReplay(const ReplayOptions& options, FrameSourcePtr& left, Frame
     for (Side side : {Side::Left, Side::Right}) {
         const int k = sideIndex(side);
         rec->stamps[k] = reader.stamps(side);
-        if (rec->stamps[k].empty()) return options.dir + ": the " + std::string(sideName(side)) + " camera has no frames";
+        if (rec->stamps[k].empty())
+            return options.dir + ": the " + std::string(sideName(side)) + " camera has no frames";
         rec->firstNs = std::min(rec->firstNs, rec->stamps[k].front().monoNs);
         lastNs = std::max(lastNs, rec->stamps[k].back().monoNs);
         cv::Mat first;
@@ -201,8 +210,10 @@ std::string openReplay(const ReplayOptions& options, FrameSourcePtr& left, Frame
             for (size_t i = 0; i < st.size(); ++i) {
                 cv::Mat f;
                 if (std::string err = reader.readFrame(side, i, f); !err.empty()) return err;
-                if (f.channels() != 1) toGrey(f, rec->preloaded[k][i]);
-                else rec->preloaded[k][i] = f;
+                if (f.channels() != 1)
+                    toGrey(f, rec->preloaded[k][i]);
+                else
+                    rec->preloaded[k][i] = f;
             }
         }
     }

@@ -22,6 +22,7 @@ class ReplayRecording;
 
 // Opens the recording (timestamps and the first frame of each camera, for the format) and makes
 // the two sources, which share the replay's clock. Returns "" or an error naming the folder.
-[[nodiscard]] std::string openReplay(const ReplayOptions& options, FrameSourcePtr& left, FrameSourcePtr& right);
+[[nodiscard]] std::string openReplay(const ReplayOptions& options, FrameSourcePtr& left,
+                                     FrameSourcePtr& right);
 
 }  // namespace hotgauge::io

@@ -26,12 +26,14 @@ struct SharedClock {
 };
 
 class SyntheticSource final : public FrameSource {
-public:
+  public:
     SyntheticSource(const SceneSpec& scene, Side side, std::shared_ptr<SharedClock> clock)
         : scene_(scene), side_(side), clock_(std::move(clock)) {
         const SynthCameraSpec& cam = side == Side::Left ? scene.left : scene.right;
-        format_ = FrameFormat{{cam.widthPx, cam.heightPx}, scene.sensor.bitDepth == 16 ? CV_16UC1 : CV_8UC1,
-                              scene.timing.fps > 0 ? scene.timing.fps : 30.0, true};
+        format_ = FrameFormat{{cam.widthPx, cam.heightPx},
+                              scene.sensor.bitDepth == 16 ? CV_16UC1 : CV_8UC1,
+                              scene.timing.fps > 0 ? scene.timing.fps : 30.0,
+                              true};
         periodS_ = 1.0 / format_.nominalFps;
     }
 
@@ -65,7 +67,8 @@ public:
             clock_->cv.notify_all();
         } else {
             std::unique_lock<std::mutex> lock(clock_->mutex);
-            if (!clock_->cv.wait_for(lock, std::chrono::milliseconds(timeoutMs), [&] { return clock_->leftIndex > next_; }))
+            if (!clock_->cv.wait_for(lock, std::chrono::milliseconds(timeoutMs),
+                                     [&] { return clock_->leftIndex > next_; }))
                 return GrabStatus::Timeout;
             k = clock_->leftIndex;
         }
@@ -90,12 +93,14 @@ public:
         return GrabStatus::Frame;
     }
 
-private:
+  private:
     // Scene time of frame k of this camera (the timing model of synth::frameSchedule, endless).
     [[nodiscard]] double exposureOf(std::int64_t k) const {
         const TimingSpec& tm = scene_.timing;
         const double kk = static_cast<double>(k);
-        return side_ == Side::Left ? kk * periodS_ : tm.rightOffsetMs * 1e-3 + kk * periodS_ * (1.0 + tm.rightDriftPpm * 1e-6);
+        return side_ == Side::Left
+                   ? kk * periodS_
+                   : tm.rightOffsetMs * 1e-3 + kk * periodS_ * (1.0 + tm.rightDriftPpm * 1e-6);
     }
     [[nodiscard]] std::int64_t frameAtOrBefore(std::int64_t sinceEpochNs) const {
         const TimingSpec& tm = scene_.timing;

@@ -64,7 +64,8 @@ std::string checkV4l2Settings(const V4l2Settings& s) {
     if (parseFourcc(s.pixelFormat) == 0)
         return who + ": pixel format '" + s.pixelFormat + "' is not one of GREY, Y16, YUYV, MJPG";
     if (s.widthPx <= 0 || s.heightPx <= 0 || s.widthPx > 16384 || s.heightPx > 16384)
-        return who + ": size " + std::to_string(s.widthPx) + "x" + std::to_string(s.heightPx) + " is not 1..16384";
+        return who + ": size " + std::to_string(s.widthPx) + "x" + std::to_string(s.heightPx) +
+               " is not 1..16384";
     if (!(s.frameRateHz >= 0.0 && s.frameRateHz <= 10000.0))
         return who + ": frame rate " + std::to_string(s.frameRateHz) + " Hz is not 0..10000";
     if (s.bufferCount < 2 || s.bufferCount > 32)
@@ -117,7 +118,8 @@ std::string V4l2Source::openDevice() {
     v4l2_capability cap{};
     if (xioctl(fd_, VIDIOC_QUERYCAP, &cap) < 0) {
         const int e = errno;
-        return name_ + ": VIDIOC_QUERYCAP failed: " + errnoText(e) + (e == ENOTTY ? " (not a V4L2 device)" : "");
+        return name_ + ": VIDIOC_QUERYCAP failed: " + errnoText(e) +
+               (e == ENOTTY ? " (not a V4L2 device)" : "");
     }
     // A driver with several nodes reports the whole device in `capabilities` and this node in
     // device_caps; only the node's own capabilities say what this fd can do.
@@ -128,8 +130,10 @@ std::string V4l2Source::openDevice() {
                              strnlen(reinterpret_cast<const char*>(cap.driver), sizeof cap.driver));
     if (!(caps & V4L2_CAP_VIDEO_CAPTURE)) {
         if (caps & V4L2_CAP_VIDEO_CAPTURE_MPLANE)
-            return name_ + ": '" + card + "' (" + driver + ") offers only the multi-planar API, which is not supported";
-        return name_ + ": '" + card + "' (" + driver + ") is not a video capture device (metadata node? try the other /dev/video* of this camera)";
+            return name_ + ": '" + card + "' (" + driver +
+                   ") offers only the multi-planar API, which is not supported";
+        return name_ + ": '" + card + "' (" + driver +
+               ") is not a video capture device (metadata node? try the other /dev/video* of this camera)";
     }
     if (!(caps & V4L2_CAP_STREAMING))
         return name_ + ": '" + card + "' (" + driver + ") does not support streaming I/O";
@@ -165,9 +169,10 @@ bool V4l2Source::setFormat(std::string& error) {
     const auto& pix = fmt.fmt.pix;
     if (static_cast<int>(pix.width) != settings_.widthPx ||
         static_cast<int>(pix.height) != settings_.heightPx || pix.pixelformat != fourcc_) {
-        error = name_ + ": asked for " + std::to_string(settings_.widthPx) + "x" + std::to_string(settings_.heightPx) +
-                " " + fourccText(fourcc_) + ", the driver granted " + std::to_string(pix.width) + "x" +
-                std::to_string(pix.height) + " " + fourccText(pix.pixelformat) +
+        error = name_ + ": asked for " + std::to_string(settings_.widthPx) + "x" +
+                std::to_string(settings_.heightPx) + " " + fourccText(fourcc_) + ", the driver granted " +
+                std::to_string(pix.width) + "x" + std::to_string(pix.height) + " " +
+                fourccText(pix.pixelformat) +
                 "; configure a size and pixel format the camera offers (v4l2-ctl -d " + settings_.devicePath +
                 " --list-formats-ext)";
         return false;
@@ -181,8 +186,9 @@ bool V4l2Source::setFormat(std::string& error) {
     const std::uint32_t minLine = bpp * pix.width;
     bytesPerLine_ = pix.bytesperline == 0 ? minLine : pix.bytesperline;
     if (bpp != 0 && bytesPerLine_ < minLine) {
-        error = name_ + ": the driver reports " + std::to_string(pix.bytesperline) + " bytes per line, less than the " +
-                std::to_string(minLine) + " a row of " + fourccText(fourcc_) + " needs";
+        error = name_ + ": the driver reports " + std::to_string(pix.bytesperline) +
+                " bytes per line, less than the " + std::to_string(minLine) + " a row of " +
+                fourccText(fourcc_) + " needs";
         return false;
     }
     return true;
@@ -201,9 +207,10 @@ void V4l2Source::setFrameRate() {
     if (settings_.frameRateHz <= 0.0) return;
     if (!canSet) {
         if (!warnedControls_)
-            log_->warn("{}: the driver does not let the frame rate be set (no V4L2_CAP_TIMEPERFRAME); the "
-                       "configured {} fps is not applied, the camera runs at {:.3g} fps",
-                       name_, settings_.frameRateHz, driverFps_);
+            log_->warn(
+                "{}: the driver does not let the frame rate be set (no V4L2_CAP_TIMEPERFRAME); the "
+                "configured {} fps is not applied, the camera runs at {:.3g} fps",
+                name_, settings_.frameRateHz, driverFps_);
         return;
     }
     // A whole rate as 1/fps exactly; a fractional one (29.97) to a thousandth.
@@ -228,21 +235,23 @@ bool V4l2Source::setControl(std::uint32_t id, const char* what, int value, bool 
     q.id = id;
     if (xioctl(fd_, VIDIOC_QUERYCTRL, &q) < 0 || (q.flags & V4L2_CTRL_FLAG_DISABLED)) {
         if (warnIfMissing && !warnedControls_)
-            log_->warn("{}: the configuration sets {} but the driver has no such control; left as it is", name_, what);
+            log_->warn("{}: the configuration sets {} but the driver has no such control; left as it is",
+                       name_, what);
         return false;
     }
     if (value < q.minimum || value > q.maximum) {
         const int clamped = std::clamp(value, q.minimum, q.maximum);
         if (!warnedControls_)
-            log_->warn("{}: {} {} is outside the driver's {}..{}; using {}", name_, what, value, q.minimum, q.maximum,
-                       clamped);
+            log_->warn("{}: {} {} is outside the driver's {}..{}; using {}", name_, what, value, q.minimum,
+                       q.maximum, clamped);
         value = clamped;
     }
     v4l2_control c{};
     c.id = id;
     c.value = value;
     if (xioctl(fd_, VIDIOC_S_CTRL, &c) < 0) {
-        if (!warnedControls_) log_->warn("{}: setting {} to {} failed: {}", name_, what, value, errnoText(errno));
+        if (!warnedControls_)
+            log_->warn("{}: setting {} to {} failed: {}", name_, what, value, errnoText(errno));
         return false;
     }
     return true;
@@ -252,7 +261,8 @@ void V4l2Source::setControls() {
     if (settings_.exposure100us >= 0) {
         // UVC cameras ignore (or refuse) an absolute exposure while their auto exposure runs.
         setControl(V4L2_CID_EXPOSURE_AUTO, "auto exposure (to manual)", V4L2_EXPOSURE_MANUAL, false);
-        setControl(V4L2_CID_EXPOSURE_ABSOLUTE, "exposure (V4L2_CID_EXPOSURE_ABSOLUTE)", settings_.exposure100us, true);
+        setControl(V4L2_CID_EXPOSURE_ABSOLUTE, "exposure (V4L2_CID_EXPOSURE_ABSOLUTE)",
+                   settings_.exposure100us, true);
     }
     if (settings_.gain >= 0) {
         setControl(V4L2_CID_AUTOGAIN, "auto gain (off)", 0, false);
@@ -273,12 +283,14 @@ bool V4l2Source::startStreaming(std::string& error) {
         return false;
     }
     if (req.count < 2) {
-        error = name_ + ": the driver granted " + std::to_string(req.count) + " buffers; streaming needs at least 2";
+        error = name_ + ": the driver granted " + std::to_string(req.count) +
+                " buffers; streaming needs at least 2";
         return false;
     }
     const std::size_t minBytes =
-        fourcc_ == kMjpg ? 4 : static_cast<std::size_t>(bytesPerLine_) * (settings_.heightPx - 1) +
-                                   static_cast<std::size_t>(settings_.widthPx) * (fourcc_ == kGrey ? 1 : 2);
+        fourcc_ == kMjpg ? 4
+                         : static_cast<std::size_t>(bytesPerLine_) * (settings_.heightPx - 1) +
+                               static_cast<std::size_t>(settings_.widthPx) * (fourcc_ == kGrey ? 1 : 2);
     buffers_.reserve(req.count);
     for (std::uint32_t i = 0; i < req.count; ++i) {
         v4l2_buffer b{};
@@ -297,8 +309,8 @@ bool V4l2Source::startStreaming(std::string& error) {
             return false;
         }
         if (b.length < minBytes) {
-            error = name_ + ": buffer " + std::to_string(i) + " holds " + std::to_string(b.length) + " bytes, a frame needs " +
-                    std::to_string(minBytes);
+            error = name_ + ": buffer " + std::to_string(i) + " holds " + std::to_string(b.length) +
+                    " bytes, a frame needs " + std::to_string(minBytes);
             return false;
         }
         void* p = ::mmap(nullptr, b.length, PROT_READ | PROT_WRITE, MAP_SHARED, fd_, b.m.offset);
@@ -388,15 +400,17 @@ std::int64_t V4l2Source::trackSequence(std::uint32_t raw) {
         const std::uint32_t step = raw - lastRawSequence_;
         if (step == 0 || step > 0x80000000u) {
             if (!loggedReset_)
-                log_->warn("{}: sequence went from {} to {}; not counted as drops", name_, lastRawSequence_, raw);
+                log_->warn("{}: sequence went from {} to {}; not counted as drops", name_, lastRawSequence_,
+                           raw);
             loggedReset_ = true;
             sequence_ += 1;
         } else {
             if (step > 1) {
                 counters_.droppedFrames += step - 1;
                 if (!loggedDrop_)
-                    log_->info("{}: the driver dropped {} frame(s) before sequence {}; further drops are counted",
-                               name_, step - 1, raw);
+                    log_->info(
+                        "{}: the driver dropped {} frame(s) before sequence {}; further drops are counted",
+                        name_, step - 1, raw);
                 loggedDrop_ = true;
             }
             sequence_ += step;
@@ -418,7 +432,8 @@ GrabStatus V4l2Source::grab(cv::Mat& out, FrameInfo& info, int timeoutMs, std::s
     if (out.rows != settings_.heightPx || out.cols != settings_.widthPx || out.type() != cvType_) {
         HG_ASSERT(false, "grab() needs `out` allocated with format()");
     }
-    const std::int64_t deadlineNs = monoNowNs() + static_cast<std::int64_t>(std::max(timeoutMs, 0)) * 1'000'000;
+    const std::int64_t deadlineNs =
+        monoNowNs() + static_cast<std::int64_t>(std::max(timeoutMs, 0)) * 1'000'000;
     for (;;) {
         const std::int64_t leftNs = std::max<std::int64_t>(0, deadlineNs - monoNowNs());
         pollfd p{fd_, POLLIN, 0};
@@ -432,8 +447,8 @@ GrabStatus V4l2Source::grab(cv::Mat& out, FrameInfo& info, int timeoutMs, std::s
             // The kernel says POLLERR|POLLHUP once the device is unregistered (unplug), POLLERR alone
             // when the queue is in error; either way this stream cannot continue.
             return lose(std::string("poll reported") + ((p.revents & POLLERR) ? " POLLERR" : "") +
-                            ((p.revents & POLLHUP) ? " POLLHUP" : "") + ((p.revents & POLLNVAL) ? " POLLNVAL" : "") +
-                            " (device unplugged or failed)",
+                            ((p.revents & POLLHUP) ? " POLLHUP" : "") +
+                            ((p.revents & POLLNVAL) ? " POLLNVAL" : "") + " (device unplugged or failed)",
                         detail);
         }
         if (!(p.revents & POLLIN)) continue;
@@ -446,14 +461,16 @@ GrabStatus V4l2Source::grab(cv::Mat& out, FrameInfo& info, int timeoutMs, std::s
             return lose("VIDIOC_DQBUF failed: " + errnoText(errno), detail);
         }
         if (b.index >= buffers_.size() || !queued_[b.index])
-            return skip(&V4l2Counters::bogusBuffers,
-                        "the driver returned buffer " + std::to_string(b.index) + ", which was not queued; ignored",
-                        detail);
+            return skip(
+                &V4l2Counters::bogusBuffers,
+                "the driver returned buffer " + std::to_string(b.index) + ", which was not queued; ignored",
+                detail);
         queued_[b.index] = false;
 
         if ((b.flags & V4L2_BUF_FLAG_TIMESTAMP_MASK) != V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC) {
             (void)requeue(b.index);
-            clockRefused_ = name_ + ": a buffer came stamped with a clock other than CLOCK_MONOTONIC (flags 0x" +
+            clockRefused_ = name_ +
+                            ": a buffer came stamped with a clock other than CLOCK_MONOTONIC (flags 0x" +
                             fmt::format("{:x}", b.flags) + "); this camera's timestamps cannot be paired";
             return lose(clockRefused_, detail);
         }
@@ -464,8 +481,10 @@ GrabStatus V4l2Source::grab(cv::Mat& out, FrameInfo& info, int timeoutMs, std::s
         GrabStatus status = GrabStatus::Frame;
         std::string why;
         if (b.flags & V4L2_BUF_FLAG_ERROR) {
-            status = skip(&V4l2Counters::errorBuffers,
-                          "the driver flagged buffer of sequence " + std::to_string(b.sequence) + " as corrupt", detail);
+            status =
+                skip(&V4l2Counters::errorBuffers,
+                     "the driver flagged buffer of sequence " + std::to_string(b.sequence) + " as corrupt",
+                     detail);
         } else {
             const std::size_t bytes = std::min<std::size_t>(b.bytesused, buffers_[b.index].length);
             if (!convert(static_cast<const std::uint8_t*>(buffers_[b.index].start), bytes, out, why)) {
@@ -510,8 +529,8 @@ bool V4l2Source::convert(const std::uint8_t* data, std::size_t bytes, cv::Mat& o
             return false;
         }
         if (into.data != out.data) {
-            why = "MJPG frame is " + std::to_string(into.cols) + "x" + std::to_string(into.rows) + ", expected " +
-                  std::to_string(w) + "x" + std::to_string(h);
+            why = "MJPG frame is " + std::to_string(into.cols) + "x" + std::to_string(into.rows) +
+                  ", expected " + std::to_string(w) + "x" + std::to_string(h);
             return false;
         }
         return true;

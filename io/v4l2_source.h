@@ -5,9 +5,10 @@
 // formats (GREY, Y16, YUYV); MJPG decoding allocates inside libjpeg.
 #pragma once
 
+#include <spdlog/logger.h>
+
 #include <cstdint>
 #include <memory>
-#include <spdlog/logger.h>
 #include <string>
 #include <vector>
 
@@ -16,9 +17,9 @@
 namespace hotgauge::io {
 
 struct V4l2Settings {
-    std::string devicePath;            // "/dev/video0", or a /dev/v4l/by-id/ link (stable over replugs)
+    std::string devicePath;  // "/dev/video0", or a /dev/v4l/by-id/ link (stable over replugs)
     Side side = Side::Left;
-    int widthPx = 0;                   // the size the driver must grant exactly
+    int widthPx = 0;  // the size the driver must grant exactly
     int heightPx = 0;
     std::string pixelFormat = "GREY";  // GREY, Y16, YUYV or MJPG (MJPEG accepted); Y16 gives CV_16UC1
     double frameRateHz = 0.0;          // asked with VIDIOC_S_PARM; 0 = leave the driver's rate
@@ -39,7 +40,7 @@ struct V4l2Counters {
 };
 
 class V4l2Source final : public FrameSource {
-public:
+  public:
     explicit V4l2Source(V4l2Settings settings);
     ~V4l2Source() override;
     V4l2Source(const V4l2Source&) = delete;
@@ -57,7 +58,7 @@ public:
     [[nodiscard]] V4l2Counters v4l2Counters() const { return v4l2Counters_; }
     [[nodiscard]] const V4l2Settings& settings() const { return settings_; }
 
-private:
+  private:
     struct Mapping {
         void* start = nullptr;
         std::size_t length = 0;

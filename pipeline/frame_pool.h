@@ -8,8 +8,8 @@
 #include <atomic>
 #include <bit>
 #include <cstdint>
-#include <optional>
 #include <opencv2/core.hpp>
+#include <optional>
 #include <vector>
 
 #include "io/frame_source.h"
@@ -17,13 +17,13 @@
 namespace hotgauge::pipeline {
 
 struct FrameSlot {
-    cv::Mat image;            // the source's format, allocated once
-    io::FrameInfo info;       // from the source
+    cv::Mat image;                    // the source's format, allocated once
+    io::FrameInfo info;               // from the source
     std::int64_t receivedMonoNs = 0;  // when the capture stage got it (CLOCK_MONOTONIC)
 };
 
 class FramePool {
-public:
+  public:
     static constexpr int kMaxSlots = 64;
 
     FramePool(const io::FrameFormat& format, int count) : slots_(static_cast<size_t>(count)) {
@@ -32,7 +32,8 @@ public:
         // touched, and acquire() hands out the lowest free slot, so the highest slots are first
         // used minutes or days later, when a stall fills the rings — resident memory would then
         // step up by a frame per camera (bench_pipeline saw +7.8 MiB steps at 2704x1520).
-        for (FrameSlot& s : slots_) s.image.create(format.size, format.type), s.image.setTo(cv::Scalar::all(0));
+        for (FrameSlot& s : slots_)
+            s.image.create(format.size, format.type), s.image.setTo(cv::Scalar::all(0));
         free_.store(count == kMaxSlots ? ~std::uint64_t{0} : (std::uint64_t{1} << count) - 1);
     }
     FramePool(const FramePool&) = delete;
@@ -42,7 +43,8 @@ public:
         std::uint64_t m = free_.load(std::memory_order_acquire);
         while (m) {
             const int i = std::countr_zero(m);
-            if (free_.compare_exchange_weak(m, m & ~(std::uint64_t{1} << i), std::memory_order_acq_rel)) return i;
+            if (free_.compare_exchange_weak(m, m & ~(std::uint64_t{1} << i), std::memory_order_acq_rel))
+                return i;
         }
         return std::nullopt;
     }
@@ -56,7 +58,7 @@ public:
     [[nodiscard]] int count() const { return static_cast<int>(slots_.size()); }
     [[nodiscard]] int available() const { return std::popcount(free_.load(std::memory_order_relaxed)); }
 
-private:
+  private:
     std::vector<FrameSlot> slots_;
     std::atomic<std::uint64_t> free_{0};
 };

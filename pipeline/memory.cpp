@@ -22,8 +22,10 @@ MemoryFigures memoryFigures() {
     std::ifstream in("/proc/self/status");
     std::string line;
     while (std::getline(in, line)) {
-        if (line.rfind("VmRSS:", 0) == 0) m.rss = std::atof(line.c_str() + 6) / 1024.0;
-        else if (line.rfind("RssAnon:", 0) == 0) m.rssAnon = std::atof(line.c_str() + 8) / 1024.0;
+        if (line.rfind("VmRSS:", 0) == 0)
+            m.rss = std::atof(line.c_str() + 6) / 1024.0;
+        else if (line.rfind("RssAnon:", 0) == 0)
+            m.rssAnon = std::atof(line.c_str() + 8) / 1024.0;
     }
     const struct mallinfo2 mi = mallinfo2();
     m.heapInUse = static_cast<double>(mi.uordblks + mi.hblkhd) / kMiB;

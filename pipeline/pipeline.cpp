@@ -66,8 +66,8 @@ struct Pipeline::Impl {
         // set while the camera is still being opened at start (a partner's first frames wait for it).
         std::atomic<bool> down{false};
         std::atomic<bool> ended{false};
-        std::atomic<std::int64_t> frames{0}, droppedBySource{0}, droppedEvicted{0}, droppedNoBuffer{0}, droppedBusy{0},
-            errorFrames{0}, unpaired{0}, reconnects{0}, losses{0};
+        std::atomic<std::int64_t> frames{0}, droppedBySource{0}, droppedEvicted{0}, droppedNoBuffer{0},
+            droppedBusy{0}, errorFrames{0}, unpaired{0}, reconnects{0}, losses{0};
         mutable std::mutex problemMutex;
         std::string lastProblem;
     };
@@ -97,8 +97,8 @@ struct Pipeline::Impl {
     std::atomic<std::int64_t> pairs{0}, published{0}, valid{0};
     SampleWindow stageTime[kStageCount], latency, pairSkew, publishInterval;
 
-    Impl(std::shared_ptr<const measure::MeasurementEngine> e, std::array<io::FrameSourcePtr, 2> s, const PipelineOptions& o,
-         std::vector<MeasurementSink*> sinkList)
+    Impl(std::shared_ptr<const measure::MeasurementEngine> e, std::array<io::FrameSourcePtr, 2> s,
+         const PipelineOptions& o, std::vector<MeasurementSink*> sinkList)
         : engine(std::move(e)),
           sources(std::move(s)),
           opt(o),
@@ -138,7 +138,8 @@ struct Pipeline::Impl {
     void sleepUnlessStopped(std::int64_t ns) {
         const std::int64_t until = monoNowNs() + ns;
         while (running.load() && monoNowNs() < until)
-            std::this_thread::sleep_for(std::chrono::milliseconds(std::clamp<std::int64_t>((until - monoNowNs()) / 1'000'000, 1, opt.waitTimeoutMs)));
+            std::this_thread::sleep_for(std::chrono::milliseconds(
+                std::clamp<std::int64_t>((until - monoNowNs()) / 1'000'000, 1, opt.waitTimeoutMs)));
     }
 
     void setProblem(int k, const std::string& why) {
@@ -164,8 +165,10 @@ struct Pipeline::Impl {
         FramePool& pool = *pools[k];
         SpscRing<int>& out = captureRing[k];
         const io::FrameFormat fmt = src.format();
-        const std::int64_t period = static_cast<std::int64_t>(1e9 / (fmt.nominalFps > 0 ? fmt.nominalFps : 30.0));
-        const std::int64_t stallNs = std::max<std::int64_t>(opt.stallMinMs * 1'000'000LL, opt.stallPeriods * period);
+        const std::int64_t period =
+            static_cast<std::int64_t>(1e9 / (fmt.nominalFps > 0 ? fmt.nominalFps : 30.0));
+        const std::int64_t stallNs =
+            std::max<std::int64_t>(opt.stallMinMs * 1'000'000LL, opt.stallPeriods * period);
         const int grabTimeoutMs = static_cast<int>(std::min<std::int64_t>(100, stallNs / 1'000'000));
         // A frame with no free buffer goes here and is dropped; written now, as the pool's slots.
         cv::Mat scratch = cv::Mat::zeros(fmt.size, fmt.type);
@@ -178,14 +181,16 @@ struct Pipeline::Impl {
             if (!src.isOpen()) {
                 const std::int64_t now = monoNowNs();
                 if (now < nextOpenNs) {
-                    sleepUnlessStopped(std::min<std::int64_t>(nextOpenNs - now, opt.waitTimeoutMs * 1'000'000LL));
+                    sleepUnlessStopped(
+                        std::min<std::int64_t>(nextOpenNs - now, opt.waitTimeoutMs * 1'000'000LL));
                     continue;
                 }
                 const std::string err = src.open();
                 if (!err.empty()) {
                     // Said once per outage, not once per retry.
-                    if (!failingToOpen) log->warn("{} cannot be opened: {}; retrying every {} to {} s", src.name(), err,
-                                                  opt.reconnectMinMs / 1000.0, opt.reconnectMaxMs / 1000.0);
+                    if (!failingToOpen)
+                        log->warn("{} cannot be opened: {}; retrying every {} to {} s", src.name(), err,
+                                  opt.reconnectMinMs / 1000.0, opt.reconnectMaxMs / 1000.0);
                     failingToOpen = true;
                     setProblem(k, err);
                     cams[k].up.store(false);
@@ -198,8 +203,8 @@ struct Pipeline::Impl {
                     ++cams[k].reconnects;
                     log->info("{} is back", src.name());
                 } else {
-                    log->info("{} streaming {}x{} {} at {:.1f} Hz", src.name(), fmt.size.width, fmt.size.height,
-                              fmt.type == CV_16UC1 ? "16-bit" : "8-bit", fmt.nominalFps);
+                    log->info("{} streaming {}x{} {} at {:.1f} Hz", src.name(), fmt.size.width,
+                              fmt.size.height, fmt.type == CV_16UC1 ? "16-bit" : "8-bit", fmt.nominalFps);
                 }
                 everOpened = true;
                 failingToOpen = false;
@@ -222,62 +227,64 @@ struct Pipeline::Impl {
             cams[k].errorFrames.store(sc.errorFrames);
             if (st != io::GrabStatus::Frame && slot) pool.release(*slot);
             switch (st) {
-            case io::GrabStatus::Frame: {
-                const std::int64_t now = monoNowNs();
-                lastFrameNs = now;
-                if (!slot) {
-                    ++cams[k].droppedNoBuffer;
+                case io::GrabStatus::Frame: {
+                    const std::int64_t now = monoNowNs();
+                    lastFrameNs = now;
+                    if (!slot) {
+                        ++cams[k].droppedNoBuffer;
+                        break;
+                    }
+                    FrameSlot& fs = pool.slot(*slot);
+                    fs.info = info;
+                    fs.receivedMonoNs = now;
+                    ++cams[k].frames;
+                    if (fmt.live) {
+                        if (const auto evicted = out.pushEvictOldest(*slot)) {
+                            pool.release(*evicted);
+                            ++cams[k].droppedEvicted;
+                        }
+                    } else {
+                        while (!out.tryPush(*slot)) {
+                            if (!running.load()) {
+                                pool.release(*slot);
+                                break;
+                            }
+                            std::this_thread::sleep_for(std::chrono::milliseconds(1));
+                        }
+                    }
                     break;
                 }
-                FrameSlot& fs = pool.slot(*slot);
-                fs.info = info;
-                fs.receivedMonoNs = now;
-                ++cams[k].frames;
-                if (fmt.live) {
-                    if (const auto evicted = out.pushEvictOldest(*slot)) {
-                        pool.release(*evicted);
-                        ++cams[k].droppedEvicted;
+                case io::GrabStatus::Timeout:
+                    if (fmt.live && monoNowNs() - lastFrameNs > stallNs) {
+                        char why[96];
+                        std::snprintf(why, sizeof why, "no frame for %.1f s",
+                                      (monoNowNs() - lastFrameNs) * 1e-9);
+                        cameraDown(k, why);
+                        nextOpenNs = monoNowNs() + backoffMs * 1'000'000LL;
                     }
-                } else {
-                    while (!out.tryPush(*slot)) {
-                        if (!running.load()) {
-                            pool.release(*slot);
-                            break;
-                        }
-                        std::this_thread::sleep_for(std::chrono::milliseconds(1));
-                    }
-                }
-                break;
-            }
-            case io::GrabStatus::Timeout:
-                if (fmt.live && monoNowNs() - lastFrameNs > stallNs) {
-                    char why[96];
-                    std::snprintf(why, sizeof why, "no frame for %.1f s", (monoNowNs() - lastFrameNs) * 1e-9);
-                    cameraDown(k, why);
+                    break;
+                case io::GrabStatus::Skipped:
+                    // Said once per cause (a camera sending broken frames would flood the log), the
+                    // rest at debug; every one is counted (errorFrames).
+                    if (newSkipCause(skipCauses, detail))
+                        log->warn(
+                            "{}: frame skipped, counted as an error frame: {} (further frames skipped for "
+                            "this "
+                            "cause are logged at debug level)",
+                            src.name(), detail);
+                    else
+                        log->debug("{}: frame skipped: {}", src.name(), detail);
+                    break;
+                case io::GrabStatus::Lost:
+                    cameraDown(k, detail.empty() ? "the device is gone" : detail);
                     nextOpenNs = monoNowNs() + backoffMs * 1'000'000LL;
-                }
-                break;
-            case io::GrabStatus::Skipped:
-                // Said once per cause (a camera sending broken frames would flood the log), the
-                // rest at debug; every one is counted (errorFrames).
-                if (newSkipCause(skipCauses, detail))
-                    log->warn(
-                        "{}: frame skipped, counted as an error frame: {} (further frames skipped for this "
-                        "cause are logged at debug level)",
-                        src.name(), detail);
-                else
-                    log->debug("{}: frame skipped: {}", src.name(), detail);
-                break;
-            case io::GrabStatus::Lost:
-                cameraDown(k, detail.empty() ? "the device is gone" : detail);
-                nextOpenNs = monoNowNs() + backoffMs * 1'000'000LL;
-                break;
-            case io::GrabStatus::End:
-                log->info("{}: end of the recording", src.name());
-                cams[k].ended.store(true);
-                pairWaker.notify();
-                if (src.isOpen()) src.close();
-                return;
+                    break;
+                case io::GrabStatus::End:
+                    log->info("{}: end of the recording", src.name());
+                    cams[k].ended.store(true);
+                    pairWaker.notify();
+                    if (src.isOpen()) src.close();
+                    return;
             }
         }
         if (src.isOpen()) src.close();
@@ -341,8 +348,10 @@ struct Pipeline::Impl {
                 while (auto slot = captureRing[k].tryPop()) {
                     const FrameSlot& fs = pools[k]->slot(*slot);
                     const measure::StampRef ref{fs.info.monoNs, fs.info.sequence, *slot};
-                    if (k == 0) pairer.pushLeft(ref);
-                    else pairer.pushRight(ref);
+                    if (k == 0)
+                        pairer.pushLeft(ref);
+                    else
+                        pairer.pushRight(ref);
                     any = true;
                 }
                 if (endedNow && !ended[k]) pairer.markEnded(k);
@@ -370,15 +379,16 @@ struct Pipeline::Impl {
                 return;
             }
             if (!any)
-                pairWaker.wait(std::chrono::milliseconds(opt.waitTimeoutMs),
-                               [this] { return !captureRing[0].empty() || !captureRing[1].empty() || !running.load(); });
+                pairWaker.wait(std::chrono::milliseconds(opt.waitTimeoutMs), [this] {
+                    return !captureRing[0].empty() || !captureRing[1].empty() || !running.load();
+                });
         }
     }
 
     // ---- register, fuse, size: one step of the engine each ------------------------------------
     template <class Step>
-    void runStep(StageThread me, Stage stage, SpscRing<int>& in, SpscRing<int>& out, std::atomic<bool>& upstreamDone,
-                 std::atomic<bool>& done, Step step) {
+    void runStep(StageThread me, Stage stage, SpscRing<int>& in, SpscRing<int>& out,
+                 std::atomic<bool>& upstreamDone, std::atomic<bool>& done, Step step) {
         while (running.load()) {
             beat(me);
             const std::optional<int> j = in.popWait(std::chrono::milliseconds(opt.waitTimeoutMs));
@@ -393,7 +403,8 @@ struct Pipeline::Impl {
             const auto t0 = std::chrono::steady_clock::now();
             step(jobs[static_cast<size_t>(*j)]);
             stageTime[static_cast<int>(stage)].add(
-                std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - t0).count());
+                std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - t0)
+                    .count());
             const bool pushed = out.tryPush(*j);
             CV_Assert(pushed);
         }
@@ -483,16 +494,20 @@ struct Pipeline::Impl {
             const bool back = freeJobs.tryPush(*j);
             CV_Assert(back);
             stageTime[static_cast<int>(Stage::Publish)].add(
-                std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - t0).count());
+                std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - t0)
+                    .count());
         }
     }
 };
 
-Pipeline::Pipeline(std::shared_ptr<const measure::MeasurementEngine> engine, std::array<io::FrameSourcePtr, 2> sources,
-                   const PipelineOptions& options, std::vector<MeasurementSink*> sinks)
+Pipeline::Pipeline(std::shared_ptr<const measure::MeasurementEngine> engine,
+                   std::array<io::FrameSourcePtr, 2> sources, const PipelineOptions& options,
+                   std::vector<MeasurementSink*> sinks)
     : impl_(std::make_unique<Impl>(std::move(engine), std::move(sources), options, std::move(sinks))) {}
 
-void Pipeline::setEngine(std::shared_ptr<const measure::MeasurementEngine> engine) { impl_->engine.store(std::move(engine)); }
+void Pipeline::setEngine(std::shared_ptr<const measure::MeasurementEngine> engine) {
+    impl_->engine.store(std::move(engine));
+}
 
 Pipeline::~Pipeline() { stop(); }
 
@@ -524,7 +539,8 @@ void Pipeline::stop() {
         return;
     }
     d.pairWaker.notify();
-    for (SpscRing<int>* r : {&d.registerRing, &d.fuseRing, &d.sizeRing, &d.publishRing, &d.freeJobs}) r->notify();
+    for (SpscRing<int>* r : {&d.registerRing, &d.fuseRing, &d.sizeRing, &d.publishRing, &d.freeJobs})
+        r->notify();
     for (std::thread& t : d.threads)
         if (t.joinable()) t.join();
     d.threads.clear();
@@ -573,7 +589,8 @@ PipelineStats Pipeline::stats() const {
 
 std::array<std::int64_t, kThreadCount> Pipeline::beats() const {
     std::array<std::int64_t, kThreadCount> b{};
-    for (int i = 0; i < kThreadCount; ++i) b[static_cast<size_t>(i)] = impl_->beats[static_cast<size_t>(i)].load();
+    for (int i = 0; i < kThreadCount; ++i)
+        b[static_cast<size_t>(i)] = impl_->beats[static_cast<size_t>(i)].load();
     return b;
 }
 

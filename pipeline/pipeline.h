@@ -23,24 +23,24 @@ namespace hotgauge::pipeline {
 
 // One publication: a measured pair, or (no pair) the news that a camera is down.
 struct PublishedMeasurement {
-    std::uint64_t sequence = 0;        // +1 per publication, from 1
+    std::uint64_t sequence = 0;  // +1 per publication, from 1
     measure::Measurement m;
-    bool fromPair = false;             // false: no pair could be measured (a camera is down)
-    std::int64_t leftIndex = 0, rightIndex = 0;   // the cameras' frame sequence numbers
-    std::int64_t leftMonoNs = 0, rightMonoNs = 0; // their capture timestamps
+    bool fromPair = false;                         // false: no pair could be measured (a camera is down)
+    std::int64_t leftIndex = 0, rightIndex = 0;    // the cameras' frame sequence numbers
+    std::int64_t leftMonoNs = 0, rightMonoNs = 0;  // their capture timestamps
     // The left capture time on the wall clock (ns since 1970, UTC) when its timestamp is this
     // host's clock now (live cameras, the synthetic station, a replay at its recorded pace); 0
     // for a replay at max pace (recorded timestamps have no wall clock).
     std::int64_t leftUtcNs = 0;
     std::int64_t publishedMonoNs = 0;
-    std::int64_t latencyNs = 0;        // capture of the later frame -> published
+    std::int64_t latencyNs = 0;  // capture of the later frame -> published
     bool cameraUp[2] = {false, false};
 };
 
 // Where measurements go (the CSV file, the Modbus registers, a test's memory). Called on the
 // publish thread for every publication, in order; must not block for long.
 class MeasurementSink {
-public:
+  public:
     virtual ~MeasurementSink() = default;
     virtual void publish(const PublishedMeasurement& p) = 0;
 };
@@ -52,27 +52,29 @@ struct PipelineOptions {
     // Pair jobs (bands, work buffers) preallocated: one per measuring stage and one waiting. More
     // would let pairs queue, and each queued pair adds its wait to the latency.
     int pairsInFlight = 4;
-    int reconnectMinMs = 500;          // first retry after a camera is lost; doubles up to ...
+    int reconnectMinMs = 500;  // first retry after a camera is lost; doubles up to ...
     int reconnectMaxMs = 5000;
-    int stallMinMs = 1000;             // a live camera silent for max(this, stallPeriods frames) is down
+    int stallMinMs = 1000;  // a live camera silent for max(this, stallPeriods frames) is down
     int stallPeriods = 5;
-    int waitTimeoutMs = 50;            // how long a stage sleeps before it looks at the stop flag
-    int downPublishMs = 200;           // with a camera down, an invalid publication this often
+    int waitTimeoutMs = 50;   // how long a stage sleeps before it looks at the stop flag
+    int downPublishMs = 200;  // with a camera down, an invalid publication this often
 };
 
 // Threads, in the order beats() reports them.
 enum class StageThread { CaptureLeft = 0, CaptureRight, Pair, Register, Fuse, Size, Publish };
 inline constexpr int kThreadCount = 7;
 [[nodiscard]] constexpr const char* threadName(int t) {
-    constexpr const char* names[] = {"capture-left", "capture-right", "pair", "register", "fuse", "size", "publish"};
+    constexpr const char* names[] = {"capture-left", "capture-right", "pair",   "register",
+                                     "fuse",         "size",          "publish"};
     return names[t];
 }
 
 class Pipeline {
-public:
+  public:
     // The sources are its own from here on; the sinks must outlive it.
-    Pipeline(std::shared_ptr<const measure::MeasurementEngine> engine, std::array<io::FrameSourcePtr, 2> sources,
-             const PipelineOptions& options, std::vector<MeasurementSink*> sinks);
+    Pipeline(std::shared_ptr<const measure::MeasurementEngine> engine,
+             std::array<io::FrameSourcePtr, 2> sources, const PipelineOptions& options,
+             std::vector<MeasurementSink*> sinks);
     ~Pipeline();
     Pipeline(const Pipeline&) = delete;
     Pipeline& operator=(const Pipeline&) = delete;
@@ -97,7 +99,7 @@ public:
     // Test hook (fault injection for the watchdog): the named stage stops taking work for `ms`.
     void injectStall(StageThread thread, int ms);
 
-private:
+  private:
     struct Impl;
     std::unique_ptr<Impl> impl_;
 };

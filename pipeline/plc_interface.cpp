@@ -129,10 +129,11 @@ void PlcInterface::writeMeasurementBlock() {
     b[reg::kStatus] = status;
     b[reg::kSequence] = static_cast<std::uint16_t>(last_.sequence & 0xFFFF);
     b[reg::kHeartbeat] = heartbeat_;
-    b[reg::kQuality] = static_cast<std::uint16_t>(static_cast<std::int16_t>(std::lround(std::clamp(m.qr, -100.0, 100.0) * 10)));
-    const std::uint32_t age =
-        lastMonoNs_ ? static_cast<std::uint32_t>(std::min<std::int64_t>((monoNowNs() - lastMonoNs_) / 1'000'000, 0xFFFFFFFELL))
-                    : 0xFFFFFFFFu;  // no measurement yet
+    b[reg::kQuality] = static_cast<std::uint16_t>(
+        static_cast<std::int16_t>(std::lround(std::clamp(m.qr, -100.0, 100.0) * 10)));
+    const std::uint32_t age = lastMonoNs_ ? static_cast<std::uint32_t>(std::min<std::int64_t>(
+                                                (monoNowNs() - lastMonoNs_) / 1'000'000, 0xFFFFFFFELL))
+                                          : 0xFFFFFFFFu;  // no measurement yet
     putUint32(b, reg::kAgeMs, age);
     const BarSummary bs = bars_.summary();
     putFloat(b, reg::kBarMean, bs.meanMm);
@@ -165,17 +166,19 @@ void PlcInterface::publish(const PublishedMeasurement& p) {
         const bool on = alarms_.state().active & bit;
         if (on)
             log->warn("{} alarm ON: {:.3f} mm against {:.3f} -{:.3f}/+{:.3f} mm (product {})", alarmName(bit),
-                      p.m.diameterMm, setpoints_.nominalMm, setpoints_.toleranceMinusMm, setpoints_.tolerancePlusMm,
-                      setpoints_.productId);
+                      p.m.diameterMm, setpoints_.nominalMm, setpoints_.toleranceMinusMm,
+                      setpoints_.tolerancePlusMm, setpoints_.productId);
         else
             log->info("{} alarm off", alarmName(bit));
     }
     if (bars_.update(p.publishedMonoNs, p.m.barPresent, p.m.valid, p.m.diameterMm)) {
         const BarSummary s = bars_.summary();
-        if (s.inBar) log->info("bar {} in view", s.barsCounted);
+        if (s.inBar)
+            log->info("bar {} in view", s.barsCounted);
         else if (s.samples)
-            log->info("bar {} gone: mean {:.3f} mm, min {:.3f}, max {:.3f} ({} diameters, head and tail excluded)",
-                      s.barsCounted, s.meanMm, s.minMm, s.maxMm, s.samples);
+            log->info(
+                "bar {} gone: mean {:.3f} mm, min {:.3f}, max {:.3f} ({} diameters, head and tail excluded)",
+                s.barsCounted, s.meanMm, s.minMm, s.maxMm, s.samples);
         else
             log->info("bar {} gone (too short to count a diameter)", s.barsCounted);
     }
@@ -223,8 +226,10 @@ std::uint8_t PlcInterface::onWrite(std::uint16_t start, std::span<const std::uin
     for (int f = 0; f < 8; f += 2) {
         const bool lo = first <= f && f <= last, hi = first <= f + 1 && f + 1 <= last;
         if (lo != hi) {
-            log->warn("PLC wrote half of the 32-bit setpoint at register {}: refused (exception 03); write both registers",
-                      reg::kSetpoints + f);
+            log->warn(
+                "PLC wrote half of the 32-bit setpoint at register {}: refused (exception 03); write both "
+                "registers",
+                reg::kSetpoints + f);
             return kIllegalValue;
         }
     }

@@ -29,9 +29,9 @@ namespace hotgauge::pipeline {
 
 // Register addresses (the contract with the PLC: docs/registers.md; keep them).
 namespace reg {
-inline constexpr std::uint16_t kDiameter = 0, kHeight = 2, kDeviation = 4, kStatus = 6, kSequence = 7, kHeartbeat = 8,
-                               kQuality = 9, kAgeMs = 10, kBarMean = 12, kBarMin = 14, kBarMax = 16, kBarsCounted = 18,
-                               kAlarmsCounted = 19;
+inline constexpr std::uint16_t kDiameter = 0, kHeight = 2, kDeviation = 4, kStatus = 6, kSequence = 7,
+                               kHeartbeat = 8, kQuality = 9, kAgeMs = 10, kBarMean = 12, kBarMin = 14,
+                               kBarMax = 16, kBarsCounted = 18, kAlarmsCounted = 19;
 inline constexpr std::uint16_t kMeasurementBlock = 20;  // registers 0..19
 inline constexpr std::uint16_t kHealth = 30;            // 30..49
 inline constexpr std::uint16_t kLeftFrames = 30, kLeftDropped = 32, kLeftReconnects = 34, kRightFrames = 36,
@@ -52,8 +52,8 @@ inline constexpr std::uint16_t kMapVersion = 80, kSoftwareMajor = 81, kSoftwareM
                                kSoftwarePatch = 83, kTestFloat = 84, kTestWord = 86;
 inline constexpr std::uint16_t kIdentityBlock = 20;
 inline constexpr std::uint16_t kSetpoints = 100;  // 100..109
-inline constexpr std::uint16_t kNominal = 100, kTolMinus = 102, kTolPlus = 104, kWarning = 106, kProductId = 108,
-                               kAcknowledge = 109;
+inline constexpr std::uint16_t kNominal = 100, kTolMinus = 102, kTolPlus = 104, kWarning = 106,
+                               kProductId = 108, kAcknowledge = 109;
 inline constexpr std::uint16_t kSetpointBlock = 10;
 inline constexpr std::uint16_t kTableSize = 110;
 }  // namespace reg
@@ -106,7 +106,7 @@ class MaxGapWindow {
 
 struct PlcOptions {
     io::WordOrder wordOrder = io::WordOrder::ABCD;
-    Setpoints defaults;             // until the PLC writes its own (or the persisted ones)
+    Setpoints defaults;  // until the PLC writes its own (or the persisted ones)
     AlarmOptions alarms;
     BarStatisticsOptions bars;
     // Called whenever the PLC changed the setpoints, to keep them for a restart; returns "" or
@@ -121,80 +121,80 @@ struct PlcOptions {
 enum class DefaultsOutcome { Unchanged, Applied, PlcSetpointsInForce };
 
 class PlcInterface final : public MeasurementSink {
-public:
-  // `table` must have reg::kTableSize registers; the setpoint range becomes writable. `fromPlc`:
-  // the initial setpoints are the PLC's (kept from the last run), not the config's defaults.
-  PlcInterface(io::RegisterTable& table, const PlcOptions& options, const Setpoints& initial,
-               bool fromPlc = false);
-  ~PlcInterface() override;
+  public:
+    // `table` must have reg::kTableSize registers; the setpoint range becomes writable. `fromPlc`:
+    // the initial setpoints are the PLC's (kept from the last run), not the config's defaults.
+    PlcInterface(io::RegisterTable& table, const PlcOptions& options, const Setpoints& initial,
+                 bool fromPlc = false);
+    ~PlcInterface() override;
 
-  void publish(const PublishedMeasurement& p) override;
-  // Health registers from the pipeline's figures (called by the owner, e.g. once a second).
-  void health(const PipelineStats& s, const ServiceHealth& service = {});
-  // Heartbeat (register 8) and measurement age (10-11) every 100 ms, whatever happens.
-  void startHeartbeat();
-  void stopHeartbeat();
+    void publish(const PublishedMeasurement& p) override;
+    // Health registers from the pipeline's figures (called by the owner, e.g. once a second).
+    void health(const PipelineStats& s, const ServiceHealth& service = {});
+    // Heartbeat (register 8) and measurement age (10-11) every 100 ms, whatever happens.
+    void startHeartbeat();
+    void stopHeartbeat();
 
-  [[nodiscard]] Setpoints setpoints() const;
-  [[nodiscard]] AlarmState alarms() const;
-  [[nodiscard]] BarSummary bars() const;
-  // A change of calibration state (bit 7).
-  void setCalibrated(bool loaded);
-  // A reloaded config's alarm and bar rules (state kept; the setpoints stay the PLC's).
-  void setRules(const AlarmOptions& alarms, const BarStatisticsOptions& bars);
-  // A reloaded config's tolerance defaults: they apply when no PLC setpoint is in force (the PLC
-  // never wrote, nor did it before a restart); the PLC's setpoints, once written, stay.
-  DefaultsOutcome setDefaults(const Setpoints& defaults);
-  // True once the setpoints in force are the PLC's.
-  [[nodiscard]] bool plcSetpointsInForce() const;
+    [[nodiscard]] Setpoints setpoints() const;
+    [[nodiscard]] AlarmState alarms() const;
+    [[nodiscard]] BarSummary bars() const;
+    // A change of calibration state (bit 7).
+    void setCalibrated(bool loaded);
+    // A reloaded config's alarm and bar rules (state kept; the setpoints stay the PLC's).
+    void setRules(const AlarmOptions& alarms, const BarStatisticsOptions& bars);
+    // A reloaded config's tolerance defaults: they apply when no PLC setpoint is in force (the PLC
+    // never wrote, nor did it before a restart); the PLC's setpoints, once written, stay.
+    DefaultsOutcome setDefaults(const Setpoints& defaults);
+    // True once the setpoints in force are the PLC's.
+    [[nodiscard]] bool plcSetpointsInForce() const;
 
-private:
-  std::uint8_t onWrite(std::uint16_t start, std::span<const std::uint16_t> words,
-                       const io::RegisterTable::Done& done);
-  void applyFromPlc(const Setpoints& s, int writes);  // with mutex_ held
-  void acknowledgeFromPlc();                          // with mutex_ held
-  void save();                                        // the saver thread
-  void writeMeasurementBlock();                       // with mutex_ held
-  void writeSetpointBlock();                          // with mutex_ held
-  void writeIdentityBlock();
-  void writeGapRegister(std::int64_t gapNs);  // with mutex_ held
-  void beat();                                // the heartbeat thread
-  void putFloat(std::uint16_t* block, std::uint16_t offset, double v) const;
-  void putUint32(std::uint16_t* block, std::uint16_t offset, std::uint32_t v) const;
+  private:
+    std::uint8_t onWrite(std::uint16_t start, std::span<const std::uint16_t> words,
+                         const io::RegisterTable::Done& done);
+    void applyFromPlc(const Setpoints& s, int writes);  // with mutex_ held
+    void acknowledgeFromPlc();                          // with mutex_ held
+    void save();                                        // the saver thread
+    void writeMeasurementBlock();                       // with mutex_ held
+    void writeSetpointBlock();                          // with mutex_ held
+    void writeIdentityBlock();
+    void writeGapRegister(std::int64_t gapNs);  // with mutex_ held
+    void beat();                                // the heartbeat thread
+    void putFloat(std::uint16_t* block, std::uint16_t offset, double v) const;
+    void putUint32(std::uint16_t* block, std::uint16_t offset, std::uint32_t v) const;
 
-  io::RegisterTable& table_;
-  PlcOptions opt_;
-  mutable std::mutex mutex_;
-  Setpoints setpoints_;
-  ToleranceAlarms alarms_;
-  BarStatistics bars_;
-  PublishedMeasurement last_;
-  std::int64_t lastMonoNs_ = 0;  // when the last measurement was published
-  std::uint16_t heartbeat_ = 0;
-  MaxGapWindow gaps_{60'000'000'000LL};  // the last minute
-  bool plcInForce_ = false;
-  std::int64_t savesFailed_ = 0;
-  bool calibrated_ = true;
-  std::atomic<bool> beating_{false};
-  std::thread beat_;
+    io::RegisterTable& table_;
+    PlcOptions opt_;
+    mutable std::mutex mutex_;
+    Setpoints setpoints_;
+    ToleranceAlarms alarms_;
+    BarStatistics bars_;
+    PublishedMeasurement last_;
+    std::int64_t lastMonoNs_ = 0;  // when the last measurement was published
+    std::uint16_t heartbeat_ = 0;
+    MaxGapWindow gaps_{60'000'000'000LL};  // the last minute
+    bool plcInForce_ = false;
+    std::int64_t savesFailed_ = 0;
+    bool calibrated_ = true;
+    std::atomic<bool> beating_{false};
+    std::thread beat_;
 
-  // Setpoint saves (with fsync) run on a thread of their own so the Modbus server keeps serving
-  // the pollers; a write is answered once its value is on disk (or refused with 04). Writes that
-  // arrive during a save are saved together: the latest value wins, each gets its answer.
-  struct SaveRequest {
-      Setpoints values;
-      bool acknowledge = false;
-      io::RegisterTable::Done done;
-  };
-  std::mutex saveMutex_;
-  std::condition_variable saveCv_;
-  std::vector<SaveRequest> saveQueue_;  // guarded by saveMutex_
-  bool saverStop_ = false;              // guarded by saveMutex_
-  std::thread saver_;
-  // Guarded by mutex_: writes handed to the saver and not yet answered, and the setpoint words
-  // they leave (the next write merges with these, not with the registers still in force).
-  int inFlight_ = 0;
-  std::array<std::uint16_t, reg::kSetpointBlock> latestWords_{};
+    // Setpoint saves (with fsync) run on a thread of their own so the Modbus server keeps serving
+    // the pollers; a write is answered once its value is on disk (or refused with 04). Writes that
+    // arrive during a save are saved together: the latest value wins, each gets its answer.
+    struct SaveRequest {
+        Setpoints values;
+        bool acknowledge = false;
+        io::RegisterTable::Done done;
+    };
+    std::mutex saveMutex_;
+    std::condition_variable saveCv_;
+    std::vector<SaveRequest> saveQueue_;  // guarded by saveMutex_
+    bool saverStop_ = false;              // guarded by saveMutex_
+    std::thread saver_;
+    // Guarded by mutex_: writes handed to the saver and not yet answered, and the setpoint words
+    // they leave (the next write merges with these, not with the registers still in force).
+    int inFlight_ = 0;
+    std::array<std::uint16_t, reg::kSetpointBlock> latestWords_{};
 };
 
 }  // namespace hotgauge::pipeline

@@ -14,7 +14,7 @@ namespace hotgauge::pipeline {
 
 // Thread-safe: publish() from the publish thread, latest() from anywhere.
 class LatestMeasurement final : public MeasurementSink {
-public:
+  public:
     void publish(const PublishedMeasurement& p) override {
         std::lock_guard<std::mutex> lock(mutex_);
         latest_ = p;
@@ -30,14 +30,14 @@ public:
         return lastValid_;
     }
 
-private:
+  private:
     mutable std::mutex mutex_;
     PublishedMeasurement latest_, lastValid_;
 };
 
 // Every publication, in order. Thread-safe like LatestMeasurement.
 class CollectingSink final : public MeasurementSink {
-public:
+  public:
     explicit CollectingSink(size_t reserve = 0) { all_.reserve(reserve); }
     void publish(const PublishedMeasurement& p) override {
         std::lock_guard<std::mutex> lock(mutex_);
@@ -48,7 +48,7 @@ public:
         return all_;
     }
 
-private:
+  private:
     mutable std::mutex mutex_;
     std::vector<PublishedMeasurement> all_;
 };
@@ -59,18 +59,18 @@ private:
 // file mechanics (append across restarts, whole rows, counted failures, rotation) are
 // io::CsvAppender's. publish() on the publish thread; rowsNotWritten() and writing() from any.
 class CsvFileSink final : public MeasurementSink {
-public:
-  // Appends to the file (a new or empty one gets the header; one with another header is
-  // refused). "" or why not.
-  [[nodiscard]] std::string open(const std::string& path, const io::CsvAppenderOptions& options = {});
-  void publish(const PublishedMeasurement& p) override;
-  // Rows that could not be written (disk full, ...) since open().
-  [[nodiscard]] std::int64_t rowsNotWritten() const { return file_.rowsNotWritten(); }
-  // False while rows fail to be written.
-  [[nodiscard]] bool writing() const { return file_.writing(); }
+  public:
+    // Appends to the file (a new or empty one gets the header; one with another header is
+    // refused). "" or why not.
+    [[nodiscard]] std::string open(const std::string& path, const io::CsvAppenderOptions& options = {});
+    void publish(const PublishedMeasurement& p) override;
+    // Rows that could not be written (disk full, ...) since open().
+    [[nodiscard]] std::int64_t rowsNotWritten() const { return file_.rowsNotWritten(); }
+    // False while rows fail to be written.
+    [[nodiscard]] bool writing() const { return file_.writing(); }
 
-private:
-  io::CsvAppender file_;
+  private:
+    io::CsvAppender file_;
 };
 
 }  // namespace hotgauge::pipeline

@@ -28,7 +28,7 @@ inline constexpr std::size_t kCacheLine = 64;
 // Where a consumer sleeps. A ring has its own; a stage with two input rings (the pair stage) gives
 // both the same one and sleeps until either has something.
 class Waker {
-public:
+  public:
     // Sleeps until ready() or the timeout; ready() is checked after announcing the wait, so a
     // notify() between the caller's last look and the sleep is not missed.
     template <class Ready>
@@ -53,7 +53,7 @@ public:
         cv_.notify_all();
     }
 
-private:
+  private:
     std::mutex mutex_;
     std::condition_variable cv_;
     std::atomic<bool> waiting_{false};
@@ -63,7 +63,7 @@ template <typename T>
 class SpscRing {
     static_assert(std::is_trivially_copyable_v<T>, "rings carry handles, not frames");
 
-public:
+  public:
     explicit SpscRing(std::size_t capacity) : capacity_(capacity), slots_(new std::atomic<T>[capacity]) {}
     SpscRing(const SpscRing&) = delete;
     SpscRing& operator=(const SpscRing&) = delete;
@@ -126,7 +126,7 @@ public:
     // Wakes a waiting consumer (e.g. at shutdown).
     void notify() { waker_->notify(); }
 
-private:
+  private:
     void store(std::uint64_t head, T value) {
         slots_[head % capacity_].store(value, std::memory_order_relaxed);
         head_.store(head + 1, std::memory_order_release);

@@ -21,7 +21,7 @@ struct WindowSummary {
 
 // The last kCapacity samples of one duration (nanoseconds).
 class SampleWindow {
-public:
+  public:
     static constexpr size_t kCapacity = 1024;
 
     void add(std::int64_t ns) {
@@ -45,7 +45,10 @@ public:
         std::sort(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(n));
         double sum = 0;
         for (size_t i = 0; i < n; ++i) sum += static_cast<double>(v[i]);
-        auto at = [&](double q) { return static_cast<double>(v[std::min(n - 1, static_cast<size_t>(q * static_cast<double>(n)))]) * 1e-6; };
+        auto at = [&](double q) {
+            return static_cast<double>(v[std::min(n - 1, static_cast<size_t>(q * static_cast<double>(n)))]) *
+                   1e-6;
+        };
         s.meanMs = sum / static_cast<double>(n) * 1e-6;
         s.p50Ms = at(0.5);
         s.p99Ms = at(0.99);
@@ -53,7 +56,7 @@ public:
         return s;
     }
 
-private:
+  private:
     mutable std::mutex mutex_;
     std::array<std::int64_t, kCapacity> values_{};
     size_t next_ = 0, count_ = 0;
@@ -63,16 +66,16 @@ private:
 struct CameraHealth {
     std::string name;
     bool up = false;
-    std::int64_t frames = 0;          // captured and handed on
-    std::int64_t dropped = 0;         // lost: by the source (sequence gaps), by the capture stage
-                                      // (downstream full: oldest evicted; no free buffer), or paired
-                                      // while every stage was busy (live cameras: the next is fresher)
+    std::int64_t frames = 0;   // captured and handed on
+    std::int64_t dropped = 0;  // lost: by the source (sequence gaps), by the capture stage
+                               // (downstream full: oldest evicted; no free buffer), or paired
+                               // while every stage was busy (live cameras: the next is fresher)
     std::int64_t droppedBySource = 0, droppedEvicted = 0, droppedNoBuffer = 0, droppedBusy = 0;
-    std::int64_t errorFrames = 0;     // broken frames the source skipped
-    std::int64_t unpaired = 0;        // captured but no partner within the tolerance / wait
-    std::int64_t reconnects = 0;      // successful re-opens after a loss
-    std::int64_t losses = 0;          // times it went down
-    std::string lastProblem;          // why it is (or last was) down
+    std::int64_t errorFrames = 0;  // broken frames the source skipped
+    std::int64_t unpaired = 0;     // captured but no partner within the tolerance / wait
+    std::int64_t reconnects = 0;   // successful re-opens after a loss
+    std::int64_t losses = 0;       // times it went down
+    std::string lastProblem;       // why it is (or last was) down
 };
 
 enum class Stage { Register = 0, Fuse = 1, Size = 2, Publish = 3 };
@@ -85,15 +88,15 @@ inline constexpr int kStageCount = 4;
 // A snapshot: every figure read at about the same moment.
 struct PipelineStats {
     CameraHealth camera[2];
-    std::int64_t pairs = 0;       // paired and sent to be measured
-    std::int64_t published = 0;   // measurements published (valid or not)
+    std::int64_t pairs = 0;      // paired and sent to be measured
+    std::int64_t published = 0;  // measurements published (valid or not)
     std::int64_t valid = 0;
     WindowSummary stage[kStageCount];  // processing time per pair
-    WindowSummary latency;        // capture timestamp of the later frame -> published
-    WindowSummary pairSkew;       // |right - left| timestamp of the pairs
-    size_t queueDepth[6] = {};    // capture L, capture R, register, fuse, size, publish
-    double pairRateHz = 0.0;      // published per second over the last few seconds
-    bool finished = false;        // a finite replay has been measured to its end
+    WindowSummary latency;             // capture timestamp of the later frame -> published
+    WindowSummary pairSkew;            // |right - left| timestamp of the pairs
+    size_t queueDepth[6] = {};         // capture L, capture R, register, fuse, size, publish
+    double pairRateHz = 0.0;           // published per second over the last few seconds
+    bool finished = false;             // a finite replay has been measured to its end
 };
 
 }  // namespace hotgauge::pipeline

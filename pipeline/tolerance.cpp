@@ -32,7 +32,8 @@ unsigned ToleranceAlarms::update(bool valid, double d, const Setpoints& sp) {
         under_.run = over_.run = warning_.run = 0;
     } else {
         const double lower = sp.nominalMm - sp.toleranceMinusMm, upper = sp.nominalMm + sp.tolerancePlusMm;
-        const double hm = opt_.hysteresisFraction * sp.toleranceMinusMm, hp = opt_.hysteresisFraction * sp.tolerancePlusMm;
+        const double hm = opt_.hysteresisFraction * sp.toleranceMinusMm,
+                     hp = opt_.hysteresisFraction * sp.tolerancePlusMm;
         step(under_, d < lower, d >= lower + hm);
         step(over_, d > upper, d <= upper - hp);
         // The warning band: past the warning fraction of the tolerance but still inside it.

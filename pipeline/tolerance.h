@@ -14,17 +14,17 @@
 
 namespace hotgauge::pipeline {
 
-
 struct AlarmOptions {
-    int debounceCount = 3;            // consecutive valid measurements beyond a limit to raise, within to clear
-    double hysteresisFraction = 0.1;  // of the tolerance: a raised alarm clears only this far inside the limit
-    bool latched = false;             // raised alarms stay until acknowledged (and the cause is gone)
+    int debounceCount = 3;  // consecutive valid measurements beyond a limit to raise, within to clear
+    double hysteresisFraction =
+        0.1;               // of the tolerance: a raised alarm clears only this far inside the limit
+    bool latched = false;  // raised alarms stay until acknowledged (and the cause is gone)
 };
 
 enum AlarmBit : unsigned { kUnder = 1u, kOver = 2u, kWarning = 4u };
 
 struct AlarmState {
-    unsigned active = 0;        // AlarmBit mask as shown to the PLC (latched ones included)
+    unsigned active = 0;           // AlarmBit mask as shown to the PLC (latched ones included)
     std::int64_t raisedCount = 0;  // alarms raised since start: one per bit of `active` turning on
 };
 
@@ -33,7 +33,7 @@ struct AlarmState {
 // many to clear it. Measurements that are not valid neither raise nor clear (they say nothing
 // about the bar) but break a run in progress.
 class ToleranceAlarms {
-public:
+  public:
     explicit ToleranceAlarms(const AlarmOptions& options) : opt_(options) {}
 
     // Feeds one measurement; returns the AlarmBit mask of alarms that changed.
@@ -44,7 +44,7 @@ public:
     // A reloaded config: the alarms keep their state, the new rules apply from the next measurement.
     void setOptions(const AlarmOptions& options) { opt_ = options; }
 
-private:
+  private:
     struct One {
         bool raw = false;      // debounced condition
         bool latched = false;  // kept until acknowledged
@@ -58,17 +58,17 @@ private:
 };
 
 struct BarStatisticsOptions {
-    int startCount = 3;          // consecutive pairs with a bar present to start a bar
-    int endCount = 5;            // consecutive pairs without one to end it
-    double headExclusionS = 1.0; // diameters this long after the bar starts are not counted
-    double tailExclusionS = 1.0; // nor this long before it ends (held back until known not to be tail)
+    int startCount = 3;           // consecutive pairs with a bar present to start a bar
+    int endCount = 5;             // consecutive pairs without one to end it
+    double headExclusionS = 1.0;  // diameters this long after the bar starts are not counted
+    double tailExclusionS = 1.0;  // nor this long before it ends (held back until known not to be tail)
 };
 
 struct BarSummary {
     bool inBar = false;
-    std::int64_t samples = 0;    // valid diameters counted in the current (or last) bar
+    std::int64_t samples = 0;                 // valid diameters counted in the current (or last) bar
     double meanMm = 0, minMm = 0, maxMm = 0;  // NaN when samples == 0
-    std::int64_t barsCounted = 0;  // bars that started since start
+    std::int64_t barsCounted = 0;             // bars that started since start
 };
 
 // Per-bar statistics: a bar starts when it appears and ends when it leaves; its head and tail are
@@ -76,14 +76,14 @@ struct BarSummary {
 // line speed). Values are included once they are older than the tail exclusion, so a tail is
 // never counted; statistics reset at each new bar and stay readable after it left.
 class BarStatistics {
-public:
+  public:
     explicit BarStatistics(const BarStatisticsOptions& options) : opt_(options) {}
     // One publication (timestamp on CLOCK_MONOTONIC). Returns true when a bar started or ended.
     bool update(std::int64_t monoNs, bool barPresent, bool valid, double diameterMm);
     [[nodiscard]] BarSummary summary() const;
     void setOptions(const BarStatisticsOptions& options) { opt_ = options; }
 
-private:
+  private:
     void include(double d);
 
     BarStatisticsOptions opt_;

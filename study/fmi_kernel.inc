@@ -39,8 +39,8 @@ typedef std::int32_t VecI32 __attribute__((vector_size(4 * kLanes)));
 #if HOTGAUGE_FMI_AVX512
     return _mm512_mask_i32gather_pd(_mm512_setzero_pd(), 0xff, __m256i(idx), t, 8);
 #elif HOTGAUGE_FMI_LANES == 4 && defined(__AVX2__)
-    return _mm256_mask_i32gather_pd(_mm256_setzero_pd(), t, __m128i(idx), _mm256_castsi256_pd(_mm256_set1_epi64x(-1)),
-                                    8);
+    return _mm256_mask_i32gather_pd(_mm256_setzero_pd(), t, __m128i(idx),
+                                    _mm256_castsi256_pd(_mm256_set1_epi64x(-1)), 8);
 #else
     VecD r;
     for (int i = 0; i < kLanes; ++i) r[i] = t[idx[i]];
@@ -68,14 +68,14 @@ typedef std::int32_t VecI32 __attribute__((vector_size(4 * kLanes)));
 // integer in double (D <= 49 * 1020, D * s2 < 2^53).
 template <int L>
 struct PdfLanes {
-    VecI32 x[L];       // the raw feature values (window equality)
+    VecI32 x[L];  // the raw feature values (window equality)
     VecD d[L];
-    VecD cdf[L + 1];   // cdf[0] = 0, cdf[i] = d_1 + ... + d_i
-    VecD D, entropy;   // entropy in bits
-    VecD sumCdf;       // cdf[1] + ... + cdf[L]
-    VecD iCdf;         // 1 cdf[1] + 2 cdf[2] + ... + (L - 1) cdf[L - 1]
-    VecD centredSq;    // sum (L d_i - D)^2: L^2 D^2 times the PDF's squared deviation from 1/L
-    VecD var;          // D^2 times the variance of the index under the PDF (MATLAB's aSd^2)
+    VecD cdf[L + 1];  // cdf[0] = 0, cdf[i] = d_1 + ... + d_i
+    VecD D, entropy;  // entropy in bits
+    VecD sumCdf;      // cdf[1] + ... + cdf[L]
+    VecD iCdf;        // 1 cdf[1] + 2 cdf[2] + ... + (L - 1) cdf[L - 1]
+    VecD centredSq;   // sum (L d_i - D)^2: L^2 D^2 times the PDF's squared deviation from 1/L
+    VecD var;         // D^2 times the variance of the index under the PDF (MATLAB's aSd^2)
 };
 
 #if HOTGAUGE_FMI_AVX512
@@ -86,7 +86,9 @@ inline constexpr int kRegisterLog2 = 32;
 struct RegisterLog2 {
     __m512d t0, t1, t2, t3;
     explicit RegisterLog2(const double* lg)
-        : t0(_mm512_loadu_pd(lg)), t1(_mm512_loadu_pd(lg + 8)), t2(_mm512_loadu_pd(lg + 16)),
+        : t0(_mm512_loadu_pd(lg)),
+          t1(_mm512_loadu_pd(lg + 8)),
+          t2(_mm512_loadu_pd(lg + 16)),
           t3(_mm512_loadu_pd(lg + 24)) {}
     [[gnu::always_inline]] VecD operator()(const VecI32& d) const {
         const __m512i i = _mm512_maskz_cvtepi32_epi64(0xff, __m256i(d));
@@ -99,8 +101,8 @@ struct RegisterLog2 {
 // The window's PDF from its raw entries x (lane vectors of 32-bit integers), their minimum and
 // the flat-window mask; log2d gives log2 of integer lanes (< 32 or any, see makePdf).
 template <int L, class Log2>
-[[gnu::always_inline]] inline void fillPdf(const VecI32& mn, const VecI32& flat, const double* lg, const Log2& log2d,
-                                           PdfLanes<L>& w) {
+[[gnu::always_inline]] inline void fillPdf(const VecI32& mn, const VecI32& flat, const double* lg,
+                                           const Log2& log2d, PdfLanes<L>& w) {
     const VecI32* xi = w.x;
     VecI32 Di = VecI32{} + 0;
     // Two partial sums each (even and odd entries), so the additions of one window need not wait
@@ -126,7 +128,8 @@ template <int L, class Log2>
     w.sumCdf = static_cast<double>(L + 1) * D - S1;  // sum_i cdf_i = sum_i (L + 1 - i) d_i
     // sum_{i<L} i cdf_i = sum_m d_m (sum_{i=m}^{L-1} i) = L (L - 1) / 2 D - sum_m m (m - 1) d_m / 2
     w.iCdf = static_cast<double>(L * (L - 1) / 2) * D - 0.5 * ((s2[0] + s2[1]) - S1);
-    w.centredSq = static_cast<double>(L) * (static_cast<double>(L) * (sq[0] + sq[1]) - D * D);  // sum (L d_i - D)^2
+    w.centredSq =
+        static_cast<double>(L) * (static_cast<double>(L) * (sq[0] + sq[1]) - D * D);  // sum (L d_i - D)^2
     w.var = D * (s2[0] + s2[1]) - S1 * S1;  // exactly zero when only one entry carries mass
 }
 
@@ -151,7 +154,8 @@ template <int L>
         return fillPdf<L>(mn, flat, lg, table, w);
     }
 #endif
-    fillPdf<L>(mn, flat, lg, [lg](const VecI32& d) { return lookup(lg, d); }, w);
+    fillPdf<L>(
+        mn, flat, lg, [lg](const VecI32& d) { return lookup(lg, d); }, w);
 }
 
 // Batcher's odd-even merge (Knuth, TAOCP vol. 3, 5.3.4) as a fixed network of compare-exchanges
@@ -265,8 +269,8 @@ template <int L>
     // The divisions and the square root that do not wait for the sweep, first.
     const VecD invT = 1.0 / T;
     const VecI active = num * s.var * f.var != 0.0;
-    const VecD sdRatio = vsqrt(active ? (f.var * s.var) / (f.D * f.D * s.D * s.D * s.centredSq * f.centredSq)
-                                      : splat(1.0));
+    const VecD sdRatio =
+        vsqrt(active ? (f.var * s.var) / (f.D * f.D * s.D * s.D * s.centredSq * f.centredSq) : splat(1.0));
     // The two CDFs' inner points merged in one sorted list by a fixed network, each point packed
     // with what the sweep below needs as one exact double: PG_j = G_j + d^G_{j+1} / 2K and PF_i =
     // F_i + 1/2 + d^F_{i+1} / 2K, with the d of the step the point starts (d < K = 1024; the
@@ -344,7 +348,8 @@ template <int L>
 
 // The pair's normalised FMI from its cells (boundCells).
 template <int L>
-[[gnu::always_inline]] inline VecD windowFmi(const PdfLanes<L>& s, const PdfLanes<L>& f, const PairCells<L>& c) {
+[[gnu::always_inline]] inline VecD windowFmi(const PdfLanes<L>& s, const PdfLanes<L>& f,
+                                             const PairCells<L>& c) {
     constexpr int N = L - 1;
     const VecD* mass = c.mass;
     const VecD* dd = c.dd;
@@ -362,7 +367,7 @@ template <int L>
     const VecD mi = lanes::vlog2(vabs(g)) + ((part[0] + part[1]) + (part[2] + part[3])) * invT;
     const VecD denom = s.entropy + f.entropy;
     const VecD v = mi * denom != 0.0 ? 2.0 * mi / denom : splat(0.0);  // |mi|, denom >> 1e-300
-    VecI32 differ = s.x[0] ^ f.x[0];  // identical windows score 1
+    VecI32 differ = s.x[0] ^ f.x[0];                                   // identical windows score 1
     for (int i = 1; i < L; ++i) differ |= s.x[i] ^ f.x[i];
     return toDouble(differ) == 0.0 ? splat(1.0) : v;
 }
@@ -370,7 +375,8 @@ template <int L>
 // Sum over the whole windows centred on row p of (FMI(A,F) + FMI(B,F)) / 2, kLanes windows at
 // a time.
 template <int L>
-double fmiRow(const int* const* ra, const int* const* rb, const int* const* rf, int w, int N, const double* lg) {
+double fmiRow(const int* const* ra, const int* const* rb, const int* const* rf, int w, int N,
+              const double* lg) {
     PdfLanes<L> pa, pb, pf;
     const int count = N - 2 * w;  // window positions q = w .. N - w - 1; lane block starts at q0 - w
     double s = 0;
@@ -399,15 +405,21 @@ double fmiRow(const int* const* ra, const int* const* rb, const int* const* rf, 
 
 double HOTGAUGE_FMI_NAME(fmiLog2)(double x) { return lanes::vlog2(splat(x))[0]; }
 
-double HOTGAUGE_FMI_NAME(fmiLog2Quotient)(double x, double y) { return lanes::vlog2Quotient(splat(x), splat(y))[0]; }
+double HOTGAUGE_FMI_NAME(fmiLog2Quotient)(double x, double y) {
+    return lanes::vlog2Quotient(splat(x), splat(y))[0];
+}
 
-double HOTGAUGE_FMI_NAME(fmiRowSum)(const int* const* ra, const int* const* rb, const int* const* rf, int w, int N,
-                                    const double* lg) {
+double HOTGAUGE_FMI_NAME(fmiRowSum)(const int* const* ra, const int* const* rb, const int* const* rf, int w,
+                                    int N, const double* lg) {
     switch (w) {
-        case 0: return fmiRow<1>(ra, rb, rf, w, N, lg);
-        case 1: return fmiRow<9>(ra, rb, rf, w, N, lg);
-        case 2: return fmiRow<25>(ra, rb, rf, w, N, lg);
-        default: return fmiRow<49>(ra, rb, rf, w, N, lg);
+        case 0:
+            return fmiRow<1>(ra, rb, rf, w, N, lg);
+        case 1:
+            return fmiRow<9>(ra, rb, rf, w, N, lg);
+        case 2:
+            return fmiRow<25>(ra, rb, rf, w, N, lg);
+        default:
+            return fmiRow<49>(ra, rb, rf, w, N, lg);
     }
 }
 

@@ -10,15 +10,16 @@
 
 namespace hotgauge::tools {
 
-ArgParser::ArgParser(std::string command, std::string usage, std::string about, std::string epilog, std::string program)
+ArgParser::ArgParser(std::string command, std::string usage, std::string about, std::string epilog,
+                     std::string program)
     : command_(command.empty() ? program : program + " " + command),
       usage_(std::move(usage)),
       about_(std::move(about)),
       epilog_(std::move(epilog)),
       program_(std::move(program)) {}
 
-void ArgParser::text(const std::string& name, const std::string& metavar, std::string* out, const std::string& help,
-                     bool required) {
+void ArgParser::text(const std::string& name, const std::string& metavar, std::string* out,
+                     const std::string& help, bool required) {
     options_.push_back({name, metavar, help, false, required, false, false,
                         [out](const std::string& v) {
                             *out = v;
@@ -27,12 +28,14 @@ void ArgParser::text(const std::string& name, const std::string& metavar, std::s
                         "a value"});
 }
 
-void ArgParser::number(const std::string& name, const std::string& metavar, double* out, const std::string& help) {
+void ArgParser::number(const std::string& name, const std::string& metavar, double* out,
+                       const std::string& help) {
     options_.push_back({name, metavar, help, false, false, false, false,
                         [out](const std::string& v) {
                             double x = 0;
                             const auto r = std::from_chars(v.data(), v.data() + v.size(), x);
-                            if (r.ec != std::errc() || r.ptr != v.data() + v.size() || !std::isfinite(x)) return false;
+                            if (r.ec != std::errc() || r.ptr != v.data() + v.size() || !std::isfinite(x))
+                                return false;
                             *out = x;
                             return true;
                         },
@@ -45,7 +48,8 @@ void ArgParser::integer(const std::string& name, const std::string& metavar, std
                         [out, min, max](const std::string& v) {
                             std::int64_t x = 0;
                             const auto r = std::from_chars(v.data(), v.data() + v.size(), x);
-                            if (r.ec != std::errc() || r.ptr != v.data() + v.size() || x < min || x > max) return false;
+                            if (r.ec != std::errc() || r.ptr != v.data() + v.size() || x < min || x > max)
+                                return false;
                             *out = x;
                             return true;
                         },
@@ -82,7 +86,8 @@ void ArgParser::size(const std::string& name, const std::string& metavar, int* w
 
 void ArgParser::version(std::string line) { version_ = std::move(line); }
 
-void ArgParser::positional(const std::string& metavar, std::string* out, const std::string& help, bool required) {
+void ArgParser::positional(const std::string& metavar, std::string* out, const std::string& help,
+                           bool required) {
     options_.push_back({metavar, metavar, help, false, required, false, true,
                         [out](const std::string& v) {
                             *out = v;
@@ -142,7 +147,8 @@ int ArgParser::parse(const std::vector<std::string>& args) {
         if (!opt->set(v)) return usage(a + " takes " + opt->expects + ", not '" + v + "'");
     }
     for (const Option& o : options_)
-        if (o.required && !o.seen) return usage((o.positional ? o.metavar : o.name + " " + o.metavar) + " is required");
+        if (o.required && !o.seen)
+            return usage((o.positional ? o.metavar : o.name + " " + o.metavar) + " is required");
     return -1;
 }
 
@@ -162,12 +168,14 @@ void ArgParser::printHelp(std::FILE* out) const {
             if (o.positional) std::fprintf(out, "  %-24s  %s\n", o.metavar.c_str(), o.help.c_str());
     }
     int width = 8;
-    for (const Option& o : options_) width = std::max(width, static_cast<int>(o.name.size() + 1 + o.metavar.size()));
+    for (const Option& o : options_)
+        width = std::max(width, static_cast<int>(o.name.size() + 1 + o.metavar.size()));
     std::fprintf(out, "\noptions:\n");
     for (const Option& o : options_) {
         if (o.positional) continue;
         const std::string lhs = o.isFlag ? o.name : o.name + " " + o.metavar;
-        std::fprintf(out, "  %-*s  %s%s\n", width, lhs.c_str(), o.help.c_str(), o.required ? " (required)" : "");
+        std::fprintf(out, "  %-*s  %s%s\n", width, lhs.c_str(), o.help.c_str(),
+                     o.required ? " (required)" : "");
     }
     std::fprintf(out, "  %-*s  %s\n", width, "--help", "this text");
     if (!version_.empty())

@@ -10,7 +10,7 @@
 namespace hotgauge::tools {
 
 class ArgParser {
-public:
+  public:
     // `usage` is the synopsis after "usage: PROGRAM "; `about` a paragraph for --help;
     // `epilog` is printed after the options (exit codes, examples). Messages start with
     // "PROGRAM COMMAND: " (the daemon has no command: "hotgauged: ").
@@ -20,16 +20,17 @@ public:
     void text(const std::string& name, const std::string& metavar, std::string* out, const std::string& help,
               bool required = false);
     void number(const std::string& name, const std::string& metavar, double* out, const std::string& help);
-    void integer(const std::string& name, const std::string& metavar, std::int64_t* out, const std::string& help,
-                 std::int64_t min, std::int64_t max);
+    void integer(const std::string& name, const std::string& metavar, std::int64_t* out,
+                 const std::string& help, std::int64_t min, std::int64_t max);
     void flag(const std::string& name, bool* out, const std::string& help);
     // "WxH", each from min to max (an image size, a board's inner corners).
-    void size(const std::string& name, const std::string& metavar, int* width, int* height, const std::string& help,
-              int min, int max);
+    void size(const std::string& name, const std::string& metavar, int* width, int* height,
+              const std::string& help, int min, int max);
     // `--version` prints `line` (e.g. "hotgauged 0.1.0") on stdout and parse() returns 0.
     void version(std::string line);
     // Positional arguments (in order); `required` of them must be present.
-    void positional(const std::string& metavar, std::string* out, const std::string& help, bool required = true);
+    void positional(const std::string& metavar, std::string* out, const std::string& help,
+                    bool required = true);
 
     // Returns -1 when the command should run; otherwise the exit code to return (0 after
     // --help or --version, 64 after printing what is wrong with the command line).
@@ -40,7 +41,7 @@ public:
     // "hotgauge COMMAND: message" on stderr; returns `code` for `return fail(...)`.
     int fail(int code, const std::string& message) const;
 
-private:
+  private:
     struct Option {
         std::string name, metavar, help;
         bool isFlag = false, required = false, seen = false, positional = false;

@@ -53,7 +53,8 @@ int parseArgs(const std::vector<std::string>& args, Options& o) {
         "shots, 73 cannot write FILE, 78 bad config");
     ap.text("--shots", "DIR", &o.shotsDir, "the shots folder", true);
     ap.text("--out", "FILE", &o.outPath, "the calibration file to write (atomically)", true);
-    ap.text("--config", "FILE", &o.configPath, "take the board, the heights and any camera intrinsics from it");
+    ap.text("--config", "FILE", &o.configPath,
+            "take the board, the heights and any camera intrinsics from it");
     ap.size("--board", "WxH", &boardX, &boardY,
             "inner corners of the board, not squares: 10x7 squares are 9x6 (default 9x6, or the config's)", 3,
             100);
@@ -117,8 +118,9 @@ void printSummary(const calib::StationCalibration& cal, const std::string& outPa
         const Intrinsics& in = c.intrinsics;
         std::printf("%s camera (%d x %d px), intrinsics from %s:\n", sideName(s), in.imageSize.width,
                     in.imageSize.height, c.intrinsicsSource.c_str());
-        std::printf("  fx %.2f  fy %.2f  cx %.2f  cy %.2f px; k1 %.5f k2 %.5f p1 %.6f p2 %.6f k3 %.5f%s\n", in.fxPx,
-                    in.fyPx, in.cxPx, in.cyPx, in.k1, in.k2, in.p1, in.p2, in.k3, c.k3Fixed ? " (fixed)" : "");
+        std::printf("  fx %.2f  fy %.2f  cx %.2f  cy %.2f px; k1 %.5f k2 %.5f p1 %.6f p2 %.6f k3 %.5f%s\n",
+                    in.fxPx, in.fyPx, in.cxPx, in.cyPx, in.k1, in.k2, in.p1, in.p2, in.k3,
+                    c.k3Fixed ? " (fixed)" : "");
         if (c.intrinsicsSource == "shots") {
             std::printf("  reprojection RMS %.3f px over %zu views\n", c.intrinsicsRmsPx, c.viewsUsed.size());
             for (const std::string& v : c.viewsUsed) std::printf("    used     %s\n", v.c_str());
@@ -128,16 +130,18 @@ void printSummary(const calib::StationCalibration& cal, const std::string& outPa
         }
         const cv::Vec3d cw = c.centreWorldMm();
         std::printf("  centre in the world frame (%.1f, %.1f, %.1f) mm\n", cw[0], cw[1], cw[2]);
-        std::printf("  low board shot %s: RMS %.3f px; high board shot %s: RMS %.3f px\n", c.low.image.c_str(),
-                    c.low.rmsPx, c.high.image.c_str(), c.high.rmsPx);
+        std::printf("  low board shot %s: RMS %.3f px; high board shot %s: RMS %.3f px\n",
+                    c.low.image.c_str(), c.low.rmsPx, c.high.image.c_str(), c.high.rmsPx);
     }
-    std::printf("high board: %.2f mm above the low one, tilted %.3f deg; left and right cameras alone agree to "
-                "%.2f mm (max corner distance), heights differ by %+.2f mm\n",
-                cal.highBoardHeightMm, cal.highBoardTiltDeg, cal.highLeftRightMaxMm, cal.highLeftRightHeightMm);
+    std::printf(
+        "high board: %.2f mm above the low one, tilted %.3f deg; left and right cameras alone agree to "
+        "%.2f mm (max corner distance), heights differ by %+.2f mm\n",
+        cal.highBoardHeightMm, cal.highBoardTiltDeg, cal.highLeftRightMaxMm, cal.highLeftRightHeightMm);
     if (cal.givenLowHeightMm && cal.givenHighHeightMm) {
         const double given = *cal.givenHighHeightMm - *cal.givenLowHeightMm;
-        std::printf("given heights: low %.1f mm, high %.1f mm (separation %.1f mm; measured minus given %+.2f mm)\n",
-                    *cal.givenLowHeightMm, *cal.givenHighHeightMm, given, cal.highBoardHeightMm - given);
+        std::printf(
+            "given heights: low %.1f mm, high %.1f mm (separation %.1f mm; measured minus given %+.2f mm)\n",
+            *cal.givenLowHeightMm, *cal.givenHighHeightMm, given, cal.highBoardHeightMm - given);
     }
     std::printf("station fit RMS %.3f px (both cameras, both boards)\n", cal.stationRmsPx);
 }
@@ -181,7 +185,8 @@ int run(const Options& opt) {
         return kExitUsage;
     }
     if (!(*highMm > *lowMm)) {
-        std::fprintf(stderr, "hotgauge calibrate: the high board height (%g mm) must be above the low one (%g mm)\n",
+        std::fprintf(stderr,
+                     "hotgauge calibrate: the high board height (%g mm) must be above the low one (%g mm)\n",
                      *highMm, *lowMm);
         return kExitUsage;
     }
@@ -214,7 +219,8 @@ int run(const Options& opt) {
             const std::vector<std::string> files = io::listImages(dir);
             if (files.empty()) {
                 std::fprintf(stderr,
-                             "hotgauge calibrate: %s: no intrinsics shots (png, jpg, tif, bmp, pgm) for the %s camera, "
+                             "hotgauge calibrate: %s: no intrinsics shots (png, jpg, tif, bmp, pgm) for the "
+                             "%s camera, "
                              "and no intrinsics for it in a config\n",
                              dir.c_str(), sideName(s));
                 return kExitNoInput;
@@ -257,7 +263,8 @@ int run(const Options& opt) {
         return kExitCantCreat;
     }
     printSummary(cal, opt.outPath);
-    for (const std::string& w : cal.warnings) std::fprintf(stderr, "hotgauge calibrate: WARNING: %s\n", w.c_str());
+    for (const std::string& w : cal.warnings)
+        std::fprintf(stderr, "hotgauge calibrate: WARNING: %s\n", w.c_str());
     return kExitOk;
 }
 

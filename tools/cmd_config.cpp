@@ -220,7 +220,8 @@ int runPrintConfig(const std::vector<std::string>& args) {
     if (const int code = p.parse(args); code >= 0) return code;
 
     if (reference) {
-        if (!file.empty()) return p.fail(kExitUsage, "--reference takes no FILE (see 'hotgauge print-config --help')");
+        if (!file.empty())
+            return p.fail(kExitUsage, "--reference takes no FILE (see 'hotgauge print-config --help')");
         std::fputs(config::configReferenceMarkdown().c_str(), stdout);
         return kExitOk;
     }

@@ -29,7 +29,8 @@ namespace {
 
 std::vector<measure::StampRef> refsOf(const std::vector<io::FrameStamp>& st) {
     std::vector<measure::StampRef> out;
-    for (size_t i = 0; i < st.size(); ++i) out.push_back({st[i].monoNs, st[i].index, static_cast<std::int64_t>(i)});
+    for (size_t i = 0; i < st.size(); ++i)
+        out.push_back({st[i].monoNs, st[i].index, static_cast<std::int64_t>(i)});
     return out;
 }
 
@@ -46,23 +47,25 @@ int runEvaluate(const std::vector<std::string>& args) {
     std::string calibrationPath, recordingDir, reportDir, configPath, wisdom;
     std::int64_t frames = 5, levels = 3, threads = 2;
     double fps = 0;
-    ArgParser ap("evaluate", "evaluate --calibration FILE --recording DIR --report DIR [--frames N] [options]",
-                 "The fusion study of docs/fusion.md on a recording. Each frame pair is measured as\n"
-                 "'hotgauge measure' does; the virtual board it chooses registers the whole right frame onto\n"
-                 "the left one (left pixel -> undistorted -> board homography -> right pixel, bilinear). The\n"
-                 "registered pair is fused with FFT, DWT2, DWT4 and DWT16; EN, SD, SF, AG, MI, FMI and SCD are\n"
-                 "computed (sources: the left and the registered right image) for the left image, the\n"
-                 "registered right image and each fused result, averaged over the pairs, and each method is\n"
-                 "timed. Writes DIR/report.md (Tables 1 and 2 as in the paper: methods as columns, the best\n"
-                 "value per row in bold), DIR/metrics.csv and DIR/figure.png (left, registered right, FFT-\n"
-                 "and DWT16-fused band side by side).",
-                 "exit codes: 0 ok, 1 no pair could be registered, 64 bad command line, 65 bad frames or\n"
-                 "calibration, 66 missing recording or calibration, 73 cannot write the report, 78 bad config");
+    ArgParser ap(
+        "evaluate", "evaluate --calibration FILE --recording DIR --report DIR [--frames N] [options]",
+        "The fusion study of docs/fusion.md on a recording. Each frame pair is measured as\n"
+        "'hotgauge measure' does; the virtual board it chooses registers the whole right frame onto\n"
+        "the left one (left pixel -> undistorted -> board homography -> right pixel, bilinear). The\n"
+        "registered pair is fused with FFT, DWT2, DWT4 and DWT16; EN, SD, SF, AG, MI, FMI and SCD are\n"
+        "computed (sources: the left and the registered right image) for the left image, the\n"
+        "registered right image and each fused result, averaged over the pairs, and each method is\n"
+        "timed. Writes DIR/report.md (Tables 1 and 2 as in the paper: methods as columns, the best\n"
+        "value per row in bold), DIR/metrics.csv and DIR/figure.png (left, registered right, FFT-\n"
+        "and DWT16-fused band side by side).",
+        "exit codes: 0 ok, 1 no pair could be registered, 64 bad command line, 65 bad frames or\n"
+        "calibration, 66 missing recording or calibration, 73 cannot write the report, 78 bad config");
     ap.text("--calibration", "FILE", &calibrationPath, "calibration file from 'hotgauge calibrate'", true);
     ap.text("--recording", "DIR", &recordingDir, "recording folder (docs/formats.md)", true);
     ap.text("--report", "DIR", &reportDir, "folder for report.md, metrics.csv and figure.png", true);
     ap.text("--config", "FILE", &configPath, "configuration (measurement settings); defaults when absent");
-    ap.integer("--frames", "N", &frames, "pairs evaluated (the first N registered ones; default 5)", 1, 100000);
+    ap.integer("--frames", "N", &frames, "pairs evaluated (the first N registered ones; default 5)", 1,
+               100000);
     ap.integer("--levels", "N", &levels, "DWT decomposition levels (default 3)", 1, 10);
     ap.integer("--threads", "N", &threads, "FFTW threads (default 2)", 1, 64);
     ap.number("--fps", "HZ", &fps, "frame rate of video recordings that have no timestamps CSV");
@@ -72,11 +75,13 @@ int runEvaluate(const std::vector<std::string>& args) {
     const config::ConfigResult loaded = config::loadConfigOrDefaults(configPath);
     if (!loaded.ok()) return ap.fail(kExitConfig, loaded.error);
     const std::shared_ptr<const config::Config> cfg = loaded.config;
-    if (!std::filesystem::exists(calibrationPath)) return ap.fail(kExitNoInput, calibrationPath + ": no such file");
+    if (!std::filesystem::exists(calibrationPath))
+        return ap.fail(kExitNoInput, calibrationPath + ": no such file");
     const config::CalibrationResult cal = config::loadCalibrationFile(calibrationPath);
     if (!cal.ok()) return ap.fail(kExitDataErr, cal.error);
     io::RecordingReader reader;
-    if (const std::string err = reader.open(recordingDir, fps); !err.empty()) return ap.fail(kExitNoInput, err);
+    if (const std::string err = reader.open(recordingDir, fps); !err.empty())
+        return ap.fail(kExitNoInput, err);
     std::error_code ec;
     std::filesystem::create_directories(reportDir, ec);
     if (ec) return ap.fail(kExitCantCreat, reportDir + ": " + ec.message());
@@ -85,12 +90,14 @@ int runEvaluate(const std::vector<std::string>& args) {
     if (std::string err = io::configureEdgeMap(cfg->measurement.srfModelFile, measureOpt); !err.empty())
         return ap.fail(kExitConfig, err);
     const measure::MeasurementEngine engine(*cal.calibration, measureOpt);
-    const CameraModel camL = cal.calibration->cameraModel(Side::Left), camR = cal.calibration->cameraModel(Side::Right);
+    const CameraModel camL = cal.calibration->cameraModel(Side::Left),
+                      camR = cal.calibration->cameraModel(Side::Right);
     const cv::Size size = camL.intrinsics.imageSize;
     const auto left = refsOf(reader.stamps(Side::Left)), right = refsOf(reader.stamps(Side::Right));
     std::int64_t tol = static_cast<std::int64_t>(cfg->pairing.toleranceMs * 1e6);
     if (tol <= 0) tol = measure::halfMedianIntervalNs(left);
-    if (tol <= 0) return ap.fail(kExitDataErr, recordingDir + ": too few left frames to find the frame period");
+    if (tol <= 0)
+        return ap.fail(kExitDataErr, recordingDir + ": too few left frames to find the frame period");
     const std::vector<measure::FramePair> pairs = measure::pairAll(left, right, tol);
 
     const std::string wp = wisdomPath(wisdom);
@@ -107,12 +114,17 @@ int runEvaluate(const std::vector<std::string>& args) {
     int skipped = 0;
     Progress progress("evaluate");
     for (size_t k = 0; k < pairs.size() && study.pairs() < frames; ++k) {
-        if (std::string err = reader.readFrame(Side::Left, static_cast<size_t>(pairs[k].left.position), frameL); !err.empty())
+        if (std::string err =
+                reader.readFrame(Side::Left, static_cast<size_t>(pairs[k].left.position), frameL);
+            !err.empty())
             return ap.fail(kExitDataErr, err);
-        if (std::string err = reader.readFrame(Side::Right, static_cast<size_t>(pairs[k].right.position), frameR); !err.empty())
+        if (std::string err =
+                reader.readFrame(Side::Right, static_cast<size_t>(pairs[k].right.position), frameR);
+            !err.empty())
             return ap.fail(kExitDataErr, err);
         if (frameL.size() != size || frameR.size() != camR.intrinsics.imageSize)
-            return ap.fail(kExitDataErr, recordingDir + ": frame size differs from the calibration's cameras");
+            return ap.fail(kExitDataErr,
+                           recordingDir + ": frame size differs from the calibration's cameras");
         const measure::Measurement m = engine.measure(frameL, frameR, track);
         if (!m.valid) {
             ++skipped;
@@ -141,7 +153,8 @@ int runEvaluate(const std::vector<std::string>& args) {
                                 reportDir;
     const std::string md = study.reportMarkdown({recordingDir, command, skipped});
     const std::string csv = study.metricsCsv();
-    for (const auto& [name, text] : {std::pair<std::string, const std::string*>{"report.md", &md}, {"metrics.csv", &csv}})
+    for (const auto& [name, text] :
+         {std::pair<std::string, const std::string*>{"report.md", &md}, {"metrics.csv", &csv}})
         if (const std::string err = io::writeFileAtomically(reportDir + "/" + name, *text); !err.empty())
             return ap.fail(kExitCantCreat, err);
     if (const std::string err = io::writeImage(reportDir + "/figure.png", study.figure()); !err.empty())

@@ -14,13 +14,14 @@ namespace hotgauge::tools {
 int runFuse(const std::vector<std::string>& args) {
     std::string method = "fft", left, right, out, wisdom;
     std::int64_t levels = 3, threads = 2;
-    ArgParser ap("fuse", "fuse --method fft|dwt2|dwt4|dwt16 LEFT RIGHT --out FUSED.png [options]",
-                 "Fuses two registered grey images of the same size. fft: per frequency the larger-magnitude\n"
-                 "coefficient of the mirrored images (FFTW, the method the measurement uses); dwt2/dwt4/dwt16:\n"
-                 "Daubechies db1/db2/db8, approximation averaged, larger-magnitude detail kept. The output has\n"
-                 "the inputs' bit depth (colour inputs are converted to grey).",
-                 "exit codes: 0 ok, 64 bad command line, 65 images unreadable or of different sizes,\n"
-                 "66 missing input, 73 cannot write the output");
+    ArgParser ap(
+        "fuse", "fuse --method fft|dwt2|dwt4|dwt16 LEFT RIGHT --out FUSED.png [options]",
+        "Fuses two registered grey images of the same size. fft: per frequency the larger-magnitude\n"
+        "coefficient of the mirrored images (FFTW, the method the measurement uses); dwt2/dwt4/dwt16:\n"
+        "Daubechies db1/db2/db8, approximation averaged, larger-magnitude detail kept. The output has\n"
+        "the inputs' bit depth (colour inputs are converted to grey).",
+        "exit codes: 0 ok, 64 bad command line, 65 images unreadable or of different sizes,\n"
+        "66 missing input, 73 cannot write the output");
     ap.text("--method", "NAME", &method, "fft (default), dwt2, dwt4 or dwt16");
     ap.positional("LEFT", &left, "first image (the reference view)");
     ap.positional("RIGHT", &right, "second image, already registered onto LEFT");
@@ -41,7 +42,8 @@ int runFuse(const std::vector<std::string>& args) {
         toGrey(raw, img[k]);
     }
     if (img[0].size() != img[1].size())
-        return ap.fail(kExitDataErr, left + " and " + right + " differ in size (register RIGHT onto LEFT first)");
+        return ap.fail(kExitDataErr,
+                       left + " and " + right + " differ in size (register RIGHT onto LEFT first)");
     if (img[0].depth() != img[1].depth()) return ap.fail(kExitDataErr, "the images differ in bit depth");
     const int depth = img[0].depth();
     if (depth != CV_8U && depth != CV_16U) return ap.fail(kExitDataErr, "8- or 16-bit images only");
@@ -57,7 +59,8 @@ int runFuse(const std::vector<std::string>& args) {
     if (*m == fusion::FusionMethod::Fft) saveWisdom(wp);
     if (const std::string err = fuser.fuse(fa, fb, fused); !err.empty()) return ap.fail(kExitDataErr, err);
     fused.convertTo(result, depth);  // rounded, saturated
-    if (const std::string err = io::writeImage(out, result); !err.empty()) return ap.fail(kExitCantCreat, err);
+    if (const std::string err = io::writeImage(out, result); !err.empty())
+        return ap.fail(kExitCantCreat, err);
     std::printf("wrote %s (%s, %dx%d)\n", out.c_str(), fusion::methodLabel(*m), result.cols, result.rows);
     return kExitOk;
 }

@@ -16,13 +16,14 @@ int runMeasure(const std::vector<std::string>& args) {
     double toleranceMs = 0, fps = 0;
     std::int64_t maxPairs = 0;
     bool quiet = false;
-    ArgParser ap("measure", "measure --calibration FILE --recording DIR --csv OUT [options]",
-                 "Measures every frame pair of a recording (docs/formats.md) with the calibration and writes\n"
-                 "one CSV row per pair: timestamp_ns,left_index,right_index,diameter_mm,diameter_planar_mm,\n"
-                 "height_mm,qr,profiles,spread_mm,valid. diameter_mm is the true diameter (tangent rays of both\n"
-                 "cameras), diameter_planar_mm the paper's planar method; valid = 0 rows carry no diameter (nan).",
-                 "exit codes: 0 ok, 1 measurement failed, 64 bad command line, 65 bad frames or calibration,\n"
-                 "66 missing recording or calibration, 73 cannot write the CSV, 78 bad config");
+    ArgParser ap(
+        "measure", "measure --calibration FILE --recording DIR --csv OUT [options]",
+        "Measures every frame pair of a recording (docs/formats.md) with the calibration and writes\n"
+        "one CSV row per pair: timestamp_ns,left_index,right_index,diameter_mm,diameter_planar_mm,\n"
+        "height_mm,qr,profiles,spread_mm,valid. diameter_mm is the true diameter (tangent rays of both\n"
+        "cameras), diameter_planar_mm the paper's planar method; valid = 0 rows carry no diameter (nan).",
+        "exit codes: 0 ok, 1 measurement failed, 64 bad command line, 65 bad frames or calibration,\n"
+        "66 missing recording or calibration, 73 cannot write the CSV, 78 bad config");
     ap.text("--calibration", "FILE", &calibrationPath, "calibration file from 'hotgauge calibrate'", true);
     ap.text("--recording", "DIR", &recordingDir, "recording folder (left/, right/, *_timestamps.csv)", true);
     ap.text(
@@ -30,7 +31,9 @@ int runMeasure(const std::vector<std::string>& args) {
         "CSV file to write (atomically; docs/formats.md; time_utc is empty: a recording has no wall clock)",
         true);
     ap.text("--config", "FILE", &configPath, "configuration (measurement settings); defaults when absent");
-    ap.number("--tolerance-ms", "MS", &toleranceMs, "pairing tolerance (default: the config's pairing.tolerance_ms, else half the left frame period)");
+    ap.number(
+        "--tolerance-ms", "MS", &toleranceMs,
+        "pairing tolerance (default: the config's pairing.tolerance_ms, else half the left frame period)");
     ap.number("--fps", "HZ", &fps, "frame rate of video recordings that have no timestamps CSV");
     ap.integer("--frames", "N", &maxPairs, "measure only the first N pairs", 1, 100'000'000);
     ap.flag("--quiet", &quiet, "no progress line");
@@ -40,18 +43,21 @@ int runMeasure(const std::vector<std::string>& args) {
     if (!loaded.ok()) return ap.fail(kExitConfig, loaded.error);
     const std::shared_ptr<const config::Config> cfg = loaded.config;
     if (std::error_code ec; !std::filesystem::is_regular_file(calibrationPath, ec))
-        return ap.fail(kExitNoInput, calibrationPath + ": no such calibration file (make one with 'hotgauge calibrate')");
+        return ap.fail(kExitNoInput,
+                       calibrationPath + ": no such calibration file (make one with 'hotgauge calibrate')");
     const config::CalibrationResult cal = config::loadCalibrationFile(calibrationPath);
     if (!cal.ok()) return ap.fail(kExitDataErr, cal.error);
     io::RecordingReader reader;
-    if (const std::string err = reader.open(recordingDir, fps); !err.empty()) return ap.fail(kExitNoInput, err);
+    if (const std::string err = reader.open(recordingDir, fps); !err.empty())
+        return ap.fail(kExitNoInput, err);
 
     measure::MeasureOptions measureOpt = config::measureOptions(*cfg);
     if (std::string err = io::configureEdgeMap(cfg->measurement.srfModelFile, measureOpt); !err.empty())
         return ap.fail(kExitConfig, err);
     const measure::MeasurementEngine engine(*cal.calibration, measureOpt);
     RecordingRunOptions ro;
-    ro.toleranceNs = static_cast<std::int64_t>((ap.given("--tolerance-ms") ? toleranceMs : cfg->pairing.toleranceMs) * 1e6);
+    ro.toleranceNs = static_cast<std::int64_t>(
+        (ap.given("--tolerance-ms") ? toleranceMs : cfg->pairing.toleranceMs) * 1e6);
     ro.maxPairs = maxPairs;
     ro.progress = !quiet;
     RecordingSummary summary;

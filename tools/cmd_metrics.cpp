@@ -34,23 +34,27 @@ int runMetrics(const std::vector<std::string>& args) {
         if (const std::string err = io::readImage(paths[k], raw); !err.empty())
             return ap.fail(unusableInputExitCode(paths[k]), err);
         toGrey(raw, grey);
-        if (grey.depth() == CV_16U) grey.convertTo(img[k], CV_8U, 1.0 / 257.0);
-        else if (grey.depth() == CV_8U) img[k] = grey;
-        else return ap.fail(kExitDataErr, paths[k] + ": 8- or 16-bit images only");
+        if (grey.depth() == CV_16U)
+            grey.convertTo(img[k], CV_8U, 1.0 / 257.0);
+        else if (grey.depth() == CV_8U)
+            img[k] = grey;
+        else
+            return ap.fail(kExitDataErr, paths[k] + ": 8- or 16-bit images only");
     }
     fusion::FusionMetrics m;
-    if (const std::string err = fusion::fusionMetrics(img[0], img[1], img[2], m,
-                                                      feature == "gradient" ? fusion::FmiFeature::Gradient
-                                                                            : fusion::FmiFeature::Pixels);
+    if (const std::string err = fusion::fusionMetrics(
+            img[0], img[1], img[2], m,
+            feature == "gradient" ? fusion::FmiFeature::Gradient : fusion::FmiFeature::Pixels);
         !err.empty())
         return ap.fail(kExitDataErr, err);
     if (json) {
-        std::printf("{\"EN\": %.17g, \"SD\": %.17g, \"SF\": %.17g, \"AG\": %.17g, \"MI\": %.17g, \"FMI\": %.17g, "
-                    "\"SCD\": %.17g}\n",
-                    m.en, m.sd, m.sf, m.ag, m.mi, m.fmi, m.scd);
+        std::printf(
+            "{\"EN\": %.17g, \"SD\": %.17g, \"SF\": %.17g, \"AG\": %.17g, \"MI\": %.17g, \"FMI\": %.17g, "
+            "\"SCD\": %.17g}\n",
+            m.en, m.sd, m.sf, m.ag, m.mi, m.fmi, m.scd);
     } else {
-        std::printf("EN  %.6f\nSD  %.6f\nSF  %.6f\nAG  %.6f\nMI  %.6f\nFMI %.6f  (%s)\nSCD %.6f\n", m.en, m.sd, m.sf,
-                    m.ag, m.mi, m.fmi, feature.c_str(), m.scd);
+        std::printf("EN  %.6f\nSD  %.6f\nSF  %.6f\nAG  %.6f\nMI  %.6f\nFMI %.6f  (%s)\nSCD %.6f\n", m.en,
+                    m.sd, m.sf, m.ag, m.mi, m.fmi, feature.c_str(), m.scd);
     }
     return kExitOk;
 }

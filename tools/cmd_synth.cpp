@@ -1,10 +1,11 @@
 // `hotgauge synth`: renders the calibration shots and a dual-camera recording with ground truth.
+#include <unistd.h>
+
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <opencv2/core.hpp>
 #include <string>
-#include <unistd.h>
 
 #include "config/config.h"
 #include "core/synth/renderer.h"
@@ -16,34 +17,36 @@
 
 namespace hotgauge::tools {
 
-namespace {
-
-
-}  // namespace
+namespace {}  // namespace
 
 int runSynth(const std::vector<std::string>& args) {
     std::string outDir, configPath;
     std::int64_t frames = -1, seed = -1;
     int width = 0, height = 0;
     bool noShots = false, noRecording = false;
-    ArgParser ap("synth", "synth --out DIR [--config FILE] [--frames N] [--seed N] [--no-shots] [--no-recording] [--size WxH]",
-                 "Renders the synthetic measuring station: calibration shots and a dual-camera recording with\n"
-                 "ground truth (docs/formats.md). Writes DIR/shots/ (intrinsics/{left,right}/*.png,\n"
-                 "boards/{low,high}/{left,right}.png) and DIR/recording/ ({left,right}/NNNNNN.png,\n"
-                 "{left,right}_timestamps.csv, truth.csv).",
-                 "exit codes: 0 ok, 1 rendering failed, 64 bad command line, 73 cannot write output,\n"
-                 "            78 bad configuration");
+    ArgParser ap(
+        "synth",
+        "synth --out DIR [--config FILE] [--frames N] [--seed N] [--no-shots] [--no-recording] [--size WxH]",
+        "Renders the synthetic measuring station: calibration shots and a dual-camera recording with\n"
+        "ground truth (docs/formats.md). Writes DIR/shots/ (intrinsics/{left,right}/*.png,\n"
+        "boards/{low,high}/{left,right}.png) and DIR/recording/ ({left,right}/NNNNNN.png,\n"
+        "{left,right}_timestamps.csv, truth.csv).",
+        "exit codes: 0 ok, 1 rendering failed, 64 bad command line, 73 cannot write output,\n"
+        "            78 bad configuration");
     ap.text("--out", "DIR", &outDir, "output folder", true);
     ap.text("--config", "FILE", &configPath,
             "take the scene from the file's `synthetic` section (default: the built-in demo scene)");
-    ap.integer("--frames", "N", &frames, "left frames to render (overrides timing.frame_count; 0 = none)", 0, 1000000);
+    ap.integer("--frames", "N", &frames, "left frames to render (overrides timing.frame_count; 0 = none)", 0,
+               1000000);
     ap.integer("--seed", "N", &seed, "random seed (overrides seed): the same seed gives the same files", 0,
                4294967295LL);
     ap.flag("--no-shots", &noShots, "do not render the calibration shots");
     ap.flag("--no-recording", &noRecording, "do not render the recording");
-    ap.size("--size", "WxH", &width, &height,
-            "image size of both cameras; focal length and principal-point offsets scale with the width, so the "
-            "field of view stays", 16, 20000);
+    ap.size(
+        "--size", "WxH", &width, &height,
+        "image size of both cameras; focal length and principal-point offsets scale with the width, so the "
+        "field of view stays",
+        16, 20000);
     if (const int rc = ap.parse(args); rc >= 0) return rc;
     const bool shots = !noShots, recording = !noRecording;
 
@@ -88,7 +91,8 @@ int runSynth(const std::vector<std::string>& args) {
             for (bool high : {false, true}) {
                 for (Side side : {Side::Left, Side::Right}) {
                     const std::string path = io::shotsBoardPath(shotsDir, high, side);
-                    if (const std::string err = io::writeImage(path, renderer.boardShot(high, side)); !err.empty()) {
+                    if (const std::string err = io::writeImage(path, renderer.boardShot(high, side));
+                        !err.empty()) {
                         std::fprintf(stderr, "hotgauge synth: %s\n", err.c_str());
                         return kExitCantCreat;
                     }
@@ -112,20 +116,22 @@ int runSynth(const std::vector<std::string>& args) {
             for (int index = 0; index < spec.timing.frames; ++index) {
                 if (li < left.size() && left[li].index == index) {
                     const synth::FrameTime& f = left[li++];
-                    if (const std::string err = writer.writeFrame(Side::Left, {f.index, f.monoNs}, renderer.frame(Side::Left, f));
+                    if (const std::string err =
+                            writer.writeFrame(Side::Left, {f.index, f.monoNs}, renderer.frame(Side::Left, f));
                         !err.empty()) {
                         std::fprintf(stderr, "hotgauge synth: %s\n", err.c_str());
                         return kExitCantCreat;
                     }
                     const synth::Truth t = synth::truthAt(spec, f.exposureS, leftCam);
-                    truth.push_back({f.index, f.monoNs, t.diameterMm, t.axisPointMm[0], t.axisPointMm[1], t.axisPointMm[2],
-                                     t.present});
+                    truth.push_back({f.index, f.monoNs, t.diameterMm, t.axisPointMm[0], t.axisPointMm[1],
+                                     t.axisPointMm[2], t.present});
                     presentCount += t.present;
                     ++leftWritten;
                 }
                 if (ri < right.size() && right[ri].index == index) {
                     const synth::FrameTime& f = right[ri++];
-                    if (const std::string err = writer.writeFrame(Side::Right, {f.index, f.monoNs}, renderer.frame(Side::Right, f));
+                    if (const std::string err = writer.writeFrame(Side::Right, {f.index, f.monoNs},
+                                                                  renderer.frame(Side::Right, f));
                         !err.empty()) {
                         std::fprintf(stderr, "hotgauge synth: %s\n", err.c_str());
                         return kExitCantCreat;
@@ -149,11 +155,14 @@ int runSynth(const std::vector<std::string>& args) {
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     std::printf("synth: %dx%d, seed %llu, %.1f s\n", spec.left.widthPx, spec.left.heightPx,
                 static_cast<unsigned long long>(spec.seed), seconds);
-    if (shots) std::printf("  shots:     %s/shots (%d intrinsic views, 4 board shots)\n", outDir.c_str(), intrinsicCount);
+    if (shots)
+        std::printf("  shots:     %s/shots (%d intrinsic views, 4 board shots)\n", outDir.c_str(),
+                    intrinsicCount);
     if (recording) {
-        std::printf("  recording: %s/recording (%d left, %d right of %d frames; %d dropped; bar present in %d)\n",
-                    outDir.c_str(), leftWritten, rightWritten, spec.timing.frames,
-                    2 * spec.timing.frames - leftWritten - rightWritten, presentCount);
+        std::printf(
+            "  recording: %s/recording (%d left, %d right of %d frames; %d dropped; bar present in %d)\n",
+            outDir.c_str(), leftWritten, rightWritten, spec.timing.frames,
+            2 * spec.timing.frames - leftWritten - rightWritten, presentCount);
     }
     return kExitOk;
 }

@@ -48,8 +48,10 @@ struct View {
 // Reads the whole map with the function codes a PLC uses: 04 for the measurement and health
 // blocks, 03 for the setpoints.
 std::string readAll(modbus_t* ctx, Snapshot& s) {
-    if (modbus_read_input_registers(ctx, 0, 50, s.r) != 50) return std::string("reading registers 0-49: ") + modbus_strerror(errno);
-    if (modbus_read_registers(ctx, reg::kSetpoints, reg::kSetpointBlock, s.r + reg::kSetpoints) != reg::kSetpointBlock)
+    if (modbus_read_input_registers(ctx, 0, 50, s.r) != 50)
+        return std::string("reading registers 0-49: ") + modbus_strerror(errno);
+    if (modbus_read_registers(ctx, reg::kSetpoints, reg::kSetpointBlock, s.r + reg::kSetpoints) !=
+        reg::kSetpointBlock)
         return std::string("reading registers 100-109: ") + modbus_strerror(errno);
     return {};
 }
@@ -372,10 +374,13 @@ int runWatch(const std::vector<std::string>& args) {
     ap.flag("--no-bell", &noBell, "do not ring the terminal bell when an alarm rises");
     if (const int rc = ap.parse(args); rc >= 0) return rc;
     View v;
-    if (const auto o = io::parseWordOrder(order)) v.order = *o;
-    else return ap.fail(kExitUsage, "--word-order must be ABCD, CDAB, BADC or DCBA, not '" + order + "'");
+    if (const auto o = io::parseWordOrder(order))
+        v.order = *o;
+    else
+        return ap.fail(kExitUsage, "--word-order must be ABCD, CDAB, BADC or DCBA, not '" + order + "'");
     const auto colon = address.rfind(':');
-    if (colon == std::string::npos || colon == 0) return ap.fail(kExitUsage, "--address must be HOST:PORT, not '" + address + "'");
+    if (colon == std::string::npos || colon == 0)
+        return ap.fail(kExitUsage, "--address must be HOST:PORT, not '" + address + "'");
     const std::string host = address.substr(0, colon);
     const int port = std::atoi(address.c_str() + colon + 1);
     if (once) count = 1, plain = true;

@@ -10,7 +10,7 @@ namespace hotgauge::tools {
 
 struct Command {
     const char* name;
-    const char* summary;  // one line for `hotgauge --help`
+    const char* summary;                               // one line for `hotgauge --help`
     int (*run)(const std::vector<std::string>& args);  // args after the subcommand name
 };
 

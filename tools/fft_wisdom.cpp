@@ -14,7 +14,8 @@ namespace hotgauge::tools {
 
 std::string wisdomPath(const std::string& option) {
     if (!option.empty()) return option;
-    if (const char* x = std::getenv("XDG_CACHE_HOME"); x && *x) return std::string(x) + "/hotgauge/fftw-wisdom";
+    if (const char* x = std::getenv("XDG_CACHE_HOME"); x && *x)
+        return std::string(x) + "/hotgauge/fftw-wisdom";
     if (const char* h = std::getenv("HOME"); h && *h) return std::string(h) + "/.cache/hotgauge/fftw-wisdom";
     return {};
 }

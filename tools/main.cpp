@@ -16,13 +16,15 @@ const Command kCommands[] = {
      hotgauge::tools::runSynth},
     {"calibrate", "calibrate both cameras and the low/high boards from a shots folder",
      hotgauge::tools::runCalibrate},
-    {"measure", "measure every frame pair of a recording into a CSV of diameters", hotgauge::tools::runMeasure},
+    {"measure", "measure every frame pair of a recording into a CSV of diameters",
+     hotgauge::tools::runMeasure},
     {"check-config", "validate a configuration file without side effects", hotgauge::tools::runCheckConfig},
     {"print-config", "print the effective configuration with every default filled in",
      hotgauge::tools::runPrintConfig},
     {"demo", "render the embedded demo scene, calibrate and measure it", hotgauge::tools::runDemo},
     {"fuse", "fuse two registered images (fft, dwt2, dwt4, dwt16)", hotgauge::tools::runFuse},
-    {"metrics", "no-reference fusion metrics (EN SD SF AG MI FMI SCD) of a fused image", hotgauge::tools::runMetrics},
+    {"metrics", "no-reference fusion metrics (EN SD SF AG MI FMI SCD) of a fused image",
+     hotgauge::tools::runMetrics},
     {"evaluate", "fusion study on a recording: every method, every metric, timings, report",
      hotgauge::tools::runEvaluate},
     {"watch", "live view of a running gauge: diameter, tolerance band, trend, alarms (polls Modbus)",
@@ -62,6 +64,7 @@ int main(int argc, char** argv) {
     for (const Command& c : kCommands) {
         if (name == c.name) return c.run(std::vector<std::string>(argv + 2, argv + argc));
     }
-    std::fprintf(stderr, "hotgauge: unknown command '%s'; run 'hotgauge --help' for the list\n", name.c_str());
+    std::fprintf(stderr, "hotgauge: unknown command '%s'; run 'hotgauge --help' for the list\n",
+                 name.c_str());
     return hotgauge::tools::kExitUsage;
 }

@@ -31,8 +31,10 @@ std::string measureRecording(const measure::MeasurementEngine& engine, io::Recor
     const auto left = refsOf(reader.stamps(Side::Left));
     const auto right = refsOf(reader.stamps(Side::Right));
     std::int64_t tol = options.toleranceNs > 0 ? options.toleranceNs : measure::halfMedianIntervalNs(left);
-    if (tol <= 0) return reader.dir() + ": too few left frames to find the frame period; give a pairing tolerance";
-    std::vector<measure::FramePair> pairs = measure::pairAll(left, right, tol, &s.unpairedLeft, &s.unpairedRight);
+    if (tol <= 0)
+        return reader.dir() + ": too few left frames to find the frame period; give a pairing tolerance";
+    std::vector<measure::FramePair> pairs =
+        measure::pairAll(left, right, tol, &s.unpairedLeft, &s.unpairedRight);
     if (options.maxPairs > 0 && static_cast<std::int64_t>(pairs.size()) > options.maxPairs)
         pairs.resize(static_cast<size_t>(options.maxPairs));
     std::map<std::int64_t, io::TruthRow> truth;
@@ -56,7 +58,8 @@ std::string measureRecording(const measure::MeasurementEngine& engine, io::Recor
             if (!err.empty()) return err;
             if (f.size() != sizes[sideIndex(side)]) {
                 char buf[256];
-                std::snprintf(buf, sizeof buf, "%s frame %lld is %dx%d but the calibration's %s camera is %dx%d",
+                std::snprintf(buf, sizeof buf,
+                              "%s frame %lld is %dx%d but the calibration's %s camera is %dx%d",
                               sideName(side), static_cast<long long>(r.index), f.cols, f.rows, sideName(side),
                               sizes[sideIndex(side)].width, sizes[sideIndex(side)].height);
                 return reader.dir() + ": " + buf + " (wrong calibration for this recording?)";
@@ -74,7 +77,8 @@ std::string measureRecording(const measure::MeasurementEngine& engine, io::Recor
         }
         const auto t = truth.find(p.left.index);
         if (options.onPair)
-            options.onPair({p.left.index, p.right.index, p.skewNs(), &m, t != truth.end() ? &t->second : nullptr});
+            options.onPair(
+                {p.left.index, p.right.index, p.skewNs(), &m, t != truth.end() ? &t->second : nullptr});
         if (t != truth.end()) {
             if (m.valid && !t->second.present) ++s.validWithoutBar;
             if (!m.valid && t->second.present) ++s.barWithoutValid;
@@ -93,8 +97,10 @@ std::string measureRecording(const measure::MeasurementEngine& engine, io::Recor
             progress.show("pairs", static_cast<long long>(k + 1), static_cast<long long>(pairs.size()),
                           std::to_string(s.valid) + " valid");
     }
-    if (s.valid) s.meanMm = sum / static_cast<double>(s.valid);
-    else s.minMm = s.maxMm = 0;
+    if (s.valid)
+        s.meanMm = sum / static_cast<double>(s.valid);
+    else
+        s.minMm = s.maxMm = 0;
     if (s.compared) {
         s.rmsErrorMm = std::sqrt(se / static_cast<double>(s.compared));
         s.rmsPlanarErrorMm = std::sqrt(sePlanar / static_cast<double>(s.compared));
@@ -105,22 +111,25 @@ std::string measureRecording(const measure::MeasurementEngine& engine, io::Recor
 
 void printSummary(std::FILE* out, const RecordingSummary& s) {
     std::fprintf(out, "pairs %lld, valid %lld, with a bar %lld; unpaired frames: left %lld, right %lld\n",
-                 static_cast<long long>(s.pairs), static_cast<long long>(s.valid), static_cast<long long>(s.withBar),
-                 static_cast<long long>(s.unpairedLeft), static_cast<long long>(s.unpairedRight));
+                 static_cast<long long>(s.pairs), static_cast<long long>(s.valid),
+                 static_cast<long long>(s.withBar), static_cast<long long>(s.unpairedLeft),
+                 static_cast<long long>(s.unpairedRight));
     if (s.valid)
         std::fprintf(out, "diameter: mean %.3f mm, min %.3f mm, max %.3f mm\n", s.meanMm, s.minMm, s.maxMm);
     if (!s.invalidReasons.empty()) {
         std::fprintf(out, "not valid: %lld pairs:", static_cast<long long>(s.pairs - s.valid));
-        for (const auto& [why, n] : s.invalidReasons) std::fprintf(out, " %lld %s;", static_cast<long long>(n), why.c_str());
+        for (const auto& [why, n] : s.invalidReasons)
+            std::fprintf(out, " %lld %s;", static_cast<long long>(n), why.c_str());
         std::fprintf(out, "\n");
     }
     if (s.compared)
-        std::fprintf(out,
-                     "against ground truth (%lld pairs): diameter error RMS %.3f mm, max %.3f mm; planar method RMS "
-                     "%.3f mm; height error max %.2f mm; valid without a bar %lld, bar but not valid %lld\n",
-                     static_cast<long long>(s.compared), s.rmsErrorMm, s.maxErrorMm, s.rmsPlanarErrorMm,
-                     s.maxHeightErrorMm, static_cast<long long>(s.validWithoutBar),
-                     static_cast<long long>(s.barWithoutValid));
+        std::fprintf(
+            out,
+            "against ground truth (%lld pairs): diameter error RMS %.3f mm, max %.3f mm; planar method RMS "
+            "%.3f mm; height error max %.2f mm; valid without a bar %lld, bar but not valid %lld\n",
+            static_cast<long long>(s.compared), s.rmsErrorMm, s.maxErrorMm, s.rmsPlanarErrorMm,
+            s.maxHeightErrorMm, static_cast<long long>(s.validWithoutBar),
+            static_cast<long long>(s.barWithoutValid));
 }
 
 }  // namespace hotgauge::tools

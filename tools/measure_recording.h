@@ -32,18 +32,18 @@ struct PairReport {
 };
 
 struct RecordingRunOptions {
-    std::int64_t toleranceNs = 0;   // 0 = half the left camera's median frame interval
-    std::int64_t maxPairs = 0;      // 0 = all
-    bool progress = true;           // a progress line on stderr
+    std::int64_t toleranceNs = 0;                   // 0 = half the left camera's median frame interval
+    std::int64_t maxPairs = 0;                      // 0 = all
+    bool progress = true;                           // a progress line on stderr
     std::function<void(const PairReport&)> onPair;  // called after every pair (may be empty)
 };
 
 // Measures every pair; writes the CSV (exact header, see docs/formats.md) atomically to csvPath
 // when it is not empty. Returns "" or an error naming the frame or file that failed; a broken
 // frame stops the run (offline there is nothing to soldier on for: the recording is wrong).
-[[nodiscard]] std::string measureRecording(const measure::MeasurementEngine& engine, io::RecordingReader& reader,
-                                           const RecordingRunOptions& options, const std::string& csvPath,
-                                           RecordingSummary& summary);
+[[nodiscard]] std::string measureRecording(const measure::MeasurementEngine& engine,
+                                           io::RecordingReader& reader, const RecordingRunOptions& options,
+                                           const std::string& csvPath, RecordingSummary& summary);
 
 void printSummary(std::FILE* out, const RecordingSummary& s);
 

@@ -9,7 +9,7 @@
 namespace hotgauge::tools {
 
 class Progress {
-public:
+  public:
     explicit Progress(std::string prefix) : prefix_(std::move(prefix)) {}
 
     // `suffix` (e.g. "12 valid") is appended when not empty.
@@ -17,13 +17,13 @@ public:
         const int percent = total > 0 ? static_cast<int>(done * 100 / total) : 100;
         if (!tty_ && percent / 10 == lastPercent_ / 10 && done != total) return;
         lastPercent_ = percent;
-        std::fprintf(stderr, tty_ ? "\r%s: %s %lld/%lld%s%s" : "%s: %s %lld/%lld%s%s\n", prefix_.c_str(), what, done,
-                     total, suffix.empty() ? "" : ", ", suffix.c_str());
+        std::fprintf(stderr, tty_ ? "\r%s: %s %lld/%lld%s%s" : "%s: %s %lld/%lld%s%s\n", prefix_.c_str(),
+                     what, done, total, suffix.empty() ? "" : ", ", suffix.c_str());
         if (tty_ && done == total) std::fprintf(stderr, "\n");
         std::fflush(stderr);
     }
 
-private:
+  private:
     std::string prefix_;
     bool tty_ = isatty(STDERR_FILENO) != 0;
     int lastPercent_ = -1;

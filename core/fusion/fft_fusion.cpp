@@ -40,9 +40,12 @@ void initFftw() {
 // (docs/performance.md) and do not allocate per column.
 unsigned flagsOf(FftPlanEffort e) {
     switch (e) {
-        case FftPlanEffort::Estimate: return FFTW_ESTIMATE | FFTW_NO_BUFFERING;
-        case FftPlanEffort::Measure: return FFTW_MEASURE;
-        case FftPlanEffort::Patient: return FFTW_PATIENT;
+        case FftPlanEffort::Estimate:
+            return FFTW_ESTIMATE | FFTW_NO_BUFFERING;
+        case FftPlanEffort::Measure:
+            return FFTW_MEASURE;
+        case FftPlanEffort::Patient:
+            return FFTW_PATIENT;
     }
     return FFTW_MEASURE;
 }
@@ -77,7 +80,8 @@ void forStripes(int n, int threads, F&& body) {
         body(0, n);
         return;
     }
-    cv::parallel_for_(cv::Range(0, n), [&](const cv::Range& r) { body(r.start, r.end); }, threads * 4);
+    cv::parallel_for_(
+        cv::Range(0, n), [&](const cv::Range& r) { body(r.start, r.end); }, threads * 4);
 }
 
 // One radix-p Cooley-Tukey step along the columns, in place, the p-point DFTs vectorised across
@@ -96,10 +100,10 @@ using v8 = float __attribute__((vector_size(32)));
 
 // rows[k]: the block's k-th row (len complex values), tw[k]: its twiddle.
 template <class vf>
-[[gnu::always_inline]] inline void radixBlockOn(float* const* rows, int p, int len, const cf* tw, const float* cosT,
-                                                const float* sinT, bool forward) {
+[[gnu::always_inline]] inline void radixBlockOn(float* const* rows, int p, int len, const cf* tw,
+                                                const float* cosT, const float* sinT, bool forward) {
     constexpr int kFloats = sizeof(vf) / sizeof(float);
-    constexpr int kVec = 2 * kRadixChunk / kFloats;  // vectors per block row, a multiple of 4
+    constexpr int kVec = 2 * kRadixChunk / kFloats;      // vectors per block row, a multiple of 4
     const int h = (p - 1) / 2, fl = 2 * len, nv = kVec;  // a short last chunk is padded with zeros
     vf t[kMaxRadix][kVec], s[kMaxRadix / 2][kVec], d[kMaxRadix / 2][kVec], A[kVec], B[kVec];
     for (int k = 0; k < p; ++k) {
@@ -184,7 +188,8 @@ std::span<const detail::RadixBuild> detail::radixBuilds() {
 
 namespace {
 
-void radixBlock(float* const* rows, int p, int len, const cf* tw, const float* cosT, const float* sinT, bool forward) {
+void radixBlock(float* const* rows, int p, int len, const cf* tw, const float* cosT, const float* sinT,
+                bool forward) {
     static const detail::RadixBlock run = [] {
         for (const detail::RadixBuild& b : detail::radixBuilds())
             if (b.runsHere()) return b.run;
@@ -203,8 +208,8 @@ void radixBlock(float* const* rows, int p, int len, const cf* tw, const float* c
 // XA, YA: rows k1, H-k1 of a's spectrum (fused result written back); XB, YB: b's; A2: w2 as
 // re/im pairs; a1 = w1(k1).
 HOTGAUGE_SIMD_CLONES
-void fuseRowPair(float* XA, float* YA, const float* XB, const float* YB, const float* A2, float a1r, float a1i,
-                 int last) {
+void fuseRowPair(float* XA, float* YA, const float* XB, const float* YB, const float* A2, float a1r,
+                 float a1i, int last) {
     // Plain float arithmetic on re/im pairs so the compiler vectorises the loop.
     for (int k = 1; k <= last; ++k) {
         const float a2r = A2[2 * k], a2i = A2[2 * k + 1];
@@ -238,7 +243,7 @@ void fuseRowPair(float* XA, float* YA, const float* XB, const float* YB, const f
         XA[2 * k + 1] = br * ei + bi * er;
         // Y' = i a1 conj(a2) (s3 - s2 - i (s4 + s1))
         const float gr0 = a1r * a2r + a1i * a2i, gi0 = a1i * a2r - a1r * a2i;  // a1 conj(a2)
-        const float gr = -gi0, gi = gr0;                                        // times i
+        const float gr = -gi0, gi = gr0;                                       // times i
         const float fr = s[2] - s[1], fi = -(s[3] + s[0]);
         YA[2 * k] = gr * fr - gi * fi;
         YA[2 * k + 1] = gr * fi + gi * fr;
@@ -263,20 +268,20 @@ void unreorderRow(const float* src, float* dst, int W, float scale) {
 }  // namespace
 
 struct FftFuser::Impl {
-    int H = 0, W = 0, Wc = 0;      // image size; complex columns of the half spectrum
-    int p = 1, N2 = 0;             // column length H = p * N2 (p = 1: FFTW does all of it)
+    int H = 0, W = 0, Wc = 0;  // image size; complex columns of the half spectrum
+    int p = 1, N2 = 0;         // column length H = p * N2 (p = 1: FFTW does all of it)
     int threads = 1;
-    float* ra = nullptr;           // reordered input a; the inverse lands here too
-    float* rb = nullptr;           // reordered input b
-    fftwf_complex* va = nullptr;   // half spectra (rows of Wc), rows in storage order rowOf
+    float* ra = nullptr;          // reordered input a; the inverse lands here too
+    float* rb = nullptr;          // reordered input b
+    fftwf_complex* va = nullptr;  // half spectra (rows of Wc), rows in storage order rowOf
     fftwf_complex* vb = nullptr;
     fftwf_plan rowsForward = nullptr, rowsInverse = nullptr;  // batched 1-D r2c / c2r along x
     fftwf_plan colsForward = nullptr, colsInverse = nullptr;  // batched N2-point DFTs along y
-    std::vector<int> rowOf;        // frequency k1 -> storage row (k1 = k1a + p k1b -> N2 k1a + k1b)
-    std::vector<int> srcRow;       // Makhoul reordering of the rows
-    std::vector<cf> w1, w2;        // exp(-i pi k / (2N)) per axis (k < H, k < W)
-    std::vector<cf> twiddle;       // radix-p pass: exp(-2 pi i n2 k / H), [n2 * p + k]
-    std::vector<float> cosT, sinT; // radix-p pass: cos / sin (2 pi m / p)
+    std::vector<int> rowOf;         // frequency k1 -> storage row (k1 = k1a + p k1b -> N2 k1a + k1b)
+    std::vector<int> srcRow;        // Makhoul reordering of the rows
+    std::vector<cf> w1, w2;         // exp(-i pi k / (2N)) per axis (k < H, k < W)
+    std::vector<cf> twiddle;        // radix-p pass: exp(-2 pi i n2 k / H), [n2 * p + k]
+    std::vector<float> cosT, sinT;  // radix-p pass: cos / sin (2 pi m / p)
 
     ~Impl() {
         for (fftwf_plan pl : {rowsForward, rowsInverse, colsForward, colsInverse})
@@ -299,8 +304,8 @@ struct FftFuser::Impl {
                 const int n2 = job / chunks, c0 = (job % chunks) * kRadixChunk;
                 for (int k = 0; k < p; ++k)
                     rows[k] = reinterpret_cast<float*>(v + (static_cast<size_t>(N2) * k + n2) * Wc + c0);
-                radixBlock(rows, p, std::min(kRadixChunk, Wc - c0), twiddle.data() + static_cast<size_t>(n2) * p,
-                           cosT.data(), sinT.data(), forward);
+                radixBlock(rows, p, std::min(kRadixChunk, Wc - c0),
+                           twiddle.data() + static_cast<size_t>(n2) * p, cosT.data(), sinT.data(), forward);
             }
         });
     }
@@ -316,7 +321,8 @@ struct FftFuser::Impl {
     void selectInterior(int k1) {
         const cf a1 = w1[static_cast<size_t>(k1)];
         fuseRowPair(reinterpret_cast<float*>(spec(va, k1)), reinterpret_cast<float*>(spec(va, H - k1)),
-                    reinterpret_cast<const float*>(spec(vb, k1)), reinterpret_cast<const float*>(spec(vb, H - k1)),
+                    reinterpret_cast<const float*>(spec(vb, k1)),
+                    reinterpret_cast<const float*>(spec(vb, H - k1)),
                     reinterpret_cast<const float*>(w2.data()), a1.real(), a1.imag(), (W - 1) / 2);
     }
 };
@@ -343,7 +349,8 @@ void FftFuser::Impl::selectEdge(int k1, int k2) {
             double cc[2];
             int m = 0;
             for (fftwf_complex* v : {va, vb})
-                cc[m++] = (w1d(r) * (w2d(c) * full(v, r, c) + std::conj(w2d(c)) * full(v, r, (W - c) % W))).real();
+                cc[m++] =
+                    (w1d(r) * (w2d(c) * full(v, r, c) + std::conj(w2d(c)) * full(v, r, (W - c) % W))).real();
             C[i][j] = std::abs(cc[1]) > std::abs(cc[0]) ? cc[1] : cc[0];  // ties keep a
         }
     // C at (row index, column index) of the quartet, or 0 for the negated zero index.
@@ -359,7 +366,8 @@ void FftFuser::Impl::selectEdge(int k1, int k2) {
     }
 }
 
-FftFuser::FftFuser(cv::Size size, const FftFusionOptions& options) : size_(size), impl_(std::make_unique<Impl>()) {
+FftFuser::FftFuser(cv::Size size, const FftFusionOptions& options)
+    : size_(size), impl_(std::make_unique<Impl>()) {
     CV_Assert(size.width > 0 && size.height > 0);
     initFftw();
     Impl& m = *impl_;
@@ -393,8 +401,10 @@ FftFuser::FftFuser(cv::Size size, const FftFusionOptions& options) : size_(size)
     // N2-point DFTs down the columns of each of the p blocks of N2 rows (p = 1: all H rows).
     fftwf_iodim dim{m.N2, m.Wc, m.Wc};
     fftwf_iodim loops[2] = {{m.p, m.N2 * m.Wc, m.N2 * m.Wc}, {m.Wc, 1, 1}};
-    m.colsForward = plan([&](unsigned f) { return fftwf_plan_guru_dft(1, &dim, 2, loops, m.va, m.va, FFTW_FORWARD, f); });
-    m.colsInverse = plan([&](unsigned f) { return fftwf_plan_guru_dft(1, &dim, 2, loops, m.va, m.va, FFTW_BACKWARD, f); });
+    m.colsForward =
+        plan([&](unsigned f) { return fftwf_plan_guru_dft(1, &dim, 2, loops, m.va, m.va, FFTW_FORWARD, f); });
+    m.colsInverse = plan(
+        [&](unsigned f) { return fftwf_plan_guru_dft(1, &dim, 2, loops, m.va, m.va, FFTW_BACKWARD, f); });
     CV_Assert(m.rowsForward && m.rowsInverse && m.colsForward && m.colsInverse);
 
     m.rowOf.resize(static_cast<size_t>(m.H));
@@ -403,8 +413,10 @@ FftFuser::FftFuser(cv::Size size, const FftFusionOptions& options) : size_(size)
     for (int i = 0; i < m.H; ++i) m.srcRow[static_cast<size_t>(i)] = makhoulSource(i, m.H);
     m.w1.resize(static_cast<size_t>(m.H));
     m.w2.resize(static_cast<size_t>(m.W));
-    for (int k = 0; k < m.H; ++k) m.w1[static_cast<size_t>(k)] = cf(std::polar(1.0, -std::numbers::pi * k / (2.0 * m.H)));
-    for (int k = 0; k < m.W; ++k) m.w2[static_cast<size_t>(k)] = cf(std::polar(1.0, -std::numbers::pi * k / (2.0 * m.W)));
+    for (int k = 0; k < m.H; ++k)
+        m.w1[static_cast<size_t>(k)] = cf(std::polar(1.0, -std::numbers::pi * k / (2.0 * m.H)));
+    for (int k = 0; k < m.W; ++k)
+        m.w2[static_cast<size_t>(k)] = cf(std::polar(1.0, -std::numbers::pi * k / (2.0 * m.W)));
     if (m.p > 1) {
         m.twiddle.resize(static_cast<size_t>(m.N2) * m.p);
         for (int n2 = 0; n2 < m.N2; ++n2)
@@ -462,8 +474,8 @@ std::string FftFuser::fuse(const cv::Mat& a, const cv::Mat& b, cv::Mat& fused) {
     fused.create(size_, CV_32F);
     forStripes(H, m.threads, [&](int y0, int y1) {
         for (int y = y0; y < y1; ++y) {
-            unreorderRow(m.ra + static_cast<size_t>(y) * W, fused.ptr<float>(m.srcRow[static_cast<size_t>(y)]), W,
-                         scale);
+            unreorderRow(m.ra + static_cast<size_t>(y) * W,
+                         fused.ptr<float>(m.srcRow[static_cast<size_t>(y)]), W, scale);
         }
     });
     return {};

@@ -2,9 +2,9 @@
 // it with cv::dft) through FFTW real transforms, planned once per image size and reused.
 #pragma once
 
-#include <opencv2/core.hpp>
 #include <complex>
 #include <memory>
+#include <opencv2/core.hpp>
 #include <span>
 #include <string>
 
@@ -39,7 +39,7 @@ struct FftFusionOptions {
 // threads > 1, FFTW's worker pool now and then: tests/alloc checks one thread). FFTW
 // starts `threads` workers of its own; the passes between transforms use cv::parallel_for_.
 class FftFuser {
-public:
+  public:
     FftFuser(cv::Size size, const FftFusionOptions& options);
     ~FftFuser();
     FftFuser(const FftFuser&) = delete;
@@ -50,7 +50,7 @@ public:
 
     [[nodiscard]] cv::Size size() const { return size_; }
 
-private:
+  private:
     struct Impl;
     cv::Size size_;
     std::unique_ptr<Impl> impl_;
@@ -68,8 +68,8 @@ namespace detail {
 // backward DFT); cosT, sinT: cos and sin of 2 pi m / p. Built on 64-byte vectors for AVX-512 and
 // 32-byte ones otherwise (core/fusion/simd_clones.h), widest first; the fuser runs the first
 // that runs on this CPU.
-using RadixBlock = void (*)(float* const* rows, int p, int len, const std::complex<float>* twiddle, const float* cosT,
-                            const float* sinT, bool forward);
+using RadixBlock = void (*)(float* const* rows, int p, int len, const std::complex<float>* twiddle,
+                            const float* cosT, const float* sinT, bool forward);
 struct RadixBuild {
     const char* vectors;
     RadixBlock run;

@@ -1,12 +1,12 @@
 // Coarse bar detection (threshold, largest blob, principal axis) and model-fitted edge profiles.
 #include "core/measure/bar_profiles.h"
 
-#include "core/image_util.h"
-
 #include <algorithm>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 #include <type_traits>
+
+#include "core/image_util.h"
 
 namespace hotgauge::measure {
 
@@ -108,9 +108,11 @@ void rejectOffCurve(std::vector<BarProfile>& profiles, const std::vector<double>
         for (size_t i = 0; i < profiles.size(); ++i)
             if (profiles[i].ok) dev.push_back(std::abs(t[i] - at(c, profiles[i].alongPx * 1e-3)));
         // Early rounds keep a robust margin so a cluster of spoiled profiles cannot drag the curve.
-        const double limit = round < 2 ? std::max(maxDev, 4.0 * 1.4826 * median(dev, scratch.medianCopy)) : maxDev;
+        const double limit =
+            round < 2 ? std::max(maxDev, 4.0 * 1.4826 * median(dev, scratch.medianCopy)) : maxDev;
         for (size_t i = 0; i < profiles.size(); ++i)
-            if (profiles[i].ok && std::abs(t[i] - at(c, profiles[i].alongPx * 1e-3)) > limit) profiles[i].ok = false;
+            if (profiles[i].ok && std::abs(t[i] - at(c, profiles[i].alongPx * 1e-3)) > limit)
+                profiles[i].ok = false;
     }
 }
 
@@ -268,15 +270,16 @@ cv::Rect searchCrop(const cv::Mat& image, const ProfileOptions& opt, const Profi
     const int y0 = std::max(0, static_cast<int>(std::floor(want.y / sc)) * sc);
     const int x1 = std::min(image.cols, static_cast<int>(std::ceil(want.x + want.width)));
     const int y1 = std::min(image.rows, static_cast<int>(std::ceil(want.y + want.height)));
-    if (x1 - x0 >= 8 * sc && y1 - y0 >= 8 * sc) crop = cv::Rect(x0, y0, (x1 - x0) / sc * sc, (y1 - y0) / sc * sc);
+    if (x1 - x0 >= 8 * sc && y1 - y0 >= 8 * sc)
+        crop = cv::Rect(x0, y0, (x1 - x0) / sc * sc, (y1 - y0) / sc * sc);
     return crop;
 }
 
 // The searched crop reduced by the coarse scale into `coarse` (linear), with the background and bar
 // levels into obs.
 template <typename T>
-void coarseImage(const LinearView& view, const cv::Mat& searched, const ProfileOptions& opt, ProfileScratch& scratch,
-                 cv::Mat& coarse, BarObservation& obs) {
+void coarseImage(const LinearView& view, const cv::Mat& searched, const ProfileOptions& opt,
+                 ProfileScratch& scratch, cv::Mat& coarse, BarObservation& obs) {
     const cv::Size coarseSize = coarse.size();
     if constexpr (std::is_same_v<T, float>) {
         cv::resize(searched, coarse, coarseSize, 0, 0, cv::INTER_AREA);
@@ -308,14 +311,16 @@ void coarseImage(const LinearView& view, const cv::Mat& searched, const ProfileO
 
 // The blob's principal axis, centre and width (full-resolution pixels) into obs; its extent along
 // the axis, from the centre, into smin/smax. Scans the blob's bounding box only.
-void blobAxis(const cv::Mat& labels, const Blob& blob, int sc, cv::Point crop, BarObservation& obs, double& smin,
-              double& smax) {
-    const int bx0 = blob.box.x, by0 = blob.box.y, bx1 = blob.box.x + blob.box.width, by1 = blob.box.y + blob.box.height;
+void blobAxis(const cv::Mat& labels, const Blob& blob, int sc, cv::Point crop, BarObservation& obs,
+              double& smin, double& smax) {
+    const int bx0 = blob.box.x, by0 = blob.box.y, bx1 = blob.box.x + blob.box.width,
+              by1 = blob.box.y + blob.box.height;
     double sx = 0, sy = 0, sxx = 0, syy = 0, sxy = 0;
     for (int y = by0; y < by1; ++y) {
         const int* l = labels.ptr<int>(y);
         for (int x = bx0; x < bx1; ++x)
-            if (l[x] == blob.label) sx += x, sy += y, sxx += double(x) * x, syy += double(y) * y, sxy += double(x) * y;
+            if (l[x] == blob.label)
+                sx += x, sy += y, sxx += double(x) * x, syy += double(y) * y, sxy += double(x) * y;
     }
     const double N = blob.area, mx = sx / N, my = sy / N;
     const double cxx = sxx / N - mx * mx, cyy = syy / N - my * my, cxy = sxy / N - mx * my;
@@ -341,15 +346,15 @@ void blobAxis(const cv::Mat& labels, const Blob& blob, int sc, cv::Point crop, B
 struct ProfileLayout {
     double s0 = 0, step = 0;  // the first profile's position along the axis, and the spacing
     int count = 0;
-    int dom = 0;              // the normal's dominant image axis (0: x, 1: y)
+    int dom = 0;  // the normal's dominant image axis (0: x, 1: y)
     double nd = 1, pitch = 1, halfLen = 0;
-    int len = 0;              // samples per profile
+    int len = 0;  // samples per profile
     [[nodiscard]] double tOf(double j) const { return -halfLen + j * pitch; }
 };
 
 // The profiles' stretch: the blob less its end margins, inside the window; "" or why there is none.
-const char* layProfiles(const BarObservation& obs, const ProfileOptions& opt, const ProfileWindow* window, double smin,
-                        double smax, ProfileLayout& lay) {
+const char* layProfiles(const BarObservation& obs, const ProfileOptions& opt, const ProfileWindow* window,
+                        double smin, double smax, ProfileLayout& lay) {
     const double margin = opt.endMarginWidths * obs.widthPx + opt.outsidePx;
     double s0 = smin + margin, s1 = smax - margin;
     if (s1 <= s0) return "no bar: too little of it in view";
@@ -360,7 +365,8 @@ const char* layProfiles(const BarObservation& obs, const ProfileOptions& opt, co
         s0 = std::max(s0, sw - window->halfLengthPx);
         s1 = std::min(s1, sw + window->halfLengthPx);
         if (s1 <= s0) return "no bar at the measuring section";
-        if (window->minProfiles > 1) spacing = std::max(2.0, std::min(spacing, (s1 - s0) / (window->minProfiles - 1)));
+        if (window->minProfiles > 1)
+            spacing = std::max(2.0, std::min(spacing, (s1 - s0) / (window->minProfiles - 1)));
     }
     lay.s0 = s0;
     lay.count = std::min(static_cast<int>((s1 - s0) / spacing) + 1, opt.maxProfiles);
@@ -388,8 +394,8 @@ cv::Point2d profileCentre(const BarObservation& obs, const ProfileLayout& lay, d
 
 // The profile's samples across the bar at P into prof; false when it leaves the image.
 template <typename T>
-bool sampleProfile(const cv::Mat& image, const PixelReader<T>& rd, const BarObservation& obs, const ProfileLayout& lay,
-                   cv::Point2d P, float clip, std::vector<float>& prof) {
+bool sampleProfile(const cv::Mat& image, const PixelReader<T>& rd, const BarObservation& obs,
+                   const ProfileLayout& lay, cv::Point2d P, float clip, std::vector<float>& prof) {
     for (int j = 0; j < lay.len; ++j) {
         const double t = lay.tOf(j);
         prof[j] = sampleBilinear<T>(image, rd, P.x + t * obs.normalDir[0], P.y + t * obs.normalDir[1], clip);
@@ -401,7 +407,8 @@ bool sampleProfile(const cv::Mat& image, const PixelReader<T>& rd, const BarObse
 // Coarse edges: the outermost crossings of the mid level, as positions along the profile. False
 // when the profile starts or ends above the level (the bar wider than the profile, a bright blob
 // at its end) or has no room between its crossings.
-bool coarseEdges(const std::vector<float>& prof, double level, const ProfileLayout& lay, double& eLo, double& eHi) {
+bool coarseEdges(const std::vector<float>& prof, double level, const ProfileLayout& lay, double& eLo,
+                 double& eHi) {
     const int len = lay.len;
     int lo = 0, hi = len - 1;
     while (lo < len - 1 && prof[lo + 1] < level) ++lo;
@@ -482,7 +489,8 @@ void fitThinProfiles(const std::vector<ThinProfile>& thin, const ProfileOptions&
         fo.fitSigma = false;
         const BarFit f = fitBarProfile(tp.samples, tp.x0, tp.guess[0], tp.guess[1], fo);
         BarProfile& bp = obs.profiles[tp.index];
-        bp.ok = f.ok && std::abs(f.edgePx[0] - tp.guess[0]) < 3.0 && std::abs(f.edgePx[1] - tp.guess[1]) < 3.0;
+        bp.ok =
+            f.ok && std::abs(f.edgePx[0] - tp.guess[0]) < 3.0 && std::abs(f.edgePx[1] - tp.guess[1]) < 3.0;
         if (!bp.ok) continue;
         for (int side = 0; side < 2; ++side) {
             bp.edge[side].px =
@@ -496,9 +504,9 @@ void fitThinProfiles(const std::vector<ThinProfile>& thin, const ProfileOptions&
 
 // One profile at P: coarse edges, then both edges fitted separately, or (a thin bar) kept in
 // `thin` for the whole-profile fit. bp.ok says whether it has two clean edges (thin: decided later).
-void fitProfile(const std::vector<float>& prof, double level, const ProfileLayout& lay, const ProfileOptions& opt,
-                const BarObservation& obs, cv::Point2d P, BarProfile& bp, std::vector<ThinProfile>& thin,
-                std::vector<double>& resid) {
+void fitProfile(const std::vector<float>& prof, double level, const ProfileLayout& lay,
+                const ProfileOptions& opt, const BarObservation& obs, cv::Point2d P, BarProfile& bp,
+                std::vector<ThinProfile>& thin, std::vector<double>& resid) {
     double guesses[2];
     if (!coarseEdges(prof, level, lay, guesses[0], guesses[1])) return;
     const double eLo = guesses[0], eHi = guesses[1];
@@ -514,8 +522,10 @@ void fitProfile(const std::vector<float>& prof, double level, const ProfileLayou
     // plateau to tell step, limb rise and blur apart (5.7 px: +-0.3 px per edge). One model of
     // the whole cross-section instead (fitted after the profile loop).
     if (room < opt.minSeparateInsidePx) {
-        const int ja = std::max(0, static_cast<int>(std::floor((eLo - opt.outsidePx + lay.halfLen) / lay.pitch)));
-        const int jb = std::min(lay.len - 1, static_cast<int>(std::ceil((eHi + opt.outsidePx + lay.halfLen) / lay.pitch)));
+        const int ja =
+            std::max(0, static_cast<int>(std::floor((eLo - opt.outsidePx + lay.halfLen) / lay.pitch)));
+        const int jb = std::min(lay.len - 1,
+                                static_cast<int>(std::ceil((eHi + opt.outsidePx + lay.halfLen) / lay.pitch)));
         ThinProfile tp;
         tp.index = obs.profiles.size();
         tp.centre = P;
@@ -555,20 +565,23 @@ void rejectSpoiled(const ProfileOptions& opt, const std::vector<double>& resid, 
 // there is no bar.
 template <typename T>
 const char* coarseSearch(const LinearView& view, const ProfileOptions& opt, const ProfileWindow* window,
-                         ProfileScratch& scratch, BarObservation& obs, double& level, double& smin, double& smax) {
+                         ProfileScratch& scratch, BarObservation& obs, double& level, double& smin,
+                         double& smax) {
     const int sc = std::max(1, opt.coarseScale);
     const cv::Rect crop = searchCrop(view.image, opt, window, sc);
     const cv::Mat searched = view.image(crop);
     const cv::Size coarseSize(searched.cols / sc, searched.rows / sc);
     cv::Mat coarse = sizedView(scratch.coarse, coarseSize, CV_32F);
     coarseImage<T>(view, searched, opt, scratch, coarse, obs);
-    if (obs.barLevel - obs.backgroundLevel < opt.minContrast) return "no bar: nothing brighter than the background";
+    if (obs.barLevel - obs.backgroundLevel < opt.minContrast)
+        return "no bar: nothing brighter than the background";
     level = obs.backgroundLevel + 0.5 * (obs.barLevel - obs.backgroundLevel);
     cv::Mat mask = sizedView(scratch.mask, coarseSize, CV_8U);
     cv::compare(coarse, level, mask, cv::CMP_GT);
     cv::Mat labels = sizedView(scratch.labels, coarseSize, CV_32S);
     const Blob blob = largestBlob(mask, labels, scratch.blobParents, scratch.blobs);
-    if (blob.label == 0 || blob.area < opt.minAreaFraction * coarse.total()) return "no bar: the brightest blob is too small";
+    if (blob.label == 0 || blob.area < opt.minAreaFraction * coarse.total())
+        return "no bar: the brightest blob is too small";
     blobAxis(labels, blob, sc, crop.tl(), obs, smin, smax);
     if (obs.widthPx < 3.0) return "no bar: the blob is thinner than 3 pixels";
     return "";
@@ -577,8 +590,8 @@ const char* coarseSearch(const LinearView& view, const ProfileOptions& opt, cons
 // coarse blob -> principal axis -> profiles sampled across it -> edges fitted (separately, or the
 // whole profile of a thin bar) -> spoiled profiles rejected.
 template <typename T>
-void observeBarT(const LinearView& view, const ProfileOptions& opt, const ProfileWindow* window, BarObservation& obs,
-                 ProfileScratch& scratch) {
+void observeBarT(const LinearView& view, const ProfileOptions& opt, const ProfileWindow* window,
+                 BarObservation& obs, ProfileScratch& scratch) {
     resetObservation(obs);
     double level = 0, smin = 0, smax = 0;
     ProfileLayout lay;
@@ -613,13 +626,19 @@ void observeBarT(const LinearView& view, const ProfileOptions& opt, const Profil
 
 }  // namespace
 
-void observeBar(const LinearView& view, const ProfileOptions& opt, const ProfileWindow* window, BarObservation& out,
-                ProfileScratch& scratch) {
+void observeBar(const LinearView& view, const ProfileOptions& opt, const ProfileWindow* window,
+                BarObservation& out, ProfileScratch& scratch) {
     switch (view.image.type()) {
-    case CV_32F: return observeBarT<float>(view, opt, window, out, scratch);
-    case CV_8U: CV_Assert(view.lut); return observeBarT<uchar>(view, opt, window, out, scratch);
-    case CV_16U: CV_Assert(view.lut); return observeBarT<ushort>(view, opt, window, out, scratch);
-    default: break;
+        case CV_32F:
+            return observeBarT<float>(view, opt, window, out, scratch);
+        case CV_8U:
+            CV_Assert(view.lut);
+            return observeBarT<uchar>(view, opt, window, out, scratch);
+        case CV_16U:
+            CV_Assert(view.lut);
+            return observeBarT<ushort>(view, opt, window, out, scratch);
+        default:
+            break;
     }
     CV_Error(cv::Error::StsUnsupportedFormat, "observeBar: CV_32F, CV_8U or CV_16U single-channel");
 }

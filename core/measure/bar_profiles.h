@@ -11,13 +11,13 @@
 namespace hotgauge::measure {
 
 struct ProfileOptions {
-    int coarseScale = 4;              // downsampling of the coarse search
-    double minContrast = 0.08;        // bar minus background, fraction of full scale
-    double minAreaFraction = 0.002;   // of the coarse image, for the bar's blob
-    double spacingPx = 12.0;          // between profiles along the bar
+    int coarseScale = 4;             // downsampling of the coarse search
+    double minContrast = 0.08;       // bar minus background, fraction of full scale
+    double minAreaFraction = 0.002;  // of the coarse image, for the bar's blob
+    double spacingPx = 12.0;         // between profiles along the bar
     int maxProfiles = 160;
-    double outsidePx = 7.0;           // edge window outside the silhouette
-    double insidePx = 12.0;           // and inside (capped at half the width minus 2 sigma)
+    double outsidePx = 7.0;  // edge window outside the silhouette
+    double insidePx = 12.0;  // and inside (capped at half the width minus 2 sigma)
     // Separate edge fits need at least this much of the plateau inside each edge (half the width
     // minus 2 sigma + 1 px); a narrower bar is fitted whole, both edges in one model
     // (fitBarProfile). 2.5: whole below 7 px at sigma 1 (separate fits: 0.05 mm RMS on 8 px,
@@ -30,7 +30,7 @@ struct ProfileOptions {
     // 0.02 px without noise but 0.07 px inwards with 8-bit noise (the shared blur biased by it),
     // tests/core/test_synth_edges.cpp.
     bool thinBarFitsBlur = false;
-    double endMarginWidths = 1.0;     // no profiles within this many bar widths of a blob end (head)
+    double endMarginWidths = 1.0;  // no profiles within this many bar widths of a blob end (head)
     double sigmaGuessPx = 1.0;
     double clipLevel = 0.995;         // fraction of full scale at which samples are censored
     double maxEdgeDeviationPx = 0.6;  // from the robust line along each edge
@@ -39,14 +39,14 @@ struct ProfileOptions {
 };
 
 struct EdgePoint {
-    cv::Point2d px;     // on the silhouette, image (distorted) pixels
+    cv::Point2d px;  // on the silhouette, image (distorted) pixels
     double sigmaPx = 0;
     double residual = 0;
 };
 
 struct BarProfile {
-    double alongPx = 0;         // position along the bar axis from the blob centre
-    EdgePoint edge[2];          // edge[0] on the negative-normal side, edge[1] on the positive
+    double alongPx = 0;  // position along the bar axis from the blob centre
+    EdgePoint edge[2];   // edge[0] on the negative-normal side, edge[1] on the positive
     bool ok = false;
 };
 
@@ -100,10 +100,10 @@ Blob largestBlob(const cv::Mat& mask, cv::Mat& labels, std::vector<int>& parents
 // observeBar's working buffers, for a caller that observes frame after frame: kept, they keep
 // their capacity and a steady stream of frames allocates none of them again.
 struct ProfileScratch {
-    cv::Mat raw, coarse, mask, labels;                   // the coarse search (crops grow only)
-    std::vector<int> blobParents;                        // largestBlob's tables
+    cv::Mat raw, coarse, mask, labels;  // the coarse search (crops grow only)
+    std::vector<int> blobParents;       // largestBlob's tables
     std::vector<Blob> blobs;
-    std::vector<float> samples, sorted;                  // one profile; a percentile's copy
+    std::vector<float> samples, sorted;  // one profile; a percentile's copy
     std::vector<int> histogram;
     std::vector<double> residuals, offsets, deviations, medianCopy;
 };

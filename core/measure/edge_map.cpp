@@ -3,17 +3,18 @@
 
 #include <algorithm>
 #include <cmath>
-#include <vector>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/ximgproc/structured_edge_detection.hpp>
+#include <vector>
 
 namespace hotgauge::measure {
 
 namespace {
 
 class StructuredForestDetector final : public EdgeMapDetector {
-public:
-    explicit StructuredForestDetector(cv::Ptr<cv::ximgproc::StructuredEdgeDetection> f) : forest_(std::move(f)) {}
+  public:
+    explicit StructuredForestDetector(cv::Ptr<cv::ximgproc::StructuredEdgeDetection> f)
+        : forest_(std::move(f)) {}
     void edgeMap(const cv::Mat& linear, cv::Mat& strength) const override {
         // The forest was trained on colour photographs: three channels, float in [0, 1].
         cv::Mat rgb;
@@ -21,7 +22,7 @@ public:
         forest_->detectEdges(rgb, strength);
     }
 
-private:
+  private:
     cv::Ptr<cv::ximgproc::StructuredEdgeDetection> forest_;
 };
 
@@ -41,7 +42,8 @@ std::optional<double> edgeMapPeak(std::span<const float> s, double x0, double gu
     for (int i = lo; i <= hi; ++i)
         if (s[static_cast<size_t>(i)] > s[static_cast<size_t>(best)]) best = i;
     if (best == lo || best == hi) return std::nullopt;
-    const double a = s[static_cast<size_t>(best - 1)], b = s[static_cast<size_t>(best)], c = s[static_cast<size_t>(best + 1)];
+    const double a = s[static_cast<size_t>(best - 1)], b = s[static_cast<size_t>(best)],
+                 c = s[static_cast<size_t>(best + 1)];
     const double den = a - 2 * b + c;
     if (!(den < 0)) return std::nullopt;  // flat or not a maximum
     return x0 + best + 0.5 * (a - c) / den;
@@ -66,7 +68,8 @@ void relocateEdgesOnMap(BarObservation& obs, const cv::Mat& strength, double sea
                 const float fx = static_cast<float>(x - x0), fy = static_cast<float>(y - y0);
                 const float* r0 = strength.ptr<float>(y0) + x0;
                 const float* r1 = strength.ptr<float>(y0 + 1) + x0;
-                s[static_cast<size_t>(j + half)] = (1 - fy) * ((1 - fx) * r0[0] + fx * r0[1]) + fy * ((1 - fx) * r1[0] + fx * r1[1]);
+                s[static_cast<size_t>(j + half)] =
+                    (1 - fy) * ((1 - fx) * r0[0] + fx * r0[1]) + fy * ((1 - fx) * r1[0] + fx * r1[1]);
             }
             if (!p.ok) break;
             const std::optional<double> peak = edgeMapPeak(s, -half, 0.0, searchPx);

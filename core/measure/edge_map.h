@@ -18,7 +18,7 @@ namespace hotgauge::measure {
 
 // Thread-safe: edgeMap() may be called from several threads at once.
 class EdgeMapDetector {
-public:
+  public:
     virtual ~EdgeMapDetector() = default;
     // `linear`: CV_32F in [0, 1]. `strength`: CV_32F, same size, larger on edges.
     virtual void edgeMap(const cv::Mat& linear, cv::Mat& strength) const = 0;

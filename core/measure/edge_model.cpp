@@ -21,7 +21,7 @@ double Phi(double z) { return 0.5 * std::erfc(-z / std::sqrt(2.0)); }
 // is the derivative of the next, so the interpolant uses exact slopes (error ~1e-10), and the fits
 // spend no time in erfc/exp (they were most of it).
 class NormalTable {
-public:
+  public:
     static constexpr double kZMax = 10.0;
     static constexpr int kPerUnit = 64;
 
@@ -43,7 +43,8 @@ public:
         const double pos = (z + kZMax) * kPerUnit;
         const int i = std::min(static_cast<int>(pos), n_ - 2);
         const double t = pos - i, t2 = t * t, t3 = t2 * t;
-        const double h00 = 2 * t3 - 3 * t2 + 1, h10 = (t3 - 2 * t2 + t) * kH, h01 = 3 * t2 - 2 * t3, h11 = (t3 - t2) * kH;
+        const double h00 = 2 * t3 - 3 * t2 + 1, h10 = (t3 - 2 * t2 + t) * kH, h01 = 3 * t2 - 2 * t3,
+                     h11 = (t3 - t2) * kH;
         const Node& a = nodes_[static_cast<size_t>(i)];
         const Node& b = nodes_[static_cast<size_t>(i) + 1];
         ph = h00 * a.ph + h10 * a.dph + h01 * b.ph + h11 * b.dph;
@@ -51,7 +52,7 @@ public:
         Ph1 = h00 * a.Ph1 + h10 * a.Ph + h01 * b.Ph1 + h11 * b.Ph;
     }
 
-private:
+  private:
     static constexpr double kH = 1.0 / kPerUnit;
     struct Node {
         double ph, dph, Ph, Ph1;
@@ -81,7 +82,7 @@ constexpr int kPowers = 4;
 constexpr double kSeries[kPowers] = {1.0, -0.5, -0.125, -0.0625};
 
 class PowerTables {
-public:
+  public:
     static constexpr double kZMin = -10.0;
     static constexpr double kZMax = 64.0;
     static constexpr double kStep = 1.0 / 256.0;
@@ -107,7 +108,7 @@ public:
         }
     }
 
-private:
+  private:
     PowerTables() {
         n_ = static_cast<size_t>((kZMax - kZMin) / kStep) + 1;
         for (int j = 0; j < kPowers; ++j) {
@@ -144,8 +145,8 @@ private:
 // and their derivatives with respect to t.
 struct Basis {
     double step, limb;
-    double dStep, dLimb;    // d/dt
-    double sStep, sLimb;    // d/dsigma
+    double dStep, dLimb;  // d/dt
+    double sStep, sLimb;  // d/dsigma
 };
 
 // invD = 1 / bar width (0 = unknown: the plain sqrt(t) rise).
@@ -264,7 +265,8 @@ struct EdgeProblem {
             const double resid = (censored ? in.clip : y) - model;
             const double dModel_dt = p.a * b.dStep + p.k * b.dLimb;
             lm::Vector<N> row;
-            row[0] = -p.b1 - side * dModel_dt, row[1] = 1.0, row[2] = x - p.e, row[3] = b.step, row[4] = b.limb;
+            row[0] = -p.b1 - side * dModel_dt, row[1] = 1.0, row[2] = x - p.e, row[3] = b.step,
+            row[4] = b.limb;
             if constexpr (N == 6) row[5] = p.a * b.sStep + p.k * b.sLimb;
             H.noalias() += row * row.transpose();
             g.noalias() += row * resid;
@@ -290,7 +292,8 @@ struct EdgeProblem {
 };
 
 template <int N>
-Params fitEdgeModel(const EdgeSamples& in, int side, double invD, Params start, int maxIterations, double& cost) {
+Params fitEdgeModel(const EdgeSamples& in, int side, double invD, Params start, int maxIterations,
+                    double& cost) {
     EdgeProblem<N> problem{in, side, invD, start};
     problem.solveLinear();
     lm::Settings settings;
@@ -343,7 +346,7 @@ namespace {
 // Gauss-Legendre nodes and weights on theta in [-pi/2, pi/2], with cos^2 and sin of each node
 // folded in: the limb term is r * sum_i w_i cos^2(theta_i) K(x - c - r sin(theta_i)).
 class LimbQuadrature {
-public:
+  public:
     static constexpr int kNodes = 32;
 
     static const LimbQuadrature& get() {
@@ -352,7 +355,7 @@ public:
     }
     double wcos2[kNodes], sine[kNodes];
 
-private:
+  private:
     LimbQuadrature() {
         constexpr double kPi = 3.14159265358979323846;
         for (int i = 0; i < kNodes; ++i) {
@@ -428,7 +431,8 @@ BarBasis barBasisAt(double x, double e0, double e1, double sigma) {
 
 }  // namespace
 
-double barModelValue(double x, double e0, double e1, double sigmaPx, double b0, double b1, double a, double k) {
+double barModelValue(double x, double e0, double e1, double sigmaPx, double b0, double b1, double a,
+                     double k) {
     const BarBasis b = barBasisAt(x, e0, e1, sigmaPx);
     return b0 + b1 * x + a * b.box + k * b.limb;
 }
@@ -449,7 +453,7 @@ constexpr double kMinWidthPx = 0.5;  // the edges may not cross (the model needs
 // a one-sided residual: it joins the linear solve (at the clip level) only where the model would
 // fall below the clip.
 class BarProblem {
-public:
+  public:
     struct Eval {
         double cost = 1e300;
         Vec5 lin = Vec5::Zero();
@@ -458,7 +462,8 @@ public:
         bool ok = false;
     };
 
-    BarProblem(std::span<const float> samples, double x0, double xRef, const EdgeFitOptions& options, int& clipped)
+    BarProblem(std::span<const float> samples, double x0, double xRef, const EdgeFitOptions& options,
+               int& clipped)
         : xRef_(xRef), clip_(options.clipLevel) {
         xs_.reserve(samples.size());
         ys_.reserve(samples.size());
@@ -525,7 +530,7 @@ public:
             if (!censored_[i]) lo = std::min(lo, xs_[i]), hi = std::max(hi, xs_[i]);
     }
 
-private:
+  private:
     [[nodiscard]] Vec5 row(size_t i) const {
         const BarBasis& b = basis_[i];
         const double u = xs_[i] - xRef_;
@@ -566,7 +571,8 @@ private:
             Mat5 Mm = M0;
             Vec5 rm = r0;
             for (int c = kA; c <= kK; ++c)
-                if (mask & (1 << (c - kA))) Mm.row(c).setZero(), Mm.col(c).setZero(), Mm(c, c) = 1.0, rm[c] = 0.0;
+                if (mask & (1 << (c - kA)))
+                    Mm.row(c).setZero(), Mm.col(c).setZero(), Mm(c, c) = 1.0, rm[c] = 0.0;
             const Vec5 l = Mm.ldlt().solve(rm);
             if (l[kA] < 0.0 || l[kK] < 0.0) continue;
             double sse = 0;

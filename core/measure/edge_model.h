@@ -21,10 +21,10 @@
 namespace hotgauge::measure {
 
 struct EdgeFitOptions {
-    double sigmaGuessPx = 1.0;    // starting blur; also the fixed blur when the fit cannot see it
-    bool fitSigma = true;         // false: keep sigma at sigmaGuessPx
-    double clipLevel = 1e300;     // samples >= clipLevel are censored (saturated sensor)
-    double barWidthPx = 0.0;      // D above; 0 = unknown (the 1/2D term is dropped)
+    double sigmaGuessPx = 1.0;  // starting blur; also the fixed blur when the fit cannot see it
+    bool fitSigma = true;       // false: keep sigma at sigmaGuessPx
+    double clipLevel = 1e300;   // samples >= clipLevel are censored (saturated sensor)
+    double barWidthPx = 0.0;    // D above; 0 = unknown (the 1/2D term is dropped)
     int maxIterations = 30;
     // Distance between samples along the profile (samples at x0 + i * pitch). A profile across a
     // turned bar that steps one whole pixel column (or row) per sample has pitch 1 / |cos|; the
@@ -34,12 +34,12 @@ struct EdgeFitOptions {
 
 struct EdgeFit {
     bool ok = false;
-    double edgePx = 0.0;          // position of the silhouette along the profile
+    double edgePx = 0.0;  // position of the silhouette along the profile
     double sigmaPx = 0.0;
-    double stepLevel = 0.0;       // a: radiance jump at the edge (in image units)
-    double limbSlope = 0.0;       // k
-    double background = 0.0;      // b0 at the edge
-    double rmsResidual = 0.0;     // over the samples used
+    double stepLevel = 0.0;    // a: radiance jump at the edge (in image units)
+    double limbSlope = 0.0;    // k
+    double background = 0.0;   // b0 at the edge
+    double rmsResidual = 0.0;  // over the samples used
     int samplesUsed = 0;
     int samplesClipped = 0;
 };
@@ -51,8 +51,8 @@ struct EdgeFit {
                               const EdgeFitOptions& options);
 
 // The model itself (for tests and for renderers of profiles): the value at pixel centre x.
-[[nodiscard]] double edgeModelValue(double x, double edgePx, int barSide, double sigmaPx, double b0, double b1,
-                                    double a, double k, double barWidthPx);
+[[nodiscard]] double edgeModelValue(double x, double edgePx, int barSide, double sigmaPx, double b0,
+                                    double b1, double a, double k, double barWidthPx);
 
 // ---- Both edges of a thin bar at once ---------------------------------------------------------
 // A bar only a few pixels wide leaves no room for two separate edge windows: each edge's fit
@@ -72,9 +72,9 @@ struct BarFit {
     bool ok = false;
     double edgePx[2] = {0.0, 0.0};  // e0 < e1, along the profile
     double sigmaPx = 0.0;
-    double stepLevel = 0.0;         // a
-    double limbLevel = 0.0;         // k
-    double background = 0.0;        // b0 at xRef (the middle of the starting guesses)
+    double stepLevel = 0.0;   // a
+    double limbLevel = 0.0;   // k
+    double background = 0.0;  // b0 at xRef (the middle of the starting guesses)
     double rmsResidual = 0.0;
     // How sharply this profile alone fixes the blur: the curvature of its cost in sigma with the
     // edges and levels re-optimised (0 when sigma was held). Weights for a blur shared by many
@@ -91,7 +91,7 @@ struct BarFit {
                                    double edge1GuessPx, const EdgeFitOptions& options);
 
 // The thin-bar model's value at pixel centre x (xRef = 0).
-[[nodiscard]] double barModelValue(double x, double e0, double e1, double sigmaPx, double b0, double b1, double a,
-                                   double k);
+[[nodiscard]] double barModelValue(double x, double e0, double e1, double sigmaPx, double b0, double b1,
+                                   double a, double k);
 
 }  // namespace hotgauge::measure

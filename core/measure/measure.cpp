@@ -7,8 +7,8 @@
 #include <cmath>
 #include <cstring>
 #include <numeric>
-#include <ostream>
 #include <opencv2/imgproc.hpp>
+#include <ostream>
 
 #include "core/image_util.h"
 #include "core/measure/registration.h"
@@ -81,7 +81,7 @@ Quad bandPolygon(const Line2 edge[2], const cv::Point2d& m, const cv::Vec2d& u, 
         const double du = edge[e].d[0] * u[0] + edge[e].d[1] * u[1];
         const double t = (s - (q.x * u[0] + q.y * u[1])) / du;
         poly[static_cast<size_t>(k)] = {static_cast<float>(edge[e].p.x + t * edge[e].d[0]),
-                                         static_cast<float>(edge[e].p.y + t * edge[e].d[1])};
+                                        static_cast<float>(edge[e].p.y + t * edge[e].d[1])};
     }
     return poly;
 }
@@ -158,7 +158,8 @@ TangentPlane robustPlane(const cv::Vec3d& centre, const std::vector<cv::Vec3d>& 
     for (const auto& d : rays) dev.push_back(std::abs(p.normal.dot(cv::normalize(d))));
     std::vector<double>& sorted = s.sortedDeviation;
     sorted.assign(dev.begin(), dev.end());
-    std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2), sorted.end());
+    std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2),
+                     sorted.end());
     const double limit = std::max(4.0 * 1.4826 * sorted[sorted.size() / 2], 2e-5);
     std::vector<cv::Vec3d>& kept = s.keptRays;
     kept.clear();
@@ -238,10 +239,12 @@ void shiftMap(cv::Mat& map, cv::Point corner) {
 
 }  // namespace
 
-MeasurementEngine::MeasurementEngine(const calib::StationCalibration& calibration, const MeasureOptions& options)
+MeasurementEngine::MeasurementEngine(const calib::StationCalibration& calibration,
+                                     const MeasureOptions& options)
     : cal_(calibration),
       opt_(options),
-      boards_(calibration, options.virtualBoards, options.lambdaMin, options.lambdaMax, options.boardInterpolation) {
+      boards_(calibration, options.virtualBoards, options.lambdaMin, options.lambdaMax,
+              options.boardInterpolation) {
     cams_[0] = cal_.cameraModel(Side::Left);
     cams_[1] = cal_.cameraModel(Side::Right);
     const double cx = 0.5 * (cal_.board.innerCornersX - 1) * cal_.board.squareMm;
@@ -258,7 +261,8 @@ MeasurementEngine::MeasurementEngine(const calib::StationCalibration& calibratio
         double pxPerMm = 0.0;
         for (const cv::Vec3d& d : {cv::Vec3d(1, 0, 0), cv::Vec3d(0, 1, 0)}) {
             const cv::Point2d q = cams_[k].project(stationCentre_ + 100.0 * d);
-            if (std::isfinite(q.x) && std::isfinite(c.x)) pxPerMm = std::max(pxPerMm, cv::norm(q - c) / 100.0);
+            if (std::isfinite(q.x) && std::isfinite(c.x))
+                pxPerMm = std::max(pxPerMm, cv::norm(q - c) / 100.0);
         }
         window_[k].centrePx = c;
         window_[k].halfLengthPx = pxPerMm > 0 ? pxPerMm * (1.25 * opt_.measureHalfLengthMm + 250.0) : 0.0;
@@ -282,8 +286,9 @@ void MeasurementEngine::observeTracked(const LinearView& view, int k, TrackState
         const cv::Vec2d a = t.axisDir, nn(-a[1], a[0]);
         const double hx = std::abs(a[0]) * along + std::abs(nn[0]) * across;
         const double hy = std::abs(a[1]) * along + std::abs(nn[1]) * across;
-        tracked.searchPx = cv::Rect(static_cast<int>(std::floor(c.x - hx)), static_cast<int>(std::floor(c.y - hy)),
-                                    static_cast<int>(std::ceil(2 * hx)), static_cast<int>(std::ceil(2 * hy)));
+        tracked.searchPx =
+            cv::Rect(static_cast<int>(std::floor(c.x - hx)), static_cast<int>(std::floor(c.y - hy)),
+                     static_cast<int>(std::ceil(2 * hx)), static_cast<int>(std::ceil(2 * hy)));
         observeBar(view, opt_.profiles, &tracked, obs, scratch);
         ++track.trackedSearches;
         if (obs.found) {
@@ -296,7 +301,8 @@ void MeasurementEngine::observeTracked(const LinearView& view, int k, TrackState
     t = obs.found ? BarTrack{true, obs.centrePx, obs.axisDir, obs.widthPx} : BarTrack{};
 }
 
-Measurement MeasurementEngine::measure(const cv::Mat& leftFrame, const cv::Mat& rightFrame, TrackState& track) const {
+Measurement MeasurementEngine::measure(const cv::Mat& leftFrame, const cv::Mat& rightFrame,
+                                       TrackState& track) const {
     PairWork work;
     observePair(leftFrame, rightFrame, track, work);
     registerBand(leftFrame, rightFrame, track, work);
@@ -344,7 +350,8 @@ int MeasurementEngine::tooThinCamera(PairScratch& sc) const {
         widths.clear();
         for (const BarProfile& p : sc.obs[k].profiles)
             if (p.ok) widths.push_back(cv::norm(p.edge[1].px - p.edge[0].px));
-        std::nth_element(widths.begin(), widths.begin() + static_cast<std::ptrdiff_t>(widths.size() / 2), widths.end());
+        std::nth_element(widths.begin(), widths.begin() + static_cast<std::ptrdiff_t>(widths.size() / 2),
+                         widths.end());
         if (!widths.empty() && widths[widths.size() / 2] < opt_.minBarWidthPx) return k;
     }
     return -1;
@@ -388,7 +395,8 @@ std::string_view MeasurementEngine::selectSectionProfiles(const cv::Vec3d centre
         int n = 0;
         double sLo = 1e300, sHi = -1e300;
         for (size_t i = 0; i < sc.rayMid[k].size(); ++i) {
-            const double s = axialOf(centres[k], sc.rayMid[k][i], first.axisPoint, first.axisDirection) - sStation;
+            const double s =
+                axialOf(centres[k], sc.rayMid[k][i], first.axisPoint, first.axisDirection) - sStation;
             sc.axial[k].push_back(s);
             sc.selected[k][i] = std::abs(s) <= opt_.measureHalfLengthMm;
             n += sc.selected[k][i];
@@ -515,7 +523,8 @@ bool MeasurementEngine::searchBoard(const cv::Vec2d& u, const cv::Vec2d& n, cons
     int j = -1;
     QrEval qj;
     for (int iter = 0; iter < 2 * nb && qi.ok; ++iter) {
-        const int step = std::max(1, static_cast<int>(std::ceil((100.0 - std::abs(qi.qr)) / opt_.qrStepDivisor)));
+        const int step =
+            std::max(1, static_cast<int>(std::ceil((100.0 - std::abs(qi.qr)) / opt_.qrStepDivisor)));
         const int next = std::clamp(i + (qi.qr > 0 ? step : -step), 0, nb - 1);
         if (next == i) break;  // at the end of the boards and still asking to go on
         const QrEval qn = qrAt(boards_[next]);
@@ -542,8 +551,10 @@ bool MeasurementEngine::searchBoard(const cv::Vec2d& u, const cv::Vec2d& n, cons
         qbest = qrAt(best);
         if (!qbest.ok) break;
         if (std::abs(qbest.offsetPx) < 1e-4) break;
-        if ((qbest.offsetPx > 0) == (fa > 0)) la = lm, fa = qbest.offsetPx;
-        else lb = lm, fb = qbest.offsetPx;
+        if ((qbest.offsetPx > 0) == (fa > 0))
+            la = lm, fa = qbest.offsetPx;
+        else
+            lb = lm, fb = qbest.offsetPx;
     }
     return true;
 }
@@ -557,7 +568,8 @@ void MeasurementEngine::resampleBand(const Line2 leftLines[2], const cv::Vec2d& 
     const int bandW = opt_.bandLengthPx;
     // A few rows more so that the fusion's transform sizes have small prime factors (236 =
     // 4 x 59 took 3 ms per pair in the DFTs alone); 2 bandH smooth keeps bandH smooth too.
-    int bandH = static_cast<int>(std::ceil(2.0 * profileHalfLengthPx(widthPx, opt_.profiles) + 2.0 * opt_.bandMarginPx));
+    int bandH = static_cast<int>(
+        std::ceil(2.0 * profileHalfLengthPx(widthPx, opt_.profiles) + 2.0 * opt_.bandMarginPx));
     while (cv::getOptimalDFTSize(2 * bandH) != 2 * bandH) ++bandH;
     const cv::Point2d mid = 0.5 * (leftLines[0].p + leftLines[1].p);
     const cv::Point2d mq = best.middleLeftPx - mid;
@@ -615,8 +627,10 @@ void MeasurementEngine::sizePair(PairWork& w) const {
     po.coarseScale = 1;
     po.endMarginWidths = 0.0;
     BarObservation& fo = w.scratch.fusedObs;
-    if (w.haveBand) observeBar(LinearView{w.fused, nullptr}, po, nullptr, fo, w.scratch.profiles);
-    else fo = BarObservation{};
+    if (w.haveBand)
+        observeBar(LinearView{w.fused, nullptr}, po, nullptr, fo, w.scratch.profiles);
+    else
+        fo = BarObservation{};
     if (fo.found && opt_.edgeMap) {
         // The paper's edge step: the forest sees the fused band (in [0, 1], what it was trained
         // on); the fitted edges only say where along each profile to look for the map's peak.

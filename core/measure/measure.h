@@ -22,15 +22,15 @@ namespace hotgauge::measure {
 
 struct MeasureOptions {
     BoardInterpolation boardInterpolation = BoardInterpolation::Exact;
-    int virtualBoards = 41;             // cached boards from lambdaMin to lambdaMax
-    double lambdaMin = -0.2;            // a little below the low board ...
-    double lambdaMax = 1.2;             // ... and above the high one
-    double testBandHalfPx = 60.0;       // P_re of the paper's Algorithm 1
-    double qrStepDivisor = 10.0;        // paper's rule: step (boards) = ceil((100 - |Q_R|) / divisor)
+    int virtualBoards = 41;        // cached boards from lambdaMin to lambdaMax
+    double lambdaMin = -0.2;       // a little below the low board ...
+    double lambdaMax = 1.2;        // ... and above the high one
+    double testBandHalfPx = 60.0;  // P_re of the paper's Algorithm 1
+    double qrStepDivisor = 10.0;   // paper's rule: step (boards) = ceil((100 - |Q_R|) / divisor)
     ProfileOptions profiles;
-    double gamma[2] = {1.0, 1.0};       // camera response exponents (1 = linear)
-    double measureHalfLengthMm = 400.0; // profiles used: within this distance of the measuring section
-    int segments = 4;                   // sub-sections for the spread
+    double gamma[2] = {1.0, 1.0};        // camera response exponents (1 = linear)
+    double measureHalfLengthMm = 400.0;  // profiles used: within this distance of the measuring section
+    int segments = 4;                    // sub-sections for the spread
     int minProfilesPerCamera = 8;
     // The section must be bracketed: in each camera, profiles within measureHalfLengthMm on both
     // sides of it reaching at least this fraction of measureHalfLengthMm past it (100 mm of 400:
@@ -44,25 +44,27 @@ struct MeasureOptions {
     double maxResidualMm = 0.8;         // tangency residual above which the views disagree
     double maxRadiusSensitivity = 5.0;  // mm of radius per mm of plane error: degenerate geometry
     double minAbsQr = 20.0;
-    double trimFraction = 0.2;          // of the planar profile diameters, each end
-    double bandMarginPx = 4.0;          // fused band: beyond what the profiles across it need
-    int bandLengthPx = 384;             // fused band: length along the bar
+    double trimFraction = 0.2;  // of the planar profile diameters, each end
+    double bandMarginPx = 4.0;  // fused band: beyond what the profiles across it need
+    int bandLengthPx = 384;     // fused band: length along the bar
     // The paper's edge step on the fused band: a structured-forest edge map (loaded by
     // io::configureEdgeMap from measurement.srf_model_file) whose peaks along each profile give
     // the planar method's edges. Null: the model-fitted edges (edge_model.h), the default.
     std::shared_ptr<const EdgeMapDetector> edgeMap;
-    double edgeMapSearchPx = 3.0;       // a map's peak is looked for this far from the fitted edge
+    double edgeMapSearchPx = 3.0;  // a map's peak is looked for this far from the fitted edge
 };
 
 // Why a pair is not valid, as text in a fixed buffer: refusing a pair, copying its measurement
 // and publishing it allocate nothing (issue #5; std::string's heap began at 16 characters). Holds
 // kCapacity characters (the engine's longest reason has 84); longer text is cut there.
 class ReasonText {
-public:
+  public:
     static constexpr std::size_t kCapacity = 127;
     ReasonText() = default;
-    ReasonText(std::string_view text) { assign(text); }  // NOLINT(google-explicit-constructor): as std::string was
-    ReasonText(const char* text) { assign(text); }       // NOLINT(google-explicit-constructor)
+    ReasonText(std::string_view text) {
+        assign(text);
+    }                                               // NOLINT(google-explicit-constructor): as std::string was
+    ReasonText(const char* text) { assign(text); }  // NOLINT(google-explicit-constructor)
     ReasonText& operator=(std::string_view text) { return assign(text); }
     ReasonText& operator=(const char* text) { return assign(text); }
     // prefix + rest, e.g. "left camera: " and the observation's reason.
@@ -77,7 +79,7 @@ public:
     friend bool operator==(const ReasonText& a, std::string_view b) { return a.view() == b; }
     friend bool operator==(const ReasonText& a, const char* b) { return a.view() == std::string_view(b); }
 
-private:
+  private:
     char text_[kCapacity + 1] = {};
     std::size_t size_ = 0;
 };
@@ -86,18 +88,18 @@ std::ostream& operator<<(std::ostream& out, const ReasonText& reason);
 struct Measurement {
     bool barPresent = false;
     bool valid = false;
-    ReasonText invalidReason;      // empty when valid
-    double diameterMm = 0.0;       // true diameter (tangent planes of both cameras)
+    ReasonText invalidReason;  // empty when valid
+    double diameterMm = 0.0;   // true diameter (tangent planes of both cameras)
     // The paper's planar method; NaN when its registration failed (Q_R too low, no bracketing
     // board): validity does not depend on it, the true diameter does not use the registration.
     double diameterPlanarMm = 0.0;
-    double heightMm = 0.0;         // axis height above the low board's surface (+ plant datum)
-    double qr = 0.0;               // registration quality at the chosen board, -100..100
-    double lambda = 0.0;           // chosen virtual board (0 low, 1 high)
+    double heightMm = 0.0;  // axis height above the low board's surface (+ plant datum)
+    double qr = 0.0;        // registration quality at the chosen board, -100..100
+    double lambda = 0.0;    // chosen virtual board (0 low, 1 high)
     double registrationHeightMm = 0.0;
-    int profiles = 0;              // profiles used, both cameras
-    double spreadMm = 0.0;         // standard deviation of the sub-section diameters
-    double residualMm = 0.0;       // tangency residual
+    int profiles = 0;         // profiles used, both cameras
+    double spreadMm = 0.0;    // standard deviation of the sub-section diameters
+    double residualMm = 0.0;  // tangency residual
     double radiusSensitivity = 0.0;
 };
 
@@ -122,21 +124,21 @@ struct TrackState {
 // The steps' working vectors, kept in PairWork for their capacity only: nothing in them outlives
 // a step, they are cleared and refilled, so a reused PairWork allocates none of them again.
 struct PairScratch {
-    BarObservation obs[2];                        // observePair: the bar in each camera
-    BarObservation fusedObs;                      // sizePair: the bar in the fused band
-    ProfileScratch profiles;                      // observeBar's own
-    std::vector<double> values;                   // widths, sub-section diameters, planar diameters
-    std::vector<double> axial[2];                 // profiles' positions along the fitted axis
-    std::vector<char> selected[2], subset[2];     // profiles used, per camera
-    std::vector<cv::Vec3d> rayEdge[2][2];         // [camera][side]: rays through the edges
-    std::vector<cv::Vec3d> rayMid[2];             // and through the bar's centre line
-    std::vector<cv::Vec3d> planeRays, keptRays;   // one tangent plane's rays, and the ones it keeps
+    BarObservation obs[2];                       // observePair: the bar in each camera
+    BarObservation fusedObs;                     // sizePair: the bar in the fused band
+    ProfileScratch profiles;                     // observeBar's own
+    std::vector<double> values;                  // widths, sub-section diameters, planar diameters
+    std::vector<double> axial[2];                // profiles' positions along the fitted axis
+    std::vector<char> selected[2], subset[2];    // profiles used, per camera
+    std::vector<cv::Vec3d> rayEdge[2][2];        // [camera][side]: rays through the edges
+    std::vector<cv::Vec3d> rayMid[2];            // and through the bar's centre line
+    std::vector<cv::Vec3d> planeRays, keptRays;  // one tangent plane's rays, and the ones it keeps
     std::vector<double> deviation, sortedDeviation;
     std::vector<cv::Point2d> leftUnd[2], rightUnd[2];  // undistorted edge points, per side
-    std::vector<cv::Point2d> mapped[2], near;     // Q_R: right edges on the left image; near the band
-    std::vector<cv::Point2f> hull[2], overlap;    // Q_R: the bands' polygons and their intersection
-    std::vector<cv::Point2d> planarMm[2];         // sizePair: fused edges on the board, per side
-    VirtualBoard board;                           // registerBand: the refined board between two cached ones
+    std::vector<cv::Point2d> mapped[2], near;          // Q_R: right edges on the left image; near the band
+    std::vector<cv::Point2f> hull[2], overlap;         // Q_R: the bands' polygons and their intersection
+    std::vector<cv::Point2d> planarMm[2];              // sizePair: fused edges on the board, per side
+    VirtualBoard board;  // registerBand: the refined board between two cached ones
 };
 
 // One pair between the steps of the measurement (the daemon runs each step on its own thread and
@@ -153,12 +155,12 @@ struct PairWork {
     cv::Matx33d leftToBoardMm;
     LinearView view[2];    // the frames read through the linearisation tables (valid while they are)
     cv::Mat converted[2];  // a colour or float frame's grey or linear copy, which view[] then reads
-    cv::Mat band[2];  // CV_32F linear: left, and right registered onto it
-    cv::Mat fused;    // CV_32F
+    cv::Mat band[2];       // CV_32F linear: left, and right registered onto it
+    cv::Mat fused;         // CV_32F
     // band and fused are views of these, which grow to the largest band seen and are then reused
     // whatever the band's size (its height follows the bar's width).
     cv::Mat bandStorage[2], fusedStorage;
-    cv::Mat map[2], lin;  // storage of the registration step's scratch (grown the same way)
+    cv::Mat map[2], lin;         // storage of the registration step's scratch (grown the same way)
     cv::Mat unitBand, strength;  // scratch of the sizing step with an edge map
     // The fusion step's FFTW plans and buffers for the band's size: built on the first band and
     // again when the size changes (the band's height follows the bar's width), so one per pair
@@ -183,12 +185,13 @@ struct QrEval {  // the paper's registration quality at one board (Algorithm 1)
 }  // namespace detail
 
 class MeasurementEngine {
-public:
+  public:
     MeasurementEngine(const calib::StationCalibration& calibration, const MeasureOptions& options);
 
     // Reentrant: all per-pair state is in `track`, `work` and locals. measure() is the steps in a
     // row; the daemon runs them on its stage threads, so both give the same diameters.
-    [[nodiscard]] Measurement measure(const cv::Mat& leftFrame, const cv::Mat& rightFrame, TrackState& track) const;
+    [[nodiscard]] Measurement measure(const cv::Mat& leftFrame, const cv::Mat& rightFrame,
+                                      TrackState& track) const;
     // Step 1, what the PLC reads: the bar's edges in both images, the true diameter and the
     // height from the tangent planes of both cameras, and the pair's validity. work.m is final
     // after it but for the planar method's fields (diameterPlanarMm, qr, lambda,
@@ -209,7 +212,7 @@ public:
     [[nodiscard]] const calib::StationCalibration& calibration() const { return cal_; }
     [[nodiscard]] cv::Vec3d measuringPointWorld() const { return stationCentre_; }
 
-private:
+  private:
     // observeBar in the band around the bar of the previous pair, and in the whole measuring
     // window when that finds nothing (the bar lost, or none before); updates track.bar[camera].
     void observeTracked(const LinearView& view, int camera, TrackState& track, BarObservation& obs,

@@ -67,7 +67,8 @@ void Pairer::expire(std::int64_t maxWaitNs) {
 }
 
 std::vector<FramePair> pairAll(const std::vector<StampRef>& left, const std::vector<StampRef>& right,
-                               std::int64_t toleranceNs, std::int64_t* unpairedLeft, std::int64_t* unpairedRight) {
+                               std::int64_t toleranceNs, std::int64_t* unpairedLeft,
+                               std::int64_t* unpairedRight) {
     Pairer p(toleranceNs);
     std::vector<FramePair> out;
     // Feed in time order, as cameras would deliver, so the streaming logic is what runs.

@@ -3,8 +3,8 @@
 // tool pair the same way; bounded look-ahead (one frame per camera).
 #pragma once
 
-#include <cstdint>
 #include <cstddef>
+#include <cstdint>
 #include <functional>
 #include <optional>
 #include <vector>
@@ -23,7 +23,7 @@ struct FramePair {
 };
 
 class Pairer {
-public:
+  public:
     // minIntervalNs: the least time between two frames of one camera (0 = no assumption). With
     // it a pair is certain as soon as no later frame could be nearer, instead of when the next
     // frame arrives: a live pipeline saves most of a frame period of latency (a left frame 4 ms
@@ -57,12 +57,12 @@ public:
     [[nodiscard]] size_t pendingLeft() const { return left_.size(); }
     [[nodiscard]] size_t pendingRight() const { return right_.size(); }
 
-private:
+  private:
     // A FIFO of one camera's stamps in one buffer reused from frame to frame (a std::deque
     // allocates a block every few dozen frames as its front and back move on: 0.1 allocations per
     // pair in the daemon's pair stage). It grows, by doubling, only past the most it ever held.
     class StampQueue {
-    public:
+      public:
         void push_back(const StampRef& s) {
             if (size_ == buf_.size()) grow();
             buf_[(head_ + size_) & (buf_.size() - 1)] = s;
@@ -72,13 +72,15 @@ private:
             head_ = (head_ + 1) & (buf_.size() - 1);
             --size_;
         }
-        [[nodiscard]] const StampRef& operator[](size_t i) const { return buf_[(head_ + i) & (buf_.size() - 1)]; }
+        [[nodiscard]] const StampRef& operator[](size_t i) const {
+            return buf_[(head_ + i) & (buf_.size() - 1)];
+        }
         [[nodiscard]] const StampRef& front() const { return (*this)[0]; }
         [[nodiscard]] const StampRef& back() const { return (*this)[size_ - 1]; }
         [[nodiscard]] size_t size() const { return size_; }
         [[nodiscard]] bool empty() const { return size_ == 0; }
 
-    private:
+      private:
         void grow() {
             std::vector<StampRef> bigger(buf_.empty() ? 16 : 2 * buf_.size());  // a power of two
             for (size_t i = 0; i < size_; ++i) bigger[i] = (*this)[i];
@@ -100,8 +102,9 @@ private:
 };
 
 // Pairs two complete stamp lists (offline); unpaired counts in the pairer's counters.
-[[nodiscard]] std::vector<FramePair> pairAll(const std::vector<StampRef>& left, const std::vector<StampRef>& right,
-                                             std::int64_t toleranceNs, std::int64_t* unpairedLeft = nullptr,
+[[nodiscard]] std::vector<FramePair> pairAll(const std::vector<StampRef>& left,
+                                             const std::vector<StampRef>& right, std::int64_t toleranceNs,
+                                             std::int64_t* unpairedLeft = nullptr,
                                              std::int64_t* unpairedRight = nullptr);
 
 // Half the median frame interval of a stamp list (the default tolerance); 0 if fewer than 2.

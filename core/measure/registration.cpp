@@ -30,7 +30,8 @@ void registrationMaps(const CameraModel& left, const CameraModel& right, const c
             cv::Vec2f* pr = rightMap.ptr<cv::Vec2f>(y);
             // a: the left frame's pixel, b: the right frame's, for grid column x.
             auto exact = [&](int x, cv::Point2d& a, cv::Point2d& b) {
-                const cv::Point2d p = grid.origin + cv::Point2d(x * grid.u[0] + y * grid.n[0], x * grid.u[1] + y * grid.n[1]);
+                const cv::Point2d p =
+                    grid.origin + cv::Point2d(x * grid.u[0] + y * grid.n[0], x * grid.u[1] + y * grid.n[1]);
                 const cv::Point2d ideal = grid.leftIdeal ? p : undistortIdeal(left, p);
                 a = grid.leftIdeal ? distortIdeal(left, p) : p;
                 const cv::Vec3d h = leftToRight * cv::Vec3d(ideal.x, ideal.y, 1.0);
@@ -56,8 +57,10 @@ void registrationMaps(const CameraModel& left, const CameraModel& right, const c
         }
     };
     // A whole frame is worth the worker threads; a band along the bar is not.
-    if (static_cast<double>(size.area()) > 1e6) cv::parallel_for_(cv::Range(0, size.height), rows);
-    else rows(cv::Range(0, size.height));
+    if (static_cast<double>(size.area()) > 1e6)
+        cv::parallel_for_(cv::Range(0, size.height), rows);
+    else
+        rows(cv::Range(0, size.height));
 }
 
 namespace {

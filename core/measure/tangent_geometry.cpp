@@ -48,7 +48,8 @@ CylinderFit fitCylinderToTangentPlanes(std::span<const TangentPlane> planes, con
     // Keep the axis direction's sign stable (towards +y, else +x) so results compare over frames.
     if (a.y() < 0 || (std::abs(a.y()) < 1e-12 && a.x() < 0)) a = -a;
     // Cross-section basis (u, v) orthogonal to the axis, through the reference point.
-    const Eigen::Vector3d helper = std::abs(a.z()) < 0.9 ? Eigen::Vector3d::UnitZ() : Eigen::Vector3d::UnitX();
+    const Eigen::Vector3d helper =
+        std::abs(a.z()) < 0.9 ? Eigen::Vector3d::UnitZ() : Eigen::Vector3d::UnitX();
     const Eigen::Vector3d u = (helper - helper.dot(a) * a).normalized();
     const Eigen::Vector3d v = a.cross(u);
     const Eigen::Vector3d ref = toEigen(reference);
@@ -114,7 +115,7 @@ bool tangentPlanesFrom(const cv::Vec3d& centre, const cv::Vec3d& axisPoint, cons
     for (int k = 0; k < 2; ++k) {
         const double ph = k == 0 ? phiT : -phiT;
         const cv::Vec3d radial = std::cos(ph) * qh + std::sin(ph) * w;  // towards the tangent point
-        out[k].normal = -radial;  // the axis lies on the positive side
+        out[k].normal = -radial;                                        // the axis lies on the positive side
         out[k].offsetMm = out[k].normal.dot(axisPoint + radiusMm * radial);
         out[k].rmsRadians = 0.0;
         out[k].rays = 0;

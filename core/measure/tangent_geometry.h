@@ -29,7 +29,7 @@ struct CylinderFit {
     cv::Vec3d axisDirection{0, 1, 0};
     cv::Vec3d axisPoint{0, 0, 0};  // the point of the axis nearest to `reference`
     double radiusMm = 0.0;
-    double residualMm = 0.0;       // RMS of the tangency equations: how consistent the views are
+    double residualMm = 0.0;  // RMS of the tangency equations: how consistent the views are
     // Standard deviation of the radius for a 1 mm error in each plane offset: large when the
     // geometry cannot separate size from distance (baseline along the bar).
     double radiusSensitivity = 0.0;

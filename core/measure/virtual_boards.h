@@ -17,11 +17,11 @@ enum class BoardInterpolation {
 // One board at fraction lambda of the way from the low (0) to the high (1) position.
 struct VirtualBoard {
     double lambda = 0.0;
-    double heightMm = 0.0;                    // world z of the board's centre (low surface = 0)
-    std::vector<cv::Point2d> cornersPx[2];    // undistorted (ideal pinhole) pixels, by sideIndex
-    cv::Matx33d rightToLeft;                  // undistorted right px -> undistorted left px
-    cv::Matx33d leftToBoardMm;                // undistorted left px -> board (x, y) in mm
-    cv::Point2d middleLeftPx;                 // the board's middle point in the left image
+    double heightMm = 0.0;                  // world z of the board's centre (low surface = 0)
+    std::vector<cv::Point2d> cornersPx[2];  // undistorted (ideal pinhole) pixels, by sideIndex
+    cv::Matx33d rightToLeft;                // undistorted right px -> undistorted left px
+    cv::Matx33d leftToBoardMm;              // undistorted left px -> board (x, y) in mm
+    cv::Point2d middleLeftPx;               // the board's middle point in the left image
 };
 
 // Builds the board at lambda (any real value; outside [0, 1] extrapolates).
@@ -30,7 +30,7 @@ struct VirtualBoard {
 
 // A set of boards, built once at start (nothing is re-estimated per frame), evenly spaced in lambda.
 class VirtualBoardSet {
-public:
+  public:
     VirtualBoardSet() = default;
     VirtualBoardSet(const calib::StationCalibration& cal, int count, double lambdaMin, double lambdaMax,
                     BoardInterpolation mode);
@@ -44,7 +44,7 @@ public:
     // The same into `out`, whose corner vectors keep their capacity (the engine's per-pair board).
     void interpolate(double lambda, VirtualBoard& out) const;
 
-private:
+  private:
     std::vector<VirtualBoard> boards_;
 };
 

@@ -68,7 +68,8 @@ BarHit intersectBar(const BarRays& rays, const cv::Vec3d& dir) {
     if (best.part == BarPart::Side) {
         const double rho = std::sqrt(best.radialMm.dot(best.radialMm));
         // Outward normal of rho - R(s) = 0: radial unit minus k along the axis.
-        const cv::Vec3d n = (best.radialMm * (1.0 / std::max(rho, 1e-12)) - k * ax) * (1.0 / std::sqrt(1.0 + k * k));
+        const cv::Vec3d n =
+            (best.radialMm * (1.0 / std::max(rho, 1e-12)) - k * ax) * (1.0 / std::sqrt(1.0 + k * k));
         best.cosEmission = -n.dot(dir) * invLen;
     } else {
         const double sign = best.part == BarPart::Head ? 1.0 : -1.0;
@@ -90,7 +91,8 @@ double barLineDiscriminant(const cv::Vec3d& origin, const cv::Vec3d& dir, const 
     return (halfB * halfB - a * r.c) / dd;
 }
 
-SphereHit intersectSphere(const cv::Vec3d& origin, const cv::Vec3d& dir, const cv::Vec3d& centre, double radius) {
+SphereHit intersectSphere(const cv::Vec3d& origin, const cv::Vec3d& dir, const cv::Vec3d& centre,
+                          double radius) {
     SphereHit h;
     const cv::Vec3d oc = origin - centre;
     const double a = dir.dot(dir);
@@ -152,8 +154,9 @@ double fastAtan2(double y, double x) {
     const double a = std::min(ax, ay) / mx;
     const double s = a * a;
     // Minimax polynomial for atan on [0, 1].
-    double r = ((((-0.0117212 * s + 0.05265332) * s - 0.11643287) * s + 0.19354346) * s - 0.33262347) * s * a +
-               0.99997726 * a;
+    double r =
+        ((((-0.0117212 * s + 0.05265332) * s - 0.11643287) * s + 0.19354346) * s - 0.33262347) * s * a +
+        0.99997726 * a;
     if (ay > ax) r = 1.57079632679489662 - r;
     if (x < 0.0) r = 3.14159265358979324 - r;
     return y < 0.0 ? -r : r;

@@ -16,9 +16,9 @@ enum class BarPart : std::uint8_t { None = 0, Side = 1, Head = 2, Tail = 3 };
 
 struct BarHit {
     BarPart part = BarPart::None;
-    double t = 0.0;            // ray parameter of the first surface hit
-    double axialMm = 0.0;      // s of the hit
-    double cosEmission = 0.0;  // cosine between the outward normal and the direction to the eye
+    double t = 0.0;               // ray parameter of the first surface hit
+    double axialMm = 0.0;         // s of the hit
+    double cosEmission = 0.0;     // cosine between the outward normal and the direction to the eye
     cv::Vec3d radialMm{0, 0, 0};  // hit point minus its foot on the axis
 };
 
@@ -49,8 +49,8 @@ struct SphereHit {
     double tEnter = 0.0;
     double impact = 0.0;
 };
-[[nodiscard]] SphereHit intersectSphere(const cv::Vec3d& origin, const cv::Vec3d& dir, const cv::Vec3d& centre,
-                                        double radius);
+[[nodiscard]] SphereHit intersectSphere(const cv::Vec3d& origin, const cv::Vec3d& dir,
+                                        const cv::Vec3d& centre, double radius);
 
 // Limb darkening: L = L0 (1 - u (1 - cos(emission angle))).
 [[nodiscard]] inline double limbRadiance(double l0, double u, double cosEmission) {
@@ -69,7 +69,8 @@ struct SphereHit {
     x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
     return x ^ (x >> 31);
 }
-[[nodiscard]] inline std::uint64_t hashKey(std::uint64_t a, std::uint64_t b, std::uint64_t c = 0, std::uint64_t d = 0) {
+[[nodiscard]] inline std::uint64_t hashKey(std::uint64_t a, std::uint64_t b, std::uint64_t c = 0,
+                                           std::uint64_t d = 0) {
     return mixHash(mixHash(mixHash(mixHash(a) ^ b) ^ c) ^ d);
 }
 // Uniform in [0, 1).
@@ -80,7 +81,8 @@ struct SphereHit {
 
 // Scale texture of the bar surface in [-1, 1] (two octaves), parametrised by the material axial
 // position (s - travel) and the arc length around the axis, both in units of scaleSizeMm.
-[[nodiscard]] double scaleTexture(double axialMaterialMm, double arcMm, double scaleSizeMm, std::uint64_t seed);
+[[nodiscard]] double scaleTexture(double axialMaterialMm, double arcMm, double scaleSizeMm,
+                                  std::uint64_t seed);
 
 // atan2 accurate to ~1e-5 rad; the texture needs speed, not the last digit.
 [[nodiscard]] double fastAtan2(double y, double x);

@@ -7,7 +7,8 @@
 
 namespace hotgauge::synth {
 
-calib::ShotCalibration calibrateRenderedStation(Renderer& renderer, const std::optional<Intrinsics> given[2]) {
+calib::ShotCalibration calibrateRenderedStation(Renderer& renderer,
+                                                const std::optional<Intrinsics> given[2]) {
     const SceneSpec& spec = renderer.spec();
     calib::ShotSet shots;
     for (Side s : {Side::Left, Side::Right}) {
@@ -18,13 +19,13 @@ calib::ShotCalibration calibrateRenderedStation(Renderer& renderer, const std::o
             // Rendered on first use (all views of one camera at once, sharing the ray tables).
             auto views = std::make_shared<std::vector<cv::Mat>>();
             for (int i = 0; i < spec.calibration.intrinsicViews; ++i)
-                shots.intrinsics[k].push_back({std::string(sideName(s)) + std::to_string(i), "",
-                                               [&renderer, views, s, i](cv::Mat& m) {
-                                                   if (views->empty()) *views = renderer.intrinsicShots(s);
-                                                   if (i >= static_cast<int>(views->size())) return std::string("no view");
-                                                   m = (*views)[static_cast<size_t>(i)];
-                                                   return std::string();
-                                               }});
+                shots.intrinsics[k].push_back(
+                    {std::string(sideName(s)) + std::to_string(i), "", [&renderer, views, s, i](cv::Mat& m) {
+                         if (views->empty()) *views = renderer.intrinsicShots(s);
+                         if (i >= static_cast<int>(views->size())) return std::string("no view");
+                         m = (*views)[static_cast<size_t>(i)];
+                         return std::string();
+                     }});
         }
         for (bool high : {false, true}) {
             calib::ShotImage shot;

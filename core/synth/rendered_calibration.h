@@ -12,7 +12,7 @@ namespace hotgauge::synth {
 
 // given[k]: intrinsics already known for camera k (its intrinsics shots are then not rendered:
 // the slow part). Renders through `renderer`, whose spec is the scene's.
-[[nodiscard]] calib::ShotCalibration calibrateRenderedStation(Renderer& renderer,
-                                                              const std::optional<Intrinsics> given[2] = nullptr);
+[[nodiscard]] calib::ShotCalibration calibrateRenderedStation(
+    Renderer& renderer, const std::optional<Intrinsics> given[2] = nullptr);
 
 }  // namespace hotgauge::synth

@@ -18,8 +18,8 @@ namespace {
 constexpr double kPi = 3.14159265358979324;
 constexpr std::uint32_t kIdFloor = 1, kIdRoller = 2, kIdBarSide = 3, kIdHead = 4, kIdTail = 5, kIdBlack = 6,
                         kIdWhite = 7;
-constexpr int kMaxSteamBits = 23;         // id bits 8..30
-constexpr double kNearLimbCos = 0.3;      // limb darkening is strongly non-linear below this
+constexpr int kMaxSteamBits = 23;     // id bits 8..30
+constexpr double kNearLimbCos = 0.3;  // limb darkening is strongly non-linear below this
 // What a pixel's mean may be off by when it is taken from its corners inside a darkened limb
 // (fraction of full scale): beyond it the pixel is supersampled (makeContext, limbCurvature).
 constexpr double kLimbCornerTolerance = 2.5e-4;
@@ -212,7 +212,8 @@ RaySample trace(const TraceContext& c, const cv::Vec3d& d, const TileMask& mask 
                 const double sA = so + std::max(tTop, 0.0) * sdir, sB = so + tBottom * sdir;
                 const double smin = std::min(sA, sB) - c.rollerR, smax = std::max(sA, sB) + c.rollerR;
                 const auto k0 = static_cast<std::int64_t>(std::ceil(smin / c.rollerPitch));
-                const auto k1 = std::min<std::int64_t>(static_cast<std::int64_t>(std::floor(smax / c.rollerPitch)), k0 + 16);
+                const auto k1 = std::min<std::int64_t>(
+                    static_cast<std::int64_t>(std::floor(smax / c.rollerPitch)), k0 + 16);
                 const double a = sdir * sdir + zd * zd;
                 for (std::int64_t k = k0; k <= k1; ++k) {
                     const double ds0 = so - k * c.rollerPitch, dz0 = zo - c.floorZ;
@@ -301,7 +302,8 @@ Exposure boardExposure(const Pose& boardToWorld) {
     return e;
 }
 
-RaySample traceRay(const SceneSpec& spec, const Exposure& exposure, const cv::Vec3d& eye, const cv::Vec3d& dirWorld) {
+RaySample traceRay(const SceneSpec& spec, const Exposure& exposure, const cv::Vec3d& eye,
+                   const cv::Vec3d& dirWorld) {
     return trace(makeContext(spec, exposure, eye), dirWorld);
 }
 
@@ -336,7 +338,8 @@ cv::Mat applySensor(const cv::Mat& blurred, const SensorSpec& sensor, std::uint6
     std::vector<float> lut;
     if (gammaOn) {
         lut.resize(kLut + 1);
-        for (int i = 0; i <= kLut; ++i) lut[i] = static_cast<float>(std::pow(static_cast<double>(i) / kLut, 1.0 / sensor.gamma));
+        for (int i = 0; i <= kLut; ++i)
+            lut[i] = static_cast<float>(std::pow(static_cast<double>(i) / kLut, 1.0 / sensor.gamma));
     }
     cv::parallel_for_(cv::Range(0, blurred.rows), [&](const cv::Range& r) {
         for (int y = r.start; y < r.end; ++y) {
@@ -397,8 +400,8 @@ constexpr int kTile = 16;  // corners per tile side for culling
 // Rays of a tile stay within delta (unit directions) of its centre ray; up to t_max (where they
 // reach the floor) they stay within t_max * delta of it, so anything farther than that from the
 // centre ray (plus its own size) cannot be hit by any of them.
-TileMask tileMask(const TraceContext& c, const cv::Mat& rays, const cv::Matx33d& camToWorld, int x0, int x1, int y0,
-                  int y1) {
+TileMask tileMask(const TraceContext& c, const cv::Mat& rays, const cv::Matx33d& camToWorld, int x0, int x1,
+                  int y0, int y1) {
     TileMask m;
     auto unitDir = [&](int x, int y) {
         const cv::Vec2f n = rays.at<cv::Vec2f>(y, x);
@@ -469,7 +472,8 @@ void Renderer::radianceInto(Side side, const Exposure& exposure, cv::Mat& out) {
             float* rad = cornerRadiance_.ptr<float>(j);
             auto* ids = cornerId_.ptr<std::uint32_t>(j);
             for (int i = 0; i <= w; ++i) {
-                const RaySample s = trace(ctx, cornerDirection(camToWorld, ray[i][0], ray[i][1]), maskOf(i, j));
+                const RaySample s =
+                    trace(ctx, cornerDirection(camToWorld, ray[i][0], ray[i][1]), maskOf(i, j));
                 rad[i] = s.radiance;
                 ids[i] = s.id;
             }
@@ -488,7 +492,8 @@ void Renderer::radianceInto(Side side, const Exposure& exposure, cv::Mat& out) {
     // half-pixel grid the optics blur near sharp radiance runs on (image()).
     std::vector<int> subQuarter(n), limbQuarter(nLimb);
     for (int k = 0; k < n; ++k) subQuarter[k] = (subsamples[k].x >= 0.5) + 2 * (subsamples[k].y >= 0.5);
-    for (int k = 0; k < nLimb; ++k) limbQuarter[k] = (limbSamples[k].x >= 0.5) + 2 * (limbSamples[k].y >= 0.5);
+    for (int k = 0; k < nLimb; ++k)
+        limbQuarter[k] = (limbSamples[k].x >= 0.5) + 2 * (limbSamples[k].y >= 0.5);
     std::atomic<std::int64_t> mixed{0};
     std::mutex mixedLock;
     mixed_.clear();
@@ -530,7 +535,8 @@ void Renderer::radianceInto(Side side, const Exposure& exposure, cv::Mat& out) {
                 dst[i] = static_cast<float>(sum / static_cast<double>(pattern.size()));
                 MixedPixel mp{j * w + i, {}};
                 for (int q = 0; q < 4; ++q)
-                    mp.quarter[q] = quarterCount[q] ? static_cast<float>(quarterSum[q] / quarterCount[q]) : dst[i];
+                    mp.quarter[q] =
+                        quarterCount[q] ? static_cast<float>(quarterSum[q] / quarterCount[q]) : dst[i];
                 local.push_back(mp);
             }
         }
@@ -539,11 +545,13 @@ void Renderer::radianceInto(Side side, const Exposure& exposure, cv::Mat& out) {
         mixed_.insert(mixed_.end(), local.begin(), local.end());
     });
     supersampled_ = mixed.load();
-    std::sort(mixed_.begin(), mixed_.end(), [](const MixedPixel& a, const MixedPixel& b) { return a.index < b.index; });
+    std::sort(mixed_.begin(), mixed_.end(),
+              [](const MixedPixel& a, const MixedPixel& b) { return a.index < b.index; });
     mixedWidth_ = w;
     mixedRowStart_.assign(static_cast<size_t>(h) + 1, 0);
     for (const MixedPixel& mp : mixed_) ++mixedRowStart_[static_cast<size_t>(mp.index / w) + 1];
-    for (int j = 0; j < h; ++j) mixedRowStart_[static_cast<size_t>(j) + 1] += mixedRowStart_[static_cast<size_t>(j)];
+    for (int j = 0; j < h; ++j)
+        mixedRowStart_[static_cast<size_t>(j) + 1] += mixedRowStart_[static_cast<size_t>(j)];
 }
 
 // Physically the optics blur the continuous radiance and the pixel then integrates the blurred
@@ -578,8 +586,9 @@ void Renderer::refineBlurNearSharpRadiance(double sigmaPx, cv::Mat& blurred) con
         for (int b = r.start; b < r.end; ++b) {
             const cv::Rect block((blocks[b] % bx) * kBlock, (blocks[b] / bx) * kBlock, kBlock, kBlock);
             const cv::Rect out = block & cv::Rect(0, 0, w, h);
-            const cv::Rect reg = cv::Rect(out.x - reach, out.y - reach, out.width + 2 * reach, out.height + 2 * reach) &
-                                 cv::Rect(0, 0, w, h);
+            const cv::Rect reg =
+                cv::Rect(out.x - reach, out.y - reach, out.width + 2 * reach, out.height + 2 * reach) &
+                cv::Rect(0, 0, w, h);
             cells.create(2 * reg.height, 2 * reg.width, CV_32F);
             for (int y = reg.y; y < reg.y + reg.height; ++y) {
                 const float* c0 = cornerRadiance_.ptr<float>(y);
@@ -600,11 +609,14 @@ void Renderer::refineBlurNearSharpRadiance(double sigmaPx, cv::Mat& blurred) con
                     // Smooth across the pixel: the bilinear interpolant of its corners, whose
                     // mean is the pixel's value.
                     const float a = c0[x], bb = c0[x + 1], c = c1[x], d = c1[x + 1];
-                    q0[cx] = (9 * a + 3 * bb + 3 * c + d) / 16, q0[cx + 1] = (3 * a + 9 * bb + c + 3 * d) / 16;
-                    q1[cx] = (3 * a + bb + 9 * c + 3 * d) / 16, q1[cx + 1] = (a + 3 * bb + 3 * c + 9 * d) / 16;
+                    q0[cx] = (9 * a + 3 * bb + 3 * c + d) / 16,
+                    q0[cx + 1] = (3 * a + 9 * bb + c + 3 * d) / 16;
+                    q1[cx] = (3 * a + bb + 9 * c + 3 * d) / 16,
+                    q1[cx + 1] = (a + 3 * bb + 3 * c + 9 * d) / 16;
                 }
             }
-            cv::GaussianBlur(cells, cellsBlurred, cv::Size(0, 0), 2.0 * sigmaPx, 2.0 * sigmaPx, cv::BORDER_REFLECT);
+            cv::GaussianBlur(cells, cellsBlurred, cv::Size(0, 0), 2.0 * sigmaPx, 2.0 * sigmaPx,
+                             cv::BORDER_REFLECT);
             for (int y = out.y; y < out.y + out.height; ++y) {
                 const float* s0 = cellsBlurred.ptr<float>(2 * (y - reg.y));
                 const float* s1 = cellsBlurred.ptr<float>(2 * (y - reg.y) + 1);
@@ -632,7 +644,8 @@ cv::Mat Renderer::frame(Side side, const FrameTime& when) {
 }
 
 cv::Mat Renderer::boardShot(bool high, Side side) {
-    const std::uint64_t key = hashKey(spec_.seed, 0x425244, high ? 1 : 0, static_cast<std::uint64_t>(sideIndex(side)));
+    const std::uint64_t key =
+        hashKey(spec_.seed, 0x425244, high ? 1 : 0, static_cast<std::uint64_t>(sideIndex(side)));
     return image(side, boardExposure(trueBoardToWorld(spec_, high)), key);
 }
 
@@ -640,7 +653,8 @@ std::vector<cv::Mat> Renderer::intrinsicShots(Side side) {
     std::vector<cv::Mat> out;
     const std::vector<Pose> poses = intrinsicBoardPoses(spec_, side);
     for (size_t k = 0; k < poses.size(); ++k) {
-        const std::uint64_t key = hashKey(spec_.seed, 0x494E54, static_cast<std::uint64_t>(sideIndex(side)), k);
+        const std::uint64_t key =
+            hashKey(spec_.seed, 0x494E54, static_cast<std::uint64_t>(sideIndex(side)), k);
         out.push_back(image(side, boardExposure(poses[k]), key));
     }
     return out;

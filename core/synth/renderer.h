@@ -15,11 +15,11 @@ namespace hotgauge::synth {
 
 // Everything in view during one exposure.
 struct Exposure {
-    BarState bar;                   // bar.present == false: no bar (and no glow)
+    BarState bar;  // bar.present == false: no bar (and no glow)
     std::vector<SteamBlob> steam;
     bool hasBoard = false;
     Pose boardToWorld;
-    bool ambientLit = false;        // calibration lighting (ambientRadiance) instead of the bar's glow
+    bool ambientLit = false;  // calibration lighting (ambientRadiance) instead of the bar's glow
 };
 
 // The recording's scene at scene time timeS: the bar (barStateAt) and the steam (steamAt).
@@ -43,13 +43,14 @@ void applyOpticsBlur(const cv::Mat& radiance, double sigmaPx, cv::Mat& out);  //
 // Sensor: gain, shot noise (fullWellElectrons), read noise, gamma, clip to full scale and
 // quantise to sensor.bitDepth (CV_8U or CV_16U). Deterministic in noiseSeed (row-wise streams,
 // independent of the thread count).
-[[nodiscard]] cv::Mat applySensor(const cv::Mat& blurredRadiance, const SensorSpec& sensor, std::uint64_t noiseSeed);
+[[nodiscard]] cv::Mat applySensor(const cv::Mat& blurredRadiance, const SensorSpec& sensor,
+                                  std::uint64_t noiseSeed);
 
 // Renders views of one SceneSpec. Thread-bound: call it from one thread at a time; it
 // parallelises inside with cv::parallel_for_. Holds per-camera ray tables (normalised image
 // coordinates at every pixel corner, built on first use) and work buffers reused per image.
 class Renderer {
-public:
+  public:
     explicit Renderer(const SceneSpec& spec);
 
     [[nodiscard]] const SceneSpec& spec() const { return spec_; }
@@ -71,7 +72,7 @@ public:
     // Pixels supersampled by the last radiance() call.
     [[nodiscard]] std::int64_t supersampledPixels() const { return supersampled_; }
 
-private:
+  private:
     const cv::Mat& rayTable(Side side);
     void radianceInto(Side side, const Exposure& exposure, cv::Mat& out);
     void refineBlurNearSharpRadiance(double sigmaPx, cv::Mat& blurred) const;
@@ -85,9 +86,9 @@ private:
 
     SceneSpec spec_;
     CameraModel cameras_[2];
-    cv::Mat rays_[2];          // CV_32FC2, (h + 1) x (w + 1)
-    cv::Mat cornerRadiance_;   // CV_32F,   (h + 1) x (w + 1)
-    cv::Mat cornerId_;         // CV_32S,   (h + 1) x (w + 1)
+    cv::Mat rays_[2];             // CV_32FC2, (h + 1) x (w + 1)
+    cv::Mat cornerRadiance_;      // CV_32F,   (h + 1) x (w + 1)
+    cv::Mat cornerId_;            // CV_32S,   (h + 1) x (w + 1)
     cv::Mat radiance_, blurred_;  // CV_32F, h x w: image()'s intermediates, reused
     std::int64_t supersampled_ = 0;
     std::vector<MixedPixel> mixed_;

@@ -53,19 +53,11 @@ cv::Vec3d barDirection(const BarSpec& b) {
 }
 
 // Horizontal unit vector across the bar.
-cv::Vec3d barAcross(const BarSpec& b) {
-    return {std::cos(b.yawDeg * kDeg), -std::sin(b.yawDeg * kDeg), 0.0};
-}
+cv::Vec3d barAcross(const BarSpec& b) { return {std::cos(b.yawDeg * kDeg), -std::sin(b.yawDeg * kDeg), 0.0}; }
 
-cv::Matx33d rotX(double a) {
-    return {1, 0, 0, 0, std::cos(a), -std::sin(a), 0, std::sin(a), std::cos(a)};
-}
-cv::Matx33d rotY(double a) {
-    return {std::cos(a), 0, std::sin(a), 0, 1, 0, -std::sin(a), 0, std::cos(a)};
-}
-cv::Matx33d rotZ(double a) {
-    return {std::cos(a), -std::sin(a), 0, std::sin(a), std::cos(a), 0, 0, 0, 1};
-}
+cv::Matx33d rotX(double a) { return {1, 0, 0, 0, std::cos(a), -std::sin(a), 0, std::sin(a), std::cos(a)}; }
+cv::Matx33d rotY(double a) { return {std::cos(a), 0, std::sin(a), 0, 1, 0, -std::sin(a), 0, std::cos(a)}; }
+cv::Matx33d rotZ(double a) { return {std::cos(a), -std::sin(a), 0, std::sin(a), std::cos(a), 0, 0, 0, 1}; }
 
 }  // namespace
 
@@ -93,8 +85,8 @@ CameraModel trueCamera(const SceneSpec& spec, Side side) {
     cam.intrinsics.p2 = c.p2;
     cam.intrinsics.k3 = c.k3;
     cam.intrinsics.imageSize = cv::Size(c.widthPx, c.heightPx);
-    cam.pose = Pose::lookAt({c.positionXMm, c.positionYMm, c.positionZMm}, {c.lookAtXMm, c.lookAtYMm, c.lookAtZMm},
-                            {0.0, 1.0, 0.0}, c.rollDeg);
+    cam.pose = Pose::lookAt({c.positionXMm, c.positionYMm, c.positionZMm},
+                            {c.lookAtXMm, c.lookAtYMm, c.lookAtZMm}, {0.0, 1.0, 0.0}, c.rollDeg);
     return cam;
 }
 
@@ -107,8 +99,10 @@ Pose trueBoardToWorld(const SceneSpec& spec, bool high) {
     const cv::Vec3d y(std::sin(yaw), -std::cos(yaw), 0.0);
     const cv::Vec3d z(0.0, 0.0, -1.0);
     const cv::Matx33d R(x[0], y[0], z[0], x[1], y[1], z[1], x[2], y[2], z[2]);
-    const cv::Vec3d centreBoard(0.5 * (b.innerCornersX - 1) * b.squareMm, 0.5 * (b.innerCornersY - 1) * b.squareMm, 0.0);
-    const cv::Vec3d centreWorld(cal.boardCentreXMm, cal.boardCentreYMm, high ? cal.highBoardZMm : cal.lowBoardZMm);
+    const cv::Vec3d centreBoard(0.5 * (b.innerCornersX - 1) * b.squareMm,
+                                0.5 * (b.innerCornersY - 1) * b.squareMm, 0.0);
+    const cv::Vec3d centreWorld(cal.boardCentreXMm, cal.boardCentreYMm,
+                                high ? cal.highBoardZMm : cal.lowBoardZMm);
     return Pose{R, centreWorld - R * centreBoard};
 }
 
@@ -143,14 +137,16 @@ std::vector<Pose> intrinsicBoardPoses(const SceneSpec& spec, Side side) {
     };
     // Where the views aim in the image (fractions of the half size): the centre, the four
     // corners, the four edges, then anywhere.
-    static const double kTargets[9][2] = {{0, 0}, {-1, -1}, {1, -1}, {-1, 1}, {1, 1}, {0, -1}, {0, 1}, {-1, 0}, {1, 0}};
+    static const double kTargets[9][2] = {{0, 0},  {-1, -1}, {1, -1}, {-1, 1}, {1, 1},
+                                          {0, -1}, {0, 1},   {-1, 0}, {1, 0}};
     const cv::Matx33d camToWorld = cam.pose.R.t();
     const cv::Vec3d camX = camToWorld * cv::Vec3d(1, 0, 0);
     std::vector<Pose> poses;
     const int n = std::max(0, spec.calibration.intrinsicViews);
     for (int k = 0; k < n; ++k) {
-        const std::uint64_t h = hashKey(spec.seed, kIntrinsicStream, static_cast<std::uint64_t>(sideIndex(side)),
-                                        static_cast<std::uint64_t>(k));
+        const std::uint64_t h =
+            hashKey(spec.seed, kIntrinsicStream, static_cast<std::uint64_t>(sideIndex(side)),
+                    static_cast<std::uint64_t>(k));
         auto uniform = [&](int i, double lo, double hi) { return lo + (hi - lo) * hashUnit(hashKey(h, i)); };
         const double tx = k < 9 ? kTargets[k][0] : uniform(1, -1.0, 1.0);
         const double ty = k < 9 ? kTargets[k][1] : uniform(2, -1.0, 1.0);
@@ -158,7 +154,8 @@ std::vector<Pose> intrinsicBoardPoses(const SceneSpec& spec, Side side) {
         const double tiltDir = uniform(4, 0.0, 2.0 * pi);
         const double spin = uniform(5, -20.0, 20.0) * kDeg;
         double dist = spec.calibration.intrinsicDistanceMm * uniform(6, 0.9, 1.1);
-        const cv::Matx33d tilt = rotZ(spin) * rotX(tiltMag * std::cos(tiltDir)) * rotY(tiltMag * std::sin(tiltDir));
+        const cv::Matx33d tilt =
+            rotZ(spin) * rotX(tiltMag * std::cos(tiltDir)) * rotY(tiltMag * std::sin(tiltDir));
         bool placed = false;
         for (int attempt = 0; attempt < 12 && !placed; ++attempt, dist *= 1.12) {
             for (double lambda = 1.0; lambda >= -1e-9 && !placed; lambda -= 0.05) {
@@ -194,7 +191,8 @@ BarState barStateAt(const SceneSpec& spec, double timeS) {
     st.direction = barDirection(b);
     const double lateral = b.lateralJitterMm * smoothJitter(spec.seed, 1, timeS, b.jitterPeriodS);
     const double lift = b.heightJitterMm * smoothJitter(spec.seed, 2, timeS, b.jitterPeriodS);
-    st.axisPointMm = cv::Vec3d(b.axisXMm, b.axisYMm, b.heightMm) + lateral * barAcross(b) + cv::Vec3d(0, 0, lift);
+    st.axisPointMm =
+        cv::Vec3d(b.axisXMm, b.axisYMm, b.heightMm) + lateral * barAcross(b) + cv::Vec3d(0, 0, lift);
     st.travelMm = b.speedMmPerS * timeS;
     st.taperMmPerM = b.taperMmPerM;
     // The taper belongs to the material: the section now at s was at s - travel at t = 0.
@@ -210,13 +208,15 @@ BarState barStateAt(const SceneSpec& spec, double timeS) {
     if (b.absentFraction > 0.0) {
         const double fps = spec.timing.fps > 0.0 ? spec.timing.fps : 30.0;
         const auto slot = static_cast<std::int64_t>(std::floor(timeS * fps / kGapSlotFrames + 1e-9));
-        st.present = hashUnit(hashKey(spec.seed, kGapStream, static_cast<std::uint64_t>(slot))) >= b.absentFraction;
+        st.present =
+            hashUnit(hashKey(spec.seed, kGapStream, static_cast<std::uint64_t>(slot))) >= b.absentFraction;
     }
     return st;
 }
 
 double stationAxialMm(const SceneSpec& spec, const BarState& bar) {
-    const cv::Vec3d station(spec.calibration.boardCentreXMm, spec.calibration.boardCentreYMm, bar.axisPointMm[2]);
+    const cv::Vec3d station(spec.calibration.boardCentreXMm, spec.calibration.boardCentreYMm,
+                            bar.axisPointMm[2]);
     return bar.axialOf(station);
 }
 
@@ -250,7 +250,8 @@ std::vector<SteamBlob> steamAt(const SceneSpec& spec, double timeS) {
         const double cyclePos = timeS / lifeS + phase;
         const double cycle = std::floor(cyclePos);
         const double ageS = (cyclePos - cycle) * lifeS;
-        const std::uint64_t h = hashKey(spec.seed, kSteamStream, kk, static_cast<std::uint64_t>(static_cast<std::int64_t>(cycle)));
+        const std::uint64_t h = hashKey(spec.seed, kSteamStream, kk,
+                                        static_cast<std::uint64_t>(static_cast<std::int64_t>(cycle)));
         auto uniform = [&](int i, double lo, double hi) { return lo + (hi - lo) * hashUnit(hashKey(h, i)); };
         const double radius = st.radiusMm * uniform(1, 0.6, 1.4);
         // Born over one of the two edges (or the middle), rising and drifting across.
@@ -274,12 +275,15 @@ std::vector<FrameTime> frameSchedule(const SceneSpec& spec, Side side) {
     const auto s = static_cast<std::uint64_t>(sideIndex(side));
     for (int i = 0; i < tm.frames; ++i) {
         const auto ii = static_cast<std::uint64_t>(i);
-        if (tm.dropProbability > 0.0 && hashUnit(hashKey(spec.seed, kDropStream, s, ii)) < tm.dropProbability) continue;
+        if (tm.dropProbability > 0.0 && hashUnit(hashKey(spec.seed, kDropStream, s, ii)) < tm.dropProbability)
+            continue;
         FrameTime f;
         f.index = i;
-        f.exposureS = side == Side::Left ? i * period
-                                         : tm.rightOffsetMs * 1e-3 + i * period * (1.0 + tm.rightDriftPpm * 1e-6);
-        const double jitterNs = tm.timestampJitterUs * 1e3 * gaussianFromHash(hashKey(spec.seed, kStampStream, s, ii));
+        f.exposureS = side == Side::Left
+                          ? i * period
+                          : tm.rightOffsetMs * 1e-3 + i * period * (1.0 + tm.rightDriftPpm * 1e-6);
+        const double jitterNs =
+            tm.timestampJitterUs * 1e3 * gaussianFromHash(hashKey(spec.seed, kStampStream, s, ii));
         f.monoNs = tm.startNs + static_cast<std::int64_t>(std::llround(f.exposureS * 1e9 + jitterNs));
         out.push_back(f);
     }

@@ -47,14 +47,14 @@ inline constexpr double kEndlessHeadMm = 1.0e8;
 // Axial coordinate s: millimetres along `direction` from the foot of the spec's axis point
 // (bar.axisXMm, bar.axisYMm) — jitter moves the axis across, never along, so s is stable.
 struct BarState {
-    bool present = false;             // false during a bar gap (absentFraction)
-    cv::Vec3d axisPointMm{0, 0, 0};   // axis point at s = 0 (with this instant's jitter)
-    cv::Vec3d direction{0, 1, 0};     // unit, horizontal: (sin yaw, cos yaw, 0)
-    double diameterMm = 0.0;          // at s = 0 at this instant (taper moves with the bar)
-    double taperMmPerM = 0.0;         // dD/ds
-    double headMm = 0.0;              // s of the head's end face (+inf for an endless bar)
-    double tailMm = 0.0;              // s of the tail's end face (-inf for an endless bar)
-    double travelMm = 0.0;            // axial displacement since t = 0 (moves the texture)
+    bool present = false;            // false during a bar gap (absentFraction)
+    cv::Vec3d axisPointMm{0, 0, 0};  // axis point at s = 0 (with this instant's jitter)
+    cv::Vec3d direction{0, 1, 0};    // unit, horizontal: (sin yaw, cos yaw, 0)
+    double diameterMm = 0.0;         // at s = 0 at this instant (taper moves with the bar)
+    double taperMmPerM = 0.0;        // dD/ds
+    double headMm = 0.0;             // s of the head's end face (+inf for an endless bar)
+    double tailMm = 0.0;             // s of the tail's end face (-inf for an endless bar)
+    double travelMm = 0.0;           // axial displacement since t = 0 (moves the texture)
 
     [[nodiscard]] double diameterAt(double sMm) const { return diameterMm + taperMmPerM * 1e-3 * sMm; }
     [[nodiscard]] double axialOf(const cv::Vec3d& pMm) const { return (pMm - axisPointMm).dot(direction); }
@@ -73,9 +73,9 @@ inline constexpr int kGapSlotFrames = 8;
 
 // Truth at one instant as seen by one camera (the left one for truth.csv).
 struct Truth {
-    double diameterMm = 0.0;          // at the measuring cross-section (taper included)
-    cv::Vec3d axisPointMm{0, 0, 0};   // on the axis at the measuring cross-section
-    bool present = false;             // bar there and its cross-section inside the image
+    double diameterMm = 0.0;         // at the measuring cross-section (taper included)
+    cv::Vec3d axisPointMm{0, 0, 0};  // on the axis at the measuring cross-section
+    bool present = false;            // bar there and its cross-section inside the image
 };
 [[nodiscard]] Truth truthAt(const SceneSpec& spec, double timeS, const CameraModel& camera);
 
@@ -109,7 +109,7 @@ struct FrameTime {
 // (infinite) cylinder or cone, found with the exact camera model. The bar's ends are ignored.
 struct RowSilhouette {
     bool found = false;
-    double leftPx = 0.0;   // smaller x
+    double leftPx = 0.0;  // smaller x
     double rightPx = 0.0;
 };
 [[nodiscard]] RowSilhouette silhouetteOnRow(const CameraModel& camera, const BarState& bar, double rowPx);

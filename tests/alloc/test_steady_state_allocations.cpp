@@ -63,9 +63,9 @@ namespace {
 // A sanitizer build's runtime owns malloc: nothing is interposed there and every count would be 0.
 // A macro, so the skip returns from the test itself (GTEST_SKIP in a helper returns from the helper).
 bool countsAllocations() { return HOTGAUGE_COUNTS_ALLOCATIONS && std::strlen(HOTGAUGE_SANITIZE_BUILD) == 0; }
-#define SKIP_UNLESS_COUNTING()                                                                      \
-    if (!countsAllocations())                                                                       \
-    GTEST_SKIP() << "sanitizer build (HOTGAUGE_SANITIZE=" << HOTGAUGE_SANITIZE_BUILD                \
+#define SKIP_UNLESS_COUNTING()                                                       \
+    if (!countsAllocations())                                                        \
+    GTEST_SKIP() << "sanitizer build (HOTGAUGE_SANITIZE=" << HOTGAUGE_SANITIZE_BUILD \
                  << "): its runtime owns malloc, which this test must interpose to count"
 
 // Counts the heap allocations `body` makes (on any thread); the stacks of the first ones go

@@ -22,10 +22,12 @@ calib::StationCalibration sampleCalibration() {
     in.givenHighHeightMm = 1312.5;
     for (int s = 0; s < 2; ++s) {
         in.intrinsics[static_cast<size_t>(s)] = cams[s].intrinsics;
-        in.low[static_cast<size_t>(s)] = {"boards/low/" + std::string(s ? "right" : "left") + ".png",
-                                          calibtest::projectBoard(cams[s], low, board, 0.05, 1 + static_cast<unsigned>(s))};
-        in.high[static_cast<size_t>(s)] = {"boards/high/" + std::string(s ? "right" : "left") + ".png",
-                                           calibtest::projectBoard(cams[s], high, board, 0.05, 5 + static_cast<unsigned>(s))};
+        in.low[static_cast<size_t>(s)] = {
+            "boards/low/" + std::string(s ? "right" : "left") + ".png",
+            calibtest::projectBoard(cams[s], low, board, 0.05, 1 + static_cast<unsigned>(s))};
+        in.high[static_cast<size_t>(s)] = {
+            "boards/high/" + std::string(s ? "right" : "left") + ".png",
+            calibtest::projectBoard(cams[s], high, board, 0.05, 5 + static_cast<unsigned>(s))};
     }
     calib::StationResult r = calib::calibrateStation(in);
     EXPECT_TRUE(r.ok) << r.error;
@@ -148,7 +150,8 @@ INSTANTIATE_TEST_SUITE_P(
         Damage{"wrong format", "format: hotgauge-calibration", "format: something-else", "format"},
         Damage{"newer version", "version: 1", "version: 2", "unsupported version 2"},
         Damage{"missing field", "  square_mm: 80\n", "", "board.square_mm: missing"},
-        Damage{"unknown key", "  margin_mm: 60\n", "  margin_mm: 60\n  colour: red\n", "board.colour: unknown key"},
+        Damage{"unknown key", "  margin_mm: 60\n", "  margin_mm: 60\n  colour: red\n",
+               "board.colour: unknown key"},
         Damage{"NaN", "height_mm: [-0-9.e]+", "height_mm: .nan", "high_board.height_mm: not finite"},
         Damage{"not a number", "station_rms_px: [-0-9.e]+", "station_rms_px: fast", "station_rms_px"},
         Damage{"negative focal", "camera_matrix_px: \\[\\[", "camera_matrix_px: [[-", "focal lengths"},
@@ -164,8 +167,10 @@ INSTANTIATE_TEST_SUITE_P(
         Damage{"row missing", "(corners_undistorted_px:\n)\\s+- [^\n]+\n", "$1",
                "corners_undistorted_px: expected 6 rows"},
         Damage{"board changed", "inner_corners_x: 9", "inner_corners_x: 8", "expected 8 corners"},
-        Damage{"centre edited", "centre_world_mm: \\[[-0-9.e]+", "centre_world_mm: [123.5", "centre_world_mm: does not match"},
-        Damage{"zero width", "image_width_px: [0-9]+", "image_width_px: 0", "image_width_px: must be positive"},
+        Damage{"centre edited", "centre_world_mm: \\[[-0-9.e]+", "centre_world_mm: [123.5",
+               "centre_world_mm: does not match"},
+        Damage{"zero width", "image_width_px: [0-9]+", "image_width_px: 0",
+               "image_width_px: must be positive"},
         Damage{"duplicate key", "  square_mm: 80\n", "  square_mm: 80\n  square_mm: 81\n", "duplicate key"}));
 
 TEST(CalibrationFile, NotYamlOrNotACalibration) {

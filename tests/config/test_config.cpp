@@ -194,7 +194,8 @@ TEST(GoodConfig, SettingsReachTheirFields) {
 }
 
 TEST(GoodConfig, EmptySectionMeansDefaults) {
-    const ConfigResult r = loadConfigString("version: 1\nsynthetic:\n  steam:\n  # blob_count: 3\n", "x.yaml");
+    const ConfigResult r =
+        loadConfigString("version: 1\nsynthetic:\n  steam:\n  # blob_count: 3\n", "x.yaml");
     ASSERT_TRUE(r.ok()) << r.error;
     EXPECT_TRUE(*r.config == defaultConfig());
 }
@@ -242,7 +243,8 @@ TEST(RoundTrip, PrintedConfigWithIntrinsicsAndAwkwardNumbersLoadsBackEqual) {
     c.station.highBoardHeightMm = 1234.5678901234567;
     c.cameras[1].widthPx = 2704;
     c.cameras[1].heightPx = 1520;
-    c.cameras[1].intrinsics = Intrinsics{2001.25, 1999.75, 1351.5, 759.5, -0.0512, 1e-7, 3.3e-5, -2e-4, 0.0, {}};
+    c.cameras[1].intrinsics =
+        Intrinsics{2001.25, 1999.75, 1351.5, 759.5, -0.0512, 1e-7, 3.3e-5, -2e-4, 0.0, {}};
     c.synthetic.seed = 4294967295u;
     c.synthetic.bar.diameterMm = 100.0 / 3.0;
     c.synthetic.bar.heightMm = 1000;
@@ -285,13 +287,17 @@ TEST(RoundTrip, EqualityNoticesEveryKey) {
 // ---- the schema -------------------------------------------------------------------------------
 
 TEST(Schema, EveryKeyNamesItsUnitOrWhatItCounts) {
-    const std::map<std::string, std::string> unitSuffix = {
-        {"mm", "_mm"},   {"px", "_px"},   {"deg", "_deg"},     {"ms", "_ms"},     {"s", "_s"},
-        {"Hz", "_hz"},   {"ppm", "_ppm"}, {"us", "_us"},       {"ns", "_ns"},     {"electrons", "_electrons"},
-        {"bits", "_bits"}, {"mm/m", "_mm_per_m"}, {"mm/s", "_mm_per_s"}, {"%", "_percent"},
-        {"MB", "_mb"}};
-    const std::vector<std::string> dimensionless = {"_fraction", "_count", "_coefficient", "_exponent", "_mode",
-                                                    "_path", "_file", "_dir", "_address", "_id", "_register"};
+    const std::map<std::string, std::string> unitSuffix = {{"mm", "_mm"},         {"px", "_px"},
+                                                           {"deg", "_deg"},       {"ms", "_ms"},
+                                                           {"s", "_s"},           {"Hz", "_hz"},
+                                                           {"ppm", "_ppm"},       {"us", "_us"},
+                                                           {"ns", "_ns"},         {"electrons", "_electrons"},
+                                                           {"bits", "_bits"},     {"mm/m", "_mm_per_m"},
+                                                           {"mm/s", "_mm_per_s"}, {"%", "_percent"},
+                                                           {"MB", "_mb"}};
+    const std::vector<std::string> dimensionless = {"_fraction", "_count", "_coefficient", "_exponent",
+                                                    "_mode",     "_path",  "_file",        "_dir",
+                                                    "_address",  "_id",    "_register"};
     const std::set<std::string> named = {"k1", "k2", "p1", "p2", "k3", "version", "seed", "level"};
     auto endsWith = [](const std::string& s, const std::string& tail) {
         return s.size() >= tail.size() && s.compare(s.size() - tail.size(), tail.size(), tail) == 0;
@@ -299,7 +305,8 @@ TEST(Schema, EveryKeyNamesItsUnitOrWhatItCounts) {
     for (const SectionInfo& s : configSections()) {
         for (const FieldInfo& f : s.fields) {
             if (!f.unit.empty()) {
-                ASSERT_TRUE(unitSuffix.count(f.unit)) << f.path << ": unit '" << f.unit << "' has no suffix rule";
+                ASSERT_TRUE(unitSuffix.count(f.unit))
+                    << f.path << ": unit '" << f.unit << "' has no suffix rule";
                 EXPECT_TRUE(endsWith(f.key, unitSuffix.at(f.unit))) << f.path;
             } else {
                 const bool ok = named.count(f.key) ||
@@ -322,13 +329,15 @@ TEST(Schema, DefaultsLieInTheirRanges) {
                 EXPECT_NE(std::find(f.choices.begin(), f.choices.end(), v), f.choices.end()) << f.path;
                 continue;
             }
-            const double v = std::visit([](auto* p) -> double {
-                if constexpr (std::is_arithmetic_v<std::remove_pointer_t<decltype(p)>>) {
-                    return static_cast<double>(*p);
-                } else {
-                    return 0.0;
-                }
-            }, f.bind(c));
+            const double v = std::visit(
+                [](auto* p) -> double {
+                    if constexpr (std::is_arithmetic_v<std::remove_pointer_t<decltype(p)>>) {
+                        return static_cast<double>(*p);
+                    } else {
+                        return 0.0;
+                    }
+                },
+                f.bind(c));
             EXPECT_TRUE(inRange(f, v)) << f.path << " default " << v << " outside " << formatRange(f);
         }
     }
@@ -363,7 +372,8 @@ TEST(Docs, ConfigurationReferenceIsGeneratedFromTheSchema) {
 TEST(Docs, ReferenceListsEveryKeyAndRule) {
     const std::string md = configReferenceMarkdown();
     for (const SectionInfo& s : configSections()) {
-        for (const FieldInfo& f : s.fields) EXPECT_NE(md.find("| `" + f.path + "` |"), std::string::npos) << f.path;
+        for (const FieldInfo& f : s.fields)
+            EXPECT_NE(md.find("| `" + f.path + "` |"), std::string::npos) << f.path;
     }
     for (const RuleInfo& r : configRules()) EXPECT_NE(md.find(r.description), std::string::npos);
 }

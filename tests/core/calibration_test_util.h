@@ -25,14 +25,22 @@ inline Pose boardLyingAt(double zMm, double yawDeg, cv::Vec3d centreMm, const Bo
 inline CameraModel stationCamera(bool right, cv::Size size = {2704, 1520}, double focalPx = 2000.0) {
     CameraModel cam;
     const double f = focalPx;
-    cam.intrinsics = Intrinsics{f, f * 1.0005, size.width / 2.0 - 0.5 + 6.0, size.height / 2.0 - 0.5 - 4.0,
-                                -0.05, 0.01, 0.0004, -0.0003, 0.0, size};
+    cam.intrinsics = Intrinsics{f,
+                                f * 1.0005,
+                                size.width / 2.0 - 0.5 + 6.0,
+                                size.height / 2.0 - 0.5 - 4.0,
+                                -0.05,
+                                0.01,
+                                0.0004,
+                                -0.0003,
+                                0.0,
+                                size};
     cam.pose = Pose::lookAt({right ? 1250.0 : -1250.0, 0, 5000}, {0, 0, 250}, {0, 1, 0}, right ? 180.0 : 0.0);
     return cam;
 }
 
-inline std::vector<cv::Point2f> projectBoard(const CameraModel& cam, const Pose& boardToWorld, const BoardSpec& b,
-                                             double noisePx = 0.0, unsigned seed = 1) {
+inline std::vector<cv::Point2f> projectBoard(const CameraModel& cam, const Pose& boardToWorld,
+                                             const BoardSpec& b, double noisePx = 0.0, unsigned seed = 1) {
     std::mt19937 rng(seed);
     std::normal_distribution<double> n(0.0, noisePx > 0 ? noisePx : 1.0);
     std::vector<cv::Point2f> px;
@@ -46,8 +54,8 @@ inline std::vector<cv::Point2f> projectBoard(const CameraModel& cam, const Pose&
 
 // Hand-held intrinsics poses in the camera frame (world = camera): the board about distanceMm
 // away, tilted up to ~35 deg, its centre spread over the image.
-inline std::vector<Pose> handHeldPoses(const CameraModel& cam, const BoardSpec& b, int count, double distanceMm,
-                                       unsigned seed = 3) {
+inline std::vector<Pose> handHeldPoses(const CameraModel& cam, const BoardSpec& b, int count,
+                                       double distanceMm, unsigned seed = 3) {
     std::mt19937 rng(seed);
     std::uniform_real_distribution<double> u(-1.0, 1.0);
     std::vector<Pose> poses;
@@ -89,7 +97,8 @@ inline cv::Mat drawBoard(const CameraModel& cam, const Pose& boardToWorld, const
         for (int e = 0; e < 4; ++e) {
             for (int k = 0; k < n; ++k) {
                 const double t = static_cast<double>(k) / n;
-                const double x = xs[e] + t * (xs[(e + 1) % 4] - xs[e]), y = ys[e] + t * (ys[(e + 1) % 4] - ys[e]);
+                const double x = xs[e] + t * (xs[(e + 1) % 4] - xs[e]),
+                             y = ys[e] + t * (ys[(e + 1) % 4] - ys[e]);
                 const cv::Point2d q = cam.project(boardToWorld.toCamera({x, y, 0}));
                 // Pixel centres: pixel x of the image is at kSuper * x + (kSuper - 1) / 2 here.
                 const double bx = kSuper * q.x + (kSuper - 1) / 2.0, by = kSuper * q.y + (kSuper - 1) / 2.0;

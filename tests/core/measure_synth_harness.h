@@ -3,6 +3,8 @@
 // pair with the scene's truth (converted into the calibrated world frame).
 #pragma once
 
+#include <unistd.h>
+
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -10,19 +12,17 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
-#include <optional>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
-
-#include <unistd.h>
 
 #include "core/calibration.h"
 #include "core/calibration_shots.h"
 #include "core/measure/measure.h"
-#include "core/synth/renderer.h"
 #include "core/synth/rendered_calibration.h"
+#include "core/synth/renderer.h"
 #include "core/synth/scene.h"
 
 namespace hotgauge::measuretest {
@@ -38,17 +38,17 @@ struct Geometry {
 
 struct GeometryResult {
     std::string name;
-    std::string error;             // calibration failed (no pairs measured)
+    std::string error;  // calibration failed (no pairs measured)
     int pairs = 0;
-    int withBar = 0;               // pairs whose measuring section is in view (truth)
+    int withBar = 0;  // pairs whose measuring section is in view (truth)
     int valid = 0;
     int validWithBar = 0;
-    int validWithoutBar = 0;       // must stay 0
-    double rmsMm = 0, maxMm = 0;   // true diameter error over valid pairs with a bar
-    double planarRmsMm = 0;        // the paper's planar method, same pairs where it gave a number
-    int planarNaN = 0;             // valid pairs with a bar whose planar diameter is NaN (registration failed)
+    int validWithoutBar = 0;      // must stay 0
+    double rmsMm = 0, maxMm = 0;  // true diameter error over valid pairs with a bar
+    double planarRmsMm = 0;       // the paper's planar method, same pairs where it gave a number
+    int planarNaN = 0;            // valid pairs with a bar whose planar diameter is NaN (registration failed)
     double heightMaxMm = 0;
-    double measureMs = 0;          // mean wall time of one measure() call
+    double measureMs = 0;  // mean wall time of one measure() call
     double calibrationS = 0, totalS = 0;
     std::map<std::string, int> invalidReasons;  // of the pairs with a bar
     bool expectValid = true;
@@ -75,7 +75,7 @@ inline SceneSpec scaledScene(double scale) {
 // each case as its own process; tests/CMakeLists.txt empties the folder as each run starts). A
 // value read back is bit for bit the one calibrated (%.17g).
 class IntrinsicsCache {
-public:
+  public:
     std::map<std::string, Intrinsics> byKey;
     std::string dir = [] {
         const char* d = std::getenv("HOTGAUGE_TEST_INTRINSICS");
@@ -86,10 +86,11 @@ public:
     // calibrated them itself (each camera's intrinsics come from its own views only).
     static std::string keyOf(Side side, const SynthCameraSpec& c, const SensorSpec& s) {
         char buf[512];
-        std::snprintf(buf, sizeof buf, "%s %d %d %.6f %.6f %.6f %.6g %.6g %.6g %.6g %.6g | %.4f %.4f %.4f %.6f %.4f %d",
-                      sideName(side), c.widthPx, c.heightPx, c.focalPx, c.principalOffsetXPx, c.principalOffsetYPx, c.k1, c.k2, c.p1,
-                      c.p2, c.k3, s.blurSigmaPx, s.exposureGain, s.fullWellElectrons, s.readNoiseFraction, s.gamma,
-                      s.bitDepth);
+        std::snprintf(buf, sizeof buf,
+                      "%s %d %d %.6f %.6f %.6f %.6g %.6g %.6g %.6g %.6g | %.4f %.4f %.4f %.6f %.4f %d",
+                      sideName(side), c.widthPx, c.heightPx, c.focalPx, c.principalOffsetXPx,
+                      c.principalOffsetYPx, c.k1, c.k2, c.p1, c.p2, c.k3, s.blurSigmaPx, s.exposureGain,
+                      s.fullWellElectrons, s.readNoiseFraction, s.gamma, s.bitDepth);
         return buf;
     }
     std::optional<Intrinsics> find(const std::string& key) {
@@ -101,8 +102,9 @@ public:
         if (!std::getline(in, storedKey) || storedKey != key) return std::nullopt;
         std::string numbers;
         std::getline(in, numbers);
-        if (std::sscanf(numbers.c_str(), "%lf %lf %lf %lf %lf %lf %lf %lf %lf %d %d", &i.fxPx, &i.fyPx, &i.cxPx,
-                        &i.cyPx, &i.k1, &i.k2, &i.p1, &i.p2, &i.k3, &i.imageSize.width, &i.imageSize.height) != 11)
+        if (std::sscanf(numbers.c_str(), "%lf %lf %lf %lf %lf %lf %lf %lf %lf %d %d", &i.fxPx, &i.fyPx,
+                        &i.cxPx, &i.cyPx, &i.k1, &i.k2, &i.p1, &i.p2, &i.k3, &i.imageSize.width,
+                        &i.imageSize.height) != 11)
             return std::nullopt;
         return byKey[key] = i;
     }
@@ -115,15 +117,16 @@ public:
         {
             std::ofstream out(aside);
             char numbers[512];
-            std::snprintf(numbers, sizeof numbers, "%.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %d %d",
-                          i.fxPx, i.fyPx, i.cxPx, i.cyPx, i.k1, i.k2, i.p1, i.p2, i.k3, i.imageSize.width,
+            std::snprintf(numbers, sizeof numbers,
+                          "%.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %d %d", i.fxPx, i.fyPx,
+                          i.cxPx, i.cyPx, i.k1, i.k2, i.p1, i.p2, i.k3, i.imageSize.width,
                           i.imageSize.height);
             out << key << "\n" << numbers << "\n";
         }
         std::filesystem::rename(aside, path);
     }
 
-private:
+  private:
     std::string fileOf(const std::string& key) const {
         char name[32];
         std::snprintf(name, sizeof name, "%016zx.txt", std::hash<std::string>{}(key));
@@ -205,8 +208,10 @@ GeometryResult runGeometry(const Geometry& g, const measure::MeasureOptions& opt
             ++r.validWithBar;
             const double e = o.m.diameterMm - t.diameterMm, ep = o.m.diameterPlanarMm - t.diameterMm;
             se += e * e;
-            if (std::isfinite(ep)) sep += ep * ep;
-            else ++r.planarNaN;
+            if (std::isfinite(ep))
+                sep += ep * ep;
+            else
+                ++r.planarNaN;
             r.maxMm = std::max(r.maxMm, std::abs(e));
             r.heightMaxMm = std::max(r.heightMaxMm, std::abs(o.m.heightMm - o.truthHeightMm));
         }
@@ -214,14 +219,16 @@ GeometryResult runGeometry(const Geometry& g, const measure::MeasureOptions& opt
     }
     if (r.validWithBar) {
         r.rmsMm = std::sqrt(se / r.validWithBar);
-        r.planarRmsMm = r.validWithBar > r.planarNaN ? std::sqrt(sep / (r.validWithBar - r.planarNaN)) : std::nan("");
+        r.planarRmsMm =
+            r.validWithBar > r.planarNaN ? std::sqrt(sep / (r.validWithBar - r.planarNaN)) : std::nan("");
     }
     if (r.pairs) r.measureMs = msSum / r.pairs;
     r.totalS = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return r;
 }
 
-inline GeometryResult runGeometry(const Geometry& g, const measure::MeasureOptions& options, IntrinsicsCache* cache) {
+inline GeometryResult runGeometry(const Geometry& g, const measure::MeasureOptions& options,
+                                  IntrinsicsCache* cache) {
     return runGeometry(g, options, cache, [](int, const PairOutcome&) {});
 }
 

@@ -24,7 +24,8 @@ TEST(CalibIntrinsics, RecoversTruthFromNoisyExactCorners) {
     const std::vector<Pose> poses = handHeldPoses(cam, board, 14, 2200.0);
     std::vector<calib::NamedCorners> views;
     for (size_t i = 0; i < poses.size(); ++i) {
-        views.push_back({"view" + std::to_string(i), projectBoard(cam, poses[i], board, 0.05, 10 + static_cast<unsigned>(i))});
+        views.push_back({"view" + std::to_string(i),
+                         projectBoard(cam, poses[i], board, 0.05, 10 + static_cast<unsigned>(i))});
     }
     const calib::IntrinsicsResult r = calib::calibrateIntrinsics(views, cam.intrinsics.imageSize, board);
     ASSERT_TRUE(r.ok) << r.error;
@@ -49,7 +50,8 @@ TEST(CalibIntrinsics, DropsAnOutlierViewAndSaysWhy) {
     const std::vector<Pose> poses = handHeldPoses(cam, board, 10, 2200.0, 5);
     std::vector<calib::NamedCorners> views;
     for (size_t i = 0; i < poses.size(); ++i) {
-        views.push_back({"view" + std::to_string(i), projectBoard(cam, poses[i], board, 0.05, 30 + static_cast<unsigned>(i))});
+        views.push_back({"view" + std::to_string(i),
+                         projectBoard(cam, poses[i], board, 0.05, 30 + static_cast<unsigned>(i))});
     }
     views[3].cornersPx[20].x += 6.0f;  // a mis-detected corner spoils one view
     views[3].cornersPx[21].y -= 6.0f;
@@ -96,13 +98,14 @@ TEST(CalibOrder, AnyDetectedLabellingComesBackCanonical) {
                     std::vector<cv::Point2f> det(truth.size());
                     for (int y = 0; y < ny; ++y)
                         for (int x = 0; x < nx; ++x)
-                            det[static_cast<size_t>(y * nx + x)] =
-                                truth[static_cast<size_t>((fy ? ny - 1 - y : y) * nx + (fx ? nx - 1 - x : x))];
+                            det[static_cast<size_t>(y * nx + x)] = truth[static_cast<size_t>(
+                                (fy ? ny - 1 - y : y) * nx + (fx ? nx - 1 - x : x))];
                     const calib::OrderResult r = calib::orderCornersCanonically(det, board, img);
                     ASSERT_TRUE(r.ok) << r.error;
                     for (size_t i = 0; i < truth.size(); ++i) {
-                        ASSERT_EQ(r.cornersPx[i], truth[i]) << "right=" << right << " yaw=" << yaw << " fx=" << fx
-                                                            << " fy=" << fy << " corner " << i;
+                        ASSERT_EQ(r.cornersPx[i], truth[i])
+                            << "right=" << right << " yaw=" << yaw << " fx=" << fx << " fy=" << fy
+                            << " corner " << i;
                     }
                 }
             }
@@ -141,7 +144,8 @@ TEST(CalibDetect, FindsDrawnBoardInOrderToSubpixel) {
 }
 
 TEST(CalibDetect, BlankImageIsNotABoard) {
-    const calib::BoardDetection d = calib::detectBoard(cv::Mat(760, 1352, CV_8UC1, cv::Scalar(128)), BoardSpec{});
+    const calib::BoardDetection d =
+        calib::detectBoard(cv::Mat(760, 1352, CV_8UC1, cv::Scalar(128)), BoardSpec{});
     EXPECT_FALSE(d.found);
     EXPECT_NE(d.error.find("not found"), std::string::npos) << d.error;
 }
@@ -158,8 +162,12 @@ struct StationTruth {
         in.board = board;
         for (int s = 0; s < 2; ++s) {
             in.intrinsics[static_cast<size_t>(s)] = cams[s].intrinsics;
-            in.low[static_cast<size_t>(s)] = {"low" + std::to_string(s), projectBoard(cams[s], low, board, noisePx, 100 + static_cast<unsigned>(s))};
-            in.high[static_cast<size_t>(s)] = {"high" + std::to_string(s), projectBoard(cams[s], high, board, noisePx, 200 + static_cast<unsigned>(s))};
+            in.low[static_cast<size_t>(s)] = {
+                "low" + std::to_string(s),
+                projectBoard(cams[s], low, board, noisePx, 100 + static_cast<unsigned>(s))};
+            in.high[static_cast<size_t>(s)] = {
+                "high" + std::to_string(s),
+                projectBoard(cams[s], high, board, noisePx, 200 + static_cast<unsigned>(s))};
         }
         return in;
     }

@@ -44,7 +44,8 @@ SceneSpec sceneOf(cv::Size size, double focalPx) {
 SynthRun runOn(const SceneSpec& spec) {
     SynthRun run;
     const auto t0 = std::chrono::steady_clock::now();
-    for (Side s : {Side::Left, Side::Right}) run.truth[static_cast<size_t>(sideIndex(s))] = synth::trueCamera(spec, s);
+    for (Side s : {Side::Left, Side::Right})
+        run.truth[static_cast<size_t>(sideIndex(s))] = synth::trueCamera(spec, s);
     synth::Renderer renderer(spec);
     const calib::ShotCalibration sc = measuretest::calibrateRendered(spec, renderer, nullptr);
     if (!sc.ok()) {
@@ -64,7 +65,8 @@ SynthRun runOn(const SceneSpec& spec) {
             const Pose b2w = synth::trueBoardToWorld(spec, high);
             const auto& det = (high ? c.high : c.low).cornersPx;
             for (size_t i = 0; i < obj.size(); ++i) {
-                const cv::Point2d p = run.truth[k].project(b2w.toCamera(cv::Vec3d(obj[i].x, obj[i].y, obj[i].z)));
+                const cv::Point2d p =
+                    run.truth[k].project(b2w.toCamera(cv::Vec3d(obj[i].x, obj[i].y, obj[i].z)));
                 run.worstBoardCornerPx = std::max(run.worstBoardCornerPx, cv::norm(det[i] - p));
             }
         }
@@ -90,11 +92,12 @@ void checkAgainstTruth(const SceneSpec& spec, const SynthRun& run, double centre
         const double ecx = 100 * (g.cxPx - t.cxPx) / t.cxPx, ecy = 100 * (g.cyPx - t.cyPx) / t.cyPx;
         const cv::Vec3d want = toCalibrated(run.truth[k].centreWorld());
         const cv::Vec3d got = run.cal.camera(s).centreWorldMm();
-        std::printf("[ measured ] %dx%d %s: fx %+.3f%% fy %+.3f%% cx %+.3f%% cy %+.3f%%, RMS %.3f px (%zu views), "
-                    "centre error %.2f mm (%+.2f, %+.2f, %+.2f)\n",
-                    t.imageSize.width, t.imageSize.height, sideName(s), efx, efy, ecx, ecy, run.intrinsics[k].rmsPx,
-                    run.intrinsics[k].used.size(), cv::norm(got - want), got[0] - want[0], got[1] - want[1],
-                    got[2] - want[2]);
+        std::printf(
+            "[ measured ] %dx%d %s: fx %+.3f%% fy %+.3f%% cx %+.3f%% cy %+.3f%%, RMS %.3f px (%zu views), "
+            "centre error %.2f mm (%+.2f, %+.2f, %+.2f)\n",
+            t.imageSize.width, t.imageSize.height, sideName(s), efx, efy, ecx, ecy, run.intrinsics[k].rmsPx,
+            run.intrinsics[k].used.size(), cv::norm(got - want), got[0] - want[0], got[1] - want[1],
+            got[2] - want[2]);
         EXPECT_LT(std::abs(efx), 0.3);
         EXPECT_LT(std::abs(efy), 0.3);
         EXPECT_LT(std::abs(ecx), 0.3);
@@ -106,10 +109,11 @@ void checkAgainstTruth(const SceneSpec& spec, const SynthRun& run, double centre
         EXPECT_LE(run.cal.camera(s).high.rmsPx, 0.2);
     }
     const double wantHigh = spec.calibration.highBoardZMm - spec.calibration.lowBoardZMm;
-    std::printf("[ measured ] high board %.3f mm (truth %.1f), tilt %.4f deg, left/right agree %.3f mm, station RMS "
-                "%.3f px, worst board corner %.3f px, %.1f s\n",
-                run.cal.highBoardHeightMm, wantHigh, run.cal.highBoardTiltDeg, run.cal.highLeftRightMaxMm,
-                run.cal.stationRmsPx, run.worstBoardCornerPx, run.seconds);
+    std::printf(
+        "[ measured ] high board %.3f mm (truth %.1f), tilt %.4f deg, left/right agree %.3f mm, station RMS "
+        "%.3f px, worst board corner %.3f px, %.1f s\n",
+        run.cal.highBoardHeightMm, wantHigh, run.cal.highBoardTiltDeg, run.cal.highLeftRightMaxMm,
+        run.cal.stationRmsPx, run.worstBoardCornerPx, run.seconds);
     EXPECT_NEAR(run.cal.highBoardHeightMm, wantHigh, 1.0);
     EXPECT_LT(run.cal.highBoardTiltDeg, 0.1);
     EXPECT_LT(run.cal.highLeftRightMaxMm, 1.2 * mmPerPx);  // each camera alone, about a pixel
@@ -120,7 +124,8 @@ void checkAgainstTruth(const SceneSpec& spec, const SynthRun& run, double centre
     double worst = 0;
     for (const cv::Point3f& p : calib::boardObjectPoints(spec.board)) {
         const cv::Vec3d X(p.x, p.y, p.z);
-        worst = std::max(worst, cv::norm(run.cal.highBoardToWorld.toCamera(X) - toCalibrated(highToSynth.toCamera(X))));
+        worst = std::max(
+            worst, cv::norm(run.cal.highBoardToWorld.toCamera(X) - toCalibrated(highToSynth.toCamera(X))));
     }
     EXPECT_LT(worst, 2.0);
 }

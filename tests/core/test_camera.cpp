@@ -11,7 +11,8 @@ namespace {
 
 CameraModel makeCamera() {
     CameraModel cam;
-    cam.intrinsics = Intrinsics{2010.0, 1995.0, 1360.2, 751.7, -0.06, 0.012, 0.0005, -0.0004, 0.001, {2704, 1520}};
+    cam.intrinsics =
+        Intrinsics{2010.0, 1995.0, 1360.2, 751.7, -0.06, 0.012, 0.0005, -0.0004, 0.001, {2704, 1520}};
     cam.pose = Pose::lookAt({-1250, 100, 5000}, {0, 0, 250}, {0, 1, 0}, 2.0);
     return cam;
 }

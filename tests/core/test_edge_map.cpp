@@ -12,7 +12,8 @@ namespace {
 TEST(EdgeMapPeak, RecoversTheCentreOfASampledParabolaAndGaussian) {
     for (double c : {10.0, 10.25, 10.5, 10.9}) {
         std::vector<float> g(24);
-        for (size_t i = 0; i < g.size(); ++i) g[i] = static_cast<float>(std::exp(-0.5 * std::pow((i - c) / 1.2, 2)));
+        for (size_t i = 0; i < g.size(); ++i)
+            g[i] = static_cast<float>(std::exp(-0.5 * std::pow((i - c) / 1.2, 2)));
         const auto p = edgeMapPeak(g, 100.0, 100.0 + c + 0.7, 4.0);
         ASSERT_TRUE(p.has_value());
         EXPECT_NEAR(*p, 100.0 + c, 0.05) << c;  // a parabola on a Gaussian: a small, bounded bias

@@ -14,16 +14,16 @@ namespace hotgauge::measure {
 namespace {
 
 struct ProfileSpec {
-    double e1, e2;          // true silhouette edges (px)
-    double level = 0.6;     // bar radiance at the centre (fraction of full scale)
-    double limb = 0.3;      // u
+    double e1, e2;       // true silhouette edges (px)
+    double level = 0.6;  // bar radiance at the centre (fraction of full scale)
+    double limb = 0.3;   // u
     double background = 0.05;
-    double glowSlope = 0.0; // background gradient towards the bar (per px, at the edge)
-    double glow = 0.0;      // or the renderer's glow law: glow / (1 + (d / falloff)^2), d from the skin
+    double glowSlope = 0.0;  // background gradient towards the bar (per px, at the edge)
+    double glow = 0.0;       // or the renderer's glow law: glow / (1 + (d / falloff)^2), d from the skin
     double glowFalloffPx = 10.0;
     double sigma = 1.0;
-    double noise = 0.0;     // fraction of full scale
-    double gain = 1.0;      // exposure; > 1/level saturates
+    double noise = 0.0;  // fraction of full scale
+    double gain = 1.0;   // exposure; > 1/level saturates
     int length = 0;
 };
 
@@ -31,7 +31,8 @@ struct ProfileSpec {
 double radiance(double x, const ProfileSpec& s) {
     const double c = 0.5 * (s.e1 + s.e2), r = 0.5 * (s.e2 - s.e1);
     const double d = std::max(0.0, std::abs(x - c) - r) / s.glowFalloffPx;
-    const double bg = s.background + s.glowSlope * std::max(0.0, r * 3 - std::abs(x - c)) + s.glow / (1.0 + d * d);
+    const double bg =
+        s.background + s.glowSlope * std::max(0.0, r * 3 - std::abs(x - c)) + s.glow / (1.0 + d * d);
     if (x <= s.e1 || x >= s.e2) return bg;
     const double cosE = std::sqrt(std::max(0.0, (x - s.e1) * (s.e2 - x))) / r;
     return s.level * (1.0 - s.limb * (1.0 - cosE));
@@ -83,7 +84,8 @@ ProfileSpec placed(ProfileSpec base, double width, double phasePx) {
 
 // Fits both edges of `trials` profiles with random subpixel placement; returns the errors.
 // minInsidePx: the least window inside the bar (the engine's profiles keep 2 px).
-EdgeErrors measure(ProfileSpec base, double width, int trials, bool useSigmaGuess = true, int minInsidePx = 0) {
+EdgeErrors measure(ProfileSpec base, double width, int trials, bool useSigmaGuess = true,
+                   int minInsidePx = 0) {
     std::mt19937 rng(1234);
     std::uniform_real_distribution<double> frac(0.0, 1.0);
     EdgeErrors err;
@@ -99,7 +101,8 @@ EdgeErrors measure(ProfileSpec base, double width, int trials, bool useSigmaGues
             const double truth = side > 0 ? s.e1 : s.e2;
             const double guess = truth + (frac(rng) - 0.5) * 2.0;
             // Window: 7 px outside the edge, up to 10 px inside but clear of the far edge's blur.
-            const int inside = std::max(minInsidePx, static_cast<int>(std::min(10.0, 0.5 * width - 2.0 * s.sigma + 1.0)));
+            const int inside =
+                std::max(minInsidePx, static_cast<int>(std::min(10.0, 0.5 * width - 2.0 * s.sigma + 1.0)));
             const int lo = static_cast<int>(std::floor(side > 0 ? guess - 7 : guess - inside));
             const int hi = static_cast<int>(std::ceil(side > 0 ? guess + inside : guess + 7));
             const std::span<const float> win(prof.data() + lo, static_cast<size_t>(hi - lo + 1));
@@ -130,8 +133,8 @@ TEST(EdgeModel, ModelMatchesBruteForceRender) {
     const std::vector<float> prof = renderProfile(s, rng);
     // With no limb darkening the model is a pure blurred step: a = level, k = 0.
     for (int x = 20; x < 45; ++x)
-        EXPECT_NEAR(edgeModelValue(x, s.e1, +1, s.sigma, s.background, 0, s.level - s.background, 0, 0), prof[x],
-                    2e-4);
+        EXPECT_NEAR(edgeModelValue(x, s.e1, +1, s.sigma, s.background, 0, s.level - s.background, 0, 0),
+                    prof[x], 2e-4);
 }
 
 TEST(EdgeModel, UnbiasedOnLimbDarkenedBlurredEdges) {
@@ -260,7 +263,8 @@ TEST(BarModel, MatchesBruteForceRender) {
             const double a = s.level * (1 - s.limb) - s.background, k = s.level * s.limb;
             double worst = 0;
             for (int x = 10; x < s.length - 5; ++x)
-                worst = std::max(worst, std::abs(barModelValue(x, s.e1, s.e2, sigma, s.background, 0, a, k) - prof[x]));
+                worst = std::max(
+                    worst, std::abs(barModelValue(x, s.e1, s.e2, sigma, s.background, 0, a, k) - prof[x]));
             // 12-bit quantisation 1.2e-4; the brute-force render itself is off by ~4e-4 at sigma 0.7
             // (a 64-node quadrature gives the same figure).
             EXPECT_LT(worst, 5e-4) << "width " << width << " sigma " << sigma;
@@ -278,8 +282,8 @@ TEST(BarModel, ThinBarsUnbiasedWhereSeparateEdgeFitsAreNot) {
                 s.sigma = sigma;
                 s.limb = limb;
                 const BarErrors e = measureBar(s, width, 40, /*fitSigma=*/false);
-                const std::string what = "width " + std::to_string(width) + " sigma " + std::to_string(sigma) +
-                                         " limb " + std::to_string(limb);
+                const std::string what = "width " + std::to_string(width) + " sigma " +
+                                         std::to_string(sigma) + " limb " + std::to_string(limb);
                 EXPECT_EQ(e.failures, 0) << what;
                 EXPECT_LT(std::abs(e.mean[0]), 0.02) << what;
                 EXPECT_LT(std::abs(e.mean[1]), 0.02) << what;
@@ -324,8 +328,8 @@ TEST(BarModel, NoisyThinBarHasNoBias) {
             // profiles has a standard error of ~0.01 px. What is left grows as the bar narrows
             // (0.055 px at 5 px, measured): the engine refuses bars under 5 px
             // (MeasureOptions::minBarWidthPx).
-            std::printf("[ thin bar ] width %.1f px, limb %.1f: mean error %+.4f / %+.4f px, rms %.3f px\n", width, limb,
-                        e.mean[0], e.mean[1], e.rms);
+            std::printf("[ thin bar ] width %.1f px, limb %.1f: mean error %+.4f / %+.4f px, rms %.3f px\n",
+                        width, limb, e.mean[0], e.mean[1], e.rms);
             EXPECT_LT(std::abs(e.mean[0]), 0.06) << "width " << width << " limb " << limb;
             EXPECT_LT(std::abs(e.mean[1]), 0.06) << "width " << width << " limb " << limb;
             EXPECT_LT(e.rms, 0.3) << "width " << width;

@@ -103,7 +103,8 @@ TEST(FftFusion, EveryRadixPassBuildEqualsTheDft) {
                     build.run(ptrs.data(), p, len, tw.data(), cosT.data(), sinT.data(), forward);
                     double worst = 0;
                     for (int k = 0; k < p; ++k)
-                        for (int c = 0; c < len; ++c) worst = std::max(worst, std::abs(cd(rows[k][c]) - want[k][c]));
+                        for (int c = 0; c < len; ++c)
+                            worst = std::max(worst, std::abs(cd(rows[k][c]) - want[k][c]));
                     EXPECT_LT(worst, 2e-5 * largest) << build.vectors << " p " << p << " len " << len
                                                      << (forward ? " forward" : " inverse");
                 }

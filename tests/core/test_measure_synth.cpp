@@ -28,7 +28,8 @@ measuretest::IntrinsicsCache& cache() {
     return c;
 }
 
-GeometryResult run(const std::string& name, void (*edit)(SceneSpec&), int pairs = 3, bool expectValid = true) {
+GeometryResult run(const std::string& name, void (*edit)(SceneSpec&), int pairs = 3,
+                   bool expectValid = true) {
     Geometry g;
     g.name = name;
     g.spec = measuretest::scaledScene(kScale);
@@ -36,10 +37,11 @@ GeometryResult run(const std::string& name, void (*edit)(SceneSpec&), int pairs 
     g.pairs = pairs;
     g.expectValid = expectValid;
     const GeometryResult r = measuretest::runGeometry(g, measure::MeasureOptions{}, &cache());
-    std::printf("[ measured ] %-28s pairs %d bar %d valid %d: RMS %.3f max %.3f planar %+.3f height %.3f mm, "
-                "%.1f ms/pair, %.1f s\n",
-                name.c_str(), r.pairs, r.withBar, r.valid, r.rmsMm, r.maxMm, r.planarRmsMm, r.heightMaxMm, r.measureMs,
-                r.totalS);
+    std::printf(
+        "[ measured ] %-28s pairs %d bar %d valid %d: RMS %.3f max %.3f planar %+.3f height %.3f mm, "
+        "%.1f ms/pair, %.1f s\n",
+        name.c_str(), r.pairs, r.withBar, r.valid, r.rmsMm, r.maxMm, r.planarRmsMm, r.heightMaxMm,
+        r.measureMs, r.totalS);
     for (const auto& [why, n] : r.invalidReasons) std::printf("[ invalid  ] %d x %s\n", n, why.c_str());
     return r;
 }
@@ -90,17 +92,19 @@ TEST(MeasureSynth, SteamAndTheHeadEntering) {
     // Above the target at half size (0.53 mm RMS measured): steam spoils whole profiles there.
     expectTargets(run("steam", [](SceneSpec& s) { s.steam.blobsPerFrame = 3; }), 2.0);
     // The head reaches the measuring section after a few frames (133 mm per frame): before that
-    // no valid pair, and until the profiles reach MeasureOptions::minBracketFraction x 400 mm past the section
-    // (the head ~0.3 m past it: the end margin is a bar width) the pair is refused, not sized
-    // from extrapolated tangent planes (0.87 mm off at full size before). Every valid pair must
-    // be right, the first ones too, in diameter and in height.
-    const GeometryResult r = run("head", [](SceneSpec& s) { s.bar.headStartMm = -400, s.bar.speedMmPerS = 4000; }, 8);
+    // no valid pair, and until the profiles reach MeasureOptions::minBracketFraction x 400 mm past the
+    // section (the head ~0.3 m past it: the end margin is a bar width) the pair is refused, not sized from
+    // extrapolated tangent planes (0.87 mm off at full size before). Every valid pair must be right, the
+    // first ones too, in diameter and in height.
+    const GeometryResult r = run(
+        "head", [](SceneSpec& s) { s.bar.headStartMm = -400, s.bar.speedMmPerS = 4000; }, 8);
     EXPECT_LT(r.withBar, r.pairs) << "the scene should start without the bar at the section";
     EXPECT_EQ(r.validWithoutBar, 0);
     EXPECT_GE(r.validWithBar, 2);
     int unbracketed = 0;
     for (const auto& [why, n] : r.invalidReasons)
-        if (why.find("do not reach past the measuring section on both sides") != std::string::npos) unbracketed += n;
+        if (why.find("do not reach past the measuring section on both sides") != std::string::npos)
+            unbracketed += n;
     EXPECT_GE(unbracketed, 1) << "a pair with the head just past the section is refused";
     EXPECT_LE(r.maxMm, kMaxTolMm);
     EXPECT_LE(r.heightMaxMm, kHeightTolMm);
@@ -116,13 +120,14 @@ TEST(MeasureSynth, RegistrationDoesNotDecideValidity) {
     measure::MeasureOptions options;
     options.minAbsQr = 101.0;
     int checked = 0;
-    const GeometryResult r = measuretest::runGeometry(g, options, &cache(), [&](int, const measuretest::PairOutcome& o) {
-        if (!o.truthPresent) return;
-        EXPECT_TRUE(o.m.valid) << o.m.invalidReason;
-        EXPECT_TRUE(std::isnan(o.m.diameterPlanarMm));
-        EXPECT_GT(std::abs(o.m.qr), 0.0) << "Q_R as computed";
-        ++checked;
-    });
+    const GeometryResult r =
+        measuretest::runGeometry(g, options, &cache(), [&](int, const measuretest::PairOutcome& o) {
+            if (!o.truthPresent) return;
+            EXPECT_TRUE(o.m.valid) << o.m.invalidReason;
+            EXPECT_TRUE(std::isnan(o.m.diameterPlanarMm));
+            EXPECT_GT(std::abs(o.m.qr), 0.0) << "Q_R as computed";
+            ++checked;
+        });
     ASSERT_TRUE(r.error.empty()) << r.error;
     EXPECT_EQ(checked, r.withBar);
     EXPECT_EQ(r.planarNaN, r.validWithBar);
@@ -130,17 +135,21 @@ TEST(MeasureSynth, RegistrationDoesNotDecideValidity) {
 }
 
 TEST(MeasureSynth, AlongTheBarIsFlaggedInvalid) {
-    const GeometryResult r = run("along", [](SceneSpec& s) {
-        s.left.positionXMm = 0, s.left.positionYMm = -1250;
-        s.right.positionXMm = 0, s.right.positionYMm = 1250;
-    }, 2, false);
+    const GeometryResult r = run(
+        "along",
+        [](SceneSpec& s) {
+            s.left.positionXMm = 0, s.left.positionYMm = -1250;
+            s.right.positionXMm = 0, s.right.positionYMm = 1250;
+        },
+        2, false);
     ASSERT_TRUE(r.error.empty()) << r.error;
     EXPECT_GT(r.withBar, 0);
     EXPECT_EQ(r.valid, 0) << "the silhouettes cannot fix size and distance: no number";
 }
 
 TEST(MeasureSynth, NoBarAndBrokenFramesAreInvalid) {
-    const GeometryResult r = run("no bar", [](SceneSpec& s) { s.bar.absentFraction = 1.0; }, 2);
+    const GeometryResult r = run(
+        "no bar", [](SceneSpec& s) { s.bar.absentFraction = 1.0; }, 2);
     ASSERT_TRUE(r.error.empty()) << r.error;
     EXPECT_EQ(r.withBar, 0);
     EXPECT_EQ(r.valid, 0);
@@ -175,8 +184,10 @@ TEST(MeasureSynth, FftFuserFusionGivesThePlanarDiameterOfTheMirroredDft) {
     measure::TrackState track, trackRef;
     measure::PairWork work, ref;
     for (int i = 0; i < 3; ++i) {
-        const cv::Mat l = renderer.frame(Side::Left, synth::frameSchedule(spec, Side::Left)[static_cast<size_t>(i)]);
-        const cv::Mat r = renderer.frame(Side::Right, synth::frameSchedule(spec, Side::Right)[static_cast<size_t>(i)]);
+        const cv::Mat l =
+            renderer.frame(Side::Left, synth::frameSchedule(spec, Side::Left)[static_cast<size_t>(i)]);
+        const cv::Mat r =
+            renderer.frame(Side::Right, synth::frameSchedule(spec, Side::Right)[static_cast<size_t>(i)]);
         engine.observePair(l, r, track, work);
         engine.registerBand(l, r, track, work);
         engine.fusePair(work);
@@ -205,7 +216,7 @@ TEST(MeasureSynth, FftFuserFusionGivesThePlanarDiameterOfTheMirroredDft) {
 // into MeasureOptions::edgeMap), the planar method's edges in the fused band are the map's peaks.
 // The pretrained forest cannot be had here; a gradient-magnitude map stands in for it.
 class GradientEdgeMap final : public measure::EdgeMapDetector {
-public:
+  public:
     void edgeMap(const cv::Mat& linear, cv::Mat& strength) const override {
         EXPECT_EQ(linear.type(), CV_32F);
         double lo = 0, hi = 0;
@@ -230,11 +241,14 @@ TEST(MeasureSynth, ConfiguredEdgeMapLocatesThePlanarEdges) {
     measure::MeasureOptions withMap;
     const auto detector = std::make_shared<GradientEdgeMap>();
     withMap.edgeMap = detector;
-    const measure::MeasurementEngine plain(sc.calibration, measure::MeasureOptions{}), mapped(sc.calibration, withMap);
+    const measure::MeasurementEngine plain(sc.calibration, measure::MeasureOptions{}),
+        mapped(sc.calibration, withMap);
     measure::TrackState t0, t1;
     for (int i = 0; i < 2; ++i) {
-        const cv::Mat l = renderer.frame(Side::Left, synth::frameSchedule(spec, Side::Left)[static_cast<size_t>(i)]);
-        const cv::Mat r = renderer.frame(Side::Right, synth::frameSchedule(spec, Side::Right)[static_cast<size_t>(i)]);
+        const cv::Mat l =
+            renderer.frame(Side::Left, synth::frameSchedule(spec, Side::Left)[static_cast<size_t>(i)]);
+        const cv::Mat r =
+            renderer.frame(Side::Right, synth::frameSchedule(spec, Side::Right)[static_cast<size_t>(i)]);
         const measure::Measurement a = plain.measure(l, r, t0), b = mapped.measure(l, r, t1);
         ASSERT_TRUE(a.valid && b.valid) << b.invalidReason;
         EXPECT_EQ(a.diameterMm, b.diameterMm);  // the true diameter comes from the frames' own edges

@@ -26,7 +26,8 @@ std::vector<StampRef> stamps(int n, std::int64_t startNs, double periodNs, doubl
 
 // Reference: a left frame pairs with right frame r when r is its nearest right frame within
 // the tolerance and it is r's nearest left frame (mutual nearest neighbours).
-std::vector<FramePair> reference(const std::vector<StampRef>& L, const std::vector<StampRef>& R, std::int64_t tol) {
+std::vector<FramePair> reference(const std::vector<StampRef>& L, const std::vector<StampRef>& R,
+                                 std::int64_t tol) {
     auto nearest = [](const std::vector<StampRef>& v, std::int64_t t) {
         size_t best = 0;
         for (size_t k = 1; k < v.size(); ++k)
@@ -119,16 +120,18 @@ TEST(Pairing, KnownLeastIntervalDecidesEarlierAndTheSame) {
         std::mt19937 rng(seed);
         const double offset = std::uniform_real_distribution<double>(-12e6, 12e6)(rng);
         const auto L = stamps(300, 1'000'000'000, period, 0.05, 100'000, seed);
-        const auto R = stamps(300, static_cast<std::int64_t>(1'000'000'000 + offset), period * (1 + 5e-5), 0.05,
-                              100'000, seed + 1000);
+        const auto R = stamps(300, static_cast<std::int64_t>(1'000'000'000 + offset), period * (1 + 5e-5),
+                              0.05, 100'000, seed + 1000);
         const std::int64_t tol = static_cast<std::int64_t>(period / 2);
         const auto ref = pairAll(L, R, tol);
         Pairer p(tol, static_cast<std::int64_t>(period / 2));
         std::vector<FramePair> got;
         size_t i = 0, j = 0, early = 0;
         while (i < L.size() || j < R.size()) {
-            if (j >= R.size() || (i < L.size() && L[i].monoNs <= R[j].monoNs)) p.pushLeft(L[i++]);
-            else p.pushRight(R[j++]);
+            if (j >= R.size() || (i < L.size() && L[i].monoNs <= R[j].monoNs))
+                p.pushLeft(L[i++]);
+            else
+                p.pushRight(R[j++]);
             while (auto fp = p.next()) {
                 // Decided while the frame just pushed is one of the pair: nothing after it was needed.
                 early += (fp->left.position == static_cast<std::int64_t>(i) - 1 ||

@@ -33,7 +33,7 @@ SceneSpec cleanScene() {
 // at (X, Y) is covered by the bar over cover(X - e - t (Y - j), t) of its area; the blur's own
 // discrete kernel (the one cv::GaussianBlur uses for this sigma) then mixes neighbours.
 class EdgeProfile {
-public:
+  public:
     explicit EdgeProfile(double sigma) {
         const int ksize = (static_cast<int>(std::lround(sigma * 8 + 1))) | 1;
         cv::Mat k = cv::getGaussianKernel(ksize, sigma, CV_64F);
@@ -51,7 +51,7 @@ public:
         return sum;
     }
 
-private:
+  private:
     // Integral over the pixel's height of the ramp clamp(w - t eta + 1/2, 0, 1).
     static double ramp(double z) { return std::clamp(z + 0.5, 0.0, 1.0); }
     static double rampIntegral(double z) {
@@ -66,7 +66,8 @@ private:
 };
 
 // Edge position fitted to the row's samples around x0 (least squares, golden section).
-double fitEdge(const double* v, double x0, double slope, bool rising, double lo, double hi, const EdgeProfile& F) {
+double fitEdge(const double* v, double x0, double slope, bool rising, double lo, double hi,
+               const EdgeProfile& F) {
     const int c = static_cast<int>(std::floor(x0));
     auto sse = [&](double e) {
         double s = 0;
@@ -119,11 +120,13 @@ EdgeStats compareEdges(const SceneSpec& spec, Side side, double timeS) {
         const RowSilhouette truth = silhouetteOnRow(cam, ex.bar, y);
         const RowSilhouette above = silhouetteOnRow(cam, ex.bar, y - 1);
         const RowSilhouette below = silhouetteOnRow(cam, ex.bar, y + 1);
-        if (!truth.found || !above.found || !below.found || truth.leftPx < 8 || truth.rightPx > v.cols - 9) continue;
+        if (!truth.found || !above.found || !below.found || truth.leftPx < 8 || truth.rightPx > v.cols - 9)
+            continue;
         const double* row = v.ptr<double>(y);
         for (int e = 0; e < 2; ++e) {
             const double expected = e == 0 ? truth.leftPx : truth.rightPx;
-            const double slope = e == 0 ? 0.5 * (below.leftPx - above.leftPx) : 0.5 * (below.rightPx - above.rightPx);
+            const double slope =
+                e == 0 ? 0.5 * (below.leftPx - above.leftPx) : 0.5 * (below.rightPx - above.rightPx);
             const double measured = fitEdge(row, expected, slope, e == 0, floorLevel, barLevel, profile);
             const double err = measured - expected;
             st.meanAbs += std::abs(err);
@@ -196,7 +199,8 @@ ThinEdgeStats thinBarEdges(const SceneSpec& spec, const measure::ProfileOptions&
             const RowSilhouette truth = silhouetteOnRow(cam, ex.bar, q.y);
             have = truth.found;
             if (!have) break;
-            const double xt = std::abs(q.x - truth.leftPx) < std::abs(q.x - truth.rightPx) ? truth.leftPx : truth.rightPx;
+            const double xt =
+                std::abs(q.x - truth.leftPx) < std::abs(q.x - truth.rightPx) ? truth.leftPx : truth.rightPx;
             // A point displaced by dx along the row is dx n_x off the edge along the normal;
             // edge[0] lies on the negative side of the normal, edge[1] on the positive side.
             e[s] = (q.x - xt) * obs.normalDir[0] * (s == 0 ? -1.0 : 1.0);
@@ -216,21 +220,26 @@ ThinEdgeStats thinBarEdges(const SceneSpec& spec, const measure::ProfileOptions&
 
 TEST(SynthEdges, ThinBarEdgesUnbiasedWithTheWholeProfileModel) {
     SceneSpec spec;
-    for (SynthCameraSpec* c : {&spec.left, &spec.right}) c->widthPx = 1920, c->heightPx = 1080, c->focalPx = 1420;
+    for (SynthCameraSpec* c : {&spec.left, &spec.right})
+        c->widthPx = 1920, c->heightPx = 1080, c->focalPx = 1420;
     spec.bar.diameterMm = 20;
-    measure::ProfileOptions known, shared, separate;  // known: the lens blur as configured (1 px, the scene's)
+    measure::ProfileOptions known, shared,
+        separate;  // known: the lens blur as configured (1 px, the scene's)
     shared.thinBarFitsBlur = true;
     separate.minSeparateInsidePx = 0.0;  // the two separate edge windows of a wide bar
     auto report = [](const char* what, const ThinEdgeStats& st) {
-        std::printf("[ thin bar ] %-44s %.2f px wide, %d profiles: mean %+.4f / %+.4f px outwards, rms %.4f px\n", what,
-                    st.widthPx, st.profiles, st.meanOut[0], st.meanOut[1], st.rms);
+        std::printf(
+            "[ thin bar ] %-44s %.2f px wide, %d profiles: mean %+.4f / %+.4f px outwards, rms %.4f px\n",
+            what, st.widthPx, st.profiles, st.meanOut[0], st.meanOut[1], st.rms);
     };
     SceneSpec clean = spec;
     clean.sensor.fullWellElectrons = 0, clean.sensor.readNoiseFraction = 0, clean.sensor.bitDepth = 16;
     SceneSpec flat = clean;  // no limb darkening, texture or glow: the renderer's plain blurred box
     flat.bar.limbDarkening = 0, flat.bar.scaleContrast = 0, flat.floor.glow = 0;
-    const ThinEdgeStats k = thinBarEdges(spec, known), s = thinBarEdges(spec, shared), sep = thinBarEdges(spec, separate);
-    const ThinEdgeStats kc = thinBarEdges(clean, known), sc = thinBarEdges(clean, shared), kf = thinBarEdges(flat, known);
+    const ThinEdgeStats k = thinBarEdges(spec, known), s = thinBarEdges(spec, shared),
+                        sep = thinBarEdges(spec, separate);
+    const ThinEdgeStats kc = thinBarEdges(clean, known), sc = thinBarEdges(clean, shared),
+                        kf = thinBarEdges(flat, known);
     report("8-bit, noise, lens blur (default)", k);
     report("8-bit, noise, blur the profiles agree on", s);
     report("8-bit, noise, separate edge fits (before)", sep);

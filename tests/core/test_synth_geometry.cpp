@@ -77,7 +77,7 @@ TEST(SynthGeometry, EndFacesCloseAFiniteBar) {
     bar.headMm = 500;
     bar.tailMm = -2000;
     EXPECT_EQ(intersectBar({0, 600, 5000}, {0, 0, -1}, bar).part, BarPart::None);  // past the head
-    const BarHit face = intersectBar({10, 3000, 260}, {0, -1, 0}, bar);  // looking back at the head
+    const BarHit face = intersectBar({10, 3000, 260}, {0, -1, 0}, bar);            // looking back at the head
     ASSERT_EQ(face.part, BarPart::Head);
     EXPECT_NEAR(face.t, 2500, 1e-9);
     EXPECT_NEAR(face.cosEmission, 1.0, 1e-12);

@@ -7,8 +7,8 @@
 
 #include <cmath>
 #include <cstdio>
-#include <string>
 #include <opencv2/imgproc.hpp>
+#include <string>
 #include <vector>
 
 #include "core/measure/edge_model.h"
@@ -53,7 +53,8 @@ double exactPixel(const SceneSpec& spec, const Exposure& ex, const CameraModel& 
 // integrates the blurred field. Radiance on a grid of 1/16-px cells (each the mean of a 13-point
 // lattice of exact rays), a Gaussian sampled at 1/16 px (continuous to ~1e-12 at that pitch),
 // then the mean over each pixel's 16 x 16 cells. `roi` in pixels; the grid reaches 5 sigma beyond.
-cv::Mat physicalImage(const SceneSpec& spec, const Exposure& ex, const CameraModel& cam, const cv::Rect& roi) {
+cv::Mat physicalImage(const SceneSpec& spec, const Exposure& ex, const CameraModel& cam,
+                      const cv::Rect& roi) {
     constexpr int kSub = 16, kL = 13, kLg = 8;
     const double sigma = spec.sensor.blurSigmaPx;
     const int halo = static_cast<int>(std::ceil(5 * sigma));
@@ -78,7 +79,8 @@ cv::Mat physicalImage(const SceneSpec& spec, const Exposure& ex, const CameraMod
     const int kr = halo * kSub;
     cv::Mat kernel(2 * kr + 1, 1, CV_64F);
     double ks = 0;
-    for (int t = -kr; t <= kr; ++t) ks += kernel.at<double>(t + kr) = std::exp(-0.5 * std::pow(t / (sigma * kSub), 2));
+    for (int t = -kr; t <= kr; ++t)
+        ks += kernel.at<double>(t + kr) = std::exp(-0.5 * std::pow(t / (sigma * kSub), 2));
     kernel /= ks;
     cv::Mat blurred;
     cv::sepFilter2D(fine, blurred, CV_64F, kernel, kernel, cv::Point(-1, -1), 0, cv::BORDER_REPLICATE);
@@ -91,9 +93,9 @@ cv::Mat physicalImage(const SceneSpec& spec, const Exposure& ex, const CameraMod
 }
 
 struct LimbComparison {
-    double maxPixelDiff = 0;         // renderer - exact pixel means (radiance(), before the optics)
-    double physicalOut[2] = {0, 0};  // fitted edge - silhouette on physicalImage, mean, + = outwards
-    double renderOut[2] = {0, 0};    // the same on the renderer's image() (16 bit, no noise)
+    double maxPixelDiff = 0;              // renderer - exact pixel means (radiance(), before the optics)
+    double physicalOut[2] = {0, 0};       // fitted edge - silhouette on physicalImage, mean, + = outwards
+    double renderOut[2] = {0, 0};         // the same on the renderer's image() (16 bit, no noise)
     double pixelThenBlurOut[2] = {0, 0};  // exact pixel means blurred by a sampled Gaussian
     int rows = 0;
 };
@@ -118,7 +120,8 @@ LimbComparison compareLimbPixels(const SceneSpec& spec) {
         for (int i = 0; i < roi.width; ++i) {
             exact.at<float>(j, i) = static_cast<float>(exactPixel(spec, ex, cam, x0 + i, y0 + j));
             out.maxPixelDiff = std::max(
-                out.maxPixelDiff, std::abs(static_cast<double>(radiance.at<float>(y0 + j, x0 + i)) - exact.at<float>(j, i)));
+                out.maxPixelDiff,
+                std::abs(static_cast<double>(radiance.at<float>(y0 + j, x0 + i)) - exact.at<float>(j, i)));
         }
     // The pixel means blurred as if each pixel's light sat at its centre (the bar is uniform
     // along its length: the replicated border rows are what the true neighbours would be).
@@ -139,7 +142,8 @@ LimbComparison compareLimbPixels(const SceneSpec& spec) {
         for (int k = 0; k < 3; ++k) {
             const float* row = imgs[k]->ptr<float>(j);
             const std::vector<float> samples(row, row + roi.width);
-            const measure::BarFit f = measure::fitBarProfile(samples, x0, truth.leftPx + 0.3, truth.rightPx - 0.3, fo);
+            const measure::BarFit f =
+                measure::fitBarProfile(samples, x0, truth.leftPx + 0.3, truth.rightPx - 0.3, fo);
             EXPECT_TRUE(f.ok);
             outs[k][0] += truth.leftPx - f.edgePx[0];
             outs[k][1] += f.edgePx[1] - truth.rightPx;
@@ -148,10 +152,12 @@ LimbComparison compareLimbPixels(const SceneSpec& spec) {
     }
     for (double* o : {out.physicalOut, out.renderOut, out.pixelThenBlurOut})
         for (int s = 0; s < 2; ++s) o[s] /= std::max(1, out.rows);
-    std::printf("[ limb pixels ] u %.1f: max |radiance - exact pixel| %.5f; edges outwards: physical %+.4f / %+.4f px, "
-                "renderer %+.4f / %+.4f px, pixel means then blur %+.4f / %+.4f px (%d rows)\n",
-                spec.bar.limbDarkening, out.maxPixelDiff, out.physicalOut[0], out.physicalOut[1], out.renderOut[0],
-                out.renderOut[1], out.pixelThenBlurOut[0], out.pixelThenBlurOut[1], out.rows);
+    std::printf(
+        "[ limb pixels ] u %.1f: max |radiance - exact pixel| %.5f; edges outwards: physical %+.4f / %+.4f "
+        "px, "
+        "renderer %+.4f / %+.4f px, pixel means then blur %+.4f / %+.4f px (%d rows)\n",
+        spec.bar.limbDarkening, out.maxPixelDiff, out.physicalOut[0], out.physicalOut[1], out.renderOut[0],
+        out.renderOut[1], out.pixelThenBlurOut[0], out.pixelThenBlurOut[1], out.rows);
     return out;
 }
 
@@ -163,18 +169,19 @@ LimbComparison compareLimbPixels(const SceneSpec& spec) {
 // u 0.6). The same wrong order applied to the exact pixel means is checked too, so that the test
 // is seen to tell the two apart.
 TEST(SynthLimbPixels, ThinLimbDarkenedBarRendersAsThePhysicalImage) {
-    const struct {
-        double u, axisXMm;
-    } cases[] = {{0.3, 0.0}, {0.6, 0.0}, {0.3, 1.8}};
+    const struct { double u, axisXMm; } cases[] = {{0.3, 0.0}, {0.6, 0.0}, {0.3, 1.8}};
     for (const auto& cs : cases) {
         const LimbComparison c = compareLimbPixels(thinLimbScene(cs.u, cs.axisXMm));
-        const std::string what = "u " + std::to_string(cs.u) + ", axis x " + std::to_string(cs.axisXMm) + " mm";
+        const std::string what =
+            "u " + std::to_string(cs.u) + ", axis x " + std::to_string(cs.axisXMm) + " mm";
         ASSERT_EQ(c.rows, 8);
         for (int s = 0; s < 2; ++s) {
-            EXPECT_LT(std::abs(c.physicalOut[s]), 0.005) << "the whole-profile fit on the physical image, " << what;
+            EXPECT_LT(std::abs(c.physicalOut[s]), 0.005)
+                << "the whole-profile fit on the physical image, " << what;
             // Measured 0.002-0.012 px over four phases: the half-pixel grid's own quadrature.
             EXPECT_LT(std::abs(c.renderOut[s] - c.physicalOut[s]), 0.015) << "the renderer's image, " << what;
-            EXPECT_GT(std::abs(c.pixelThenBlurOut[s] - c.physicalOut[s]), 0.03) << "the blur's order matters, " << what;
+            EXPECT_GT(std::abs(c.pixelThenBlurOut[s] - c.physicalOut[s]), 0.03)
+                << "the blur's order matters, " << what;
         }
         // A silhouette pixel has 64 samples: an edge along the pixel grid sees 64 coverage levels,
         // +-0.5/64 of the 0.76 step at worst (measured 0.0025).

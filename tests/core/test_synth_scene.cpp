@@ -64,7 +64,8 @@ TEST(SynthScene, ExposureSaturatesTheBarAtFullScale) {
     double mx = 0;
     cv::minMaxLoc(img, nullptr, &mx);
     EXPECT_EQ(mx, 255);
-    EXPECT_NEAR(img.at<std::uint8_t>(5, 5), std::lround(spec.floor.radiance * spec.sensor.exposureGain * 255), 1);
+    EXPECT_NEAR(img.at<std::uint8_t>(5, 5), std::lround(spec.floor.radiance * spec.sensor.exposureGain * 255),
+                1);
 }
 
 TEST(SynthScene, SixteenBitAndGammaResponse) {
@@ -160,7 +161,8 @@ TEST(SynthScene, HeadEntersAndTruthFollowsIt) {
     EXPECT_NEAR(ahead, 0.04 * 255, 2);
     // Before the head arrives nothing glows at the station.
     const Exposure early = recordingExposure(spec, 0.0);
-    EXPECT_NEAR(r.image(Side::Left, early, 1).at<std::uint8_t>(projectedAxis(r, Side::Left, early.bar, 0)), 0.04 * 255, 2);
+    EXPECT_NEAR(r.image(Side::Left, early, 1).at<std::uint8_t>(projectedAxis(r, Side::Left, early.bar, 0)),
+                0.04 * 255, 2);
 }
 
 TEST(SynthScene, GapsAndTaperInTheTruth) {
@@ -169,7 +171,8 @@ TEST(SynthScene, GapsAndTaperInTheTruth) {
     spec.timing.frames = 400;
     const CameraModel left = trueCamera(spec, Side::Left);
     int present = 0;
-    for (const FrameTime& f : frameSchedule(spec, Side::Left)) present += truthAt(spec, f.exposureS, left).present;
+    for (const FrameTime& f : frameSchedule(spec, Side::Left))
+        present += truthAt(spec, f.exposureS, left).present;
     EXPECT_GT(present, 100);
     EXPECT_LT(present, 300);
     spec.bar.absentFraction = 0;
@@ -224,25 +227,29 @@ TEST(SynthScene, BoardFrameFollowsTheContract) {
     // Corner 0's outer square (board x, y in [-80, 0]) is black, the opposite corner's is white.
     Exposure ex = boardExposure(p);
     const cv::Vec3d eye(0, 0, 5000);
-    auto at = [&](double bx, double by) { return traceRay(spec, ex, eye, p.R * cv::Vec3d(bx, by, 0) + p.t - eye).id; };
+    auto at = [&](double bx, double by) {
+        return traceRay(spec, ex, eye, p.R * cv::Vec3d(bx, by, 0) + p.t - eye).id;
+    };
     EXPECT_EQ(at(-40, -40), 6u);
     EXPECT_EQ(at(9 * 80 - 40, 6 * 80 - 40), 7u);
     EXPECT_EQ(at(40, -40), 7u);
 }
 
 // Corners found in an image vs. the projections of the true board corners.
-double worstCornerErrorPx(const cv::Mat& img, const CameraModel& cam, const Pose& boardToWorld, const BoardSpec& b,
-                          double* corner0Err) {
+double worstCornerErrorPx(const cv::Mat& img, const CameraModel& cam, const Pose& boardToWorld,
+                          const BoardSpec& b, double* corner0Err) {
     std::vector<cv::Point2f> found;
     const cv::Size pattern(b.innerCornersX, b.innerCornersY);
-    if (!cv::findChessboardCorners(img, pattern, found, cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE))
+    if (!cv::findChessboardCorners(img, pattern, found,
+                                   cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE))
         return -1;
     cv::cornerSubPix(img, found, cv::Size(5, 5), cv::Size(-1, -1),
                      cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 50, 1e-4));
     double worst = 0;
     for (int j = 0; j < b.innerCornersY; ++j) {
         for (int i = 0; i < b.innerCornersX; ++i) {
-            const cv::Point2d p = cam.project(boardToWorld.R * cv::Vec3d(i * b.squareMm, j * b.squareMm, 0) + boardToWorld.t);
+            const cv::Point2d p =
+                cam.project(boardToWorld.R * cv::Vec3d(i * b.squareMm, j * b.squareMm, 0) + boardToWorld.t);
             double best = 1e9;
             for (const cv::Point2f& f : found) best = std::min(best, std::hypot(f.x - p.x, f.y - p.y));
             worst = std::max(worst, best);
@@ -259,7 +266,8 @@ TEST(SynthScene, BoardShotsAreDetectedWhereTheTruthSays) {
         for (Side side : {Side::Left, Side::Right}) {
             const cv::Mat img = r.boardShot(high, side);
             double c0 = 1e9;
-            const double worst = worstCornerErrorPx(img, r.camera(side), trueBoardToWorld(spec, high), spec.board, &c0);
+            const double worst =
+                worstCornerErrorPx(img, r.camera(side), trueBoardToWorld(spec, high), spec.board, &c0);
             ASSERT_GE(worst, 0) << "board not found: " << (high ? "high " : "low ") << sideName(side);
             EXPECT_LT(c0, 0.3);
             EXPECT_LT(worst, 0.3);
@@ -284,7 +292,8 @@ TEST(SynthScene, IntrinsicShotsAreAllDetectedAndCoverTheImage) {
             EXPECT_LT(worst, 0.5) << "view " << k;
             for (int j : {0, spec.board.innerCornersY - 1}) {
                 for (int i : {0, spec.board.innerCornersX - 1}) {
-                    const cv::Point2d p = r.camera(side).project(poses[k].R * cv::Vec3d(i * 80.0, j * 80.0, 0) + poses[k].t);
+                    const cv::Point2d p =
+                        r.camera(side).project(poses[k].R * cv::Vec3d(i * 80.0, j * 80.0, 0) + poses[k].t);
                     minX = std::min(minX, p.x);
                     minY = std::min(minY, p.y);
                     maxX = std::max(maxX, p.x);

@@ -12,8 +12,8 @@ struct TangentStation {
     cv::Vec3d left, right;
 };
 
-CylinderFit solve(const TangentStation& s, const cv::Vec3d& axisPoint, const cv::Vec3d& dir, double r, double noiseMm,
-                  unsigned seed) {
+CylinderFit solve(const TangentStation& s, const cv::Vec3d& axisPoint, const cv::Vec3d& dir, double r,
+                  double noiseMm, unsigned seed) {
     std::mt19937 rng(seed);
     std::normal_distribution<double> g(0.0, noiseMm);
     std::vector<TangentPlane> planes;

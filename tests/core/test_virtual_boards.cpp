@@ -60,7 +60,8 @@ TEST(VirtualBoards, ExactModeReproducesTheProjectedTruthAtEveryHeight) {
     const BoardsStation st;
     for (double lambda : {0.0, 0.25, 0.5, 0.8, 1.0}) {
         const VirtualBoard vb = makeVirtualBoard(st.cal, lambda, BoardInterpolation::Exact);
-        for (int s = 0; s < 2; ++s) EXPECT_LT(maxDistance(vb.cornersPx[s], st.truthAt(lambda, s)), 1e-3) << lambda;
+        for (int s = 0; s < 2; ++s)
+            EXPECT_LT(maxDistance(vb.cornersPx[s], st.truthAt(lambda, s)), 1e-3) << lambda;
         EXPECT_NEAR(vb.heightMm, 500.0 * lambda, 0.05);
     }
 }
@@ -72,8 +73,10 @@ TEST(VirtualBoards, ImageSpaceInterpolationIsExactAtTheEndsAndOffBetween) {
         const VirtualBoard vb = makeVirtualBoard(st.cal, lambda, BoardInterpolation::Image);
         const double err = std::max(maxDistance(vb.cornersPx[0], st.truthAt(lambda, 0)),
                                     maxDistance(vb.cornersPx[1], st.truthAt(lambda, 1)));
-        if (lambda == 0.5) worstMid = err;
-        else EXPECT_LT(err, 1e-3) << lambda;
+        if (lambda == 0.5)
+            worstMid = err;
+        else
+            EXPECT_LT(err, 1e-3) << lambda;
     }
     // Perspective does not keep midpoints (docs/physics.md, "Perspective and midpoints"): at 5 m
     // with boards 500 mm apart the paper's virtual board is off by a few tenths of a pixel halfway.
@@ -86,8 +89,10 @@ TEST(VirtualBoards, HomographiesMapCornersBetweenImagesAndToMillimetres) {
     const VirtualBoard vb = makeVirtualBoard(st.cal, 0.4, BoardInterpolation::Exact);
     const std::vector<cv::Point3f> obj = calib::boardObjectPoints(st.board);
     for (size_t i = 0; i < obj.size(); ++i) {
-        EXPECT_LT(cv::norm(apply(vb.rightToLeft, vb.cornersPx[1][i]) - vb.cornersPx[0][i]), 1e-4);  // findHomography works near float precision
-        EXPECT_LT(cv::norm(apply(vb.leftToBoardMm, vb.cornersPx[0][i]) - cv::Point2d(obj[i].x, obj[i].y)), 2e-4);
+        EXPECT_LT(cv::norm(apply(vb.rightToLeft, vb.cornersPx[1][i]) - vb.cornersPx[0][i]),
+                  1e-4);  // findHomography works near float precision
+        EXPECT_LT(cv::norm(apply(vb.leftToBoardMm, vb.cornersPx[0][i]) - cv::Point2d(obj[i].x, obj[i].y)),
+                  2e-4);
     }
 }
 
@@ -102,7 +107,8 @@ TEST(VirtualBoards, CachedBoardsInterpolateWithoutReEstimation) {
         // The blended homography registers the right corners onto the left ones.
         double worst = 0;
         for (size_t i = 0; i < direct.cornersPx[1].size(); ++i)
-            worst = std::max(worst, cv::norm(apply(cached.rightToLeft, direct.cornersPx[1][i]) - direct.cornersPx[0][i]));
+            worst = std::max(
+                worst, cv::norm(apply(cached.rightToLeft, direct.cornersPx[1][i]) - direct.cornersPx[0][i]));
         EXPECT_LT(worst, 0.01) << lambda;
         EXPECT_NEAR(cached.heightMm, direct.heightMm, 0.01);
     }

@@ -76,8 +76,9 @@ bool portAnswers(int port) {
 
 // hotgauged started in the background with extra environment; stderr to a file.
 class DaemonProcess {
-public:
-    DaemonProcess(const std::vector<std::string>& args, const std::vector<std::string>& env, const std::string& errPath) {
+  public:
+    DaemonProcess(const std::vector<std::string>& args, const std::vector<std::string>& env,
+                  const std::string& errPath) {
         std::vector<std::string> argv{HOTGAUGE_DAEMON};
         argv.insert(argv.end(), args.begin(), args.end());
         std::vector<char*> cargv;
@@ -129,14 +130,14 @@ public:
         return -1;
     }
 
-private:
+  private:
     pid_t pid_ = -1;
     int exitCode_ = -1;
 };
 
 // A folder per process (ctest runs each case alone) holding a copy of the shared station.
 class Daemon : public ::testing::Test {
-protected:
+  protected:
     static void SetUpTestSuite() {
         dir_ = ::testing::TempDir() + "hotgauge_daemon_" + std::to_string(::getpid());
         fs::remove_all(dir_);
@@ -155,9 +156,10 @@ TEST_F(Daemon, ReplayAtMaxPaceWritesTheSameCsvAsMeasure) {
                            quote(dir_ + "/recording") + " --csv " + quote(dir_ + "/measure.csv"));
     ASSERT_EQ(m.exitCode, 0) << m.err;
     // Each daemon of the suite serves its own port: ctest runs the cases side by side.
-    DaemonProcess d({"--calibration", dir_ + "/cal.yaml", "--replay", dir_ + "/recording", "--pace", "max", "--csv",
-                     dir_ + "/daemon.csv", "--modbus-bind", "127.0.0.1:" + std::to_string(freePort())},
-                    {}, dir_ + "/replay.err");
+    DaemonProcess d(
+        {"--calibration", dir_ + "/cal.yaml", "--replay", dir_ + "/recording", "--pace", "max", "--csv",
+         dir_ + "/daemon.csv", "--modbus-bind", "127.0.0.1:" + std::to_string(freePort())},
+        {}, dir_ + "/replay.err");
     ASSERT_EQ(d.wait(300), 0) << readText(dir_ + "/replay.err");
     const std::string want = readText(dir_ + "/measure.csv");
     EXPECT_EQ(readText(dir_ + "/daemon.csv"), want);
@@ -283,22 +285,29 @@ TEST_F(Daemon, BadInputGetsItsExitCodeAndAClearMessage) {
     EXPECT_EQ(err.find("measuring"), std::string::npos) << "it started anyway: " << err;
 
     // A calibration that is not there: exit 66, the file named.
-    DaemonProcess nocal({"--calibration", dir_ + "/missing.yaml", "--replay", dir_ + "/recording"}, {}, dir_ + "/nocal.err");
+    DaemonProcess nocal({"--calibration", dir_ + "/missing.yaml", "--replay", dir_ + "/recording"}, {},
+                        dir_ + "/nocal.err");
     EXPECT_EQ(nocal.wait(60), 66);
-    EXPECT_NE(readText(dir_ + "/nocal.err").find("missing.yaml"), std::string::npos) << readText(dir_ + "/nocal.err");
+    EXPECT_NE(readText(dir_ + "/nocal.err").find("missing.yaml"), std::string::npos)
+        << readText(dir_ + "/nocal.err");
 
     // A recording folder that is not there: exit 66.
-    DaemonProcess norec({"--calibration", dir_ + "/cal.yaml", "--replay", dir_ + "/nowhere"}, {}, dir_ + "/norec.err");
+    DaemonProcess norec({"--calibration", dir_ + "/cal.yaml", "--replay", dir_ + "/nowhere"}, {},
+                        dir_ + "/norec.err");
     EXPECT_EQ(norec.wait(60), 66);
-    EXPECT_NE(readText(dir_ + "/norec.err").find("nowhere"), std::string::npos) << readText(dir_ + "/norec.err");
+    EXPECT_NE(readText(dir_ + "/norec.err").find("nowhere"), std::string::npos)
+        << readText(dir_ + "/norec.err");
 
     // A calibration for other cameras (the live cameras' size differs): exit 78, both sizes named.
-    std::ofstream(dir_ + "/v4l2.yaml") << "version: 1\nsource: {camera_mode: v4l2}\n"
-                                          "cameras:\n  left: {width_px: 640, height_px: 480, device_path: /dev/video0}\n"
-                                          "  right: {width_px: 640, height_px: 480, device_path: /dev/video1}\n";
-    DaemonProcess size({"--config", dir_ + "/v4l2.yaml", "--calibration", dir_ + "/cal.yaml"}, {}, dir_ + "/size.err");
+    std::ofstream(dir_ + "/v4l2.yaml")
+        << "version: 1\nsource: {camera_mode: v4l2}\n"
+           "cameras:\n  left: {width_px: 640, height_px: 480, device_path: /dev/video0}\n"
+           "  right: {width_px: 640, height_px: 480, device_path: /dev/video1}\n";
+    DaemonProcess size({"--config", dir_ + "/v4l2.yaml", "--calibration", dir_ + "/cal.yaml"}, {},
+                       dir_ + "/size.err");
     EXPECT_EQ(size.wait(60), 78);
-    EXPECT_NE(readText(dir_ + "/size.err").find("640x480"), std::string::npos) << readText(dir_ + "/size.err");
+    EXPECT_NE(readText(dir_ + "/size.err").find("640x480"), std::string::npos)
+        << readText(dir_ + "/size.err");
 
     // A bad command line: 64.
     DaemonProcess usage({"--pace", "slow"}, {}, dir_ + "/usage.err");
@@ -311,17 +320,22 @@ struct FakeCameraDaemon {
     std::string ctl, err, csv;
     std::unique_ptr<DaemonProcess> process;
 
-    explicit FakeCameraDaemon(const std::string& dir) : ctl(dir + "/cams.ctl"), err(dir + "/live.err"), csv(dir + "/live.csv") {
+    explicit FakeCameraDaemon(const std::string& dir)
+        : ctl(dir + "/cams.ctl"), err(dir + "/live.err"), csv(dir + "/live.csv") {
         const std::string conf = dir + "/cams.conf";
         std::ofstream(conf) << "/dev/video0 1352x760 GREY 10 images=" << dir << "/recording/left\n"
                             << "/dev/video1 1352x760 GREY 10 images=" << dir << "/recording/right\n";
         std::ofstream(ctl) << "";
-        std::ofstream(dir + "/live.yaml") << "version: 1\nsource: {camera_mode: v4l2}\n"
-                                             "station: {calibration_file: " << dir << "/cal.yaml}\n"
-                                             "cameras:\n"
-                                             "  left: {width_px: 1352, height_px: 760, device_path: /dev/video0, frame_rate_hz: 10}\n"
-                                             "  right: {width_px: 1352, height_px: 760, device_path: /dev/video1, frame_rate_hz: 10}\n"
-                                             "output: {csv_file: " << csv << "}\n";
+        std::ofstream(dir + "/live.yaml")
+            << "version: 1\nsource: {camera_mode: v4l2}\n"
+               "station: {calibration_file: "
+            << dir
+            << "/cal.yaml}\n"
+               "cameras:\n"
+               "  left: {width_px: 1352, height_px: 760, device_path: /dev/video0, frame_rate_hz: 10}\n"
+               "  right: {width_px: 1352, height_px: 760, device_path: /dev/video1, frame_rate_hz: 10}\n"
+               "output: {csv_file: "
+            << csv << "}\n";
         process = std::make_unique<DaemonProcess>(
             std::vector<std::string>{"--config", dir + "/live.yaml", "--modbus-bind",
                                      "127.0.0.1:" + std::to_string(freePort())},
@@ -351,7 +365,8 @@ TEST_F(Daemon, ACameraUnpluggedAndPluggedBackIsReportedOnceAndMeasuredAgain) {
     FakeCameraDaemon cams(dir_);
     DaemonProcess& d = *cams.process;
     // Measuring: valid rows appear (generous waits: the machine is shared).
-    for (int i = 0; i < 600 && cams.validRowsAfter(0) < 5; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    for (int i = 0; i < 600 && cams.validRowsAfter(0) < 5; ++i)
+        std::this_thread::sleep_for(std::chrono::milliseconds(100));
     ASSERT_GE(cams.validRowsAfter(0), 5) << readText(cams.err);
 
     cams.command("unplug /dev/video1");
@@ -412,7 +427,8 @@ ProcessHoldings holdings(pid_t pid) {
 TEST_F(Daemon, AHundredUnplugsLeaveNoDescriptorThreadOrMemoryBehind) {
     FakeCameraDaemon cams(dir_);
     DaemonProcess& d = *cams.process;
-    for (int i = 0; i < 600 && cams.validRowsAfter(0) < 3; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    for (int i = 0; i < 600 && cams.validRowsAfter(0) < 3; ++i)
+        std::this_thread::sleep_for(std::chrono::milliseconds(100));
     ASSERT_GE(cams.validRowsAfter(0), 3) << readText(cams.err);
     // Waits until the log holds `n` lines with `what` (20 s at most: the machine is shared).
     auto waitForLog = [&](const std::string& what, int n) {
@@ -423,7 +439,8 @@ TEST_F(Daemon, AHundredUnplugsLeaveNoDescriptorThreadOrMemoryBehind) {
     // The same state each time the holdings are taken: both cameras streaming, measuring again.
     auto measuringAgain = [&] {
         const std::int64_t ns = monoNowNs();
-        for (int i = 0; i < 100 && cams.validRowsAfter(ns) < 3; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+        for (int i = 0; i < 100 && cams.validRowsAfter(ns) < 3; ++i)
+            std::this_thread::sleep_for(std::chrono::milliseconds(100));
         EXPECT_GE(cams.validRowsAfter(ns), 3) << readText(cams.err);
         // The least of forty looks 50 ms apart (2 s, some 20 pairs): a pair in flight maps and
         // unmaps a few MiB of band images — more of them at once on a loaded machine — and the
@@ -444,14 +461,16 @@ TEST_F(Daemon, AHundredUnplugsLeaveNoDescriptorThreadOrMemoryBehind) {
         cams.command("unplug /dev/video1");
         ASSERT_EQ(waitForLog("/dev/video1[right] lost", i), i) << "cycle " << i << "\n" << readText(cams.err);
         cams.command("replug /dev/video1");
-        ASSERT_EQ(waitForLog("/dev/video1[right] is back", i), i) << "cycle " << i << "\n" << readText(cams.err);
+        ASSERT_EQ(waitForLog("/dev/video1[right] is back", i), i) << "cycle " << i << "\n"
+                                                                  << readText(cams.err);
         if (i == 1) before = measuringAgain();
     }
     const ProcessHoldings after = measuringAgain();
     EXPECT_EQ(after.fds, before.fds) << "before:\n" << before.fdTargets << "after:\n" << after.fdTargets;
     EXPECT_EQ(after.threads, before.threads);
 #if !defined(__SANITIZE_ADDRESS__)
-    EXPECT_LT(after.rssKiB - before.rssKiB, 6 * 1024) << "resident " << before.rssKiB << " -> " << after.rssKiB << " KiB";
+    EXPECT_LT(after.rssKiB - before.rssKiB, 6 * 1024)
+        << "resident " << before.rssKiB << " -> " << after.rssKiB << " KiB";
 #endif
     EXPECT_EQ(d.terminate(), 0) << readText(cams.err);
     EXPECT_EQ(countOf(readText(cams.err), "/dev/video0[left] lost"), 0);
@@ -461,8 +480,9 @@ TEST_F(Daemon, AHundredUnplugsLeaveNoDescriptorThreadOrMemoryBehind) {
 
 // The replay looping at its recorded pace (a live-like source), registers on a port of its own.
 std::vector<std::string> serviceArgs(const std::string& dir, int port, const std::string& config) {
-    return {"--config", config, "--calibration", dir + "/cal.yaml", "--replay", dir + "/recording", "--loop",
-            "--modbus-bind", "127.0.0.1:" + std::to_string(port)};
+    return {"--config",        config,          "--calibration",
+            dir + "/cal.yaml", "--replay",      dir + "/recording",
+            "--loop",          "--modbus-bind", "127.0.0.1:" + std::to_string(port)};
 }
 
 std::string writeConfig(const std::string& path, const std::string& dir, const std::string& extra = "") {
@@ -515,7 +535,8 @@ TEST_F(Daemon, NotifiesReadyOnlyOnceServingFeedsTheWatchdogAndStopsCleanly) {
         from = at + 1;
     }
     for (size_t i = 1; i < pings.size(); ++i)
-        EXPECT_LE(pings[i] - pings[i - 1], static_cast<std::int64_t>(periodUs * 1000 / 2 * 1.1)) << "gap " << i;
+        EXPECT_LE(pings[i] - pings[i - 1], static_cast<std::int64_t>(periodUs * 1000 / 2 * 1.1))
+            << "gap " << i;
     // STATUS: one line of at most 200 bytes saying diameter, cameras, alarms, rate.
     std::size_t at = 0;
     const auto st = listener.waitFor("STATUS=", std::chrono::seconds(30), from, &at);
@@ -540,7 +561,8 @@ TEST_F(Daemon, AStalledStageStopsTheWatchdogPings) {
                      "HOTGAUGE_TEST_STALL=fuse:3000:60000"},
                     dir_ + "/stall.err");
     std::size_t readyAt = 0;
-    ASSERT_TRUE(listener.waitFor("READY=1", std::chrono::seconds(120), 0, &readyAt)) << readText(dir_ + "/stall.err");
+    ASSERT_TRUE(listener.waitFor("READY=1", std::chrono::seconds(120), 0, &readyAt))
+        << readText(dir_ + "/stall.err");
     // The fuse stage's stall. On a loaded machine under the sanitizers another stage can miss its
     // 1 s grace once at start (its first pair) and recover: a STALLED naming only it is skipped.
     std::optional<testsupport::NotifyMessage> stalled;
@@ -566,16 +588,18 @@ TEST_F(Daemon, AStalledStageStopsTheWatchdogPings) {
 // Every bad config: exit 78, no READY, no port bound, no camera opened.
 TEST_F(Daemon, ABadConfigSendsNoReadyBindsNoPortAndOpensNoCamera) {
     const int port = freePort();
-    const std::string live = "source: {camera_mode: v4l2}\ncameras:\n"
-                             "  left: {width_px: 1352, height_px: 760, device_path: /dev/video0}\n"
-                             "  right: {width_px: 1352, height_px: 760, device_path: /dev/video1}\n"
-                             "plc: {listen_address: 127.0.0.1:" + std::to_string(port) + "}\n";
+    const std::string live =
+        "source: {camera_mode: v4l2}\ncameras:\n"
+        "  left: {width_px: 1352, height_px: 760, device_path: /dev/video0}\n"
+        "  right: {width_px: 1352, height_px: 760, device_path: /dev/video1}\n"
+        "plc: {listen_address: 127.0.0.1:" +
+        std::to_string(port) + "}\n";
     const std::vector<std::string> bad = {
-        "measurement: {min_abs_qr_percent: 120}\n",       // out of range
-        "pairing: {tolerance_ms: 5}\npairing: {}\n",        // duplicate key
+        "measurement: {min_abs_qr_percent: 120}\n",               // out of range
+        "pairing: {tolerance_ms: 5}\npairing: {}\n",              // duplicate key
         "tolerance: {nominal_mm: 10, tolerance_minus_mm: 20}\n",  // cross-field rule
-        "plc: {word_order_mode: ABDC}\n",                  // not a choice
-        "plc: {listen_address: nowhere}\n",               // not HOST:PORT
+        "plc: {word_order_mode: ABDC}\n",                         // not a choice
+        "plc: {listen_address: nowhere}\n",                       // not HOST:PORT
     };
     const std::string conf = dir_ + "/badcams.conf";
     std::ofstream(conf) << "/dev/video0 1352x760 GREY 10\n/dev/video1 1352x760 GREY 10\n";
@@ -586,7 +610,8 @@ TEST_F(Daemon, ABadConfigSendsNoReadyBindsNoPortAndOpensNoCamera) {
         std::ofstream(path) << "version: 1\n" << live << bad[i];
         const std::string err = dir_ + "/bad" + std::to_string(i) + ".err";
         DaemonProcess d({"--config", path, "--calibration", dir_ + "/cal.yaml"},
-                        {"NOTIFY_SOCKET=" + listener.notifySocket(), std::string("LD_PRELOAD=") + HOTGAUGE_FAKE_V4L2_PRELOAD,
+                        {"NOTIFY_SOCKET=" + listener.notifySocket(),
+                         std::string("LD_PRELOAD=") + HOTGAUGE_FAKE_V4L2_PRELOAD,
                          "HOTGAUGE_FAKE_V4L2=" + conf, "HOTGAUGE_FAKE_V4L2_TRACE=1"},
                         err);
         EXPECT_EQ(d.wait(60), 78) << readText(err);
@@ -615,7 +640,9 @@ TEST_F(Daemon, ReloadAppliesAGoodFileRefusesABadOneAndSurvivesAHundred) {
     for (int i = 0; i < 100 && readText(err).find("need a restart") == std::string::npos; ++i)
         std::this_thread::sleep_for(std::chrono::milliseconds(50));
     std::string log = readText(err);
-    EXPECT_NE(log.find("applied from the next measurement: measurement.min_abs_qr_percent"), std::string::npos) << log;
+    EXPECT_NE(log.find("applied from the next measurement: measurement.min_abs_qr_percent"),
+              std::string::npos)
+        << log;
     EXPECT_NE(log.find("need a restart"), std::string::npos) << log;
     EXPECT_NE(log.find("plc.unit_id"), std::string::npos) << log;
 
@@ -623,7 +650,8 @@ TEST_F(Daemon, ReloadAppliesAGoodFileRefusesABadOneAndSurvivesAHundred) {
     d.signal(SIGHUP);
     const auto refused = listener.waitFor("STATUS=reload refused", std::chrono::seconds(30), at + 1, &at);
     ASSERT_TRUE(refused) << readText(err);
-    EXPECT_NE(refused->value("STATUS")->find("virtual_board_count"), std::string::npos) << *refused->value("STATUS");
+    EXPECT_NE(refused->value("STATUS")->find("virtual_board_count"), std::string::npos)
+        << *refused->value("STATUS");
     EXPECT_TRUE(d.running());
 
     writeConfig(cfg, dir_, "measurement: {min_abs_qr_percent: 30}\n");
@@ -639,7 +667,8 @@ TEST_F(Daemon, ReloadAppliesAGoodFileRefusesABadOneAndSurvivesAHundred) {
 // ---- the PLC side with third-party clients ---------------------------------------------------------
 
 std::string pymodbus(int port, const std::string& ops) {
-    const auto r = runCommand("/usr/bin/python3 " + quote(std::string(HOTGAUGE_SOURCE_DIR) + "/tests/modbus/pymodbus_client.py") +
+    const auto r = runCommand("/usr/bin/python3 " +
+                              quote(std::string(HOTGAUGE_SOURCE_DIR) + "/tests/modbus/pymodbus_client.py") +
                               " " + std::to_string(port) + " 1 " + ops);
     EXPECT_EQ(r.exitCode, 0) << r.out << r.err;
     return r.out;
@@ -680,8 +709,9 @@ TEST_F(Daemon, ThirdPartyClientsReadTheMapInEveryWordOrderAndSetTheTolerance) {
         SCOPED_TRACE(order);
         testsupport::NotifyListener listener;
         const int port = freePort();
-        const std::string cfg = writeConfig(dir_ + "/plc-" + order + ".yaml", dir_,
-                                            "plc: {word_order_mode: " + order + "}\ntolerance: {debounce_count: 2}\n");
+        const std::string cfg =
+            writeConfig(dir_ + "/plc-" + order + ".yaml", dir_,
+                        "plc: {word_order_mode: " + order + "}\ntolerance: {debounce_count: 2}\n");
         const std::string err = dir_ + "/plc-" + order + ".err";
         DaemonProcess d(serviceArgs(dir_, port, cfg), {"NOTIFY_SOCKET=" + listener.notifySocket()}, err);
         ASSERT_TRUE(listener.waitFor("READY=1", std::chrono::seconds(120))) << readText(err);

@@ -126,9 +126,9 @@ F next(const char* symbol) {
 }
 
 const Real& real() {
-    static const Real r{next<OpenFn>("open"),     next<OpenFn>("open64"), next<OpenatFn>("openat"),
+    static const Real r{next<OpenFn>("open"),       next<OpenFn>("open64"), next<OpenatFn>("openat"),
                         next<OpenatFn>("openat64"), next<CloseFn>("close"), next<IoctlFn>("ioctl"),
-                        next<MmapFn>("mmap"),     next<MmapFn>("mmap64"), next<MunmapFn>("munmap"),
+                        next<MmapFn>("mmap"),       next<MmapFn>("mmap64"), next<MunmapFn>("munmap"),
                         next<PollFn>("poll")};
     return r;
 }
@@ -161,7 +161,8 @@ void trace(const char* fmt, ...) {
 struct FrameSet {
     std::vector<std::pair<std::int64_t, std::int64_t>> ranges;
     [[nodiscard]] bool has(std::int64_t n) const {
-        return std::any_of(ranges.begin(), ranges.end(), [n](const auto& r) { return n >= r.first && n <= r.second; });
+        return std::any_of(ranges.begin(), ranges.end(),
+                           [n](const auto& r) { return n >= r.first && n <= r.second; });
     }
 };
 
@@ -177,7 +178,8 @@ struct DeviceConfig {
     std::string path;
     std::uint32_t width = 0, height = 0, fourcc = 0;
     double fps = 30.0;
-    std::vector<std::uint32_t> formats{V4L2_PIX_FMT_GREY, V4L2_PIX_FMT_Y16, V4L2_PIX_FMT_YUYV, V4L2_PIX_FMT_MJPEG};
+    std::vector<std::uint32_t> formats{V4L2_PIX_FMT_GREY, V4L2_PIX_FMT_Y16, V4L2_PIX_FMT_YUYV,
+                                       V4L2_PIX_FMT_MJPEG};
     std::uint32_t grantWidth = 0, grantHeight = 0, grantFourcc = 0;
     double grantFps = 0.0;
     std::uint32_t rowPadding = 0;
@@ -236,8 +238,10 @@ std::string parseLine(const std::string& line, DeviceConfig& c) {
                 std::stringstream fs(v);
                 std::string f;
                 while (std::getline(fs, f, ','))
-                    if (std::uint32_t x = fourccOf(f)) c.formats.push_back(x);
-                    else return "unknown pixel format '" + f + "'";
+                    if (std::uint32_t x = fourccOf(f))
+                        c.formats.push_back(x);
+                    else
+                        return "unknown pixel format '" + f + "'";
                 if (c.formats.empty()) return "formats is empty";
             } else if (k == "grant_size") {
                 if (!parseSize(v, c.grantWidth, c.grantHeight)) return "bad grant_size";
@@ -256,10 +260,14 @@ std::string parseLine(const std::string& line, DeviceConfig& c) {
             } else if (k == "seq_start") {
                 c.seqStart = static_cast<std::uint32_t>(std::stoull(v));
             } else if (k == "clock") {
-                if (v == "monotonic") c.clockFlag = V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC;
-                else if (v == "unknown") c.clockFlag = V4L2_BUF_FLAG_TIMESTAMP_UNKNOWN;
-                else if (v == "copy") c.clockFlag = V4L2_BUF_FLAG_TIMESTAMP_COPY;
-                else return "clock is monotonic, unknown or copy";
+                if (v == "monotonic")
+                    c.clockFlag = V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC;
+                else if (v == "unknown")
+                    c.clockFlag = V4L2_BUF_FLAG_TIMESTAMP_UNKNOWN;
+                else if (v == "copy")
+                    c.clockFlag = V4L2_BUF_FLAG_TIMESTAMP_COPY;
+                else
+                    return "clock is monotonic, unknown or copy";
             } else if (k == "controls") {
                 c.exposure = v.find("exposure") != std::string::npos;
                 c.gain = v.find("gain") != std::string::npos;
@@ -278,8 +286,11 @@ std::string parseLine(const std::string& line, DeviceConfig& c) {
             } else if (k == "stall_ms") {
                 c.stallMs = std::stoll(v);
             } else if (k == "drop" || k == "error" || k == "short" || k == "corrupt" || k == "bogus") {
-                FrameSet& s = k == "drop" ? c.drop : k == "error" ? c.error : k == "short" ? c.shortData
-                              : k == "corrupt" ? c.corrupt : c.bogus;
+                FrameSet& s = k == "drop"      ? c.drop
+                              : k == "error"   ? c.error
+                              : k == "short"   ? c.shortData
+                              : k == "corrupt" ? c.corrupt
+                                               : c.bogus;
                 if (!parseSet(v, s)) return "bad frame set '" + v + "' (N, N-M, comma separated)";
             } else {
                 return "unknown key '" + k + "'";
@@ -337,7 +348,8 @@ struct Device {
         cacheBytes = 0;
     }
     [[nodiscard]] std::int64_t periodNs() const {
-        return static_cast<std::int64_t>(1e9 * timePerFrame.numerator / std::max(1u, timePerFrame.denominator));
+        return static_cast<std::int64_t>(1e9 * timePerFrame.numerator /
+                                         std::max(1u, timePerFrame.denominator));
     }
 };
 
@@ -378,7 +390,7 @@ struct State {
     std::string ctlApplied;  // the lines of the control file already applied
 };
 
-std::atomic<int> gHandles{0};   // lets every call on a real fd skip the lock
+std::atomic<int> gHandles{0};  // lets every call on a real fd skip the lock
 std::atomic<int> gMappings{0};
 
 // Never destroyed: calls keep arriving from other libraries' destructors at exit.
@@ -472,13 +484,20 @@ void applyCommand(State& s, const std::string& line) {
         return;
     }
     const std::int64_t now = nowNs();
-    if (cmd == "unplug") forPath(s, path, [&](Device& d) { unplug(d, now, -1); });
-    else if (cmd == "replug") forPath(s, path, [&](Device& d) { replug(d); });
-    else if (cmd == "stall") forPath(s, path, [&](Device& d) { d.stallUntilNs = now + n * 1'000'000; });
-    else if (cmd == "drop") forPath(s, path, [&](Device& d) { d.dropsPending += static_cast<int>(n); });
-    else if (cmd == "error") forPath(s, path, [&](Device& d) { d.errorsPending += static_cast<int>(n); });
-    else if (cmd == "bogus") forPath(s, path, [&](Device& d) { d.bogusPending += static_cast<int>(n); });
-    else complain("control: unknown command '" + cmd + "'");
+    if (cmd == "unplug")
+        forPath(s, path, [&](Device& d) { unplug(d, now, -1); });
+    else if (cmd == "replug")
+        forPath(s, path, [&](Device& d) { replug(d); });
+    else if (cmd == "stall")
+        forPath(s, path, [&](Device& d) { d.stallUntilNs = now + n * 1'000'000; });
+    else if (cmd == "drop")
+        forPath(s, path, [&](Device& d) { d.dropsPending += static_cast<int>(n); });
+    else if (cmd == "error")
+        forPath(s, path, [&](Device& d) { d.errorsPending += static_cast<int>(n); });
+    else if (cmd == "bogus")
+        forPath(s, path, [&](Device& d) { d.bogusPending += static_cast<int>(n); });
+    else
+        complain("control: unknown command '" + cmd + "'");
 }
 
 void refreshControl(State& s) {
@@ -552,9 +571,11 @@ cv::Mat imageFrame(Device& d, std::int64_t n) {
     if (img.cols != static_cast<int>(d.width) || img.rows != static_cast<int>(d.height)) {
         if (!d.warnedImages)
             complain(file.string() + " is " + std::to_string(img.cols) + "x" + std::to_string(img.rows) +
-                     ", the device sends " + std::to_string(d.width) + "x" + std::to_string(d.height) + "; resized");
+                     ", the device sends " + std::to_string(d.width) + "x" + std::to_string(d.height) +
+                     "; resized");
         d.warnedImages = true;
-        cv::resize(img, img, cv::Size(static_cast<int>(d.width), static_cast<int>(d.height)), 0, 0, cv::INTER_AREA);
+        cv::resize(img, img, cv::Size(static_cast<int>(d.width), static_cast<int>(d.height)), 0, 0,
+                   cv::INTER_AREA);
     }
     const bool want16 = d.fourcc == V4L2_PIX_FMT_Y16;
     if (want16 && img.depth() == CV_8U) img.convertTo(img, CV_16U, 257.0);
@@ -580,9 +601,10 @@ std::vector<std::uint8_t> withoutHuffmanTables(const std::vector<std::uint8_t>& 
 const std::vector<std::uint8_t>& payload(Device& d, std::int64_t n, std::uint32_t seq) {
     const bool fromImages = !d.cfg.images.empty();
     if (fromImages) listImages(d);
-    const std::uint32_t key = fromImages ? static_cast<std::uint32_t>(
-                                               d.imageFiles.empty() ? 0 : n % static_cast<std::int64_t>(d.imageFiles.size()))
-                                         : (seq & 0xFFu);
+    const std::uint32_t key =
+        fromImages ? static_cast<std::uint32_t>(
+                         d.imageFiles.empty() ? 0 : n % static_cast<std::int64_t>(d.imageFiles.size()))
+                   : (seq & 0xFFu);
     if (auto it = d.cache.find(key); it != d.cache.end()) return it->second;
     static std::vector<std::uint8_t> scratch;
     std::vector<std::uint8_t> bytes;
@@ -596,7 +618,8 @@ const std::vector<std::uint8_t>& payload(Device& d, std::int64_t n, std::uint32_
         cv::Mat g(h, w, CV_8UC1);
         for (int y = 0; y < h; ++y)
             for (int x = 0; x < w; ++x) g.at<std::uint8_t>(y, x) = grey(x, y);
-        if (d.cfg.jpegWidth) cv::resize(g, g, cv::Size(static_cast<int>(d.cfg.jpegWidth), static_cast<int>(d.cfg.jpegHeight)));
+        if (d.cfg.jpegWidth)
+            cv::resize(g, g, cv::Size(static_cast<int>(d.cfg.jpegWidth), static_cast<int>(d.cfg.jpegHeight)));
         cv::Mat bgr;
         cv::cvtColor(g, bgr, cv::COLOR_GRAY2BGR);  // a camera's MJPG is colour YCbCr
         cv::imencode(".jpg", bgr, bytes, {cv::IMWRITE_JPEG_QUALITY, 95});
@@ -612,7 +635,7 @@ const std::vector<std::uint8_t>& payload(Device& d, std::int64_t n, std::uint32_
                     row[2 * x] = grey(x, y);
                     row[2 * x + 1] = patternChroma(x, y, seq);
                 } else {
-                    const std::uint16_t v = !fromImages ? pattern16(x, y, seq)
+                    const std::uint16_t v = !fromImages   ? pattern16(x, y, seq)
                                             : img.empty() ? 0
                                                           : img.at<std::uint16_t>(y, x);
                     row[2 * x] = static_cast<std::uint8_t>(v & 0xFF);
@@ -630,7 +653,8 @@ const std::vector<std::uint8_t>& payload(Device& d, std::int64_t n, std::uint32_
     return d.cache.emplace(key, std::move(bytes)).first->second;
 }
 
-void fill(Device& d, Handle& h, std::uint32_t index, std::int64_t n, std::uint32_t seq, std::int64_t stampNs) {
+void fill(Device& d, Handle& h, std::uint32_t index, std::int64_t n, std::uint32_t seq,
+          std::int64_t stampNs) {
     Buffer& b = h.bufs[index];
     std::uint8_t* dst = h.base + h.stride * index;
     const bool faults = h.faultsOn;
@@ -645,7 +669,8 @@ void fill(Device& d, Handle& h, std::uint32_t index, std::int64_t n, std::uint32
     }
     if (faults && d.cfg.shortData.has(n)) b.bytesUsed /= 2;
     b.flags = d.cfg.clockFlag;
-    if ((faults && d.cfg.error.has(n)) || (d.errorsPending > 0 && d.errorsPending--)) b.flags |= V4L2_BUF_FLAG_ERROR;
+    if ((faults && d.cfg.error.has(n)) || (d.errorsPending > 0 && d.errorsPending--))
+        b.flags |= V4L2_BUF_FLAG_ERROR;
     b.sequence = seq;
     std::int64_t t = stampNs;
     if (d.cfg.clockFlag == V4L2_BUF_FLAG_TIMESTAMP_UNKNOWN) t += nowNs(CLOCK_REALTIME) - nowNs();
@@ -725,7 +750,8 @@ void negotiate(const Device& d, v4l2_pix_format& pix) {
     const DeviceConfig& c = d.cfg;
     pix.width = c.grantWidth ? c.grantWidth : std::clamp(pix.width, 16u, 8192u);
     pix.height = c.grantHeight ? c.grantHeight : std::clamp(pix.height, 16u, 8192u);
-    if (c.grantFourcc) pix.pixelformat = c.grantFourcc;
+    if (c.grantFourcc)
+        pix.pixelformat = c.grantFourcc;
     else if (std::find(c.formats.begin(), c.formats.end(), pix.pixelformat) == c.formats.end())
         pix.pixelformat = c.formats.front();
     pix.field = V4L2_FIELD_NONE;
@@ -762,11 +788,16 @@ const CtrlInfo* control(const Device& d, std::uint32_t id) {
 
 int* controlValue(Device& d, std::uint32_t id) {
     switch (id) {
-    case V4L2_CID_EXPOSURE_AUTO: return &d.exposureAuto;
-    case V4L2_CID_EXPOSURE_ABSOLUTE: return &d.exposureAbsolute;
-    case V4L2_CID_AUTOGAIN: return &d.autoGain;
-    case V4L2_CID_GAIN: return &d.gain;
-    default: return nullptr;
+        case V4L2_CID_EXPOSURE_AUTO:
+            return &d.exposureAuto;
+        case V4L2_CID_EXPOSURE_ABSOLUTE:
+            return &d.exposureAbsolute;
+        case V4L2_CID_AUTOGAIN:
+            return &d.autoGain;
+        case V4L2_CID_GAIN:
+            return &d.gain;
+        default:
+            return nullptr;
     }
 }
 
@@ -784,210 +815,215 @@ int doIoctl(std::unique_lock<std::recursive_mutex>& lock, Handle& h, unsigned lo
     Device& d = *h.dev;
     if (h.dead()) return fail(ENODEV);
     switch (req) {
-    case VIDIOC_QUERYCAP: {
-        auto* cap = static_cast<v4l2_capability*>(arg);
-        std::memset(cap, 0, sizeof *cap);
-        copyText(cap->driver, sizeof cap->driver, "hotgauge_fake");
-        copyText(cap->card, sizeof cap->card, "hotgauge fake camera " + d.cfg.path);
-        copyText(cap->bus_info, sizeof cap->bus_info, "platform:hotgauge-fake");
-        cap->version = (6u << 16) | (1u << 8);
-        cap->device_caps = V4L2_CAP_VIDEO_CAPTURE | (d.cfg.streaming ? V4L2_CAP_STREAMING : 0);
-        cap->capabilities = cap->device_caps | V4L2_CAP_DEVICE_CAPS;
-        return 0;
-    }
-    case VIDIOC_ENUM_FMT: {
-        auto* f = static_cast<v4l2_fmtdesc*>(arg);
-        if (f->type != V4L2_BUF_TYPE_VIDEO_CAPTURE || f->index >= d.cfg.formats.size()) return fail(EINVAL);
-        const std::uint32_t fourcc = d.cfg.formats[f->index];
-        f->pixelformat = fourcc;
-        f->flags = fourcc == V4L2_PIX_FMT_MJPEG ? V4L2_FMT_FLAG_COMPRESSED : 0;
-        copyText(f->description, sizeof f->description,
-                 fourcc == V4L2_PIX_FMT_GREY  ? "8-bit Greyscale"
-                 : fourcc == V4L2_PIX_FMT_Y16 ? "16-bit Greyscale"
-                 : fourcc == V4L2_PIX_FMT_YUYV ? "YUYV 4:2:2"
-                                              : "Motion-JPEG");
-        return 0;
-    }
-    case VIDIOC_G_FMT:
-    case VIDIOC_S_FMT:
-    case VIDIOC_TRY_FMT: {
-        auto* f = static_cast<v4l2_format*>(arg);
-        if (f->type != V4L2_BUF_TYPE_VIDEO_CAPTURE) return fail(EINVAL);
-        if (req == VIDIOC_G_FMT) {
-            std::memset(&f->fmt.pix, 0, sizeof f->fmt.pix);
-            f->fmt.pix.width = d.width;
-            f->fmt.pix.height = d.height;
-            f->fmt.pix.pixelformat = d.fourcc;
-        }
-        negotiate(d, f->fmt.pix);
-        if (req == VIDIOC_S_FMT) {
-            if (d.owner && !d.owner->dead()) return fail(EBUSY);  // buffers exist: vb2_is_busy
-            d.setFormat(f->fmt.pix.width, f->fmt.pix.height, f->fmt.pix.pixelformat);
-        }
-        return 0;
-    }
-    case VIDIOC_G_PARM:
-    case VIDIOC_S_PARM: {
-        auto* p = static_cast<v4l2_streamparm*>(arg);
-        if (p->type != V4L2_BUF_TYPE_VIDEO_CAPTURE) return fail(EINVAL);
-        if (req == VIDIOC_S_PARM) {
-            if (!d.cfg.timeperframe) return fail(ENOTTY);
-            const v4l2_fract want = p->parm.capture.timeperframe;
-            if (d.cfg.grantFps > 0.0) {
-                d.timePerFrame = {1000, static_cast<std::uint32_t>(std::lround(d.cfg.grantFps * 1000.0))};
-            } else if (want.numerator != 0 && want.denominator != 0) {
-                const double fps = std::clamp(static_cast<double>(want.denominator) / want.numerator, 0.1, 10000.0);
-                d.timePerFrame = {1000, static_cast<std::uint32_t>(std::lround(fps * 1000.0))};
-            }
-        }
-        std::memset(&p->parm.capture, 0, sizeof p->parm.capture);
-        p->parm.capture.capability = d.cfg.timeperframe ? V4L2_CAP_TIMEPERFRAME : 0;
-        p->parm.capture.timeperframe = d.timePerFrame;
-        return 0;
-    }
-    case VIDIOC_QUERYCTRL: {
-        auto* q = static_cast<v4l2_queryctrl*>(arg);
-        const CtrlInfo* c = nullptr;
-        if (q->id & V4L2_CTRL_FLAG_NEXT_CTRL) {
-            const std::uint32_t after = q->id & ~(V4L2_CTRL_FLAG_NEXT_CTRL | V4L2_CTRL_FLAG_NEXT_COMPOUND);
-            for (const CtrlInfo& x : kCtrls)
-                if (x.id > after && control(d, x.id) && (!c || x.id < c->id)) c = &x;
-        } else {
-            c = control(d, q->id);
-        }
-        if (!c) return fail(EINVAL);
-        std::memset(q, 0, sizeof *q);
-        q->id = c->id;
-        q->type = c->type;
-        copyText(q->name, sizeof q->name, c->name);
-        q->minimum = c->min;
-        q->maximum = c->max;
-        q->step = 1;
-        q->default_value = c->def;
-        return 0;
-    }
-    case VIDIOC_G_CTRL:
-    case VIDIOC_S_CTRL: {
-        auto* c = static_cast<v4l2_control*>(arg);
-        const CtrlInfo* info = control(d, c->id);
-        if (!info) return fail(EINVAL);
-        if (req == VIDIOC_G_CTRL) {
-            c->value = *controlValue(d, c->id);
+        case VIDIOC_QUERYCAP: {
+            auto* cap = static_cast<v4l2_capability*>(arg);
+            std::memset(cap, 0, sizeof *cap);
+            copyText(cap->driver, sizeof cap->driver, "hotgauge_fake");
+            copyText(cap->card, sizeof cap->card, "hotgauge fake camera " + d.cfg.path);
+            copyText(cap->bus_info, sizeof cap->bus_info, "platform:hotgauge-fake");
+            cap->version = (6u << 16) | (1u << 8);
+            cap->device_caps = V4L2_CAP_VIDEO_CAPTURE | (d.cfg.streaming ? V4L2_CAP_STREAMING : 0);
+            cap->capabilities = cap->device_caps | V4L2_CAP_DEVICE_CAPS;
             return 0;
         }
-        if (c->value < info->min || c->value > info->max) return fail(ERANGE);
-        *controlValue(d, c->id) = c->value;
-        return 0;
-    }
-    case VIDIOC_REQBUFS: {
-        auto* r = static_cast<v4l2_requestbuffers*>(arg);
-        if (r->type != V4L2_BUF_TYPE_VIDEO_CAPTURE || r->memory != V4L2_MEMORY_MMAP) return fail(EINVAL);
-        if (d.owner && d.owner != &h && !d.owner->dead()) return fail(EBUSY);
-        if (h.streaming && r->count > 0) return fail(EBUSY);
-        freeBuffers(h);
-        r->capabilities = V4L2_BUF_CAP_SUPPORTS_MMAP | V4L2_BUF_CAP_SUPPORTS_ORPHANED_BUFS;
-        if (r->count == 0) return 0;
-        r->count = std::clamp(r->count, 2u, 32u);
-        const std::size_t page = static_cast<std::size_t>(sysconf(_SC_PAGESIZE));
-        h.stride = (d.sizeImage + page - 1) / page * page;
-        h.mapped = h.stride * r->count;
-        h.memfd = memfd_create("hotgauge-fake-v4l2", MFD_CLOEXEC);
-        if (h.memfd < 0) return -1;
-        if (ftruncate(h.memfd, static_cast<off_t>(h.mapped)) != 0) {
-            const int e = errno;
-            freeBuffers(h);
-            return fail(e);
+        case VIDIOC_ENUM_FMT: {
+            auto* f = static_cast<v4l2_fmtdesc*>(arg);
+            if (f->type != V4L2_BUF_TYPE_VIDEO_CAPTURE || f->index >= d.cfg.formats.size())
+                return fail(EINVAL);
+            const std::uint32_t fourcc = d.cfg.formats[f->index];
+            f->pixelformat = fourcc;
+            f->flags = fourcc == V4L2_PIX_FMT_MJPEG ? V4L2_FMT_FLAG_COMPRESSED : 0;
+            copyText(f->description, sizeof f->description,
+                     fourcc == V4L2_PIX_FMT_GREY   ? "8-bit Greyscale"
+                     : fourcc == V4L2_PIX_FMT_Y16  ? "16-bit Greyscale"
+                     : fourcc == V4L2_PIX_FMT_YUYV ? "YUYV 4:2:2"
+                                                   : "Motion-JPEG");
+            return 0;
         }
-        void* p = real().mmap(nullptr, h.mapped, PROT_READ | PROT_WRITE, MAP_SHARED, h.memfd, 0);
-        if (p == MAP_FAILED) {
-            const int e = errno;
-            h.base = nullptr;
-            freeBuffers(h);
-            return fail(e);
+        case VIDIOC_G_FMT:
+        case VIDIOC_S_FMT:
+        case VIDIOC_TRY_FMT: {
+            auto* f = static_cast<v4l2_format*>(arg);
+            if (f->type != V4L2_BUF_TYPE_VIDEO_CAPTURE) return fail(EINVAL);
+            if (req == VIDIOC_G_FMT) {
+                std::memset(&f->fmt.pix, 0, sizeof f->fmt.pix);
+                f->fmt.pix.width = d.width;
+                f->fmt.pix.height = d.height;
+                f->fmt.pix.pixelformat = d.fourcc;
+            }
+            negotiate(d, f->fmt.pix);
+            if (req == VIDIOC_S_FMT) {
+                if (d.owner && !d.owner->dead()) return fail(EBUSY);  // buffers exist: vb2_is_busy
+                d.setFormat(f->fmt.pix.width, f->fmt.pix.height, f->fmt.pix.pixelformat);
+            }
+            return 0;
         }
-        h.base = static_cast<std::uint8_t*>(p);
-        h.bufs.assign(r->count, Buffer{});
-        d.owner = &h;
-        return 0;
-    }
-    case VIDIOC_QUERYBUF: {
-        auto* b = static_cast<v4l2_buffer*>(arg);
-        if (b->type != V4L2_BUF_TYPE_VIDEO_CAPTURE || b->index >= h.bufs.size()) return fail(EINVAL);
-        describe(h, b->index, *b);
-        return 0;
-    }
-    case VIDIOC_QBUF: {
-        auto* b = static_cast<v4l2_buffer*>(arg);
-        if (b->type != V4L2_BUF_TYPE_VIDEO_CAPTURE || b->memory != V4L2_MEMORY_MMAP || b->index >= h.bufs.size())
-            return fail(EINVAL);
-        Buffer& x = h.bufs[b->index];
-        if (x.queued || x.done) return fail(EINVAL);
-        x.queued = true;
-        h.incoming.push_back(b->index);
-        if (h.streaming) h.queuedSinceStreamOn = true;
-        describe(h, b->index, *b);
-        return 0;
-    }
-    case VIDIOC_DQBUF: {
-        auto* b = static_cast<v4l2_buffer*>(arg);
-        if (b->type != V4L2_BUF_TYPE_VIDEO_CAPTURE || b->memory != V4L2_MEMORY_MMAP) return fail(EINVAL);
-        if (!h.streaming) return fail(EINVAL);
-        for (;;) {
-            if (h.dead()) return fail(ENODEV);
-            pump(h, nowNs());
-            if (h.bogusPending > 0) {
-                --h.bogusPending;
-                std::memset(b, 0, sizeof *b);
-                b->index = static_cast<std::uint32_t>(h.bufs.size()) + 3;
-                b->type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
-                b->memory = V4L2_MEMORY_MMAP;
-                b->flags = d.cfg.clockFlag;
+        case VIDIOC_G_PARM:
+        case VIDIOC_S_PARM: {
+            auto* p = static_cast<v4l2_streamparm*>(arg);
+            if (p->type != V4L2_BUF_TYPE_VIDEO_CAPTURE) return fail(EINVAL);
+            if (req == VIDIOC_S_PARM) {
+                if (!d.cfg.timeperframe) return fail(ENOTTY);
+                const v4l2_fract want = p->parm.capture.timeperframe;
+                if (d.cfg.grantFps > 0.0) {
+                    d.timePerFrame = {1000, static_cast<std::uint32_t>(std::lround(d.cfg.grantFps * 1000.0))};
+                } else if (want.numerator != 0 && want.denominator != 0) {
+                    const double fps =
+                        std::clamp(static_cast<double>(want.denominator) / want.numerator, 0.1, 10000.0);
+                    d.timePerFrame = {1000, static_cast<std::uint32_t>(std::lround(fps * 1000.0))};
+                }
+            }
+            std::memset(&p->parm.capture, 0, sizeof p->parm.capture);
+            p->parm.capture.capability = d.cfg.timeperframe ? V4L2_CAP_TIMEPERFRAME : 0;
+            p->parm.capture.timeperframe = d.timePerFrame;
+            return 0;
+        }
+        case VIDIOC_QUERYCTRL: {
+            auto* q = static_cast<v4l2_queryctrl*>(arg);
+            const CtrlInfo* c = nullptr;
+            if (q->id & V4L2_CTRL_FLAG_NEXT_CTRL) {
+                const std::uint32_t after =
+                    q->id & ~(V4L2_CTRL_FLAG_NEXT_CTRL | V4L2_CTRL_FLAG_NEXT_COMPOUND);
+                for (const CtrlInfo& x : kCtrls)
+                    if (x.id > after && control(d, x.id) && (!c || x.id < c->id)) c = &x;
+            } else {
+                c = control(d, q->id);
+            }
+            if (!c) return fail(EINVAL);
+            std::memset(q, 0, sizeof *q);
+            q->id = c->id;
+            q->type = c->type;
+            copyText(q->name, sizeof q->name, c->name);
+            q->minimum = c->min;
+            q->maximum = c->max;
+            q->step = 1;
+            q->default_value = c->def;
+            return 0;
+        }
+        case VIDIOC_G_CTRL:
+        case VIDIOC_S_CTRL: {
+            auto* c = static_cast<v4l2_control*>(arg);
+            const CtrlInfo* info = control(d, c->id);
+            if (!info) return fail(EINVAL);
+            if (req == VIDIOC_G_CTRL) {
+                c->value = *controlValue(d, c->id);
                 return 0;
             }
-            if (!h.outgoing.empty()) {
-                const std::uint32_t index = h.outgoing.front();
-                h.outgoing.pop_front();
-                h.bufs[index].done = false;
-                describe(h, index, *b);
-                return 0;
-            }
-            if (h.nonblocking) return fail(EAGAIN);
-            if (h.incoming.empty()) return fail(EINVAL);  // would wait forever
-            const std::int64_t waitNs = std::clamp<std::int64_t>(h.nextDueNs - nowNs(), 0, 20'000'000);
-            const int fd = h.fd;
-            const Handle* self = &h;
-            lock.unlock();
-            const timespec ts{0, static_cast<long>(waitNs)};
-            nanosleep(&ts, nullptr);
-            lock.lock();
-            tick(state());
-            if (handleOf(state(), fd) != self) return fail(EBADF);  // closed by another thread meanwhile
+            if (c->value < info->min || c->value > info->max) return fail(ERANGE);
+            *controlValue(d, c->id) = c->value;
+            return 0;
         }
-    }
-    case VIDIOC_STREAMON: {
-        const int* type = static_cast<const int*>(arg);
-        if (*type != V4L2_BUF_TYPE_VIDEO_CAPTURE || h.bufs.empty()) return fail(EINVAL);
-        if (h.streaming) return 0;
-        h.streaming = true;
-        h.frameIndex = 0;
-        h.nextDueNs = nowNs() + d.periodNs();
-        h.stallDone = h.unplugDone = false;
-        h.bogusPending = 0;
-        h.queuedSinceStreamOn = !h.incoming.empty();
-        ++d.streamsStarted;
-        h.faultsOn = !d.cfg.once || d.streamsStarted == 1;
-        return 0;
-    }
-    case VIDIOC_STREAMOFF: {
-        const int* type = static_cast<const int*>(arg);
-        if (*type != V4L2_BUF_TYPE_VIDEO_CAPTURE) return fail(EINVAL);
-        h.streaming = false;
-        h.incoming.clear();
-        h.outgoing.clear();
-        for (Buffer& x : h.bufs) x.queued = x.done = false;
-        return 0;
-    }
-    default: return fail(ENOTTY);
+        case VIDIOC_REQBUFS: {
+            auto* r = static_cast<v4l2_requestbuffers*>(arg);
+            if (r->type != V4L2_BUF_TYPE_VIDEO_CAPTURE || r->memory != V4L2_MEMORY_MMAP) return fail(EINVAL);
+            if (d.owner && d.owner != &h && !d.owner->dead()) return fail(EBUSY);
+            if (h.streaming && r->count > 0) return fail(EBUSY);
+            freeBuffers(h);
+            r->capabilities = V4L2_BUF_CAP_SUPPORTS_MMAP | V4L2_BUF_CAP_SUPPORTS_ORPHANED_BUFS;
+            if (r->count == 0) return 0;
+            r->count = std::clamp(r->count, 2u, 32u);
+            const std::size_t page = static_cast<std::size_t>(sysconf(_SC_PAGESIZE));
+            h.stride = (d.sizeImage + page - 1) / page * page;
+            h.mapped = h.stride * r->count;
+            h.memfd = memfd_create("hotgauge-fake-v4l2", MFD_CLOEXEC);
+            if (h.memfd < 0) return -1;
+            if (ftruncate(h.memfd, static_cast<off_t>(h.mapped)) != 0) {
+                const int e = errno;
+                freeBuffers(h);
+                return fail(e);
+            }
+            void* p = real().mmap(nullptr, h.mapped, PROT_READ | PROT_WRITE, MAP_SHARED, h.memfd, 0);
+            if (p == MAP_FAILED) {
+                const int e = errno;
+                h.base = nullptr;
+                freeBuffers(h);
+                return fail(e);
+            }
+            h.base = static_cast<std::uint8_t*>(p);
+            h.bufs.assign(r->count, Buffer{});
+            d.owner = &h;
+            return 0;
+        }
+        case VIDIOC_QUERYBUF: {
+            auto* b = static_cast<v4l2_buffer*>(arg);
+            if (b->type != V4L2_BUF_TYPE_VIDEO_CAPTURE || b->index >= h.bufs.size()) return fail(EINVAL);
+            describe(h, b->index, *b);
+            return 0;
+        }
+        case VIDIOC_QBUF: {
+            auto* b = static_cast<v4l2_buffer*>(arg);
+            if (b->type != V4L2_BUF_TYPE_VIDEO_CAPTURE || b->memory != V4L2_MEMORY_MMAP ||
+                b->index >= h.bufs.size())
+                return fail(EINVAL);
+            Buffer& x = h.bufs[b->index];
+            if (x.queued || x.done) return fail(EINVAL);
+            x.queued = true;
+            h.incoming.push_back(b->index);
+            if (h.streaming) h.queuedSinceStreamOn = true;
+            describe(h, b->index, *b);
+            return 0;
+        }
+        case VIDIOC_DQBUF: {
+            auto* b = static_cast<v4l2_buffer*>(arg);
+            if (b->type != V4L2_BUF_TYPE_VIDEO_CAPTURE || b->memory != V4L2_MEMORY_MMAP) return fail(EINVAL);
+            if (!h.streaming) return fail(EINVAL);
+            for (;;) {
+                if (h.dead()) return fail(ENODEV);
+                pump(h, nowNs());
+                if (h.bogusPending > 0) {
+                    --h.bogusPending;
+                    std::memset(b, 0, sizeof *b);
+                    b->index = static_cast<std::uint32_t>(h.bufs.size()) + 3;
+                    b->type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
+                    b->memory = V4L2_MEMORY_MMAP;
+                    b->flags = d.cfg.clockFlag;
+                    return 0;
+                }
+                if (!h.outgoing.empty()) {
+                    const std::uint32_t index = h.outgoing.front();
+                    h.outgoing.pop_front();
+                    h.bufs[index].done = false;
+                    describe(h, index, *b);
+                    return 0;
+                }
+                if (h.nonblocking) return fail(EAGAIN);
+                if (h.incoming.empty()) return fail(EINVAL);  // would wait forever
+                const std::int64_t waitNs = std::clamp<std::int64_t>(h.nextDueNs - nowNs(), 0, 20'000'000);
+                const int fd = h.fd;
+                const Handle* self = &h;
+                lock.unlock();
+                const timespec ts{0, static_cast<long>(waitNs)};
+                nanosleep(&ts, nullptr);
+                lock.lock();
+                tick(state());
+                if (handleOf(state(), fd) != self) return fail(EBADF);  // closed by another thread meanwhile
+            }
+        }
+        case VIDIOC_STREAMON: {
+            const int* type = static_cast<const int*>(arg);
+            if (*type != V4L2_BUF_TYPE_VIDEO_CAPTURE || h.bufs.empty()) return fail(EINVAL);
+            if (h.streaming) return 0;
+            h.streaming = true;
+            h.frameIndex = 0;
+            h.nextDueNs = nowNs() + d.periodNs();
+            h.stallDone = h.unplugDone = false;
+            h.bogusPending = 0;
+            h.queuedSinceStreamOn = !h.incoming.empty();
+            ++d.streamsStarted;
+            h.faultsOn = !d.cfg.once || d.streamsStarted == 1;
+            return 0;
+        }
+        case VIDIOC_STREAMOFF: {
+            const int* type = static_cast<const int*>(arg);
+            if (*type != V4L2_BUF_TYPE_VIDEO_CAPTURE) return fail(EINVAL);
+            h.streaming = false;
+            h.incoming.clear();
+            h.outgoing.clear();
+            for (Buffer& x : h.bufs) x.queued = x.done = false;
+            return 0;
+        }
+        default:
+            return fail(ENOTTY);
     }
 }
 
@@ -1009,7 +1045,8 @@ short fakeRevents(Handle& h, short events, std::int64_t now, std::int64_t& wakeN
 
 int fakePoll(pollfd* fds, nfds_t nfds, int timeoutMs) {
     State& s = state();
-    const std::int64_t deadline = timeoutMs < 0 ? INT64_MAX : nowNs() + static_cast<std::int64_t>(timeoutMs) * 1'000'000;
+    const std::int64_t deadline =
+        timeoutMs < 0 ? INT64_MAX : nowNs() + static_cast<std::int64_t>(timeoutMs) * 1'000'000;
     thread_local std::vector<pollfd> realFds;
     thread_local std::vector<nfds_t> realIndex;
     for (;;) {
@@ -1033,8 +1070,10 @@ int fakePoll(pollfd* fds, nfds_t nfds, int timeoutMs) {
         }
         const std::int64_t now = nowNs();
         // Sleep in slices so a command in the control file is seen within 20 ms.
-        const std::int64_t waitNs = ready > 0 ? 0 : std::clamp<std::int64_t>(std::min(wake, deadline) - now, 0, 20'000'000);
-        const int r = real().poll(realFds.data(), realFds.size(), static_cast<int>((waitNs + 999'999) / 1'000'000));
+        const std::int64_t waitNs =
+            ready > 0 ? 0 : std::clamp<std::int64_t>(std::min(wake, deadline) - now, 0, 20'000'000);
+        const int r =
+            real().poll(realFds.data(), realFds.size(), static_cast<int>((waitNs + 999'999) / 1'000'000));
         if (r < 0) return r;
         for (std::size_t k = 0; k < realFds.size(); ++k) fds[realIndex[k]].revents = realFds[k].revents;
         ready += r;
@@ -1051,7 +1090,8 @@ bool fakeOpen(const char* path, int flags, int& result) {
     std::lock_guard lock(s.mu);
     refreshConfig(s);
     auto it = s.devices.find(path);
-    trace("open %s: %s (%zu devices configured)", path, it == s.devices.end() ? "not fake" : "fake", s.devices.size());
+    trace("open %s: %s (%zu devices configured)", path, it == s.devices.end() ? "not fake" : "fake",
+          s.devices.size());
     if (it == s.devices.end()) return false;
     tick(s);
     Device& d = *it->second;
@@ -1109,8 +1149,8 @@ void* mmapCommon(MmapFn fn, void* addr, size_t len, int prot, int flags, int fd,
         if (Handle* h = handleOf(s, fd)) {
             if (h->dead()) return (errno = ENODEV, MAP_FAILED);
             if (h->bufs.empty() || !(flags & MAP_SHARED) || off < 0 || h->stride == 0 ||
-                static_cast<std::size_t>(off) % h->stride != 0 || static_cast<std::size_t>(off) / h->stride >= h->bufs.size() ||
-                len > h->stride)
+                static_cast<std::size_t>(off) % h->stride != 0 ||
+                static_cast<std::size_t>(off) / h->stride >= h->bufs.size() || len > h->stride)
                 return (errno = EINVAL, MAP_FAILED);
             void* p = real().mmap(addr, len, prot, flags, h->memfd, off);
             if (p != MAP_FAILED) {
@@ -1179,7 +1219,9 @@ int openat64(int dirfd, const char* path, int flags, ...) {
     return openatCommon(real().openat64, dirfd, path, flags, mode);
 }
 
-int __openat_2(int dirfd, const char* path, int flags) { return openatCommon(real().openat, dirfd, path, flags, 0); }
+int __openat_2(int dirfd, const char* path, int flags) {
+    return openatCommon(real().openat, dirfd, path, flags, 0);
+}
 int __openat64_2(int dirfd, const char* path, int flags) {
     return openatCommon(real().openat64, dirfd, path, flags, 0);
 }

@@ -11,16 +11,15 @@
 namespace hotgauge::fakev4l2 {
 
 [[nodiscard]] constexpr std::uint8_t pattern8(int x, int y, std::uint32_t sequence) {
-    return static_cast<std::uint8_t>((static_cast<std::uint32_t>(x) + 2u * static_cast<std::uint32_t>(y) +
-                                      37u * sequence) &
-                                     0xFFu);
+    return static_cast<std::uint8_t>(
+        (static_cast<std::uint32_t>(x) + 2u * static_cast<std::uint32_t>(y) + 37u * sequence) & 0xFFu);
 }
 
 // Both bytes vary from pixel to pixel, so a byte-swapped or truncated sample cannot pass.
 [[nodiscard]] constexpr std::uint16_t pattern16(int x, int y, std::uint32_t sequence) {
-    return static_cast<std::uint16_t>((static_cast<std::uint32_t>(x) * 97u + static_cast<std::uint32_t>(y) * 301u +
-                                       sequence * 1009u) &
-                                      0xFFFFu);
+    return static_cast<std::uint16_t>(
+        (static_cast<std::uint32_t>(x) * 97u + static_cast<std::uint32_t>(y) * 301u + sequence * 1009u) &
+        0xFFFFu);
 }
 
 // YUYV chroma bytes: anything but the luma, so a converter that takes the wrong bytes is caught.

@@ -1,8 +1,7 @@
 // The log's line format: to a terminal or file with its own timestamp; to the journal (stderr is the
 // stream $JOURNAL_STREAM names) with the syslog priority prefix and no timestamp (io/log.h).
-#include <gtest/gtest.h>
-
 #include <fcntl.h>
+#include <gtest/gtest.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -71,7 +70,8 @@ TEST(Log, ToAFileOrAnotherStreamEachLineCarriesItsTime) {
         const std::string shape = "dddd-dd-dd dd:dd:dd.ddd ";
         if (l.size() != shape.size() + rest.size() || l.substr(shape.size()) != rest) return false;
         for (size_t i = 0; i < shape.size(); ++i)
-            if (shape[i] == 'd' ? !std::isdigit(static_cast<unsigned char>(l[i])) : l[i] != shape[i]) return false;
+            if (shape[i] == 'd' ? !std::isdigit(static_cast<unsigned char>(l[i])) : l[i] != shape[i])
+                return false;
         return true;
     };
     const std::string want[] = {"info  [probe] one", "warning [probe] two", "error [probe] three"};
@@ -81,8 +81,10 @@ TEST(Log, ToAFileOrAnotherStreamEachLineCarriesItsTime) {
         std::string l;
         int lines = 0;
         while (std::getline(text, l)) {
-            if (lines < 3) EXPECT_TRUE(timed(l, want[lines])) << l;
-            else EXPECT_EQ(l, "written straight");
+            if (lines < 3)
+                EXPECT_TRUE(timed(l, want[lines])) << l;
+            else
+                EXPECT_EQ(l, "written straight");
             ++lines;
         }
         EXPECT_EQ(lines, 4);

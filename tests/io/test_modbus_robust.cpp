@@ -1,7 +1,6 @@
 // The server under hostile and careless clients: malformed floods, slow drips, idle and excess connections,
 // clients that never read — while well-behaved pollers are answered, every time, correctly.
 #include <gtest/gtest.h>
-
 #include <sys/resource.h>
 
 #include <algorithm>
@@ -391,7 +390,8 @@ TEST(ModbusRobust, OutOfDescriptorsWaitsAndRecovers) {
     filler.pop_back();
     RawClient waiting(server.boundPort());  // the kernel completes the handshake; accept() gets EMFILE
     ASSERT_TRUE(waiting.connected());
-    for (int i = 0; i < 20; ++i) ASSERT_TRUE(served.readRegisters(3, 1, 1, 1, static_cast<uint16_t>(i)).has_value());
+    for (int i = 0; i < 20; ++i)
+        ASSERT_TRUE(served.readRegisters(3, 1, 1, 1, static_cast<uint16_t>(i)).has_value());
     EXPECT_EQ(server.stats().accepted, 1);
     for (int fd : filler) ::close(fd);
     ASSERT_EQ(setrlimit(RLIMIT_NOFILE, &saved), 0);

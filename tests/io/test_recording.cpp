@@ -19,7 +19,8 @@ namespace {
 namespace fs = std::filesystem;
 
 fs::path freshDir(const std::string& name) {
-    const fs::path d = fs::temp_directory_path() / ("hotgauge_test_" + name + "_" + std::to_string(::getpid()));
+    const fs::path d =
+        fs::temp_directory_path() / ("hotgauge_test_" + name + "_" + std::to_string(::getpid()));
     fs::remove_all(d);
     fs::create_directories(d);
     return d;
@@ -158,8 +159,8 @@ TEST(Recording, MissingAndCorruptFramesAreNamed) {
 TEST(Recording, VideoFilesWithFallbackFrameRate) {
     const fs::path d = freshDir("video");
     for (const char* side : {"left", "right"}) {
-        cv::VideoWriter vw((d / (std::string(side) + ".avi")).string(), cv::VideoWriter::fourcc('M', 'J', 'P', 'G'),
-                           25.0, {64, 48}, true);
+        cv::VideoWriter vw((d / (std::string(side) + ".avi")).string(),
+                           cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 25.0, {64, 48}, true);
         if (!vw.isOpened()) GTEST_SKIP() << "this OpenCV build cannot write MJPEG AVI";
         for (int i = 0; i < 5; ++i) vw.write(cv::Mat(48, 64, CV_8UC3, cv::Scalar(40 * i, 40 * i, 40 * i)));
     }
@@ -171,7 +172,7 @@ TEST(Recording, VideoFilesWithFallbackFrameRate) {
     EXPECT_EQ(r.stamps(Side::Left)[4].monoNs, 160'000'000);
     cv::Mat img;
     ASSERT_EQ(r.readFrame(Side::Right, 3, img), "");
-    EXPECT_NEAR(cv::mean(img)[0], 120.0, 4.0);  // MJPEG is lossy; the frame is the fourth
+    EXPECT_NEAR(cv::mean(img)[0], 120.0, 4.0);        // MJPEG is lossy; the frame is the fourth
     ASSERT_EQ(r.readFrame(Side::Right, 1, img), "");  // seeking back works
     EXPECT_NEAR(cv::mean(img)[0], 40.0, 4.0);
 }

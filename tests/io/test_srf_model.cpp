@@ -16,7 +16,8 @@ namespace {
 
 TEST(SrfModel, MissingAndCorruptFilesAreNamed) {
     std::shared_ptr<const measure::EdgeMapDetector> d;
-    EXPECT_NE(loadStructuredForest("/nonexistent/model.yml.gz", d).find("no such model file"), std::string::npos);
+    EXPECT_NE(loadStructuredForest("/nonexistent/model.yml.gz", d).find("no such model file"),
+              std::string::npos);
     const std::string junk = ::testing::TempDir() + "hotgauge_junk_model.yml";
     std::ofstream(junk) << "%YAML:1.0\nnot: a forest\n";
     const std::string err = loadStructuredForest(junk, d);
@@ -53,8 +54,8 @@ TEST(SrfModel, FindsTheEdgesOfABlurredBarWhenAModelIsAvailable) {
 // daemon exit with it, 78).
 TEST(SrfModel, ConfiguredModelFileIsParsedAndLoadedOrRefusedByName) {
     EXPECT_EQ(config::defaultConfig().measurement.srfModelFile, "");
-    const config::ConfigResult r =
-        config::loadConfigString("version: 1\nmeasurement:\n  srf_model_file: /nonexistent/forest.yml.gz\n", "t.yaml");
+    const config::ConfigResult r = config::loadConfigString(
+        "version: 1\nmeasurement:\n  srf_model_file: /nonexistent/forest.yml.gz\n", "t.yaml");
     ASSERT_TRUE(r.ok()) << r.error;
     EXPECT_EQ(r.config->measurement.srfModelFile, "/nonexistent/forest.yml.gz");
 

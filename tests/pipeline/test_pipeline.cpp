@@ -2,28 +2,26 @@
 // pair by pair, exact accounting of every frame under overload, prompt stop, and per-thread
 // progress that shows a stalled stage. Also run under ThreadSanitizer by scripts/test.
 #include <gtest/gtest.h>
+#include <spdlog/sinks/ostream_sink.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <map>
 #include <memory>
+#include <opencv2/core.hpp>
 #include <sstream>
 #include <thread>
-
-#include <unistd.h>
-
-#include <opencv2/core.hpp>
-#include <spdlog/sinks/ostream_sink.h>
 
 #include "core/measure/pairing.h"
 #include "core/synth/renderer.h"
 #include "core/synth/scene.h"
-#include "tests/support/synth_scenes.h"
 #include "io/log.h"
 #include "io/recording.h"
 #include "io/replay_source.h"
 #include "io/synthetic_source.h"
 #include "pipeline/pipeline.h"
 #include "pipeline/sinks.h"
+#include "tests/support/synth_scenes.h"
 
 namespace hotgauge::pipeline {
 namespace {
@@ -34,7 +32,7 @@ namespace fs = std::filesystem;
 // process (ctest runs each case as its own process), calibrated with the true intrinsics so the
 // slow intrinsics shots are not rendered.
 class PipelineTest : public ::testing::Test {
-protected:
+  protected:
     static void SetUpTestSuite() {
         cv::setNumThreads(1);  // the stages are the threads under test
         dir_ = ::testing::TempDir() + "hotgauge_pipeline_" + std::to_string(::getpid());
@@ -75,7 +73,8 @@ measure::MeasurementEngine* PipelineTest::engine_ = nullptr;
 
 std::vector<measure::StampRef> refsOf(const std::vector<io::FrameStamp>& st) {
     std::vector<measure::StampRef> out;
-    for (size_t i = 0; i < st.size(); ++i) out.push_back({st[i].monoNs, st[i].index, static_cast<std::int64_t>(i)});
+    for (size_t i = 0; i < st.size(); ++i)
+        out.push_back({st[i].monoNs, st[i].index, static_cast<std::int64_t>(i)});
     return out;
 }
 
@@ -188,7 +187,11 @@ TEST_F(PipelineTest, LiveOverloadAccountsForEveryFrameOffered) {
                     cv::Mat img;
                     ASSERT_EQ(reader.readFrame(side, i, img), "");
                     const std::int64_t index = pass * spec_->timing.frames + st.index;
-                    ASSERT_EQ(writer.writeFrame(side, {index, 1'000'000'000 + index * 2'000'000 + sideIndex(side) * 100'000}, img), "");
+                    ASSERT_EQ(
+                        writer.writeFrame(
+                            side, {index, 1'000'000'000 + index * 2'000'000 + sideIndex(side) * 100'000},
+                            img),
+                        "");
                 }
         ASSERT_EQ(writer.finish({}), "");
     }
@@ -231,7 +234,8 @@ TEST_F(PipelineTest, StopsPromptlyWithLiveSourcesAndEveryThreadBeats) {
     Pipeline pipe(engine(), std::move(src), PipelineOptions{}, {&latest});
     pipe.start();
     // Wait (generously: the machine is shared) for a few measurements.
-    for (int i = 0; i < 600 && latest.latest().sequence < 3; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    for (int i = 0; i < 600 && latest.latest().sequence < 3; ++i)
+        std::this_thread::sleep_for(std::chrono::milliseconds(100));
     // Every thread turns again (a capture thread only between two renders, which take long under
     // a sanitizer: wait for it, generously).
     const auto b0 = pipe.beats();
@@ -249,7 +253,8 @@ TEST_F(PipelineTest, StopsPromptlyWithLiveSourcesAndEveryThreadBeats) {
     EXPECT_GE(latest.latest().sequence, 3u);
     EXPECT_TRUE(latest.lastValid().m.valid);
     EXPECT_NEAR(latest.lastValid().m.diameterMm, spec_->bar.diameterMm, 1.0);
-    for (int t = 0; t < kThreadCount; ++t) EXPECT_GT(b1[static_cast<size_t>(t)], b0[static_cast<size_t>(t)]) << threadName(t);
+    for (int t = 0; t < kThreadCount; ++t)
+        EXPECT_GT(b1[static_cast<size_t>(t)], b0[static_cast<size_t>(t)]) << threadName(t);
     EXPECT_FALSE(pipe.finished());  // live sources never finish
 }
 

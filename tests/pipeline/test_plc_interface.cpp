@@ -78,7 +78,8 @@ std::vector<std::uint16_t> productWords(const Fixture& fx, float nominal) {
 }
 
 TEST(PlcInterface, MeasurementBlockCarriesTheValuesAndStatus) {
-    for (io::WordOrder order : {io::WordOrder::ABCD, io::WordOrder::CDAB, io::WordOrder::BADC, io::WordOrder::DCBA}) {
+    for (io::WordOrder order :
+         {io::WordOrder::ABCD, io::WordOrder::CDAB, io::WordOrder::BADC, io::WordOrder::DCBA}) {
         Fixture fx(order);
         EXPECT_TRUE(std::isnan(fx.f(reg::kDiameter)));  // nothing measured yet
         EXPECT_EQ(regs(fx.table, reg::kAgeMs, 2), std::vector<std::uint16_t>({0xFFFF, 0xFFFF}));
@@ -127,7 +128,8 @@ TEST(PlcInterface, SetpointWritesAreValidatedAppliedAndPersisted) {
     const auto neg = fx.floatWords(-1.0f);
     EXPECT_EQ(fx.table.write(reg::kTolMinus, neg), 3);
     EXPECT_FLOAT_EQ(fx.f(reg::kTolMinus), 0.5f);
-    EXPECT_EQ(fx.table.write(reg::kNominal, std::vector<std::uint16_t>{0x4316}), 3);  // FC 06 of a float's high word
+    EXPECT_EQ(fx.table.write(reg::kNominal, std::vector<std::uint16_t>{0x4316}),
+              3);  // FC 06 of a float's high word
     EXPECT_FLOAT_EQ(fx.f(reg::kNominal), 150.0f);
     EXPECT_EQ(fx.table.write(reg::kAcknowledge, std::vector<std::uint16_t>{2}), 3);
     EXPECT_EQ(fx.table.write(reg::kAcknowledge, std::vector<std::uint16_t>{0}), 3);  // only 1 acknowledges
@@ -151,7 +153,7 @@ TEST(PlcInterface, LatchedAlarmIsAcknowledgedThroughRegister109) {
     EXPECT_EQ(fx.table.write(reg::kAcknowledge, std::vector<std::uint16_t>{1}), 0);
     EXPECT_FALSE(regs(fx.table, reg::kStatus, 1)[0] & kStatusUnder);
     EXPECT_EQ(regs(fx.table, reg::kAcknowledge, 1)[0], 0);  // a command: reads back 0
-    EXPECT_TRUE(fx.persisted.empty());  // acknowledging changes no setpoint
+    EXPECT_TRUE(fx.persisted.empty());                      // acknowledging changes no setpoint
 }
 
 TEST(PlcInterface, HeartbeatAdvancesWithoutMeasurementsAndAgeGrows) {

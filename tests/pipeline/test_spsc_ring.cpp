@@ -49,8 +49,10 @@ TEST(SpscRing, TwoThreadsPassEveryValueOnceInOrder) {
     std::uint64_t refused = 0;
     std::thread producer([&] {
         for (std::uint64_t i = 0; i < kCount;) {
-            if (r.tryPush(i)) ++i;
-            else ++refused, std::this_thread::yield();
+            if (r.tryPush(i))
+                ++i;
+            else
+                ++refused, std::this_thread::yield();
         }
     });
     std::uint64_t expect = 0, sum = 0;

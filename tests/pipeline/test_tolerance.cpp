@@ -27,7 +27,7 @@ TEST(ToleranceAlarms, RaiseOnlyAfterTheDebounceCountOfConsecutiveValidMeasuremen
     EXPECT_EQ(a.update(true, 190.0, sp), 0u);  // back inside: the run starts again
     EXPECT_EQ(a.update(true, 188.5, sp), 0u);
     EXPECT_EQ(a.update(true, 188.5, sp), 0u);
-    EXPECT_EQ(a.update(false, 0.0, sp), 0u);   // not valid: no news about the bar, run broken
+    EXPECT_EQ(a.update(false, 0.0, sp), 0u);  // not valid: no news about the bar, run broken
     EXPECT_EQ(a.update(true, 188.5, sp), 0u);
     EXPECT_EQ(a.update(true, 188.5, sp), 0u);
     EXPECT_EQ(a.update(true, 188.5, sp), kUnder);  // third in a row

@@ -20,8 +20,12 @@ void* __libc_memalign(size_t, size_t);
 void* malloc(size_t n) { return hotgauge::testsupport::onHeapAllocation(), __libc_malloc(n); }
 void* calloc(size_t k, size_t n) { return hotgauge::testsupport::onHeapAllocation(), __libc_calloc(k, n); }
 void* realloc(void* p, size_t n) { return hotgauge::testsupport::onHeapAllocation(), __libc_realloc(p, n); }
-void* memalign(size_t a, size_t n) { return hotgauge::testsupport::onHeapAllocation(), __libc_memalign(a, n); }
-void* aligned_alloc(size_t a, size_t n) { return hotgauge::testsupport::onHeapAllocation(), __libc_memalign(a, n); }
+void* memalign(size_t a, size_t n) {
+    return hotgauge::testsupport::onHeapAllocation(), __libc_memalign(a, n);
+}
+void* aligned_alloc(size_t a, size_t n) {
+    return hotgauge::testsupport::onHeapAllocation(), __libc_memalign(a, n);
+}
 int posix_memalign(void** out, size_t a, size_t n) {
     hotgauge::testsupport::onHeapAllocation();
     void* p = __libc_memalign(a, n);

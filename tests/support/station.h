@@ -25,8 +25,9 @@ inline std::string station() {
     namespace fs = std::filesystem;
     if (const char* shared = std::getenv("HOTGAUGE_TEST_STATION")) {
         if (!fs::exists(fs::path(shared) / "ready")) {
-            ADD_FAILURE() << "HOTGAUGE_TEST_STATION=" << shared
-                          << " has no rendered station: the ctest fixture `render_station` failed or did not run";
+            ADD_FAILURE()
+                << "HOTGAUGE_TEST_STATION=" << shared
+                << " has no rendered station: the ctest fixture `render_station` failed or did not run";
             return "";
         }
         return shared;
@@ -54,7 +55,9 @@ inline bool copyFromStation(const std::string& part, const std::string& to) {
     if (from.empty()) return false;
     std::error_code ec;
     fs::create_directories(fs::path(to).parent_path(), ec);
-    if (!ec) fs::copy(fs::path(from) / part, to, fs::copy_options::recursive | fs::copy_options::overwrite_existing, ec);
+    if (!ec)
+        fs::copy(fs::path(from) / part, to,
+                 fs::copy_options::recursive | fs::copy_options::overwrite_existing, ec);
     if (ec) ADD_FAILURE() << "copying " << part << " of the test station to " << to << ": " << ec.message();
     return !ec;
 }

@@ -23,7 +23,8 @@ namespace fs = std::filesystem;
 // The scene the shared station rendered the calibration shots of (tests/support/station.h): its
 // `synthetic` section at the 1352x760 the station renders at. Truth for the tests below.
 SceneSpec smallScene() {
-    const config::ConfigResult loaded = config::loadConfigFile(testsupport::station() + "/turned_board/scene.yaml");
+    const config::ConfigResult loaded =
+        config::loadConfigFile(testsupport::station() + "/turned_board/scene.yaml");
     EXPECT_TRUE(loaded.ok()) << loaded.error;
     SceneSpec spec = loaded.ok() ? loaded.config->synthetic : SceneSpec{};
     synth::resizeCameras(spec, 1352, 760);
@@ -36,21 +37,21 @@ using testsupport::ToolRun;
 // The plant heights the station's boards were rendered at (the default station's).
 const std::string kHeights = " --low-height-mm 0 --high-height-mm 500";
 
-ToolRun runCalibrate(const std::string& args) {
-    return testsupport::runTool("calibrate " + args);
-}
+ToolRun runCalibrate(const std::string& args) { return testsupport::runTool("calibrate " + args); }
 
 class CalibrateTool : public ::testing::Test {
-protected:
+  protected:
     // One shots folder for the whole suite (per process), copied from the shared station.
     static void SetUpTestSuite() {
-        root_ = new std::string(::testing::TempDir() + "/hotgauge_calibrate_tool_" + std::to_string(::getpid()));
+        root_ =
+            new std::string(::testing::TempDir() + "/hotgauge_calibrate_tool_" + std::to_string(::getpid()));
         fs::remove_all(*root_);
         // The station's shots of off-centre principal points and a turned board, and a view
         // without a board: rejected and reported, not fatal.
         ASSERT_TRUE(testsupport::copyFromStation("turned_board/shots", *root_ + "/shots"));
         ASSERT_EQ(io::writeImage(io::shotsIntrinsicsDir(*root_ + "/shots", Side::Left) + "/999999.png",
-                                 cv::Mat(760, 1352, CV_8UC1, cv::Scalar(90))), "");
+                                 cv::Mat(760, 1352, CV_8UC1, cv::Scalar(90))),
+                  "");
     }
     static void TearDownTestSuite() {
         fs::remove_all(*root_);
@@ -80,11 +81,14 @@ std::string* CalibrateTool::root_ = nullptr;
 
 TEST_F(CalibrateTool, CalibratesRenderedShotsAndWritesAValidFile) {
     const std::string out = dir_ + "/cal.yaml";
-    const ToolRun r = runCalibrate("--shots '" + shots() + "' --out '" + out + "' --low-height-mm 800 --high-height-mm 1300");
+    const ToolRun r = runCalibrate("--shots '" + shots() + "' --out '" + out +
+                                   "' --low-height-mm 800 --high-height-mm 1300");
     ASSERT_EQ(r.exitCode, 0) << r.err << r.out;
     EXPECT_NE(r.out.find("reprojection RMS"), std::string::npos) << r.out;
-    EXPECT_NE(r.out.find("rejected intrinsics/left/999999.png: checkerboard of 9 x 6 inner corners not found"),
-              std::string::npos) << r.out;
+    EXPECT_NE(
+        r.out.find("rejected intrinsics/left/999999.png: checkerboard of 9 x 6 inner corners not found"),
+        std::string::npos)
+        << r.out;
     EXPECT_NE(r.err.find("left intrinsics 1/15"), std::string::npos) << "progress on stderr: " << r.err;
     EXPECT_EQ(r.err.find("WARNING"), std::string::npos) << r.err;
 
@@ -100,7 +104,8 @@ TEST_F(CalibrateTool, CalibratesRenderedShotsAndWritesAValidFile) {
         EXPECT_NEAR(g.cxPx / truth.intrinsics.cxPx, 1.0, 0.003);
         EXPECT_LE(cal.camera(s).intrinsicsRmsPx, 0.2);
         EXPECT_EQ(cal.camera(s).intrinsicsSource, "shots");
-        const cv::Vec3d want = calib::lowBoardToWorld().toCamera(lowToSynth.inverse().toCamera(truth.centreWorld()));
+        const cv::Vec3d want =
+            calib::lowBoardToWorld().toCamera(lowToSynth.inverse().toCamera(truth.centreWorld()));
         EXPECT_LT(cv::norm(cal.camera(s).centreWorldMm() - want), 8.0) << sideName(s);
         EXPECT_EQ(cal.camera(s).low.image, std::string("boards/low/") + sideName(s) + ".png");
     }
@@ -189,12 +194,13 @@ TEST_F(CalibrateTool, IntrinsicsFromTheConfigMakeIntrinsicsShotsOptional) {
         const Intrinsics t = synth::trueCamera(spec, side).intrinsics;
         cfg << "  " << sideName(side) << ":\n    width_px: 1352\n    height_px: 760\n    intrinsics:\n"
             << "      fx_px: " << t.fxPx << "\n      fy_px: " << t.fyPx << "\n      cx_px: " << t.cxPx
-            << "\n      cy_px: " << t.cyPx << "\n      k1: " << t.k1 << "\n      k2: " << t.k2 << "\n      p1: " << t.p1
-            << "\n      p2: " << t.p2 << "\n      k3: " << t.k3 << "\n";
+            << "\n      cy_px: " << t.cyPx << "\n      k1: " << t.k1 << "\n      k2: " << t.k2
+            << "\n      p1: " << t.p1 << "\n      p2: " << t.p2 << "\n      k3: " << t.k3 << "\n";
     }
     cfg.close();
     const std::string out = dir_ + "/cal.yaml";
-    const ToolRun r = runCalibrate("--shots '" + s + "' --out '" + out + "' --config '" + dir_ + "/station.yaml'");
+    const ToolRun r =
+        runCalibrate("--shots '" + s + "' --out '" + out + "' --config '" + dir_ + "/station.yaml'");
     ASSERT_EQ(r.exitCode, 0) << r.err;
     const config::CalibrationResult cr = config::loadCalibrationFile(out);
     ASSERT_TRUE(cr.ok()) << cr.error;
@@ -207,7 +213,8 @@ TEST_F(CalibrateTool, IntrinsicsFromTheConfigMakeIntrinsicsShotsOptional) {
     std::string text = readText(dir_ + "/station.yaml");
     text.replace(text.find("width_px: 1352"), 14, "width_px: 1600");
     std::ofstream(dir_ + "/other.yaml") << text;
-    const ToolRun bad = runCalibrate("--shots '" + s + "' --out '" + out + ".2' --config '" + dir_ + "/other.yaml'");
+    const ToolRun bad =
+        runCalibrate("--shots '" + s + "' --out '" + out + ".2' --config '" + dir_ + "/other.yaml'");
     EXPECT_EQ(bad.exitCode, 65) << bad.err;
     EXPECT_NE(bad.err.find("boards/low/left.png: image is 1352 x 760 px"), std::string::npos) << bad.err;
     EXPECT_FALSE(fs::exists(out + ".2"));
@@ -260,7 +267,8 @@ TEST_F(CalibrateTool, BlankBoardShotIsNamedAndNothingIsWritten) {
     std::ofstream(out) << "previous calibration\n";
     const ToolRun r = runCalibrate("--shots '" + s + "' --out '" + out + "'" + kHeights);
     EXPECT_EQ(r.exitCode, 1);
-    EXPECT_NE(r.err.find(blank + ": checkerboard of 9 x 6 inner corners not found"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find(blank + ": checkerboard of 9 x 6 inner corners not found"), std::string::npos)
+        << r.err;
     EXPECT_EQ(readText(out), "previous calibration\n");  // untouched
 }
 
@@ -317,7 +325,8 @@ TEST_F(CalibrateTool, CommandLineConfigAndOutputErrors) {
     EXPECT_EQ(r.exitCode, 66);
     EXPECT_NE(r.err.find("nowhere: no such shots folder"), std::string::npos) << r.err;
     std::ofstream(dir_ + "/broken.yaml") << "version: 1\nstation: [\n";
-    r = runCalibrate("--shots '" + shots() + "' --out '" + dir_ + "/cal.yaml' --config '" + dir_ + "/broken.yaml'");
+    r = runCalibrate("--shots '" + shots() + "' --out '" + dir_ + "/cal.yaml' --config '" + dir_ +
+                     "/broken.yaml'");
     EXPECT_EQ(r.exitCode, 78);
     EXPECT_NE(r.err.find("broken.yaml"), std::string::npos) << r.err;
     r = runCalibrate("--shots '" + shots() + "' --out '" + dir_ + "/no/such/dir/cal.yaml'" + kHeights);

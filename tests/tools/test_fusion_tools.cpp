@@ -19,9 +19,10 @@ using testsupport::readText;
 using testsupport::runTool;
 
 class FusionTools : public ::testing::Test {
-protected:
+  protected:
     void SetUp() override {
-        dir_ = ::testing::TempDir() + "hotgauge_fusion_tools_" + ::testing::UnitTest::GetInstance()->current_test_info()->name();
+        dir_ = ::testing::TempDir() + "hotgauge_fusion_tools_" +
+               ::testing::UnitTest::GetInstance()->current_test_info()->name();
         fs::remove_all(dir_);
         fs::create_directories(dir_);
         cv::Mat a(120, 160, CV_8U, cv::Scalar(20)), b;
@@ -42,7 +43,8 @@ protected:
 TEST_F(FusionTools, EveryMethodFusesAndMetricsPrintsEveryKey) {
     for (const char* m : {"fft", "dwt2", "dwt4", "dwt16"}) {
         const std::string out = std::string("f_") + m + ".png";
-        const auto r = runTool(std::string("fuse --method ") + m + " " + p("a.png") + " " + p("b.png") + " --out " + p(out) + wisdom_);
+        const auto r = runTool(std::string("fuse --method ") + m + " " + p("a.png") + " " + p("b.png") +
+                               " --out " + p(out) + wisdom_);
         ASSERT_EQ(r.exitCode, 0) << m << ": " << r.err;
         const cv::Mat f = cv::imread(dir_ + "/" + out, cv::IMREAD_UNCHANGED);
         ASSERT_EQ(f.size(), cv::Size(160, 120)) << m;
@@ -54,21 +56,28 @@ TEST_F(FusionTools, EveryMethodFusesAndMetricsPrintsEveryKey) {
         EXPECT_EQ(j.out.front(), '{');
     }
     EXPECT_TRUE(fs::exists(dir_ + "/wisdom")) << "fft stores FFTW wisdom for the next start";
-    const auto text = runTool("metrics " + p("a.png") + " " + p("b.png") + " " + p("f_fft.png") + " --fmi-feature gradient");
+    const auto text = runTool("metrics " + p("a.png") + " " + p("b.png") + " " + p("f_fft.png") +
+                              " --fmi-feature gradient");
     ASSERT_EQ(text.exitCode, 0) << text.err;
     EXPECT_NE(text.out.find("FMI"), std::string::npos);
     EXPECT_NE(text.out.find("gradient"), std::string::npos);
 }
 
 TEST_F(FusionTools, BadInputsGetTheirExitCodes) {
-    EXPECT_EQ(runTool("fuse --method dwt8 " + p("a.png") + " " + p("b.png") + " --out " + p("x.png")).exitCode, 64);
+    EXPECT_EQ(
+        runTool("fuse --method dwt8 " + p("a.png") + " " + p("b.png") + " --out " + p("x.png")).exitCode, 64);
     EXPECT_EQ(runTool("fuse " + p("a.png") + " " + p("b.png")).exitCode, 64) << "--out is required";
     EXPECT_EQ(runTool("fuse " + p("a.png") + " " + p("nope.png") + " --out " + p("x.png")).exitCode, 66);
     EXPECT_EQ(runTool("fuse " + p("a.png") + " " + p("small.png") + " --out " + p("x.png")).exitCode, 65);
     EXPECT_EQ(runTool("metrics " + p("a.png") + " " + p("b.png")).exitCode, 64);
     EXPECT_EQ(runTool("metrics " + p("a.png") + " " + p("b.png") + " " + p("small.png")).exitCode, 65);
-    EXPECT_EQ(runTool("metrics " + p("a.png") + " " + p("b.png") + " " + p("b.png") + " --fmi-feature dct").exitCode, 64);
-    EXPECT_EQ(runTool("evaluate --calibration " + p("none.yaml") + " --recording " + p("none") + " --report " + p("r")).exitCode, 66);
+    EXPECT_EQ(runTool("metrics " + p("a.png") + " " + p("b.png") + " " + p("b.png") + " --fmi-feature dct")
+                  .exitCode,
+              64);
+    EXPECT_EQ(runTool("evaluate --calibration " + p("none.yaml") + " --recording " + p("none") +
+                      " --report " + p("r"))
+                  .exitCode,
+              66);
 }
 
 TEST(EvaluateTool, WritesTheReportCsvAndFigureForASyntheticRecording) {
@@ -78,8 +87,9 @@ TEST(EvaluateTool, WritesTheReportCsvAndFigureForASyntheticRecording) {
     // The shared station's calibration and recording (tests/support/station.h), read in place.
     const std::string station = testsupport::station();
     ASSERT_FALSE(station.empty());
-    const auto r = runTool("evaluate --calibration " + quote(station + "/cal.yaml") + " --recording " + quote(station + "/recording") +
-                           " --frames 1 --report " + quote(dir + "/report") + " --wisdom " + quote(dir + "/wisdom"));
+    const auto r = runTool("evaluate --calibration " + quote(station + "/cal.yaml") + " --recording " +
+                           quote(station + "/recording") + " --frames 1 --report " + quote(dir + "/report") +
+                           " --wisdom " + quote(dir + "/wisdom"));
     ASSERT_EQ(r.exitCode, 0) << r.err;
     const std::string md = readText(dir + "/report/report.md");
     EXPECT_NE(md.find("Table 1"), std::string::npos);

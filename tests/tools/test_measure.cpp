@@ -1,14 +1,13 @@
 // `hotgauge synth` -> `calibrate` -> `measure` end to end through the real binary on a small
 // scene, and what each bad input gets.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <vector>
-
-#include <unistd.h>
 
 #include "tests/support/station.h"
 #include "tests/support/tool_run.h"
@@ -23,7 +22,7 @@ using testsupport::readText;
 using testsupport::runTool;
 
 class MeasureTool : public ::testing::Test {
-protected:
+  protected:
     // The shared station's small scene: 1352x760 cameras (focal scaled), 6 frames from cameras that
     // drop a frame now and then so pairing has work to do. One folder per process: ctest runs each
     // test case as its own process, in parallel.
@@ -79,24 +78,28 @@ TEST_F(MeasureTool, BadInputsGetClearErrorsAndNoCsv) {
     const std::string cal = quote(dir_ + "/cal.yaml"), rec = quote(dir_ + "/recording");
     // Missing arguments and unknown options: 64.
     EXPECT_EQ(runTool("measure --recording " + rec + " --csv " + quote(csv)).exitCode, 64);
-    EXPECT_EQ(runTool("measure --calibration " + cal + " --recording " + rec + " --csv x --speed 3").exitCode, 64);
+    EXPECT_EQ(runTool("measure --calibration " + cal + " --recording " + rec + " --csv x --speed 3").exitCode,
+              64);
     // Missing recording: 66, named.
-    auto r = runTool("measure --calibration " + cal + " --recording " + quote(dir_ + "/nowhere") + " --csv " + quote(csv));
+    auto r = runTool("measure --calibration " + cal + " --recording " + quote(dir_ + "/nowhere") + " --csv " +
+                     quote(csv));
     EXPECT_EQ(r.exitCode, 66);
     EXPECT_NE(r.err.find("nowhere: recording folder not found"), std::string::npos) << r.err;
     // No calibration file: 66.
-    r = runTool("measure --calibration " + quote(dir_ + "/none.yaml") + " --recording " + rec + " --csv " + quote(csv));
+    r = runTool("measure --calibration " + quote(dir_ + "/none.yaml") + " --recording " + rec + " --csv " +
+                quote(csv));
     EXPECT_EQ(r.exitCode, 66);
     EXPECT_NE(r.err.find("none.yaml: no such calibration file"), std::string::npos) << r.err;
     // A damaged calibration: 65, with file:line:column.
     std::ofstream(dir_ + "/broken_cal.yaml") << "format: hotgauge-calibration\nversion: 7\n";
-    r = runTool("measure --calibration " + quote(dir_ + "/broken_cal.yaml") + " --recording " + rec + " --csv " + quote(csv));
+    r = runTool("measure --calibration " + quote(dir_ + "/broken_cal.yaml") + " --recording " + rec +
+                " --csv " + quote(csv));
     EXPECT_EQ(r.exitCode, 65);
     EXPECT_NE(r.err.find("broken_cal.yaml:"), std::string::npos) << r.err;
     // A bad config: 78.
     std::ofstream(dir_ + "/bad.yaml") << "version: 1\nmeasurement:\n  virtual_board_count: 1\n";
-    r = runTool("measure --calibration " + cal + " --recording " + rec + " --csv " + quote(csv) + " --config " +
-                quote(dir_ + "/bad.yaml"));
+    r = runTool("measure --calibration " + cal + " --recording " + rec + " --csv " + quote(csv) +
+                " --config " + quote(dir_ + "/bad.yaml"));
     EXPECT_EQ(r.exitCode, 78);
     EXPECT_NE(r.err.find("measurement.virtual_board_count"), std::string::npos) << r.err;
     EXPECT_FALSE(fs::exists(csv));
@@ -111,8 +114,8 @@ TEST_F(MeasureTool, ABrokenFrameIsNamedAndNoDiameterIsWritten) {
     for (const auto& e : fs::directory_iterator(rec + "/right")) victim = e.path().string();
     fs::resize_file(victim, 100);
     const std::string csv = dir_ + "/broken.csv";
-    const auto r = runTool("measure --calibration " + quote(dir_ + "/cal.yaml") + " --recording " + quote(rec) +
-                           " --csv " + quote(csv));
+    const auto r = runTool("measure --calibration " + quote(dir_ + "/cal.yaml") + " --recording " +
+                           quote(rec) + " --csv " + quote(csv));
     EXPECT_EQ(r.exitCode, 65);
     EXPECT_NE(r.err.find(fs::path(victim).filename().string()), std::string::npos) << r.err;
     EXPECT_NE(r.err.find("cannot decode"), std::string::npos) << r.err;
@@ -127,7 +130,8 @@ TEST_F(MeasureTool, ACalibrationForOtherCamerasIsRefused) {
     const auto r = runTool("measure --calibration " + quote(dir_ + "/cal.yaml") + " --recording " +
                            quote(rec + "/recording") + " --csv " + quote(dir_ + "/other.csv"));
     EXPECT_EQ(r.exitCode, 65);
-    EXPECT_NE(r.err.find("676x380 but the calibration's left camera is 1352x760"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("676x380 but the calibration's left camera is 1352x760"), std::string::npos)
+        << r.err;
 }
 
 }  // namespace

@@ -18,11 +18,13 @@ namespace hotgauge::testing {
 
 namespace fs = std::filesystem;
 
-[[nodiscard]] inline bool fakeV4l2Loaded() { return dlsym(RTLD_DEFAULT, "hotgauge_fake_v4l2_loaded") != nullptr; }
+[[nodiscard]] inline bool fakeV4l2Loaded() {
+    return dlsym(RTLD_DEFAULT, "hotgauge_fake_v4l2_loaded") != nullptr;
+}
 
 // One folder per process: ctest runs the cases in parallel, each in its own process.
 class FakeCamera {
-public:
+  public:
     // Fresh file names for every instance: the shim tells files apart by name first.
     FakeCamera()
         : dir_(fs::temp_directory_path() / ("hotgauge_fakev4l2_" + std::to_string(::getpid()))),
@@ -50,7 +52,7 @@ public:
     [[nodiscard]] std::string control() const { return control_.string(); }
     [[nodiscard]] const fs::path& dir() const { return dir_; }
 
-private:
+  private:
     static int& instances() {
         static int n = 0;
         return n;
@@ -76,7 +78,7 @@ private:
 
 // Collects what the "v4l2" logger (the project's, io/log.h) says while it lives.
 class LogCapture {
-public:
+  public:
     LogCapture()
         : sink_(std::make_shared<spdlog::sinks::ringbuffer_sink_mt>(256)), logger_(io::moduleLogger("v4l2")) {
         logger_->sinks().push_back(sink_);
@@ -96,7 +98,7 @@ public:
         return n;
     }
 
-private:
+  private:
     std::shared_ptr<spdlog::sinks::ringbuffer_sink_mt> sink_;
     std::shared_ptr<spdlog::logger> logger_;
 };

@@ -55,7 +55,8 @@ double patternError(const cv::Mat& m, std::uint32_t sequence) {
     double sum = 0;
     for (int y = 0; y < m.rows; ++y)
         for (int x = 0; x < m.cols; ++x) {
-            const double want = m.depth() == CV_16U ? fakev4l2::pattern16(x, y, sequence) : fakev4l2::pattern8(x, y, sequence);
+            const double want = m.depth() == CV_16U ? fakev4l2::pattern16(x, y, sequence)
+                                                    : fakev4l2::pattern8(x, y, sequence);
             const double got = m.depth() == CV_16U ? m.at<std::uint16_t>(y, x) : m.at<std::uint8_t>(y, x);
             sum += std::abs(want - got);
         }
@@ -75,10 +76,10 @@ Grabbed grabOne(FrameSource& src, cv::Mat& out, int timeoutMs = kLong) {
 }
 
 class V4l2Fake : public ::testing::Test {
-protected:
+  protected:
     void SetUp() override {
-        ASSERT_TRUE(hotgauge::testing::fakeV4l2Loaded())
-            << "the fake V4L2 shim is not loaded: run through ctest or set LD_PRELOAD=" HOTGAUGE_FAKE_V4L2_LIB;
+        ASSERT_TRUE(hotgauge::testing::fakeV4l2Loaded()) << "the fake V4L2 shim is not loaded: run through "
+                                                            "ctest or set LD_PRELOAD=" HOTGAUGE_FAKE_V4L2_LIB;
     }
     FakeCamera cam;
 };
@@ -258,8 +259,8 @@ TEST_F(V4l2Fake, SequenceWrapsAt32BitsWithoutFalseDrops) {
         seen.push_back(g.info.sequence);
     }
     const std::int64_t s0 = 4294967290LL;
-    EXPECT_EQ(seen, (std::vector<std::int64_t>{s0, s0 + 1, s0 + 2, s0 + 3, s0 + 4, s0 + 5, s0 + 7, s0 + 8, s0 + 10,
-                                               s0 + 11}));
+    EXPECT_EQ(seen, (std::vector<std::int64_t>{s0, s0 + 1, s0 + 2, s0 + 3, s0 + 4, s0 + 5, s0 + 7, s0 + 8,
+                                               s0 + 10, s0 + 11}));
     EXPECT_EQ(src.counters().droppedFrames, 2);
 }
 
@@ -409,7 +410,8 @@ TEST_F(V4l2Fake, ScheduledUnplugAfterFiveFramesAndReplugByItself) {
         std::this_thread::sleep_for(std::chrono::milliseconds(50));
     }
     ASSERT_EQ(err, "");
-    for (int i = 0; i < 10; ++i) ASSERT_EQ(grabOne(src, out).status, GrabStatus::Frame) << "once=1: no second unplug";
+    for (int i = 0; i < 10; ++i)
+        ASSERT_EQ(grabOne(src, out).status, GrabStatus::Frame) << "once=1: no second unplug";
 }
 
 TEST_F(V4l2Fake, StallGivesTimeoutThenTheStreamResumes) {
@@ -511,7 +513,8 @@ struct Probe {
         v4l2_streamparm p{};
         p.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
         if (::ioctl(fd, VIDIOC_G_PARM, &p) != 0) return -1;
-        return static_cast<double>(p.parm.capture.timeperframe.denominator) / p.parm.capture.timeperframe.numerator;
+        return static_cast<double>(p.parm.capture.timeperframe.denominator) /
+               p.parm.capture.timeperframe.numerator;
     }
 };
 
@@ -663,7 +666,8 @@ TEST(V4l2Vivid, StreamsFromTheVividDriver) {
         if (fd < 0) continue;
         v4l2_capability cap{};
         const std::uint32_t want = V4L2_CAP_VIDEO_CAPTURE;
-        if (::ioctl(fd, VIDIOC_QUERYCAP, &cap) == 0 && std::string(reinterpret_cast<char*>(cap.driver)) == "vivid" &&
+        if (::ioctl(fd, VIDIOC_QUERYCAP, &cap) == 0 &&
+            std::string(reinterpret_cast<char*>(cap.driver)) == "vivid" &&
             (((cap.capabilities & V4L2_CAP_DEVICE_CAPS) ? cap.device_caps : cap.capabilities) & want))
             path = p;
         ::close(fd);
