@@ -5,6 +5,7 @@
 #include <netinet/in.h>
 #include <netinet/tcp.h>
 #include <poll.h>
+#include <pthread.h>
 #include <sys/eventfd.h>
 #include <sys/socket.h>
 #include <unistd.h>
@@ -284,7 +285,10 @@ void ModbusPusher::start() {
     if (m.thread.joinable()) return;
     m.wakeFd = ::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC);
     m.stopping = false;
-    m.thread = std::thread([&m] { m.run(); });
+    m.thread = std::thread([&m] {
+        pthread_setname_np(pthread_self(), "hg-plc-push");  // top -H, ps -L
+        m.run();
+    });
 }
 
 void ModbusPusher::stop() {

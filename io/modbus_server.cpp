@@ -7,6 +7,7 @@
 #include <netinet/in.h>
 #include <netinet/tcp.h>
 #include <poll.h>
+#include <pthread.h>
 #include <sys/eventfd.h>
 #include <sys/socket.h>
 #include <unistd.h>
@@ -531,7 +532,10 @@ std::string ModbusServer::start() {
     }
     m.log->info("serving Modbus TCP on {} (unit id {}, at most {} clients, idle timeout {} ms)",
                 o.bindAddress + ":" + std::to_string(m.port.load()), o.unitId, o.maxClients, o.idleTimeoutMs);
-    m.thread = std::thread([&m] { m.run(); });
+    m.thread = std::thread([&m] {
+        pthread_setname_np(pthread_self(), "hg-modbus");  // top -H, ps -L
+        m.run();
+    });
     return "";
 }
 

@@ -334,7 +334,10 @@ void PlcInterface::save() {
 
 void PlcInterface::startHeartbeat() {
     if (beating_.exchange(true)) return;
-    beat_ = std::thread([this] { beat(); });
+    beat_ = std::thread([this] {
+        pthread_setname_np(pthread_self(), "hg-heartbeat");
+        beat();
+    });
 }
 
 void PlcInterface::beat() {
