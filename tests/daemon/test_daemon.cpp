@@ -825,6 +825,28 @@ std::uint16_t reg16(int port, std::uint16_t addr) {
     return w ? (*w)[0] : 0;
 }
 
+// The CSV rows the disk could not take reach the PLC: health register 50-51 (uint32, ABCD) counts
+// them while the daemon writes into /dev/full (every write ENOSPC), and only grows.
+TEST_F(Daemon, RowsTheCsvCouldNotTakeAreCountedInTheHealthRegisters) {
+    ServingDaemon g(dir_, "csvfull", "output: {csv_file: /dev/full}\n", freePort());
+    ASSERT_TRUE(g.ready) << g.log();
+    auto notWritten = [&] {
+        io::testing::RawClient c(g.port);
+        const auto w = c.readRegisters(3, 50, 2);  // csv_rows_not_written (docs/registers.md)
+        return w ? (static_cast<std::uint32_t>((*w)[0]) << 16) | (*w)[1] : 0u;
+    };
+    std::uint32_t first = 0;
+    for (int i = 0; i < 100 && first == 0; ++i) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(100));
+        first = notWritten();
+    }
+    EXPECT_GT(first, 0u) << g.log();
+    std::this_thread::sleep_for(std::chrono::milliseconds(800));  // the replay goes on at 30 Hz
+    EXPECT_GT(notWritten(), first) << g.log();
+    EXPECT_TRUE(g.logs("could not write rows")) << g.log();
+    EXPECT_EQ(g.d.terminate(), 0);
+}
+
 // Item 10: what a PLC programmer checks on day one, read as docs/registers.md's recipe reads it.
 TEST_F(Daemon, FirstConnectionRecipeReadsIdentityAndTestPatternWithMbpollAndPymodbus) {
     for (const std::string order : {"ABCD", "CDAB"}) {
