@@ -26,10 +26,9 @@
 #include "io/mono_clock.h"
 #include "tests/daemon/notify_listener.h"
 #include "tests/modbus/raw_client.h"
+#include "tests/support/child_process.h"
 #include "tests/support/station.h"
 #include "tests/support/tool_run.h"
-
-extern char** environ;
 
 namespace hotgauge {
 namespace {
@@ -49,90 +48,18 @@ int countOf(const std::string& text, const std::string& what) {
     return n;
 }
 
-// A TCP port nobody listens on now (probed by binding it), different per process.
-int freePort() {
-    for (int p = 20000 + static_cast<int>(::getpid() % 20000);; p = p >= 60000 ? 20000 : p + 7) {
-        const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-        sockaddr_in a{};
-        a.sin_family = AF_INET;
-        a.sin_port = htons(static_cast<std::uint16_t>(p));
-        a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-        const bool ok = ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0;
-        ::close(fd);
-        if (ok) return p;
-    }
-}
-
-bool portAnswers(int port) {
-    const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-    sockaddr_in a{};
-    a.sin_family = AF_INET;
-    a.sin_port = htons(static_cast<std::uint16_t>(port));
-    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    const bool ok = ::connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0;
-    ::close(fd);
-    return ok;
-}
+using testsupport::freeLoopbackPort;
+using testsupport::loopbackPortAnswers;
 
 // hotgauged started in the background with extra environment; stderr to a file.
-class DaemonProcess {
-  public:
+struct DaemonProcess : testsupport::ChildProcess {
     DaemonProcess(const std::vector<std::string>& args, const std::vector<std::string>& env,
-                  const std::string& errPath) {
-        std::vector<std::string> argv{HOTGAUGE_DAEMON};
-        argv.insert(argv.end(), args.begin(), args.end());
-        std::vector<char*> cargv;
-        for (std::string& a : argv) cargv.push_back(a.data());
-        cargv.push_back(nullptr);
-        std::vector<std::string> envs(env);
-        for (char** e = environ; *e; ++e) envs.emplace_back(*e);
-        std::vector<char*> cenv;
-        for (std::string& e : envs) cenv.push_back(e.data());
-        cenv.push_back(nullptr);
-        posix_spawn_file_actions_t fa;
-        posix_spawn_file_actions_init(&fa);
-        posix_spawn_file_actions_addopen(&fa, 2, errPath.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-        posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
-        EXPECT_EQ(posix_spawn(&pid_, cargv[0], &fa, nullptr, cargv.data(), cenv.data()), 0);
-        posix_spawn_file_actions_destroy(&fa);
+                  const std::string& errPath)
+        : ChildProcess(withDaemon(args), streamsTo("/dev/null", errPath), env) {}
+    static std::vector<std::string> withDaemon(std::vector<std::string> args) {
+        args.insert(args.begin(), HOTGAUGE_DAEMON);
+        return args;
     }
-    ~DaemonProcess() {
-        if (pid_ > 0 && exitCode_ < 0) {
-            ::kill(pid_, SIGKILL);
-            ::waitpid(pid_, nullptr, 0);
-        }
-    }
-    // SIGTERM and the exit code (-1: killed by a signal, or not gone within the wait).
-    int terminate() {
-        ::kill(pid_, SIGTERM);
-        return wait(60);
-    }
-    void signal(int sig) { ::kill(pid_, sig); }
-    [[nodiscard]] pid_t pid() const { return pid_; }
-    [[nodiscard]] bool running() {
-        int status = 0;
-        if (exitCode_ >= 0) return false;
-        if (::waitpid(pid_, &status, WNOHANG) == pid_) {
-            exitCode_ = WIFEXITED(status) ? WEXITSTATUS(status) : 1000 + WTERMSIG(status);
-            return false;
-        }
-        return true;
-    }
-    int wait(int seconds) {
-        for (int i = 0; i < seconds * 20; ++i) {
-            int status = 0;
-            if (::waitpid(pid_, &status, WNOHANG) == pid_) {
-                exitCode_ = WIFEXITED(status) ? WEXITSTATUS(status) : 1000 + WTERMSIG(status);
-                return exitCode_;
-            }
-            std::this_thread::sleep_for(std::chrono::milliseconds(50));
-        }
-        return -1;
-    }
-
-  private:
-    pid_t pid_ = -1;
-    int exitCode_ = -1;
 };
 
 // A folder per process (ctest runs each case alone) holding a copy of the shared station.
@@ -158,7 +85,7 @@ TEST_F(Daemon, ReplayAtMaxPaceWritesTheSameCsvAsMeasure) {
     // Each daemon of the suite serves its own port: ctest runs the cases side by side.
     DaemonProcess d(
         {"--calibration", dir_ + "/cal.yaml", "--replay", dir_ + "/recording", "--pace", "max", "--csv",
-         dir_ + "/daemon.csv", "--modbus-bind", "127.0.0.1:" + std::to_string(freePort())},
+         dir_ + "/daemon.csv", "--modbus-bind", "127.0.0.1:" + std::to_string(freeLoopbackPort())},
         {}, dir_ + "/replay.err");
     ASSERT_EQ(d.wait(300), 0) << readText(dir_ + "/replay.err");
     const std::string want = readText(dir_ + "/measure.csv");
@@ -179,7 +106,7 @@ TEST_F(Daemon, ReplayAtMaxPaceBehindAStalledStageWritesEveryPair) {
     std::ofstream(dir_ + "/stall.yaml") << "version: 1\npairing: {max_wait_ms: 34}\n";
     DaemonProcess d({"--config", dir_ + "/stall.yaml", "--calibration", dir_ + "/cal.yaml", "--replay",
                      dir_ + "/recording", "--pace", "max", "--csv", dir_ + "/stall.csv", "--modbus-bind",
-                     "127.0.0.1:" + std::to_string(freePort())},
+                     "127.0.0.1:" + std::to_string(freeLoopbackPort())},
                     {"HOTGAUGE_TEST_STALL=register:0:1500"}, dir_ + "/stall.err");
     ASSERT_EQ(d.wait(300), 0) << readText(dir_ + "/stall.err");
     EXPECT_NE(readText(dir_ + "/stall.err").find("stalling the register stage"), std::string::npos)
@@ -203,9 +130,10 @@ TEST_F(Daemon, TheCsvIsAppendedAcrossRestartsAndAForeignOneIsRefused) {
     const std::string rows = once.substr(once.find('\n') + 1);
     const std::string csv = dir_ + "/append.csv";
     for (int run = 0; run < 2; ++run) {
-        DaemonProcess d({"--calibration", dir_ + "/cal.yaml", "--replay", dir_ + "/recording", "--pace",
-                         "max", "--csv", csv, "--modbus-bind", "127.0.0.1:" + std::to_string(freePort())},
-                        {}, dir_ + "/append.err");
+        DaemonProcess d(
+            {"--calibration", dir_ + "/cal.yaml", "--replay", dir_ + "/recording", "--pace", "max", "--csv",
+             csv, "--modbus-bind", "127.0.0.1:" + std::to_string(freeLoopbackPort())},
+            {}, dir_ + "/append.err");
         ASSERT_EQ(d.wait(300), 0) << readText(dir_ + "/append.err");
     }
     EXPECT_EQ(readText(csv), once + rows);
@@ -213,7 +141,7 @@ TEST_F(Daemon, TheCsvIsAppendedAcrossRestartsAndAForeignOneIsRefused) {
     const std::string foreign = dir_ + "/foreign.csv";
     std::ofstream(foreign) << "time;diameter\n1;190\n";
     DaemonProcess d({"--calibration", dir_ + "/cal.yaml", "--replay", dir_ + "/recording", "--pace", "max",
-                     "--csv", foreign, "--modbus-bind", "127.0.0.1:" + std::to_string(freePort())},
+                     "--csv", foreign, "--modbus-bind", "127.0.0.1:" + std::to_string(freeLoopbackPort())},
                     {}, dir_ + "/foreign.err");
     EXPECT_EQ(d.wait(120), 73);
     const std::string err = readText(dir_ + "/foreign.err");
@@ -241,7 +169,7 @@ TEST_F(Daemon, TheCsvIsRotatedAtItsSizeKeepingTheNewestFiles) {
     const std::string csv = dir_ + "/rotate.csv";
     DaemonProcess d({"--config", dir_ + "/rotate.yaml", "--calibration", dir_ + "/cal.yaml", "--replay",
                      dir_ + "/recording", "--pace", "max", "--csv", csv, "--modbus-bind",
-                     "127.0.0.1:" + std::to_string(freePort())},
+                     "127.0.0.1:" + std::to_string(freeLoopbackPort())},
                     {}, dir_ + "/rotate.err");
     ASSERT_EQ(d.wait(300), 0) << readText(dir_ + "/rotate.err");
     std::vector<std::string> kept;  // oldest file first
@@ -263,9 +191,10 @@ TEST_F(Daemon, TheCsvIsRotatedAtItsSizeKeepingTheNewestFiles) {
 // measures on, says so once, and counts every row it could not write in its summary (the STATUS
 // line says the same, from the same figures).
 TEST_F(Daemon, RowsTheDiskCannotTakeAreCountedAndSaidOnce) {
-    DaemonProcess d({"--calibration", dir_ + "/cal.yaml", "--replay", dir_ + "/recording", "--pace", "max",
-                     "--csv", "/dev/full", "--modbus-bind", "127.0.0.1:" + std::to_string(freePort())},
-                    {}, dir_ + "/full.err");
+    DaemonProcess d(
+        {"--calibration", dir_ + "/cal.yaml", "--replay", dir_ + "/recording", "--pace", "max", "--csv",
+         "/dev/full", "--modbus-bind", "127.0.0.1:" + std::to_string(freeLoopbackPort())},
+        {}, dir_ + "/full.err");
     ASSERT_EQ(d.wait(300), 0) << readText(dir_ + "/full.err");
     const std::string err = readText(dir_ + "/full.err");
     EXPECT_EQ(countOf(err, "could not write rows"), 1) << err;
@@ -338,7 +267,7 @@ struct FakeCameraDaemon {
             << csv << "}\n";
         process = std::make_unique<DaemonProcess>(
             std::vector<std::string>{"--config", dir + "/live.yaml", "--modbus-bind",
-                                     "127.0.0.1:" + std::to_string(freePort())},
+                                     "127.0.0.1:" + std::to_string(freeLoopbackPort())},
             std::vector<std::string>{std::string("LD_PRELOAD=") + HOTGAUGE_FAKE_V4L2_PRELOAD,
                                      "HOTGAUGE_FAKE_V4L2=" + conf, "HOTGAUGE_FAKE_V4L2_CONTROL=" + ctl},
             err);
@@ -494,7 +423,8 @@ std::string writeConfig(const std::string& path, const std::string& dir, const s
 // recorded pace into /dev/full, where every write fails with ENOSPC).
 TEST_F(Daemon, TheStatusLineCountsRowsTheCsvCouldNotTake) {
     testsupport::NotifyListener listener;
-    std::vector<std::string> args = serviceArgs(dir_, freePort(), writeConfig(dir_ + "/full.yaml", dir_));
+    std::vector<std::string> args =
+        serviceArgs(dir_, freeLoopbackPort(), writeConfig(dir_ + "/full.yaml", dir_));
     args.insert(args.end(), {"--csv", "/dev/full"});
     DaemonProcess d(args, {"NOTIFY_SOCKET=" + listener.notifySocket()}, dir_ + "/fullstatus.err");
     std::optional<std::string> status;
@@ -515,14 +445,14 @@ TEST_F(Daemon, TheStatusLineCountsRowsTheCsvCouldNotTake) {
 
 TEST_F(Daemon, NotifiesReadyOnlyOnceServingFeedsTheWatchdogAndStopsCleanly) {
     testsupport::NotifyListener listener;
-    const int port = freePort();
+    const int port = freeLoopbackPort();
     const std::int64_t periodUs = 4'000'000;
     DaemonProcess d(serviceArgs(dir_, port, writeConfig(dir_ + "/svc.yaml", dir_)),
                     {"NOTIFY_SOCKET=" + listener.notifySocket(), "WATCHDOG_USEC=" + std::to_string(periodUs)},
                     dir_ + "/svc.err");
     const auto ready = listener.waitFor("READY=1", std::chrono::seconds(120));
     ASSERT_TRUE(ready) << readText(dir_ + "/svc.err");
-    EXPECT_TRUE(portAnswers(port)) << "READY before the registers were served";
+    EXPECT_TRUE(loopbackPortAnswers(port)) << "READY before the registers were served";
     EXPECT_EQ(ready->senderPid, d.pid());
     // A run of watchdog pings: every gap at most half the period + 10 %.
     std::size_t from = 0;
@@ -556,7 +486,7 @@ TEST_F(Daemon, NotifiesReadyOnlyOnceServingFeedsTheWatchdogAndStopsCleanly) {
 TEST_F(Daemon, AStalledStageStopsTheWatchdogPings) {
     testsupport::NotifyListener listener;
     const std::int64_t periodUs = 2'000'000;
-    DaemonProcess d(serviceArgs(dir_, freePort(), writeConfig(dir_ + "/stall.yaml", dir_)),
+    DaemonProcess d(serviceArgs(dir_, freeLoopbackPort(), writeConfig(dir_ + "/stall.yaml", dir_)),
                     {"NOTIFY_SOCKET=" + listener.notifySocket(), "WATCHDOG_USEC=" + std::to_string(periodUs),
                      "HOTGAUGE_TEST_STALL=fuse:3000:60000"},
                     dir_ + "/stall.err");
@@ -587,7 +517,7 @@ TEST_F(Daemon, AStalledStageStopsTheWatchdogPings) {
 
 // Every bad config: exit 78, no READY, no port bound, no camera opened.
 TEST_F(Daemon, ABadConfigSendsNoReadyBindsNoPortAndOpensNoCamera) {
-    const int port = freePort();
+    const int port = freeLoopbackPort();
     const std::string live =
         "source: {camera_mode: v4l2}\ncameras:\n"
         "  left: {width_px: 1352, height_px: 760, device_path: /dev/video0}\n"
@@ -618,7 +548,7 @@ TEST_F(Daemon, ABadConfigSendsNoReadyBindsNoPortAndOpensNoCamera) {
         const std::string text = readText(err);
         EXPECT_NE(text.find(path + ":"), std::string::npos) << text;  // file (and line) named
         EXPECT_EQ(text.find("open /dev/video"), std::string::npos) << "a camera was opened: " << text;
-        EXPECT_FALSE(portAnswers(port));
+        EXPECT_FALSE(loopbackPortAnswers(port));
         EXPECT_FALSE(listener.waitFor("READY=1", std::chrono::milliseconds(200)));
     }
 }
@@ -629,7 +559,8 @@ TEST_F(Daemon, ReloadAppliesAGoodFileRefusesABadOneAndSurvivesAHundred) {
     testsupport::NotifyListener listener;
     const std::string cfg = writeConfig(dir_ + "/reload.yaml", dir_);
     const std::string err = dir_ + "/reload.err";
-    DaemonProcess d(serviceArgs(dir_, freePort(), cfg), {"NOTIFY_SOCKET=" + listener.notifySocket()}, err);
+    DaemonProcess d(serviceArgs(dir_, freeLoopbackPort(), cfg), {"NOTIFY_SOCKET=" + listener.notifySocket()},
+                    err);
     std::size_t at = 0;
     ASSERT_TRUE(listener.waitFor("READY=1", std::chrono::seconds(120), 0, &at)) << readText(err);
 
@@ -708,7 +639,7 @@ TEST_F(Daemon, ThirdPartyClientsReadTheMapInEveryWordOrderAndSetTheTolerance) {
     for (const std::string order : {"ABCD", "CDAB", "BADC", "DCBA"}) {
         SCOPED_TRACE(order);
         testsupport::NotifyListener listener;
-        const int port = freePort();
+        const int port = freeLoopbackPort();
         const std::string cfg =
             writeConfig(dir_ + "/plc-" + order + ".yaml", dir_,
                         "plc: {word_order_mode: " + order + "}\ntolerance: {debounce_count: 2}\n");
@@ -777,12 +708,12 @@ TEST_F(Daemon, ThirdPartyClientsReadTheMapInEveryWordOrderAndSetTheTolerance) {
         EXPECT_EQ(d.terminate(), 0) << readText(err);
     }
     // Nobody there: watch says so and exits 1.
-    const auto gone = runTool("watch --once --address 127.0.0.1:" + std::to_string(freePort()));
+    const auto gone = runTool("watch --once --address 127.0.0.1:" + std::to_string(freeLoopbackPort()));
     EXPECT_EQ(gone.exitCode, 1);
     EXPECT_NE(gone.err.find("cannot reach the gauge"), std::string::npos) << gone.err;
     // A restart keeps the PLC's setpoints.
     testsupport::NotifyListener listener;
-    const int port = freePort();
+    const int port = freeLoopbackPort();
     DaemonProcess d(serviceArgs(dir_, port, writeConfig(dir_ + "/plc-restart.yaml", dir_)),
                     {"NOTIFY_SOCKET=" + listener.notifySocket()}, dir_ + "/plc-restart.err");
     ASSERT_TRUE(listener.waitFor("READY=1", std::chrono::seconds(120)));
@@ -828,7 +759,7 @@ std::uint16_t reg16(int port, std::uint16_t addr) {
 // The CSV rows the disk could not take reach the PLC: health register 50-51 (uint32, ABCD) counts
 // them while the daemon writes into /dev/full (every write ENOSPC), and only grows.
 TEST_F(Daemon, RowsTheCsvCouldNotTakeAreCountedInTheHealthRegisters) {
-    ServingDaemon g(dir_, "csvfull", "output: {csv_file: /dev/full}\n", freePort());
+    ServingDaemon g(dir_, "csvfull", "output: {csv_file: /dev/full}\n", freeLoopbackPort());
     ASSERT_TRUE(g.ready) << g.log();
     auto notWritten = [&] {
         io::testing::RawClient c(g.port);
@@ -851,7 +782,8 @@ TEST_F(Daemon, RowsTheCsvCouldNotTakeAreCountedInTheHealthRegisters) {
 TEST_F(Daemon, FirstConnectionRecipeReadsIdentityAndTestPatternWithMbpollAndPymodbus) {
     for (const std::string order : {"ABCD", "CDAB"}) {
         SCOPED_TRACE(order);
-        ServingDaemon g(dir_, "first-" + order, "plc: {word_order_mode: " + order + "}\n", freePort());
+        ServingDaemon g(dir_, "first-" + order, "plc: {word_order_mode: " + order + "}\n",
+                        freeLoopbackPort());
         ASSERT_TRUE(g.ready) << g.log();
         // mbpoll counts from 1: -r 81 is register 80.
         const std::string ids = mbpoll(g.port, "-t 3 -r 81 -c 7 -1 127.0.0.1");
@@ -902,7 +834,7 @@ TEST_F(Daemon, FirstConnectionRecipeReadsIdentityAndTestPatternWithMbpollAndPymo
 // Item 11: a stopped daemon's heartbeat does not make up the ticks it missed, and the longest gap
 // of the last minute shows the stop.
 TEST_F(Daemon, HeartbeatCountsTicksServedAndTheGapRegisterShowsAStop) {
-    ServingDaemon g(dir_, "beat", "", freePort());
+    ServingDaemon g(dir_, "beat", "", freeLoopbackPort());
     ASSERT_TRUE(g.ready) << g.log();
     io::testing::RawClient c(g.port);
     auto read = [&](std::uint16_t a, std::uint16_t n) {
@@ -940,14 +872,14 @@ TEST_F(Daemon, HeartbeatCountsTicksServedAndTheGapRegisterShowsAStop) {
 TEST_F(Daemon, SetpointsThatCannotBeKeptAreNeverAcknowledged) {
     const std::string file = dir_ + "/state-is-a-file";
     std::ofstream(file) << "x";
-    const int port = freePort();
+    const int port = freeLoopbackPort();
     const std::string cfg = dir_ + "/state-file.yaml";
     std::ofstream(cfg) << "version: 1\nstation: {state_dir: " << file << "}\n";
     DaemonProcess bad(serviceArgs(dir_, port, cfg), {}, dir_ + "/state-file.err");
     EXPECT_EQ(bad.wait(120), 73);
     const std::string why = readText(dir_ + "/state-file.err");
     EXPECT_NE(why.find(file + " is not a folder"), std::string::npos) << why;
-    EXPECT_FALSE(portAnswers(port));
+    EXPECT_FALSE(loopbackPortAnswers(port));
 
     std::ofstream(cfg) << "version: 1\nstation: {state_dir: " << file << ", state_dir_mode: optional}\n";
     {
@@ -963,7 +895,7 @@ TEST_F(Daemon, SetpointsThatCannotBeKeptAreNeverAcknowledged) {
     }
 
     // A usable dir that stops being one while running: the save fails, the PLC hears 04.
-    ServingDaemon g(dir_, "state-lost", "", freePort());
+    ServingDaemon g(dir_, "state-lost", "", freeLoopbackPort());
     ASSERT_TRUE(g.ready) << g.log();
     EXPECT_FALSE(reg16(g.port, 6) & (1u << 10));
     EXPECT_EQ(reg16(g.port, 68), 1);
@@ -986,7 +918,7 @@ TEST_F(Daemon, SetpointsThatCannotBeKeptAreNeverAcknowledged) {
 // Item 6: the config's tolerance setpoints are defaults: a reload applies them until the PLC
 // writes, and then says that the PLC's stay.
 TEST_F(Daemon, ReloadedToleranceAppliesUntilThePlcWritesThenThePlcsSetpointsStay) {
-    ServingDaemon g(dir_, "reload-tol", "", freePort());
+    ServingDaemon g(dir_, "reload-tol", "", freeLoopbackPort());
     ASSERT_TRUE(g.ready) << g.log();
     const std::string cfg = dir_ + "/reload-tol.yaml";
     writeConfig(cfg, dir_, "tolerance: {nominal_mm: 200}\n");
@@ -1016,7 +948,7 @@ TEST_F(Daemon, DamagedSetpointsFilesAreKeptAsideNumberedAndQuotedSafely) {
     std::ofstream(state + "/setpoints.yaml") << good << "nominal_mm: 160\n";
     std::ofstream(state + "/setpoints.yaml.tmp.999999") << "half a save";
     {
-        ServingDaemon g(dir_, "bad-1", "", freePort());
+        ServingDaemon g(dir_, "bad-1", "", freeLoopbackPort());
         ASSERT_TRUE(g.ready) << g.log();
         EXPECT_NE(g.log().find("nominal_mm: duplicate key (first at line 3)"), std::string::npos) << g.log();
         EXPECT_NE(g.log().find("kept as " + state + "/setpoints.yaml.bad.1"), std::string::npos) << g.log();
@@ -1028,7 +960,7 @@ TEST_F(Daemon, DamagedSetpointsFilesAreKeptAsideNumberedAndQuotedSafely) {
     std::ofstream(state + "/setpoints.yaml")
         << good << "\"x\\n2026-01-01 00:00:00.000 error [plc] forged\": 1\n";
     {
-        ServingDaemon g(dir_, "bad-2", "", freePort());
+        ServingDaemon g(dir_, "bad-2", "", freeLoopbackPort());
         ASSERT_TRUE(g.ready) << g.log();
         const std::string log = g.log();
         EXPECT_NE(log.find("x\\n2026-01-01 00:00:00.000 error [plc] forged: unknown key"), std::string::npos)

@@ -23,11 +23,10 @@
 #include <utility>
 #include <vector>
 
+#include "tests/support/child_process.h"
 #include "tests/support/station.h"
 #include "tests/support/tool_run.h"
 #include "tools/exit_codes.h"
-
-extern char** environ;
 
 namespace hotgauge {
 namespace {
@@ -35,38 +34,11 @@ namespace {
 namespace fs = std::filesystem;
 using testsupport::readText;
 
-// A TCP port nobody listens on now, different per process (ctest runs cases side by side).
-int unusedPort() {
-    for (int p = 20003 + static_cast<int>(::getpid() % 20000);; p = p >= 60000 ? 20003 : p + 11) {
-        const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-        sockaddr_in a{};
-        a.sin_family = AF_INET;
-        a.sin_port = htons(static_cast<std::uint16_t>(p));
-        a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-        const bool ok = ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0;
-        ::close(fd);
-        if (ok) return p;
-    }
-}
-
-int connectTo(int port) {
-    const int fd = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
-    sockaddr_in a{};
-    a.sin_family = AF_INET;
-    a.sin_port = htons(static_cast<std::uint16_t>(port));
-    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    if (::connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0) {
-        ::close(fd);
-        return -1;
-    }
-    return fd;
-}
-
 // Everything a client receives after asking for holding registers 0..9 (unit 1), until the server
 // has been quiet for `quietMs` (bounded by 5 s): exactly the 29-byte answer when nothing else
 // reaches the socket.
 std::string readRegistersRaw(int port, int quietMs = 300) {
-    const int fd = connectTo(port);
+    const int fd = testsupport::connectLoopback(port);
     if (fd < 0) return "(no connection)";
     const std::uint8_t req[] = {0x12, 0x34, 0, 0, 0, 6, 1, 3, 0, 0, 0, 10};
     std::string got;
@@ -94,53 +66,14 @@ bool isTheRegistersAnswer(const std::string& r) {
            static_cast<std::uint8_t>(r[1]) == 0x34 && r[5] == 23 && r[6] == 1 && r[7] == 3 && r[8] == 20;
 }
 
-// hotgauged with fds 0..2 as `setup` leaves them (posix_spawn file actions).
-class Spawned {
-  public:
-    Spawned(const std::vector<std::string>& args,
-            const std::function<void(posix_spawn_file_actions_t&)>& setup) {
-        std::vector<std::string> argv{HOTGAUGE_DAEMON};
-        argv.insert(argv.end(), args.begin(), args.end());
-        std::vector<char*> cargv;
-        for (std::string& a : argv) cargv.push_back(a.data());
-        cargv.push_back(nullptr);
-        posix_spawn_file_actions_t fa;
-        posix_spawn_file_actions_init(&fa);
-        setup(fa);
-        EXPECT_EQ(posix_spawn(&pid_, cargv[0], &fa, nullptr, cargv.data(), environ), 0);
-        posix_spawn_file_actions_destroy(&fa);
+// hotgauged with fds 0..2 as `setup` leaves them.
+struct Spawned : testsupport::ChildProcess {
+    Spawned(const std::vector<std::string>& args, const Setup& setup)
+        : ChildProcess(withDaemon(args), setup) {}
+    static std::vector<std::string> withDaemon(std::vector<std::string> args) {
+        args.insert(args.begin(), HOTGAUGE_DAEMON);
+        return args;
     }
-    ~Spawned() {
-        if (pid_ > 0 && code_ == kRunning) {
-            ::kill(pid_, SIGKILL);
-            ::waitpid(pid_, nullptr, 0);
-        }
-    }
-    // Exit code, 128 + signal when killed by one, kRunning while it runs.
-    int poll() {
-        int status = 0;
-        if (code_ == kRunning && ::waitpid(pid_, &status, WNOHANG) == pid_)
-            code_ = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-        return code_;
-    }
-    // The exit code once it has ended by itself within `seconds`; SIGTERM first if it has not.
-    int terminateAfter(int seconds) {
-        for (int i = 0; i < seconds * 20 && poll() == kRunning; ++i)
-            std::this_thread::sleep_for(std::chrono::milliseconds(50));
-        return poll() == kRunning ? 1000 + terminate() : code_;
-    }
-    int terminate() {
-        if (poll() == kRunning) ::kill(pid_, SIGTERM);
-        for (int i = 0; i < 1200 && poll() == kRunning; ++i)
-            std::this_thread::sleep_for(std::chrono::milliseconds(50));
-        return code_;
-    }
-    [[nodiscard]] pid_t pid() const { return pid_; }
-    static constexpr int kRunning = -1;
-
-  private:
-    pid_t pid_ = -1;
-    int code_ = kRunning;
 };
 
 class DaemonProcess : public ::testing::Test {
@@ -152,7 +85,7 @@ class DaemonProcess : public ::testing::Test {
         ASSERT_TRUE(testsupport::copyFromStation("recording", dir_ + "/recording"));
         ASSERT_TRUE(testsupport::copyFromStation("cal.yaml", dir_ + "/cal.yaml"));
         std::ofstream(dir_ + "/hg.yaml") << "version: 1\nstation: {state_dir: " << dir_ << "/state}\n";
-        port_ = unusedPort();
+        port_ = testsupport::freeLoopbackPort();
     }
     void TearDown() override { fs::remove_all(dir_); }
     // A looping replay at its recorded pace (live-like), connections logged (debug).
@@ -171,7 +104,7 @@ class DaemonProcess : public ::testing::Test {
     }
     bool waitForPort(Spawned& d) {
         for (int i = 0; i < 1200 && d.poll() == Spawned::kRunning; ++i) {
-            if (const int fd = connectTo(port_); fd >= 0) return ::close(fd), true;
+            if (const int fd = testsupport::connectLoopback(port_); fd >= 0) return ::close(fd), true;
             std::this_thread::sleep_for(std::chrono::milliseconds(100));
         }
         return false;
@@ -206,7 +139,7 @@ TEST_F(DaemonProcess, KeepsServingWhenItsStderrPipeIsClosed) {
         EXPECT_TRUE(isTheRegistersAnswer(readRegistersRaw(port_, 50))) << "request " << i;
         std::this_thread::sleep_for(std::chrono::milliseconds(100));
     }
-    EXPECT_EQ(d.poll(), Spawned::kRunning) << "hotgauged died (141 = SIGPIPE)";
+    EXPECT_EQ(d.poll(), Spawned::kRunning) << "hotgauged died (1013 = SIGPIPE)";
     EXPECT_EQ(d.terminate(), 0);
 }
 
@@ -242,7 +175,8 @@ TEST_F(DaemonProcess, StartFailuresExitWithTheCodeOfTheirCause) {
             posix_spawn_file_actions_addopen(&fa, 1, (dir_ + "/" + name + ".out").c_str(),
                                              O_WRONLY | O_CREAT | O_TRUNC, 0644);
         });
-        const int code = d.terminateAfter(120);  // before reading what it wrote
+        const int code = d.wait(120);
+        d.kill();  // before reading what it wrote, had it not ended
         return std::make_pair(code, readText(err));
     };
     const std::string text = readText(dir_ + "/cal.yaml");
@@ -299,7 +233,7 @@ TEST_F(DaemonProcess, AConnectionStormIsSummarisedNotLoggedPerConnection) {
     ASSERT_TRUE(waitForPort(d)) << readText(errPath);
     constexpr int kStorm = 300;  // and the one waitForPort made
     for (int i = 0; i < kStorm; ++i) {
-        const int fd = connectTo(port_);
+        const int fd = testsupport::connectLoopback(port_);
         ASSERT_GE(fd, 0) << i;
         ::close(fd);
     }

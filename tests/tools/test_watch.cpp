@@ -23,10 +23,9 @@
 #include "io/modbus_words.h"
 #include "pipeline/plc_interface.h"
 #include "tests/modbus/raw_client.h"
+#include "tests/support/child_process.h"
 #include "tests/support/station.h"
 #include "tests/support/tool_run.h"
-
-extern char** environ;
 
 namespace hotgauge {
 namespace {
@@ -39,32 +38,9 @@ using testsupport::readText;
 using testsupport::ToolRun;
 
 // A process of ours (the pymodbus stand-in, hotgauged), killed when the test is done with it.
-class Child {
-  public:
-    Child(const std::vector<std::string>& argv, const std::string& outPath, const std::string& errPath) {
-        std::vector<std::string> args(argv);
-        std::vector<char*> cargv;
-        for (std::string& a : args) cargv.push_back(a.data());
-        cargv.push_back(nullptr);
-        posix_spawn_file_actions_t fa;
-        posix_spawn_file_actions_init(&fa);
-        posix_spawn_file_actions_addopen(&fa, 1, outPath.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-        posix_spawn_file_actions_addopen(&fa, 2, errPath.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-        EXPECT_EQ(posix_spawn(&pid_, cargv[0], &fa, nullptr, cargv.data(), environ), 0) << argv[0];
-        posix_spawn_file_actions_destroy(&fa);
-    }
-    ~Child() { kill(); }
-    Child(const Child&) = delete;
-    Child& operator=(const Child&) = delete;
-    void kill() {
-        if (pid_ <= 0) return;
-        ::kill(pid_, SIGKILL);
-        ::waitpid(pid_, nullptr, 0);
-        pid_ = -1;
-    }
-
-  private:
-    pid_t pid_ = -1;
+struct Child : testsupport::ChildProcess {
+    Child(const std::vector<std::string>& argv, const std::string& outPath, const std::string& errPath)
+        : ChildProcess(argv, streamsTo(outPath, errPath)) {}
 };
 
 // Until `cond` holds, at most `timeoutMs`.

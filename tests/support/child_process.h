@@ -1,0 +1,133 @@
+// A process a test starts (hotgauged, a Python stand-in) and the loopback ports it serves on:
+// spawned with the standard streams the test sets up and extra environment, and killed (SIGKILL)
+// when the test is done with it, so a failing test leaves nothing running.
+#pragma once
+
+#include <arpa/inet.h>
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/socket.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <thread>
+#include <vector>
+
+extern char** environ;
+
+namespace hotgauge::testsupport {
+
+// A TCP port on 127.0.0.1 nobody listens on now (probed by binding it), different per process
+// (ctest runs cases side by side).
+inline int freeLoopbackPort() {
+    for (int p = 20000 + static_cast<int>(::getpid() % 20000);; p = p >= 60000 ? 20000 : p + 7) {
+        const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+        sockaddr_in a{};
+        a.sin_family = AF_INET;
+        a.sin_port = htons(static_cast<std::uint16_t>(p));
+        a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+        const bool ok = ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0;
+        ::close(fd);
+        if (ok) return p;
+    }
+}
+
+// A connected socket to 127.0.0.1:port, or -1.
+inline int connectLoopback(int port) {
+    const int fd = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_port = htons(static_cast<std::uint16_t>(port));
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    if (::connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0) {
+        ::close(fd);
+        return -1;
+    }
+    return fd;
+}
+
+inline bool loopbackPortAnswers(int port) {
+    const int fd = connectLoopback(port);
+    if (fd >= 0) ::close(fd);
+    return fd >= 0;
+}
+
+class ChildProcess {
+  public:
+    static constexpr int kRunning = -1;
+    using Setup = std::function<void(posix_spawn_file_actions_t&)>;
+
+    // stdout to outPath, stderr to errPath (created or truncated).
+    static Setup streamsTo(const std::string& outPath, const std::string& errPath) {
+        return [outPath, errPath](posix_spawn_file_actions_t& fa) {
+            posix_spawn_file_actions_addopen(&fa, 1, outPath.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+            posix_spawn_file_actions_addopen(&fa, 2, errPath.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+        };
+    }
+
+    // argv[0] is the program's path; `env` comes before the test's own environment.
+    ChildProcess(const std::vector<std::string>& argv, const Setup& setup,
+                 const std::vector<std::string>& env = {}) {
+        std::vector<std::string> args(argv);
+        std::vector<char*> cargv;
+        for (std::string& a : args) cargv.push_back(a.data());
+        cargv.push_back(nullptr);
+        std::vector<std::string> envs(env);
+        for (char** e = environ; *e; ++e) envs.emplace_back(*e);
+        std::vector<char*> cenv;
+        for (std::string& e : envs) cenv.push_back(e.data());
+        cenv.push_back(nullptr);
+        posix_spawn_file_actions_t fa;
+        posix_spawn_file_actions_init(&fa);
+        if (setup) setup(fa);
+        EXPECT_EQ(posix_spawn(&pid_, cargv[0], &fa, nullptr, cargv.data(), cenv.data()), 0) << argv[0];
+        posix_spawn_file_actions_destroy(&fa);
+    }
+    ~ChildProcess() { kill(); }
+    ChildProcess(const ChildProcess&) = delete;
+    ChildProcess& operator=(const ChildProcess&) = delete;
+
+    // The exit code, 1000 + the signal that ended it, or kRunning.
+    int poll() {
+        int status = 0;
+        if (code_ == kRunning && pid_ > 0 && ::waitpid(pid_, &status, WNOHANG) == pid_)
+            code_ = WIFEXITED(status) ? WEXITSTATUS(status) : 1000 + WTERMSIG(status);
+        return code_;
+    }
+    [[nodiscard]] bool running() { return poll() == kRunning; }
+    // The exit code once it has ended within `seconds`, else kRunning.
+    int wait(int seconds) {
+        for (int i = 0; i < seconds * 20 && poll() == kRunning; ++i)
+            std::this_thread::sleep_for(std::chrono::milliseconds(50));
+        return poll();
+    }
+    // SIGTERM, then wait.
+    int terminate(int seconds = 60) {
+        if (poll() == kRunning) ::kill(pid_, SIGTERM);
+        return wait(seconds);
+    }
+    void signal(int sig) {
+        if (poll() == kRunning) ::kill(pid_, sig);
+    }
+    void kill() {
+        if (pid_ > 0 && poll() == kRunning) {
+            ::kill(pid_, SIGKILL);
+            ::waitpid(pid_, nullptr, 0);
+            code_ = 1000 + SIGKILL;
+        }
+    }
+    [[nodiscard]] pid_t pid() const { return pid_; }
+
+  private:
+    pid_t pid_ = -1;
+    int code_ = kRunning;
+};
+
+}  // namespace hotgauge::testsupport
