@@ -12,6 +12,9 @@
 #include <string>
 #include <vector>
 
+#include "common/args.h"
+#include "common/engine.h"
+#include "common/exit_codes.h"
 #include "config/calibration_file.h"
 #include "config/config.h"
 #include "config/setpoints_file.h"
@@ -27,15 +30,12 @@
 #include "io/printable.h"
 #include "io/process_setup.h"
 #include "io/replay_source.h"
-#include "io/srf_model.h"
 #include "io/synthetic_source.h"
 #include "io/v4l2_source.h"
 #include "pipeline/memory.h"
 #include "pipeline/pipeline.h"
 #include "pipeline/plc_interface.h"
 #include "pipeline/sinks.h"
-#include "tools/args.h"
-#include "tools/exit_codes.h"
 
 using namespace hotgauge;
 
@@ -255,10 +255,9 @@ std::string reloadConfig(const std::string& path,
     effective.service = next.service;
     if (std::any_of(changed.begin(), changed.end(),
                     [](const std::string& k) { return k.rfind("measurement.", 0) == 0; })) {
-        measure::MeasureOptions mo = config::measureOptions(effective);
-        if (std::string err = io::configureEdgeMap(effective.measurement.srfModelFile, mo); !err.empty())
-            return err;
-        pipe.setEngine(std::make_shared<const measure::MeasurementEngine>(calibration, mo));
+        cli::EngineResult built = cli::makeEngine(effective, calibration);
+        if (!built.engine) return built.error;
+        pipe.setEngine(std::move(built.engine));
     }
     plc.setRules({effective.tolerance.debounceCount, effective.tolerance.hysteresisFraction,
                   effective.tolerance.latch == "latched"},
@@ -322,7 +321,7 @@ int main(int argc, char** argv) {
     io::ignoreSigpipe();
     std::string configPath, calibrationPath, replayDir, pace, logLevel, csvPath, modbusBind;
     bool loop = false;
-    tools::ArgParser ap(
+    cli::ArgParser ap(
         "",
         "--config FILE [--calibration FILE] [--replay DIR [--loop] [--pace recorded|max]] [--log-level "
         "LEVEL]",
@@ -332,7 +331,7 @@ int main(int argc, char** argv) {
         "options below override it for the usual cases. Without --config: the embedded default, the\n"
         "synthetic station rendered live, calibrated from its own rendered checkerboard shots.\n"
         "Stops on SIGTERM or SIGINT; a replay played once stops at its end.",
-        tools::exitCodesHelp(), "hotgauged");
+        cli::exitCodesHelp(), "hotgauged");
     ap.version(std::string("hotgauged ") + HOTGAUGE_VERSION);
     ap.text("--config", "FILE", &configPath, "the configuration (default: the embedded defaults)");
     ap.text("--calibration", "FILE", &calibrationPath,
@@ -352,12 +351,11 @@ int main(int argc, char** argv) {
     std::vector<std::string> args(argv + 1, argv + argc);
     if (const int rc = ap.parse(args); rc >= 0) return rc;
     if (!pace.empty() && pace != "recorded" && pace != "max")
-        return ap.fail(tools::kExitUsage,
-                       "--pace must be recorded or max, not '" + io::printable(pace) + "'");
+        return ap.fail(cli::kExitUsage, "--pace must be recorded or max, not '" + io::printable(pace) + "'");
 
     service::ServiceNotifier notifier;  // before any thread: it reads the environment once
     const config::ConfigResult loaded = config::loadConfigOrDefaults(configPath);
-    if (!loaded.ok()) return ap.fail(tools::kExitConfig, io::printable(loaded.error));
+    if (!loaded.ok()) return ap.fail(cli::kExitConfig, io::printable(loaded.error));
     // The command line wins over the file, at start and at every reload.
     auto withOverrides = [&](config::Config c) {
         if (!calibrationPath.empty()) c.station.calibrationFile = calibrationPath;
@@ -373,10 +371,10 @@ int main(int argc, char** argv) {
     std::string modbusHost;
     int modbusPort = 0;
     if (!cfg.plc.listenAddress.empty() && !splitHostPort(cfg.plc.listenAddress, modbusHost, modbusPort))
-        return ap.fail(tools::kExitUsage,
+        return ap.fail(cli::kExitUsage,
                        "--modbus-bind must be ADDR:PORT, not '" + io::printable(cfg.plc.listenAddress) + "'");
     if (!io::setLogLevel(cfg.logging.level))
-        return ap.fail(tools::kExitUsage,
+        return ap.fail(cli::kExitUsage,
                        "--log-level: '" + io::printable(cfg.logging.level) + "' is not a level");
     auto log = io::moduleLogger("daemon");
     setAssertionLinePrefix(io::errorLinePrefix());  // a bug's last line reaches the journal as an error
@@ -395,20 +393,20 @@ int main(int argc, char** argv) {
     const std::string setpointsPath = stateDir + "/setpoints.yaml";
     bool setpointsKept = true;
     if (std::string err = prepareStateDir(cfg, stateDir, setpointsPath, setpointsKept, *log); !err.empty())
-        return ap.fail(tools::kExitCantCreat, err);
+        return ap.fail(cli::kExitCantCreat, err);
 
     // ---- calibration
     calib::StationCalibration calibration;
     if (!cfg.station.calibrationFile.empty()) {
         // Missing: named by the command line 66, by the config 78 (a restart will not bring it);
         // there but unreadable or corrupt: 65.
-        const int missing = calibrationPath.empty() ? tools::kExitConfig : tools::kExitNoInput;
+        const int missing = calibrationPath.empty() ? cli::kExitConfig : cli::kExitNoInput;
         if (!std::filesystem::exists(cfg.station.calibrationFile))
             return ap.fail(
                 missing, cfg.station.calibrationFile + ": no such calibration file (" +
                              (calibrationPath.empty() ? "station.calibration_file" : "--calibration") + ")");
         const config::CalibrationResult cal = config::loadCalibrationFile(cfg.station.calibrationFile);
-        if (!cal.ok()) return ap.fail(tools::kExitDataErr, cal.error);
+        if (!cal.ok()) return ap.fail(cli::kExitDataErr, cal.error);
         calibration = *cal.calibration;
         log->info("calibration {}", cfg.station.calibrationFile);
     } else if (cfg.source.mode == "synthetic") {
@@ -419,11 +417,11 @@ int main(int argc, char** argv) {
         (void)notifier.extendTimeout(120'000'000);
         synth::Renderer renderer(cfg.synthetic);
         const calib::ShotCalibration sc = synth::calibrateRenderedStation(renderer);
-        if (!sc.ok()) return ap.fail(tools::kExitFailure, "calibrating the synthetic station: " + sc.error);
+        if (!sc.ok()) return ap.fail(cli::kExitFailure, "calibrating the synthetic station: " + sc.error);
         calibration = sc.calibration;
         log->info("synthetic station calibrated");
     } else {
-        return ap.fail(tools::kExitConfig,
+        return ap.fail(cli::kExitConfig,
                        "no calibration: give station.calibration_file or --calibration FILE");
     }
 
@@ -437,11 +435,11 @@ int main(int argc, char** argv) {
         ro.preload = cfg.source.replayDecode == "preload";
         if (ro.preload) log->info("decoding the recording {} into memory", ro.dir);
         if (!std::filesystem::exists(ro.dir))
-            return ap.fail(replayDir.empty() ? tools::kExitConfig : tools::kExitNoInput,
+            return ap.fail(replayDir.empty() ? cli::kExitConfig : cli::kExitNoInput,
                            ro.dir + ": no such recording folder (" +
                                (replayDir.empty() ? "source.replay_dir" : "--replay") + ")");
         if (std::string err = io::openReplay(ro, sources[0], sources[1]); !err.empty())
-            return ap.fail(tools::kExitDataErr, err);
+            return ap.fail(cli::kExitDataErr, err);
     } else if (cfg.source.mode == "synthetic") {
         io::makeSyntheticSources(cfg.synthetic, sources[0], sources[1]);
     } else {
@@ -453,7 +451,7 @@ int main(int argc, char** argv) {
         const cv::Size want = calibration.camera(k == 0 ? Side::Left : Side::Right).intrinsics.imageSize;
         const cv::Size got = sources[static_cast<size_t>(k)]->format().size;
         if (want != got)
-            return ap.fail(tools::kExitConfig,
+            return ap.fail(cli::kExitConfig,
                            sources[static_cast<size_t>(k)]->name() + " gives " + std::to_string(got.width) +
                                "x" + std::to_string(got.height) + " frames but the calibration is for " +
                                std::to_string(want.width) + "x" + std::to_string(want.height) +
@@ -487,7 +485,7 @@ int main(int argc, char** argv) {
     if (!cfg.plc.listenAddress.empty()) {
         // The server logs each client at debug (a few lines a second at most) and a summary of the
         // connections at info every 10 s: a connection storm cannot flood the journal.
-        if (std::string err = server.start(); !err.empty()) return ap.fail(tools::kExitFailure, err);
+        if (std::string err = server.start(); !err.empty()) return ap.fail(cli::kExitFailure, err);
         log->info("serving the registers on {} (unit {}, word order {})", cfg.plc.listenAddress,
                   cfg.plc.unitId, cfg.plc.wordOrder);
     }
@@ -497,7 +495,7 @@ int main(int argc, char** argv) {
     if (!cfg.plc.pushAddress.empty()) {
         io::ModbusPushOptions po;
         if (!splitHostPort(cfg.plc.pushAddress, po.host, po.port))
-            return ap.fail(tools::kExitConfig,
+            return ap.fail(cli::kExitConfig,
                            "plc.push_address must be HOST:PORT, not '" + cfg.plc.pushAddress + "'");
         po.unitId = cfg.plc.pushUnitId;
         po.sourceStart = 0;
@@ -521,16 +519,13 @@ int main(int argc, char** argv) {
         co.maxBytes = static_cast<std::int64_t>(cfg.output.csvMaxMb * 1e6);
         co.keepCount = cfg.output.csvKeepCount;
         if (std::string err = csv.open(cfg.output.csvFile, co); !err.empty())
-            return ap.fail(tools::kExitCantCreat, err);
+            return ap.fail(cli::kExitCantCreat, err);
         sinks.push_back(&csv);
         csvSink = &csv;
     }
-    measure::MeasureOptions measureOpt = config::measureOptions(cfg);
-    if (std::string err = io::configureEdgeMap(cfg.measurement.srfModelFile, measureOpt); !err.empty())
-        return ap.fail(
-            std::filesystem::exists(cfg.measurement.srfModelFile) ? tools::kExitDataErr : tools::kExitConfig,
-            err);
-    auto engine = std::make_shared<const measure::MeasurementEngine>(calibration, measureOpt);
+    cli::EngineResult built = cli::makeEngine(cfg, calibration);
+    if (!built.engine) return ap.fail(built.exitCode, built.error);
+    std::shared_ptr<const measure::MeasurementEngine> engine = std::move(built.engine);
     // From here the stages are the threads: OpenCV's own pool would only compete with them for
     // the same cores (its parallel loops then run inline on the calling stage).
     cv::setNumThreads(1);
@@ -560,7 +555,7 @@ int main(int argc, char** argv) {
         if (sig == SIGTERM || sig == SIGINT) {
             (void)notifier.stopping("stopping before ready");
             pipe.stop();
-            return tools::kExitOk;
+            return cli::kExitOk;
         }
         if (pipe.finished()) break;
     }
@@ -645,5 +640,5 @@ int main(int argc, char** argv) {
     if (pusher) pusher->stop();
     server.stop();
     log->info("stopped: {}{}", summaryLine(pipe.stats(), latest.latest(), plc.alarms()), csvTrouble(csvSink));
-    return tools::kExitOk;
+    return cli::kExitOk;
 }

@@ -9,13 +9,13 @@
 #include <string>
 #include <vector>
 
+#include "common/args.h"
 #include "config/calibration_file.h"
 #include "config/config.h"
 #include "core/calibration.h"
 #include "core/calibration_shots.h"
 #include "io/atomic_file.h"
 #include "io/recording.h"
-#include "tools/args.h"
 #include "tools/commands.h"
 
 namespace hotgauge::tools {

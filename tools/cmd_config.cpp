@@ -9,11 +9,11 @@
 #include <filesystem>
 #include <fstream>
 
+#include "common/args.h"
 #include "config/calibration_file.h"
 #include "config/config.h"
 #include "io/replay_source.h"
 #include "io/srf_model.h"
-#include "tools/args.h"
 #include "tools/commands.h"
 
 namespace hotgauge::tools {

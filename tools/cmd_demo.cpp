@@ -4,9 +4,9 @@
 #include <cstdio>
 #include <string>
 
+#include "common/args.h"
 #include "config/calibration_file.h"
 #include "config/config.h"
-#include "tools/args.h"
 #include "tools/commands.h"
 #include "tools/measure_recording.h"
 

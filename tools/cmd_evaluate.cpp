@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "common/args.h"
+#include "common/engine.h"
 #include "config/calibration_file.h"
 #include "config/config.h"
 #include "core/image_util.h"
@@ -16,9 +18,7 @@
 #include "core/measure/registration.h"
 #include "io/atomic_file.h"
 #include "io/recording.h"
-#include "io/srf_model.h"
 #include "study/evaluate.h"
-#include "tools/args.h"
 #include "tools/commands.h"
 #include "tools/fft_wisdom.h"
 #include "tools/progress.h"
@@ -86,10 +86,9 @@ int runEvaluate(const std::vector<std::string>& args) {
     std::filesystem::create_directories(reportDir, ec);
     if (ec) return ap.fail(kExitCantCreat, reportDir + ": " + ec.message());
 
-    measure::MeasureOptions measureOpt = config::measureOptions(*cfg);
-    if (std::string err = io::configureEdgeMap(cfg->measurement.srfModelFile, measureOpt); !err.empty())
-        return ap.fail(kExitConfig, err);
-    const measure::MeasurementEngine engine(*cal.calibration, measureOpt);
+    const cli::EngineResult built = cli::makeEngine(*cfg, *cal.calibration);
+    if (!built.engine) return ap.fail(built.exitCode, built.error);
+    const measure::MeasurementEngine& engine = *built.engine;
     const CameraModel camL = cal.calibration->cameraModel(Side::Left),
                       camR = cal.calibration->cameraModel(Side::Right);
     const cv::Size size = camL.intrinsics.imageSize;

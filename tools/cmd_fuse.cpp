@@ -2,10 +2,10 @@
 #include <cstdio>
 #include <opencv2/core.hpp>
 
+#include "common/args.h"
 #include "core/image_util.h"
 #include "io/recording.h"
 #include "study/fusion_method.h"
-#include "tools/args.h"
 #include "tools/commands.h"
 #include "tools/fft_wisdom.h"
 

@@ -2,10 +2,10 @@
 #include <cstdio>
 #include <filesystem>
 
+#include "common/args.h"
+#include "common/engine.h"
 #include "config/calibration_file.h"
 #include "config/config.h"
-#include "io/srf_model.h"
-#include "tools/args.h"
 #include "tools/commands.h"
 #include "tools/measure_recording.h"
 
@@ -51,10 +51,9 @@ int runMeasure(const std::vector<std::string>& args) {
     if (const std::string err = reader.open(recordingDir, fps); !err.empty())
         return ap.fail(kExitNoInput, err);
 
-    measure::MeasureOptions measureOpt = config::measureOptions(*cfg);
-    if (std::string err = io::configureEdgeMap(cfg->measurement.srfModelFile, measureOpt); !err.empty())
-        return ap.fail(kExitConfig, err);
-    const measure::MeasurementEngine engine(*cal.calibration, measureOpt);
+    const cli::EngineResult built = cli::makeEngine(*cfg, *cal.calibration);
+    if (!built.engine) return ap.fail(built.exitCode, built.error);
+    const measure::MeasurementEngine& engine = *built.engine;
     RecordingRunOptions ro;
     ro.toleranceNs = static_cast<std::int64_t>(
         (ap.given("--tolerance-ms") ? toleranceMs : cfg->pairing.toleranceMs) * 1e6);

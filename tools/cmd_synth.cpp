@@ -7,11 +7,11 @@
 #include <opencv2/core.hpp>
 #include <string>
 
+#include "common/args.h"
 #include "config/config.h"
 #include "core/synth/renderer.h"
 #include "core/synth/scene.h"
 #include "io/recording.h"
-#include "tools/args.h"
 #include "tools/commands.h"
 #include "tools/progress.h"
 

@@ -16,9 +16,9 @@
 #include <thread>
 #include <vector>
 
+#include "common/args.h"
 #include "io/modbus_words.h"
 #include "pipeline/plc_interface.h"
-#include "tools/args.h"
 #include "tools/commands.h"
 
 namespace hotgauge::tools {

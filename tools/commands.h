@@ -4,9 +4,22 @@
 #include <string>
 #include <vector>
 
-#include "tools/exit_codes.h"
+#include "common/args.h"
+#include "common/exit_codes.h"
 
 namespace hotgauge::tools {
+
+// The subcommands use the shared parser and exit codes (common/) by their plain names.
+using cli::ArgParser;
+using cli::exitCodesHelp;
+using cli::kExitCantCreat;
+using cli::kExitConfig;
+using cli::kExitDataErr;
+using cli::kExitFailure;
+using cli::kExitNoInput;
+using cli::kExitOk;
+using cli::kExitUsage;
+using cli::unusableInputExitCode;
 
 struct Command {
     const char* name;

@@ -23,10 +23,10 @@
 #include <utility>
 #include <vector>
 
+#include "common/exit_codes.h"
 #include "tests/support/child_process.h"
 #include "tests/support/station.h"
 #include "tests/support/tool_run.h"
-#include "tools/exit_codes.h"
 
 namespace hotgauge {
 namespace {
@@ -165,7 +165,7 @@ TEST_F(DaemonProcess, ClosedStdoutAndStderrAreNotTakenBySocketsOrFiles) {
     EXPECT_EQ(d.terminate(), 0);
 }
 
-// The exit codes of tools/exit_codes.h at start: what systemd must not retry (65, 78) apart from
+// The exit codes of common/exit_codes.h at start: what systemd must not retry (65, 78) apart from
 // what may come (66: an input named on the command line), and --help and --version.
 TEST_F(DaemonProcess, StartFailuresExitWithTheCodeOfTheirCause) {
     const auto run = [&](const std::vector<std::string>& a, const std::string& name) {
@@ -214,7 +214,7 @@ TEST_F(DaemonProcess, StartFailuresExitWithTheCodeOfTheirCause) {
     std::tie(code, err) = run({"--help"}, "help");
     EXPECT_EQ(code, 0);
     const std::string help = readText(dir_ + "/help.out");
-    EXPECT_NE(help.find(tools::exitCodesHelp()), std::string::npos) << help;
+    EXPECT_NE(help.find(cli::exitCodesHelp()), std::string::npos) << help;
     EXPECT_NE(help.find(" 73  an output cannot be written"), std::string::npos) << help;
     std::tie(code, err) = run({"--version"}, "version");
     EXPECT_EQ(code, 0);

@@ -1,4 +1,4 @@
-// The one table of exit codes (tools/exit_codes.h): printed by `hotgauge --help`, agreed by the
+// The one table of exit codes (common/exit_codes.h): printed by `hotgauge --help`, agreed by the
 // systemd unit's RestartPreventExitStatus=, and used by the subcommands as it says.
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -11,8 +11,8 @@
 #include <sstream>
 #include <string>
 
+#include "common/exit_codes.h"
 #include "tests/support/tool_run.h"
-#include "tools/exit_codes.h"
 
 namespace hotgauge {
 namespace {
@@ -24,8 +24,8 @@ using testsupport::runTool;
 TEST(ExitCodes, TheToolPrintsTheTableAndItsVersion) {
     const auto help = runTool("--help");
     EXPECT_EQ(help.exitCode, 0);
-    EXPECT_NE(help.out.find(tools::exitCodesHelp()), std::string::npos) << help.out;
-    for (const tools::ExitCode& e : tools::kExitCodes)
+    EXPECT_NE(help.out.find(cli::exitCodesHelp()), std::string::npos) << help.out;
+    for (const cli::ExitCode& e : cli::kExitCodes)
         EXPECT_NE(help.out.find(e.meaning), std::string::npos) << e.code;
     const auto version = runTool("--version");
     EXPECT_EQ(version.exitCode, 0);
@@ -42,8 +42,8 @@ TEST(ExitCodes, TheUnitRetriesExactlyWhatARestartMayCure) {
         for (int c; codes >> c;) listed.insert(c);
     }
     std::set<int> want;
-    for (const tools::ExitCode& e : tools::kExitCodes)
-        if (e.code != tools::kExitOk && !e.restartMayCure) want.insert(e.code);
+    for (const cli::ExitCode& e : cli::kExitCodes)
+        if (e.code != cli::kExitOk && !e.restartMayCure) want.insert(e.code);
     EXPECT_EQ(listed, want);
     EXPECT_EQ(want, (std::set<int>{64, 65, 78}));
 }
@@ -56,13 +56,13 @@ TEST(ExitCodes, MetricsTellsAMissingImageFromAnUndecodableOne) {
     std::ofstream(dir + "/broken.png") << "not a png at all";
     const std::string a = quote(dir + "/a.png");
     const auto missing = runTool("metrics " + a + " " + a + " " + quote(dir + "/gone.png"));
-    EXPECT_EQ(missing.exitCode, tools::kExitNoInput) << missing.err;
+    EXPECT_EQ(missing.exitCode, cli::kExitNoInput) << missing.err;
     const auto broken = runTool("metrics " + a + " " + a + " " + quote(dir + "/broken.png"));
-    EXPECT_EQ(broken.exitCode, tools::kExitDataErr) << broken.err;
+    EXPECT_EQ(broken.exitCode, cli::kExitDataErr) << broken.err;
     EXPECT_NE(broken.err.find("broken.png"), std::string::npos) << broken.err;
     const auto fuse =
         runTool("fuse " + a + " " + quote(dir + "/broken.png") + " --out " + quote(dir + "/f.png"));
-    EXPECT_EQ(fuse.exitCode, tools::kExitDataErr) << fuse.err;
+    EXPECT_EQ(fuse.exitCode, cli::kExitDataErr) << fuse.err;
     // The help says so.
     const auto help = runTool("metrics --help");
     EXPECT_NE(help.out.find("65 an image that cannot be decoded"), std::string::npos) << help.out;

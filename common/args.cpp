@@ -1,14 +1,14 @@
 // Declarative option parsing and help text for the hotgauge subcommands.
-#include "tools/args.h"
+#include "common/args.h"
 
 #include <algorithm>
 #include <charconv>
 #include <cmath>
 
+#include "common/exit_codes.h"
 #include "io/log.h"
-#include "tools/commands.h"
 
-namespace hotgauge::tools {
+namespace hotgauge::cli {
 
 ArgParser::ArgParser(std::string command, std::string usage, std::string about, std::string epilog,
                      std::string program)
@@ -183,4 +183,4 @@ void ArgParser::printHelp(std::FILE* out) const {
     if (!epilog_.empty()) std::fprintf(out, "\n%s\n", epilog_.c_str());
 }
 
-}  // namespace hotgauge::tools
+}  // namespace hotgauge::cli

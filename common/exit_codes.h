@@ -4,7 +4,7 @@
 #include <filesystem>
 #include <string>
 
-namespace hotgauge::tools {
+namespace hotgauge::cli {
 
 // sysexits.h values where one fits. The unit's RestartPreventExitStatus= lists the codes that a
 // restart cannot cure (restartMayCure false below: 64 65 78; systemd/hotgauged.service, tested).
@@ -51,4 +51,4 @@ inline int unusableInputExitCode(const std::string& path) {
     return std::filesystem::exists(path, ec) ? kExitDataErr : kExitNoInput;
 }
 
-}  // namespace hotgauge::tools
+}  // namespace hotgauge::cli

@@ -1,4 +1,5 @@
-// Command-line options of one `hotgauge` subcommand: declared once, parsed, and printed as --help.
+// Command-line options of one `hotgauge` subcommand or of `hotgauged`: declared once, parsed, and
+// printed as --help.
 #pragma once
 
 #include <cstdint>
@@ -7,7 +8,7 @@
 #include <string>
 #include <vector>
 
-namespace hotgauge::tools {
+namespace hotgauge::cli {
 
 class ArgParser {
   public:
@@ -52,4 +53,4 @@ class ArgParser {
     std::vector<Option> options_;
 };
 
-}  // namespace hotgauge::tools
+}  // namespace hotgauge::cli
