@@ -106,7 +106,6 @@ class MaxGapWindow {
 
 struct PlcOptions {
     io::WordOrder wordOrder = io::WordOrder::ABCD;
-    Setpoints defaults;  // until the PLC writes its own (or the persisted ones)
     AlarmOptions alarms;
     BarStatisticsOptions bars;
     // Called whenever the PLC changed the setpoints, to keep them for a restart; returns "" or
