@@ -136,6 +136,14 @@ std::string readCsv(const std::string& path, const char* header, size_t columns,
 
 // ---------------------------------------------------------------- CSV files
 
+std::vector<measure::StampRef> pairingRefs(const std::vector<FrameStamp>& stamps) {
+    std::vector<measure::StampRef> out;
+    out.reserve(stamps.size());
+    for (size_t i = 0; i < stamps.size(); ++i)
+        out.push_back({stamps[i].monoNs, stamps[i].index, static_cast<std::int64_t>(i)});
+    return out;
+}
+
 std::string writeTimestampsCsv(const std::string& path, const std::vector<FrameStamp>& stamps) {
     std::string s = std::string(kTimestampsHeader) + "\n";
     char buf[64];

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "core/measure/pairing.h"
 #include "core/side.h"
 
 namespace hotgauge::io {
@@ -19,6 +20,9 @@ struct FrameStamp {
     std::int64_t index = 0;
     std::int64_t monoNs = 0;
 };
+
+// A recording's stamps as the pairing takes them (core/measure/pairing.h): position i is stamp i.
+[[nodiscard]] std::vector<measure::StampRef> pairingRefs(const std::vector<FrameStamp>& stamps);
 
 // Ground truth of one left frame (truth.csv).
 struct TruthRow {

@@ -27,13 +27,6 @@ namespace hotgauge::tools {
 
 namespace {
 
-std::vector<measure::StampRef> refsOf(const std::vector<io::FrameStamp>& st) {
-    std::vector<measure::StampRef> out;
-    for (size_t i = 0; i < st.size(); ++i)
-        out.push_back({st[i].monoNs, st[i].index, static_cast<std::int64_t>(i)});
-    return out;
-}
-
 // Grey levels 0..255 whatever the recording's depth, as float.
 void toUnitGrey(const cv::Mat& frame, cv::Mat& out) {
     cv::Mat g;
@@ -92,7 +85,8 @@ int runEvaluate(const std::vector<std::string>& args) {
     const CameraModel camL = cal.calibration->cameraModel(Side::Left),
                       camR = cal.calibration->cameraModel(Side::Right);
     const cv::Size size = camL.intrinsics.imageSize;
-    const auto left = refsOf(reader.stamps(Side::Left)), right = refsOf(reader.stamps(Side::Right));
+    const auto left = io::pairingRefs(reader.stamps(Side::Left)),
+               right = io::pairingRefs(reader.stamps(Side::Right));
     std::int64_t tol = static_cast<std::int64_t>(cfg->pairing.toleranceMs * 1e6);
     if (tol <= 0) tol = measure::halfMedianIntervalNs(left);
     if (tol <= 0)

@@ -12,24 +12,12 @@
 
 namespace hotgauge::tools {
 
-namespace {
-
-std::vector<measure::StampRef> refsOf(const std::vector<io::FrameStamp>& st) {
-    std::vector<measure::StampRef> out;
-    out.reserve(st.size());
-    for (size_t i = 0; i < st.size(); ++i)
-        out.push_back({st[i].monoNs, st[i].index, static_cast<std::int64_t>(i)});
-    return out;
-}
-
-}  // namespace
-
 std::string measureRecording(const measure::MeasurementEngine& engine, io::RecordingReader& reader,
                              const RecordingRunOptions& options, const std::string& csvPath,
                              RecordingSummary& s) {
     s = {};
-    const auto left = refsOf(reader.stamps(Side::Left));
-    const auto right = refsOf(reader.stamps(Side::Right));
+    const auto left = io::pairingRefs(reader.stamps(Side::Left));
+    const auto right = io::pairingRefs(reader.stamps(Side::Right));
     std::int64_t tol = options.toleranceNs > 0 ? options.toleranceNs : measure::halfMedianIntervalNs(left);
     if (tol <= 0)
         return reader.dir() + ": too few left frames to find the frame period; give a pairing tolerance";

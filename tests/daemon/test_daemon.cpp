@@ -52,9 +52,9 @@ using testsupport::freeLoopbackPort;
 using testsupport::loopbackPortAnswers;
 
 // hotgauged started in the background with extra environment; stderr to a file.
-struct DaemonProcess : testsupport::ChildProcess {
-    DaemonProcess(const std::vector<std::string>& args, const std::vector<std::string>& env,
-                  const std::string& errPath)
+struct DaemonChild : testsupport::ChildProcess {
+    DaemonChild(const std::vector<std::string>& args, const std::vector<std::string>& env,
+                const std::string& errPath)
         : ChildProcess(withDaemon(args), streamsTo("/dev/null", errPath), env) {}
     static std::vector<std::string> withDaemon(std::vector<std::string> args) {
         args.insert(args.begin(), HOTGAUGE_DAEMON);
@@ -83,7 +83,7 @@ TEST_F(Daemon, ReplayAtMaxPaceWritesTheSameCsvAsMeasure) {
                            quote(dir_ + "/recording") + " --csv " + quote(dir_ + "/measure.csv"));
     ASSERT_EQ(m.exitCode, 0) << m.err;
     // Each daemon of the suite serves its own port: ctest runs the cases side by side.
-    DaemonProcess d(
+    DaemonChild d(
         {"--calibration", dir_ + "/cal.yaml", "--replay", dir_ + "/recording", "--pace", "max", "--csv",
          dir_ + "/daemon.csv", "--modbus-bind", "127.0.0.1:" + std::to_string(freeLoopbackPort())},
         {}, dir_ + "/replay.err");
@@ -104,10 +104,10 @@ TEST_F(Daemon, ReplayAtMaxPaceBehindAStalledStageWritesEveryPair) {
                            quote(dir_ + "/recording") + " --csv " + quote(dir_ + "/stall_measure.csv"));
     ASSERT_EQ(m.exitCode, 0) << m.err;
     std::ofstream(dir_ + "/stall.yaml") << "version: 1\npairing: {max_wait_ms: 34}\n";
-    DaemonProcess d({"--config", dir_ + "/stall.yaml", "--calibration", dir_ + "/cal.yaml", "--replay",
-                     dir_ + "/recording", "--pace", "max", "--csv", dir_ + "/stall.csv", "--modbus-bind",
-                     "127.0.0.1:" + std::to_string(freeLoopbackPort())},
-                    {"HOTGAUGE_TEST_STALL=register:0:1500"}, dir_ + "/stall.err");
+    DaemonChild d({"--config", dir_ + "/stall.yaml", "--calibration", dir_ + "/cal.yaml", "--replay",
+                   dir_ + "/recording", "--pace", "max", "--csv", dir_ + "/stall.csv", "--modbus-bind",
+                   "127.0.0.1:" + std::to_string(freeLoopbackPort())},
+                  {"HOTGAUGE_TEST_STALL=register:0:1500"}, dir_ + "/stall.err");
     ASSERT_EQ(d.wait(300), 0) << readText(dir_ + "/stall.err");
     EXPECT_NE(readText(dir_ + "/stall.err").find("stalling the register stage"), std::string::npos)
         << readText(dir_ + "/stall.err");
@@ -130,19 +130,18 @@ TEST_F(Daemon, TheCsvIsAppendedAcrossRestartsAndAForeignOneIsRefused) {
     const std::string rows = once.substr(once.find('\n') + 1);
     const std::string csv = dir_ + "/append.csv";
     for (int run = 0; run < 2; ++run) {
-        DaemonProcess d(
-            {"--calibration", dir_ + "/cal.yaml", "--replay", dir_ + "/recording", "--pace", "max", "--csv",
-             csv, "--modbus-bind", "127.0.0.1:" + std::to_string(freeLoopbackPort())},
-            {}, dir_ + "/append.err");
+        DaemonChild d({"--calibration", dir_ + "/cal.yaml", "--replay", dir_ + "/recording", "--pace", "max",
+                       "--csv", csv, "--modbus-bind", "127.0.0.1:" + std::to_string(freeLoopbackPort())},
+                      {}, dir_ + "/append.err");
         ASSERT_EQ(d.wait(300), 0) << readText(dir_ + "/append.err");
     }
     EXPECT_EQ(readText(csv), once + rows);
 
     const std::string foreign = dir_ + "/foreign.csv";
     std::ofstream(foreign) << "time;diameter\n1;190\n";
-    DaemonProcess d({"--calibration", dir_ + "/cal.yaml", "--replay", dir_ + "/recording", "--pace", "max",
-                     "--csv", foreign, "--modbus-bind", "127.0.0.1:" + std::to_string(freeLoopbackPort())},
-                    {}, dir_ + "/foreign.err");
+    DaemonChild d({"--calibration", dir_ + "/cal.yaml", "--replay", dir_ + "/recording", "--pace", "max",
+                   "--csv", foreign, "--modbus-bind", "127.0.0.1:" + std::to_string(freeLoopbackPort())},
+                  {}, dir_ + "/foreign.err");
     EXPECT_EQ(d.wait(120), 73);
     const std::string err = readText(dir_ + "/foreign.err");
     EXPECT_NE(err.find(foreign + ": its first line is not the header"), std::string::npos) << err;
@@ -167,10 +166,10 @@ TEST_F(Daemon, TheCsvIsRotatedAtItsSizeKeepingTheNewestFiles) {
     std::ofstream(dir_ + "/rotate.yaml")
         << "version: 1\noutput: {csv_max_mb: " << maxBytes * 1e-6 << ", csv_keep_count: 2}\n";
     const std::string csv = dir_ + "/rotate.csv";
-    DaemonProcess d({"--config", dir_ + "/rotate.yaml", "--calibration", dir_ + "/cal.yaml", "--replay",
-                     dir_ + "/recording", "--pace", "max", "--csv", csv, "--modbus-bind",
-                     "127.0.0.1:" + std::to_string(freeLoopbackPort())},
-                    {}, dir_ + "/rotate.err");
+    DaemonChild d({"--config", dir_ + "/rotate.yaml", "--calibration", dir_ + "/cal.yaml", "--replay",
+                   dir_ + "/recording", "--pace", "max", "--csv", csv, "--modbus-bind",
+                   "127.0.0.1:" + std::to_string(freeLoopbackPort())},
+                  {}, dir_ + "/rotate.err");
     ASSERT_EQ(d.wait(300), 0) << readText(dir_ + "/rotate.err");
     std::vector<std::string> kept;  // oldest file first
     for (const std::string& f : {csv + ".2", csv + ".1", csv}) {
@@ -191,10 +190,9 @@ TEST_F(Daemon, TheCsvIsRotatedAtItsSizeKeepingTheNewestFiles) {
 // measures on, says so once, and counts every row it could not write in its summary (the STATUS
 // line says the same, from the same figures).
 TEST_F(Daemon, RowsTheDiskCannotTakeAreCountedAndSaidOnce) {
-    DaemonProcess d(
-        {"--calibration", dir_ + "/cal.yaml", "--replay", dir_ + "/recording", "--pace", "max", "--csv",
-         "/dev/full", "--modbus-bind", "127.0.0.1:" + std::to_string(freeLoopbackPort())},
-        {}, dir_ + "/full.err");
+    DaemonChild d({"--calibration", dir_ + "/cal.yaml", "--replay", dir_ + "/recording", "--pace", "max",
+                   "--csv", "/dev/full", "--modbus-bind", "127.0.0.1:" + std::to_string(freeLoopbackPort())},
+                  {}, dir_ + "/full.err");
     ASSERT_EQ(d.wait(300), 0) << readText(dir_ + "/full.err");
     const std::string err = readText(dir_ + "/full.err");
     EXPECT_EQ(countOf(err, "could not write rows"), 1) << err;
@@ -207,22 +205,22 @@ TEST_F(Daemon, RowsTheDiskCannotTakeAreCountedAndSaidOnce) {
 TEST_F(Daemon, BadInputGetsItsExitCodeAndAClearMessage) {
     // A config error: exit 78 (systemd's RestartPreventExitStatus), naming file, line and key.
     std::ofstream(dir_ + "/bad.yaml") << "version: 1\npairing:\n  tolerance_ms: -3\n";
-    DaemonProcess bad({"--config", dir_ + "/bad.yaml"}, {}, dir_ + "/bad.err");
+    DaemonChild bad({"--config", dir_ + "/bad.yaml"}, {}, dir_ + "/bad.err");
     EXPECT_EQ(bad.wait(60), 78);
     const std::string err = readText(dir_ + "/bad.err");
     EXPECT_NE(err.find("bad.yaml:3:17: pairing.tolerance_ms:"), std::string::npos) << err;
     EXPECT_EQ(err.find("measuring"), std::string::npos) << "it started anyway: " << err;
 
     // A calibration that is not there: exit 66, the file named.
-    DaemonProcess nocal({"--calibration", dir_ + "/missing.yaml", "--replay", dir_ + "/recording"}, {},
-                        dir_ + "/nocal.err");
+    DaemonChild nocal({"--calibration", dir_ + "/missing.yaml", "--replay", dir_ + "/recording"}, {},
+                      dir_ + "/nocal.err");
     EXPECT_EQ(nocal.wait(60), 66);
     EXPECT_NE(readText(dir_ + "/nocal.err").find("missing.yaml"), std::string::npos)
         << readText(dir_ + "/nocal.err");
 
     // A recording folder that is not there: exit 66.
-    DaemonProcess norec({"--calibration", dir_ + "/cal.yaml", "--replay", dir_ + "/nowhere"}, {},
-                        dir_ + "/norec.err");
+    DaemonChild norec({"--calibration", dir_ + "/cal.yaml", "--replay", dir_ + "/nowhere"}, {},
+                      dir_ + "/norec.err");
     EXPECT_EQ(norec.wait(60), 66);
     EXPECT_NE(readText(dir_ + "/norec.err").find("nowhere"), std::string::npos)
         << readText(dir_ + "/norec.err");
@@ -232,14 +230,14 @@ TEST_F(Daemon, BadInputGetsItsExitCodeAndAClearMessage) {
         << "version: 1\nsource: {camera_mode: v4l2}\n"
            "cameras:\n  left: {width_px: 640, height_px: 480, device_path: /dev/video0}\n"
            "  right: {width_px: 640, height_px: 480, device_path: /dev/video1}\n";
-    DaemonProcess size({"--config", dir_ + "/v4l2.yaml", "--calibration", dir_ + "/cal.yaml"}, {},
-                       dir_ + "/size.err");
+    DaemonChild size({"--config", dir_ + "/v4l2.yaml", "--calibration", dir_ + "/cal.yaml"}, {},
+                     dir_ + "/size.err");
     EXPECT_EQ(size.wait(60), 78);
     EXPECT_NE(readText(dir_ + "/size.err").find("640x480"), std::string::npos)
         << readText(dir_ + "/size.err");
 
     // A bad command line: 64.
-    DaemonProcess usage({"--pace", "slow"}, {}, dir_ + "/usage.err");
+    DaemonChild usage({"--pace", "slow"}, {}, dir_ + "/usage.err");
     EXPECT_EQ(usage.wait(60), 64);
 }
 
@@ -247,7 +245,7 @@ TEST_F(Daemon, BadInputGetsItsExitCodeAndAClearMessage) {
 // through the control file `ctl` ("unplug /dev/video1", "replug /dev/video1").
 struct FakeCameraDaemon {
     std::string ctl, err, csv;
-    std::unique_ptr<DaemonProcess> process;
+    std::unique_ptr<DaemonChild> process;
 
     explicit FakeCameraDaemon(const std::string& dir)
         : ctl(dir + "/cams.ctl"), err(dir + "/live.err"), csv(dir + "/live.csv") {
@@ -265,7 +263,7 @@ struct FakeCameraDaemon {
                "  right: {width_px: 1352, height_px: 760, device_path: /dev/video1, frame_rate_hz: 10}\n"
                "output: {csv_file: "
             << csv << "}\n";
-        process = std::make_unique<DaemonProcess>(
+        process = std::make_unique<DaemonChild>(
             std::vector<std::string>{"--config", dir + "/live.yaml", "--modbus-bind",
                                      "127.0.0.1:" + std::to_string(freeLoopbackPort())},
             std::vector<std::string>{std::string("LD_PRELOAD=") + HOTGAUGE_FAKE_V4L2_PRELOAD,
@@ -292,7 +290,7 @@ struct FakeCameraDaemon {
 // measures validly again within 5 s of the replug; SIGTERM then stops it with exit 0.
 TEST_F(Daemon, ACameraUnpluggedAndPluggedBackIsReportedOnceAndMeasuredAgain) {
     FakeCameraDaemon cams(dir_);
-    DaemonProcess& d = *cams.process;
+    DaemonChild& d = *cams.process;
     // Measuring: valid rows appear (generous waits: the machine is shared).
     for (int i = 0; i < 600 && cams.validRowsAfter(0) < 5; ++i)
         std::this_thread::sleep_for(std::chrono::milliseconds(100));
@@ -355,7 +353,7 @@ ProcessHoldings holdings(pid_t pid) {
 // whose quarantine keeps freed memory, LeakSanitizer at exit stands in for the memory check.
 TEST_F(Daemon, AHundredUnplugsLeaveNoDescriptorThreadOrMemoryBehind) {
     FakeCameraDaemon cams(dir_);
-    DaemonProcess& d = *cams.process;
+    DaemonChild& d = *cams.process;
     for (int i = 0; i < 600 && cams.validRowsAfter(0) < 3; ++i)
         std::this_thread::sleep_for(std::chrono::milliseconds(100));
     ASSERT_GE(cams.validRowsAfter(0), 3) << readText(cams.err);
@@ -426,7 +424,7 @@ TEST_F(Daemon, TheStatusLineCountsRowsTheCsvCouldNotTake) {
     std::vector<std::string> args =
         serviceArgs(dir_, freeLoopbackPort(), writeConfig(dir_ + "/full.yaml", dir_));
     args.insert(args.end(), {"--csv", "/dev/full"});
-    DaemonProcess d(args, {"NOTIFY_SOCKET=" + listener.notifySocket()}, dir_ + "/fullstatus.err");
+    DaemonChild d(args, {"NOTIFY_SOCKET=" + listener.notifySocket()}, dir_ + "/fullstatus.err");
     std::optional<std::string> status;
     for (std::size_t from = 0, at = 0;; from = at + 1) {
         const auto m = listener.waitFor("STATUS=", std::chrono::seconds(60), from, &at);
@@ -447,9 +445,9 @@ TEST_F(Daemon, NotifiesReadyOnlyOnceServingFeedsTheWatchdogAndStopsCleanly) {
     testsupport::NotifyListener listener;
     const int port = freeLoopbackPort();
     const std::int64_t periodUs = 4'000'000;
-    DaemonProcess d(serviceArgs(dir_, port, writeConfig(dir_ + "/svc.yaml", dir_)),
-                    {"NOTIFY_SOCKET=" + listener.notifySocket(), "WATCHDOG_USEC=" + std::to_string(periodUs)},
-                    dir_ + "/svc.err");
+    DaemonChild d(serviceArgs(dir_, port, writeConfig(dir_ + "/svc.yaml", dir_)),
+                  {"NOTIFY_SOCKET=" + listener.notifySocket(), "WATCHDOG_USEC=" + std::to_string(periodUs)},
+                  dir_ + "/svc.err");
     const auto ready = listener.waitFor("READY=1", std::chrono::seconds(120));
     ASSERT_TRUE(ready) << readText(dir_ + "/svc.err");
     EXPECT_TRUE(loopbackPortAnswers(port)) << "READY before the registers were served";
@@ -486,10 +484,10 @@ TEST_F(Daemon, NotifiesReadyOnlyOnceServingFeedsTheWatchdogAndStopsCleanly) {
 TEST_F(Daemon, AStalledStageStopsTheWatchdogPings) {
     testsupport::NotifyListener listener;
     const std::int64_t periodUs = 2'000'000;
-    DaemonProcess d(serviceArgs(dir_, freeLoopbackPort(), writeConfig(dir_ + "/stall.yaml", dir_)),
-                    {"NOTIFY_SOCKET=" + listener.notifySocket(), "WATCHDOG_USEC=" + std::to_string(periodUs),
-                     "HOTGAUGE_TEST_STALL=fuse:3000:60000"},
-                    dir_ + "/stall.err");
+    DaemonChild d(serviceArgs(dir_, freeLoopbackPort(), writeConfig(dir_ + "/stall.yaml", dir_)),
+                  {"NOTIFY_SOCKET=" + listener.notifySocket(), "WATCHDOG_USEC=" + std::to_string(periodUs),
+                   "HOTGAUGE_TEST_STALL=fuse:3000:60000"},
+                  dir_ + "/stall.err");
     std::size_t readyAt = 0;
     ASSERT_TRUE(listener.waitFor("READY=1", std::chrono::seconds(120), 0, &readyAt))
         << readText(dir_ + "/stall.err");
@@ -539,11 +537,11 @@ TEST_F(Daemon, ABadConfigSendsNoReadyBindsNoPortAndOpensNoCamera) {
         const std::string path = dir_ + "/bad" + std::to_string(i) + ".yaml";
         std::ofstream(path) << "version: 1\n" << live << bad[i];
         const std::string err = dir_ + "/bad" + std::to_string(i) + ".err";
-        DaemonProcess d({"--config", path, "--calibration", dir_ + "/cal.yaml"},
-                        {"NOTIFY_SOCKET=" + listener.notifySocket(),
-                         std::string("LD_PRELOAD=") + HOTGAUGE_FAKE_V4L2_PRELOAD,
-                         "HOTGAUGE_FAKE_V4L2=" + conf, "HOTGAUGE_FAKE_V4L2_TRACE=1"},
-                        err);
+        DaemonChild d({"--config", path, "--calibration", dir_ + "/cal.yaml"},
+                      {"NOTIFY_SOCKET=" + listener.notifySocket(),
+                       std::string("LD_PRELOAD=") + HOTGAUGE_FAKE_V4L2_PRELOAD, "HOTGAUGE_FAKE_V4L2=" + conf,
+                       "HOTGAUGE_FAKE_V4L2_TRACE=1"},
+                      err);
         EXPECT_EQ(d.wait(60), 78) << readText(err);
         const std::string text = readText(err);
         EXPECT_NE(text.find(path + ":"), std::string::npos) << text;  // file (and line) named
@@ -559,8 +557,8 @@ TEST_F(Daemon, ReloadAppliesAGoodFileRefusesABadOneAndSurvivesAHundred) {
     testsupport::NotifyListener listener;
     const std::string cfg = writeConfig(dir_ + "/reload.yaml", dir_);
     const std::string err = dir_ + "/reload.err";
-    DaemonProcess d(serviceArgs(dir_, freeLoopbackPort(), cfg), {"NOTIFY_SOCKET=" + listener.notifySocket()},
-                    err);
+    DaemonChild d(serviceArgs(dir_, freeLoopbackPort(), cfg), {"NOTIFY_SOCKET=" + listener.notifySocket()},
+                  err);
     std::size_t at = 0;
     ASSERT_TRUE(listener.waitFor("READY=1", std::chrono::seconds(120), 0, &at)) << readText(err);
 
@@ -644,7 +642,7 @@ TEST_F(Daemon, ThirdPartyClientsReadTheMapInEveryWordOrderAndSetTheTolerance) {
             writeConfig(dir_ + "/plc-" + order + ".yaml", dir_,
                         "plc: {word_order_mode: " + order + "}\ntolerance: {debounce_count: 2}\n");
         const std::string err = dir_ + "/plc-" + order + ".err";
-        DaemonProcess d(serviceArgs(dir_, port, cfg), {"NOTIFY_SOCKET=" + listener.notifySocket()}, err);
+        DaemonChild d(serviceArgs(dir_, port, cfg), {"NOTIFY_SOCKET=" + listener.notifySocket()}, err);
         ASSERT_TRUE(listener.waitFor("READY=1", std::chrono::seconds(120))) << readText(err);
         // Wait for a valid measurement (status bit 0) through pymodbus.
         bool valid = false;
@@ -714,8 +712,8 @@ TEST_F(Daemon, ThirdPartyClientsReadTheMapInEveryWordOrderAndSetTheTolerance) {
     // A restart keeps the PLC's setpoints.
     testsupport::NotifyListener listener;
     const int port = freeLoopbackPort();
-    DaemonProcess d(serviceArgs(dir_, port, writeConfig(dir_ + "/plc-restart.yaml", dir_)),
-                    {"NOTIFY_SOCKET=" + listener.notifySocket()}, dir_ + "/plc-restart.err");
+    DaemonChild d(serviceArgs(dir_, port, writeConfig(dir_ + "/plc-restart.yaml", dir_)),
+                  {"NOTIFY_SOCKET=" + listener.notifySocket()}, dir_ + "/plc-restart.err");
     ASSERT_TRUE(listener.waitFor("READY=1", std::chrono::seconds(120)));
     const std::string kept = pymodbus(port, "hr:108:1");
     EXPECT_NE(kept.find("hr 108 7"), std::string::npos) << kept << readText(dir_ + "/plc-restart.err");
@@ -745,7 +743,7 @@ struct ServingDaemon {
     testsupport::NotifyListener listener;
     int port;
     std::string err;
-    DaemonProcess d;
+    DaemonChild d;
     bool ready = false;
 };
 
@@ -875,7 +873,7 @@ TEST_F(Daemon, SetpointsThatCannotBeKeptAreNeverAcknowledged) {
     const int port = freeLoopbackPort();
     const std::string cfg = dir_ + "/state-file.yaml";
     std::ofstream(cfg) << "version: 1\nstation: {state_dir: " << file << "}\n";
-    DaemonProcess bad(serviceArgs(dir_, port, cfg), {}, dir_ + "/state-file.err");
+    DaemonChild bad(serviceArgs(dir_, port, cfg), {}, dir_ + "/state-file.err");
     EXPECT_EQ(bad.wait(120), 73);
     const std::string why = readText(dir_ + "/state-file.err");
     EXPECT_NE(why.find(file + " is not a folder"), std::string::npos) << why;
@@ -884,8 +882,8 @@ TEST_F(Daemon, SetpointsThatCannotBeKeptAreNeverAcknowledged) {
     std::ofstream(cfg) << "version: 1\nstation: {state_dir: " << file << ", state_dir_mode: optional}\n";
     {
         testsupport::NotifyListener listener;
-        DaemonProcess d(serviceArgs(dir_, port, cfg), {"NOTIFY_SOCKET=" + listener.notifySocket()},
-                        dir_ + "/state-optional.err");
+        DaemonChild d(serviceArgs(dir_, port, cfg), {"NOTIFY_SOCKET=" + listener.notifySocket()},
+                      dir_ + "/state-optional.err");
         ASSERT_TRUE(listener.waitFor("READY=1", std::chrono::seconds(120)))
             << readText(dir_ + "/state-optional.err");
         EXPECT_TRUE(reg16(port, 6) & (1u << 10));

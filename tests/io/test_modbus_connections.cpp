@@ -18,7 +18,7 @@ namespace {
 
 using testing::RawClient;
 
-constexpr uint16_t kRegisters = 16;
+constexpr uint16_t kConnectionRegisters = 16;
 
 // Everything the "modbus" logger says while it lives, with its level.
 class ModbusLog {
@@ -63,7 +63,7 @@ bool parseSummary(const std::string& t, long& connections, long& closedAtCap) {
 }
 
 TEST(ModbusConnections, ClientsAwaitingTheirFirstRequestOutlastOlderIdleOnes) {
-    RegisterTable table(kRegisters);
+    RegisterTable table(kConnectionRegisters);
     ModbusServerOptions o;
     o.port = 0;
     o.maxClients = 8;
@@ -96,7 +96,7 @@ TEST(ModbusConnections, ClientsAwaitingTheirFirstRequestOutlastOlderIdleOnes) {
 }
 
 TEST(ModbusConnections, ASilentClientPastItsGraceGivesWayFirst) {
-    RegisterTable table(kRegisters);
+    RegisterTable table(kConnectionRegisters);
     ModbusServerOptions o;
     o.port = 0;
     o.maxClients = 3;
@@ -117,7 +117,7 @@ TEST(ModbusConnections, ASilentClientPastItsGraceGivesWayFirst) {
 }
 
 TEST(ModbusConnections, AStormIsSummarisedNotLoggedPerConnection) {
-    RegisterTable table(kRegisters);
+    RegisterTable table(kConnectionRegisters);
     ModbusServerOptions o;
     o.port = 0;
     o.maxClients = 16;

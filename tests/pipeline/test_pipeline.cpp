@@ -71,19 +71,13 @@ std::string PipelineTest::dir_;
 SceneSpec* PipelineTest::spec_ = nullptr;
 measure::MeasurementEngine* PipelineTest::engine_ = nullptr;
 
-std::vector<measure::StampRef> refsOf(const std::vector<io::FrameStamp>& st) {
-    std::vector<measure::StampRef> out;
-    for (size_t i = 0; i < st.size(); ++i)
-        out.push_back({st[i].monoNs, st[i].index, static_cast<std::int64_t>(i)});
-    return out;
-}
-
 // The daemon's diameters on a replay are what the engine gives pair by pair, as `hotgauge
 // measure` runs it: same pairs, same order, same tracking, bit for bit.
 TEST_F(PipelineTest, MaxPaceReplayGivesTheEngineResultsPairByPair) {
     io::RecordingReader reader;
     ASSERT_EQ(reader.open(dir_ + "/recording"), "");
-    const auto left = refsOf(reader.stamps(Side::Left)), right = refsOf(reader.stamps(Side::Right));
+    const auto left = io::pairingRefs(reader.stamps(Side::Left)),
+               right = io::pairingRefs(reader.stamps(Side::Right));
     const auto pairs = measure::pairAll(left, right, measure::halfMedianIntervalNs(left));
     ASSERT_GE(pairs.size(), 6u);
     std::vector<measure::Measurement> want;
@@ -141,7 +135,8 @@ TEST_F(PipelineTest, MaxPaceReplayGivesTheEngineResultsPairByPair) {
 TEST_F(PipelineTest, MaxPaceReplayMeasuresEveryPairBehindAStalledStage) {
     io::RecordingReader reader;
     ASSERT_EQ(reader.open(dir_ + "/recording"), "");
-    const auto left = refsOf(reader.stamps(Side::Left)), right = refsOf(reader.stamps(Side::Right));
+    const auto left = io::pairingRefs(reader.stamps(Side::Left)),
+               right = io::pairingRefs(reader.stamps(Side::Right));
     const auto pairs = measure::pairAll(left, right, measure::halfMedianIntervalNs(left));
     ASSERT_GE(pairs.size(), 6u);
     io::ReplayOptions ro;
@@ -305,7 +300,7 @@ TEST_F(PipelineTest, BadFramesInAReplayAreNamedCountedAndSkipped) {
         if (i != 3 && i != 5) left.push_back({ls[i].monoNs, ls[i].index, static_cast<std::int64_t>(i)});
     for (size_t i = 0; i < rs.size(); ++i)
         if (i != 4) right.push_back({rs[i].monoNs, rs[i].index, static_cast<std::int64_t>(i)});
-    const auto pairs = measure::pairAll(left, right, measure::halfMedianIntervalNs(refsOf(ls)));
+    const auto pairs = measure::pairAll(left, right, measure::halfMedianIntervalNs(io::pairingRefs(ls)));
 
     std::ostringstream log;
     auto sink = std::make_shared<spdlog::sinks::ostream_sink_mt>(log);
