@@ -6,7 +6,6 @@
 #include <netinet/tcp.h>
 #include <poll.h>
 #include <pthread.h>
-#include <sys/eventfd.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
@@ -20,6 +19,7 @@
 
 #include "io/log.h"
 #include "io/modbus_request.h"
+#include "io/wakeup.h"
 
 namespace hotgauge::io {
 namespace {
@@ -42,7 +42,8 @@ struct ModbusPusher::Impl {
     std::thread thread;
     std::atomic<bool> stopping{false}, isReachable{false};
     std::atomic<int64_t> nWrites{0}, nFailures{0};
-    int wakeFd = -1, fd = -1;
+    Wakeup wakeup;  // stop() wakes the thread out of its polls
+    int fd = -1;
     uint16_t transaction = 0;
     bool downLogged = false, everReached = false;
     int64_t failuresSinceDown = 0;
@@ -54,7 +55,7 @@ struct ModbusPusher::Impl {
     // Waits for `events` on the socket, or for stop(); false on timeout or stop.
     bool waitFor(short events, Clock::time_point deadline) {
         while (!stopping) {
-            pollfd p[2] = {{fd, events, 0}, {wakeFd, POLLIN, 0}};
+            pollfd p[2] = {{fd, events, 0}, {wakeup.fd(), POLLIN, 0}};
             const int n = ::poll(p, 2, static_cast<int>(msUntil(deadline)));
             if (n < 0 && errno == EINTR) continue;
             if (n <= 0 || (p[1].revents & POLLIN)) return false;
@@ -64,7 +65,7 @@ struct ModbusPusher::Impl {
     }
 
     void sleepMs(int64_t ms) {
-        pollfd p = {wakeFd, POLLIN, 0};
+        pollfd p = {wakeup.fd(), POLLIN, 0};
         if (!stopping) (void)::poll(&p, 1, static_cast<int>(ms));
     }
 
@@ -283,7 +284,8 @@ ModbusPusher::~ModbusPusher() { stop(); }
 void ModbusPusher::start() {
     Impl& m = *impl_;
     if (m.thread.joinable()) return;
-    m.wakeFd = ::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC);
+    if (std::string err = m.wakeup.open(); !err.empty())
+        m.log->warn("PLC push: {} (stop may wait a period)", err);
     m.stopping = false;
     m.thread = std::thread([&m] {
         pthread_setname_np(pthread_self(), "hg-plc-push");  // top -H, ps -L
@@ -294,12 +296,8 @@ void ModbusPusher::start() {
 void ModbusPusher::stop() {
     Impl& m = *impl_;
     if (!m.thread.joinable()) return;
-    m.stopping = true;
-    const uint64_t one = 1;
-    (void)!::write(m.wakeFd, &one, sizeof one);
-    m.thread.join();
-    ::close(m.wakeFd);
-    m.wakeFd = -1;
+    stopPollingThread(m.thread, m.stopping, m.wakeup);
+    m.wakeup.close();
     m.isReachable = false;
 }
 

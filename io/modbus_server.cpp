@@ -8,7 +8,6 @@
 #include <netinet/tcp.h>
 #include <poll.h>
 #include <pthread.h>
-#include <sys/eventfd.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
@@ -23,6 +22,7 @@
 
 #include "io/log.h"
 #include "io/modbus_request.h"
+#include "io/wakeup.h"
 
 namespace hotgauge::io {
 namespace {
@@ -88,7 +88,8 @@ struct ModbusServer::Impl {
     std::function<void(const std::string&, bool)> onChange;
     std::shared_ptr<spdlog::logger> log = moduleLogger("modbus");
 
-    int listenFd = -1, wakeFd = -1;
+    int listenFd = -1;
+    Wakeup wakeup;  // stop() and replies handed over from other threads wake the poll
     std::atomic<int> port{0};
     std::atomic<bool> stopping{false};
     std::thread thread;
@@ -293,8 +294,7 @@ struct ModbusServer::Impl {
             std::lock_guard<std::mutex> lock(mb->m);
             if (!mb->open) return;
             mb->replies.emplace_back(id, std::move(response));
-            const uint64_t one = 1;
-            (void)!::write(mb->wakeFd, &one, sizeof one);
+            Wakeup::signal(mb->wakeFd);
         };
     }
 
@@ -399,7 +399,7 @@ struct ModbusServer::Impl {
         std::vector<pollfd> fds;
         while (!stopping.load()) {
             fds.clear();
-            fds.push_back({wakeFd, POLLIN, 0});
+            fds.push_back({wakeup.fd(), POLLIN, 0});
             int64_t now = nowMs();
             fds.push_back({now >= acceptPausedUntilMs ? listenFd : -1, POLLIN, 0});
             int64_t nextDeadline = now + 1000;
@@ -418,10 +418,7 @@ struct ModbusServer::Impl {
                 std::this_thread::sleep_for(std::chrono::milliseconds(10));
                 continue;
             }
-            if (fds[0].revents & POLLIN) {
-                uint64_t v;
-                (void)!::read(wakeFd, &v, sizeof v);
-            }
+            if (fds[0].revents & POLLIN) wakeup.drain();
             if (stopping.load()) break;
             deliverLater();
             // fds[2 + i] belongs to conns[i]: new connections are appended only after this loop.
@@ -518,16 +515,15 @@ std::string ModbusServer::start() {
     getsockname(fd, reinterpret_cast<sockaddr*>(&bound), &len);
     m.port = ntohs(bound.ss_family == AF_INET ? reinterpret_cast<sockaddr_in*>(&bound)->sin_port
                                               : reinterpret_cast<sockaddr_in6*>(&bound)->sin6_port);
-    m.wakeFd = ::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC);
-    if (m.wakeFd < 0) {
+    if (std::string err = m.wakeup.open(); !err.empty()) {
         ::close(fd);
-        return "modbus: cannot create an eventfd: " + std::string(std::strerror(errno));
+        return "modbus: " + err;
     }
     m.listenFd = fd;
     m.stopping = false;
     {
         std::lock_guard<std::mutex> lock(m.mailbox->m);
-        m.mailbox->wakeFd = m.wakeFd;
+        m.mailbox->wakeFd = m.wakeup.fd();
         m.mailbox->open = true;
     }
     m.log->info("serving Modbus TCP on {} (unit id {}, at most {} clients, idle timeout {} ms)",
@@ -542,10 +538,7 @@ std::string ModbusServer::start() {
 void ModbusServer::stop() {
     Impl& m = *impl_;
     if (!m.thread.joinable()) return;
-    m.stopping = true;
-    const uint64_t one = 1;
-    (void)!::write(m.wakeFd, &one, sizeof one);
-    m.thread.join();
+    stopPollingThread(m.thread, m.stopping, m.wakeup);
     {
         std::lock_guard<std::mutex> lock(m.mailbox->m);
         m.mailbox->open = false;
@@ -553,8 +546,8 @@ void ModbusServer::stop() {
         m.mailbox->replies.clear();
     }
     ::close(m.listenFd);
-    ::close(m.wakeFd);
-    m.listenFd = m.wakeFd = -1;
+    m.wakeup.close();
+    m.listenFd = -1;
     m.log->info("Modbus TCP server on port {} stopped", m.port.load());
 }
 
