@@ -3,6 +3,9 @@
 // loop run in the same process:
 //   1. sustained pairs per second (replay as fast as measured), 2704x1520 and 1920x1080;
 //   2. latency capture -> published, p99, with the cameras at 30 pairs per second;
+//   2b. at 60 pairs/s, latency capture -> PLC registers against capture -> complete CSV row (what
+//       the registers waited for when they were published behind the planar branch), and with
+//       measurement.planar_mode off;
 //   3. twice the sustainable rate: drops equal offered minus measured, latency bounded, queues bounded;
 //   4. resident memory over a run after warm-up (--rss-minutes, 10 for the figure).
 //
@@ -85,7 +88,8 @@ void printMemoryLine(double minutes) {
 struct Station {
     SceneSpec spec;
     std::shared_ptr<const measure::MeasurementEngine> engine;
-    std::vector<cv::Mat> frames[2];  // one pair per index
+    std::shared_ptr<const measure::MeasurementEngine> trueOnly;  // measurement.planar_mode off
+    std::vector<cv::Mat> frames[2];                              // one pair per index
     std::string dir;
 };
 
@@ -109,6 +113,9 @@ Station makeStation(int w, int h, int count, const std::string& dir) {
         std::exit(1);
     }
     st.engine = std::make_shared<const measure::MeasurementEngine>(sc.calibration, measure::MeasureOptions{});
+    measure::MeasureOptions off;
+    off.planar = false;
+    st.trueOnly = std::make_shared<const measure::MeasurementEngine>(sc.calibration, off);
     return st;
 }
 
@@ -153,7 +160,7 @@ struct RunResult {
 
 // Runs the pipeline on a looping replay for `seconds` after `warmupS`.
 RunResult runPipeline(const Station& st, const std::string& rec, bool maxPace, double warmupS, double seconds,
-                      bool sampleRss = false) {
+                      bool sampleRss = false, bool planar = true) {
     io::ReplayOptions ro;
     ro.dir = rec;
     ro.loop = true;
@@ -163,7 +170,8 @@ RunResult runPipeline(const Station& st, const std::string& rec, bool maxPace, d
     if (std::string e = io::openReplay(ro, src[0], src[1]); !e.empty())
         std::fprintf(stderr, "%s\n", e.c_str()), std::exit(1);
     pipeline::LatestMeasurement latest;
-    pipeline::Pipeline pipe(st.engine, std::move(src), pipeline::PipelineOptions{}, {&latest});
+    pipeline::Pipeline pipe(planar ? st.engine : st.trueOnly, std::move(src), pipeline::PipelineOptions{},
+                            {&latest});
     pipe.start();
     std::this_thread::sleep_for(std::chrono::duration<double>(warmupS));
     RunResult r;
@@ -242,10 +250,11 @@ int main(int argc, char** argv) {
         char what[96];
         std::snprintf(what, sizeof what, "%dx%d sustained (replay at max pace)", w, h);
         printVerdict(what, r.pairsPerSecond, "pairs/s", target, true, single, "single-threaded loop");
-        std::printf(
-            "   valid %lld of %lld; stage p99 ms: register %.1f, fuse %.1f, size %.1f, publish %.2f\n",
-            static_cast<long long>(r.stats.valid), static_cast<long long>(r.stats.published),
-            r.stats.stage[0].p99Ms, r.stats.stage[1].p99Ms, r.stats.stage[2].p99Ms, r.stats.stage[3].p99Ms);
+        std::printf("   valid %lld of %lld; stage p99 ms:", static_cast<long long>(r.stats.valid),
+                    static_cast<long long>(r.stats.published));
+        for (int i = 0; i < pipeline::kStageCount; ++i)
+            std::printf("%s %s %.2f", i ? "," : "", pipeline::stageName(i), r.stats.stage[i].p99Ms);
+        std::printf("\n");
         if (w != 2704) continue;
         sustainable2704 = r.pairsPerSecond;
 
@@ -258,6 +267,19 @@ int main(int argc, char** argv) {
             l.pairsPerSecond, l.stats.latency.p50Ms, l.stats.latency.maxMs,
             static_cast<long long>(l.stats.camera[0].dropped),
             static_cast<long long>(l.stats.camera[1].dropped));
+
+        // Cameras at 60 pairs/s: the registers published after observePair, not behind the planar branch.
+        const std::string rec60 = writeRecording(st, 60.0, "rec60");
+        const RunResult p60 = runPipeline(st, rec60, false, 2.0, seconds);
+        const RunResult o60 = runPipeline(st, rec60, false, 2.0, seconds, false, false);
+        printVerdict("latency p99 at 60 pairs/s (capture -> PLC)", p60.stats.latency.p99Ms, "ms", 50.0, false,
+                     p60.stats.completeLatency.p99Ms, "behind the planar branch (complete row), ms");
+        std::printf(
+            "   measured %.1f pairs/s; capture -> PLC p50 %.1f ms, complete row p99 %.1f ms; planar_mode "
+            "off: %.1f pairs/s, capture -> PLC p99 %.1f ms (ratio %.2fx against the complete row)\n",
+            p60.pairsPerSecond, p60.stats.latency.p50Ms, p60.stats.completeLatency.p99Ms, o60.pairsPerSecond,
+            o60.stats.latency.p99Ms,
+            p60.stats.completeLatency.p99Ms / std::max(o60.stats.latency.p99Ms, 1e-3));
 
         // Twice the sustainable rate.
         const double overFps = 2.0 * std::max(sustainable2704, 1.0);

@@ -402,6 +402,7 @@ measure::MeasureOptions measureOptions(const Config& c) {
     o.maxResidualMm = m.maxResidualMm;
     o.maxRadiusSensitivity = m.maxRadiusSensitivity;
     o.minAbsQr = m.minAbsQrPercent;
+    o.planar = m.planarMode == "on";
     for (Side s : {Side::Left, Side::Right}) o.gamma[sideIndex(s)] = c.camera(s).responseGamma;
     return o;
 }

@@ -133,6 +133,7 @@ struct MeasurementConfig {
     double maxRadiusSensitivity = measure::MeasureOptions{}.maxRadiusSensitivity;
     double minAbsQrPercent = measure::MeasureOptions{}.minAbsQr;
     std::string srfModelFile;  // structured-forest model for the fused band's edges; "" = model-fitted edges
+    std::string planarMode = "on";  // "off": no planar branch (no planar diameter, no Q_R in the CSV)
 };
 
 struct PairingConfig {

@@ -189,8 +189,9 @@ measurement:
   min_contrast_fraction: 0.08           # [0.001, 1]: bar minus background, as a fraction of full scale, below which there is no bar
   max_residual_mm: 0.8                  # mm, (0, 1000]: the two cameras' silhouettes may disagree this much before a pair is not valid
   max_radius_sensitivity_coefficient: 5 # (0, 1000000]: mm of radius per mm of edge error above which the geometry is degenerate (not valid)
-  min_abs_qr_percent: 20                # %, [0, 100]: registration quality |Q_R| below which a pair is not valid
+  min_abs_qr_percent: 20                # %, [0, 100]: registration quality |Q_R| below which the planar branch gives no planar diameter (NaN); validity does not use it
   srf_model_file: ""                    # text: structured random forest model (OpenCV ximgproc, .yml.gz) whose edge map locates the edges in the fused band (the paper's edge step, planar diameter); empty = the model-fitted edge locator; a missing or bad file stops start-up
+  planar_mode: on                       # one of on, off: the paper's planar branch (registration, fusion, planar diameter and Q_R in the CSV), run behind the registers on its own threads; off = the true diameter alone
 
 # Pairing the two cameras' frames by timestamp.
 pairing:

@@ -428,7 +428,8 @@ std::vector<SectionInfo> buildSections() {
              aboveZero(1e6),
              "mm of radius per mm of edge error above which the geometry is degenerate (not valid)"},
             {"min_abs_qr_percent", &MeasurementConfig::minAbsQrPercent, "%", closed(0, 100),
-             "registration quality |Q_R| below which a pair is not valid"},
+             "registration quality |Q_R| below which the planar branch gives no planar diameter (NaN); "
+             "validity does not use it"},
             {"srf_model_file",
              &MeasurementConfig::srfModelFile,
              "",
@@ -438,6 +439,14 @@ std::vector<SectionInfo> buildSections() {
              "band (the paper's edge step, planar diameter); empty = the model-fitted edge locator; a "
              "missing or bad "
              "file stops start-up"},
+            {"planar_mode",
+             &MeasurementConfig::planarMode,
+             "",
+             {},
+             "the paper's planar branch (registration, fusion, planar diameter and Q_R in the CSV), run "
+             "behind the registers on its own threads; off = the true diameter alone",
+             false,
+             {"on", "off"}},
         }));
     s.push_back(makeSection<PairingConfig>(
         "pairing", "Pairing the two cameras' frames by timestamp.",

@@ -505,6 +505,7 @@ std::string Service::summary(const pipeline::PipelineStats& s) const {
         cameraFigures(s.camera[0]).c_str(), cameraFigures(s.camera[1]).c_str(), s.pairSkew.p99Ms,
         pipeline::memoryFigures().rss);
     std::string line = buf + csvTrouble(csvOpen_ ? &csv_ : nullptr);
+    if (s.stageErrors) line += fmt::format("; {} pairs not measured after an internal error", s.stageErrors);
     if (pusher_)
         line += pusher_->reachable()
                     ? fmt::format("; PLC push ok ({} writes)", pusher_->writes())

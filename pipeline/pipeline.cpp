@@ -1,9 +1,12 @@
 // The stage threads of the measuring pipeline and the hand-off between them.
 //
 // Ownership: a frame slot belongs to its camera's capture stage until pushed, then to the pair
-// stage, then (inside a pair job) to the register stage, which releases it to its pool once the
-// bands are resampled. A pair job belongs to whichever stage popped it last; the publish stage
-// gives it back to the pair stage through the free-job ring. Every hand-off is an SPSC ring.
+// stage, then (inside a pair job) to the observe stage, and, when the planar branch runs, to the
+// register stage, which releases it to its pool once the bands are resampled (the observe stage
+// releases it itself otherwise). A pair job belongs to whichever stage popped it last, but for
+// its `observed` copy, which the observe stage writes before handing the job on and the publish
+// stage reads; the publish stage gives the job back to the pair stage through the free-job ring
+// once its row is complete. Every hand-off is an SPSC ring.
 #include "pipeline/pipeline.h"
 
 #include <pthread.h>
@@ -14,6 +17,7 @@
 #include <ctime>
 #include <mutex>
 
+#include "core/check.h"
 #include "core/measure/pairing.h"
 #include "io/log.h"
 #include "io/mono_clock.h"
@@ -57,7 +61,12 @@ struct Pipeline::Impl {
         std::int64_t receivedMonoNs[2] = {0, 0};
         std::int64_t skewNs = 0;
         std::shared_ptr<const measure::MeasurementEngine> engine;  // the one the pair started with
+        bool planar = false;            // the planar branch runs on this pair (its engine's option)
+        measure::Measurement observed;  // what observePair made: the PLC's, copied before the planar steps
         measure::PairWork work;
+        // Publish stage only: the publication's sequence and whether the planar branch is done.
+        std::uint64_t sequence = 0;
+        bool complete = false;
     };
 
     struct CameraState {
@@ -83,19 +92,25 @@ struct Pipeline::Impl {
     std::vector<PairJob> jobs;
     Waker pairWaker;
     SpscRing<int> captureRing[2];
-    SpscRing<int> registerRing, fuseRing, sizeRing, publishRing, freeJobs;
+    // pair -> observe -> (observed: publish) -> register -> fuse -> size -> (complete: publish).
+    SpscRing<int> observeRing, observedRing, registerRing, fuseRing, sizeRing, publishRing, freeJobs;
+    Waker publishWaker;  // the publish stage waits on observedRing and publishRing
 
     std::atomic<bool> running{false};
-    std::atomic<bool> pairDone{false}, registerDone{false}, fuseDone{false}, sizeDone{false}, finished{false};
+    std::atomic<bool> pairDone{false}, observeDone{false}, registerDone{false}, fuseDone{false},
+        sizeDone{false}, finished{false};
     mutable std::mutex finishedMutex;
     mutable std::condition_variable finishedCv;
     std::vector<std::thread> threads;
     std::array<std::atomic<std::int64_t>, kThreadCount> beats{};
     std::array<std::atomic<std::int64_t>, kThreadCount> stallUntilNs{};
+    std::array<std::atomic<bool>, kThreadCount> errorInjected{};
 
     CameraState cams[2];
-    std::atomic<std::int64_t> pairs{0}, published{0}, valid{0};
-    SampleWindow stageTime[kStageCount], latency, pairSkew, publishInterval;
+    std::atomic<std::int64_t> pairs{0}, published{0}, valid{0}, stageErrors{0};
+    SampleWindow stageTime[kStageCount], latency, completeLatency, pairSkew, publishInterval;
+    std::mutex errorCausesMutex;
+    std::vector<std::string> errorCauses;  // stage errors already logged at warning level
 
     Impl(std::shared_ptr<const measure::MeasurementEngine> e, std::array<io::FrameSourcePtr, 2> s,
          const PipelineOptions& o, std::vector<MeasurementSink*> sinkList)
@@ -105,6 +120,8 @@ struct Pipeline::Impl {
           sinks(std::move(sinkList)),
           captureRing{SpscRing<int>(static_cast<size_t>(o.captureRingCapacity)),
                       SpscRing<int>(static_cast<size_t>(o.captureRingCapacity))},
+          observeRing(static_cast<size_t>(o.pairsInFlight)),
+          observedRing(static_cast<size_t>(o.pairsInFlight)),
           registerRing(static_cast<size_t>(o.pairsInFlight)),
           fuseRing(static_cast<size_t>(o.pairsInFlight)),
           sizeRing(static_cast<size_t>(o.pairsInFlight)),
@@ -123,8 +140,11 @@ struct Pipeline::Impl {
         for (int j = 0; j < opt.pairsInFlight; ++j) (void)freeJobs.tryPush(j);
         captureRing[0].shareWaker(pairWaker);
         captureRing[1].shareWaker(pairWaker);
+        observedRing.shareWaker(publishWaker);
+        publishRing.shareWaker(publishWaker);
         for (auto& b : beats) b.store(0);
         for (auto& s2 : stallUntilNs) s2.store(0);
+        for (auto& flag : errorInjected) flag.store(false);
     }
 
     void beat(StageThread t) {
@@ -133,6 +153,13 @@ struct Pipeline::Impl {
         // Test hook: a stalled stage sleeps without counting, as a stuck one would.
         while (running.load() && monoNowNs() < stallUntilNs[static_cast<size_t>(i)].load())
             std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+
+    // Test hook: the stage's next step fails as an OpenCV error would.
+    void throwIfInjected(StageThread t) {
+        if (errorInjected[static_cast<size_t>(t)].exchange(false))
+            throw cv::Exception(cv::Error::StsError, "an error injected by a test",
+                                threadName(static_cast<int>(t)), __FILE__, __LINE__);
     }
 
     void sleepUnlessStopped(std::int64_t ns) {
@@ -323,9 +350,7 @@ struct Pipeline::Impl {
         job.skewNs = p.skewNs();
         pairSkew.add(std::llabs(job.skewNs));
         ++pairs;
-        // Never full: it holds at most every job there is.
-        const bool pushed = registerRing.tryPush(*j);
-        CV_Assert(pushed);
+        pushJob(observeRing, *j);
         return true;
     }
 
@@ -375,7 +400,7 @@ struct Pipeline::Impl {
                 while (auto p = pairer.next(true))
                     if (!sendPair(*p, live)) return;
                 pairDone.store(true);
-                registerRing.notify();
+                observeRing.notify();
                 return;
             }
             if (!any)
@@ -385,117 +410,274 @@ struct Pipeline::Impl {
         }
     }
 
-    // ---- register, fuse, size: one step of the engine each ------------------------------------
+    // Every ring between stages holds at most every job there is, so a push never fails; one that
+    // did would lose a pair and its frames.
+    static void pushJob(SpscRing<int>& ring, int j) {
+        const bool pushed = ring.tryPush(j);
+        HG_ASSERT(pushed, "a pipeline ring overflowed: more jobs than pairsInFlight");
+    }
+
+    // An OpenCV error inside a step (a bug or a frame no check foresaw) must not end the stage's
+    // thread, which would stop the gauge: the pair is refused (or, after the PLC has its value, its
+    // planar fields are NaN), counted, and each cause logged once at warning level.
+    void stageError(PairJob& job, const char* stage, const std::exception& e) {
+        ++stageErrors;
+        std::string cause = e.what();
+        bool first;
+        {
+            std::lock_guard<std::mutex> lock(errorCausesMutex);
+            first = newSkipCause(errorCauses, cause);
+        }
+        if (first)
+            log->warn(
+                "{} stage: pair (left frame {}) not measured: {} (counted; further errors of this cause "
+                "are logged at debug level)",
+                stage, job.info[0].sequence, cause);
+        else
+            log->debug("{} stage: pair (left frame {}) not measured: {}", stage, job.info[0].sequence, cause);
+    }
+
+    // ---- observe, register, fuse, size: one step of the engine each ---------------------------
+    // `step` measures the job and returns the ring it goes to next (or nullptr: handed on already).
     template <class Step>
-    void runStep(StageThread me, Stage stage, SpscRing<int>& in, SpscRing<int>& out,
-                 std::atomic<bool>& upstreamDone, std::atomic<bool>& done, Step step) {
+    void runStep(StageThread me, Stage stage, SpscRing<int>& in, std::atomic<bool>& upstreamDone,
+                 std::atomic<bool>& done, std::initializer_list<SpscRing<int>*> downstream, Step step) {
         while (running.load()) {
             beat(me);
             const std::optional<int> j = in.popWait(std::chrono::milliseconds(opt.waitTimeoutMs));
             if (!j) {
                 if (upstreamDone.load() && in.empty()) {
                     done.store(true);
-                    out.notify();
+                    for (SpscRing<int>* r : downstream) r->notify();
                     return;
                 }
                 continue;
             }
             const auto t0 = std::chrono::steady_clock::now();
-            step(jobs[static_cast<size_t>(*j)]);
+            SpscRing<int>* next = step(jobs[static_cast<size_t>(*j)]);
             stageTime[static_cast<int>(stage)].add(
                 std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - t0)
                     .count());
-            const bool pushed = out.tryPush(*j);
-            CV_Assert(pushed);
+            if (next) pushJob(*next, *j);
         }
     }
 
-    void registerStage() {
-        measure::TrackState track;  // this thread's alone: the pairs come in order
-        runStep(StageThread::Register, Stage::Register, registerRing, fuseRing, pairDone, registerDone,
-                [&](PairJob& job) {
+    void releaseFrames(PairJob& job) {
+        for (int k = 0; k < 2; ++k) pools[k]->release(job.slot[k]);
+    }
+
+    // What the PLC reads; published as soon as it is known. The planar branch then runs behind it
+    // on the same job (its frames are its last use), unless the engine has it off.
+    void observeStage() {
+        measure::TrackState track;  // its bar part: this thread's alone, the pairs come in order
+        runStep(StageThread::Observe, Stage::Observe, observeRing, pairDone, observeDone,
+                {&observedRing, &registerRing}, [&](PairJob& job) -> SpscRing<int>* {
                     job.engine = engine.load();
+                    job.planar = job.engine->planarEnabled();
                     const cv::Mat& left = pools[0]->slot(job.slot[0]).image;
                     const cv::Mat& right = pools[1]->slot(job.slot[1]).image;
-                    job.engine->observePair(left, right, track, job.work);
-                    job.engine->registerBand(left, right, track, job.work);
-                    for (int k = 0; k < 2; ++k) pools[k]->release(job.slot[k]);
+                    try {
+                        throwIfInjected(StageThread::Observe);
+                        job.engine->observePair(left, right, track, job.work);
+                    } catch (const cv::Exception& e) {
+                        stageError(job, "observe", e);
+                        job.work.m = measure::Measurement{};
+                        job.work.m.invalidReason.assign("the measurement failed: ", e.what());
+                        job.work.finished = true;
+                        track = measure::TrackState{};
+                    }
+                    job.observed = job.work.m;
+                    if (!job.planar) releaseFrames(job);
+                    const bool planar = job.planar;  // the job is the publish stage's from the push on
+                    pushJob(observedRing, static_cast<int>(&job - jobs.data()));
+                    return planar ? &registerRing : nullptr;
+                });
+    }
+    // The planar branch: the fields it adds are NaN when a step fails.
+    void planarError(PairJob& job, const char* stage, const std::exception& e) {
+        stageError(job, stage, e);
+        measure::Measurement& m = job.work.m;
+        m.diameterPlanarMm = m.qr = m.lambda = m.registrationHeightMm = std::nan("");
+        job.work.finished = true;
+    }
+    void registerStage() {
+        measure::BoardTrack track;  // this thread's alone, as the observe stage's bar track
+        runStep(StageThread::Register, Stage::Register, registerRing, observeDone, registerDone, {&fuseRing},
+                [&](PairJob& job) {
+                    try {
+                        throwIfInjected(StageThread::Register);
+                        job.engine->registerBand(pools[0]->slot(job.slot[0]).image,
+                                                 pools[1]->slot(job.slot[1]).image, track, job.work);
+                    } catch (const cv::Exception& e) {
+                        planarError(job, "register", e);
+                    }
+                    releaseFrames(job);
+                    return &fuseRing;
                 });
     }
     void fuseStage() {
-        runStep(StageThread::Fuse, Stage::Fuse, fuseRing, sizeRing, registerDone, fuseDone,
-                [&](PairJob& job) { job.engine->fusePair(job.work); });
+        runStep(StageThread::Fuse, Stage::Fuse, fuseRing, registerDone, fuseDone, {&sizeRing},
+                [&](PairJob& job) {
+                    try {
+                        throwIfInjected(StageThread::Fuse);
+                        job.engine->fusePair(job.work);
+                    } catch (const cv::Exception& e) {
+                        planarError(job, "fuse", e);
+                    }
+                    return &sizeRing;
+                });
     }
     void sizeStage() {
-        runStep(StageThread::Size, Stage::Size, sizeRing, publishRing, fuseDone, sizeDone,
-                [&](PairJob& job) { job.engine->sizePair(job.work); });
+        runStep(StageThread::Size, Stage::Size, sizeRing, fuseDone, sizeDone, {&publishRing},
+                [&](PairJob& job) {
+                    try {
+                        throwIfInjected(StageThread::Size);
+                        job.engine->sizePair(job.work);
+                    } catch (const cv::Exception& e) {
+                        planarError(job, "size", e);
+                    }
+                    return &publishRing;
+                });
     }
 
     // ---- publish -------------------------------------------------------------------------------
+    // Each pair is published twice: to the Observed sinks (the registers) as soon as observePair
+    // is done, then to the Complete sinks (the CSV) with the planar fields, in pair order (a pair
+    // without the planar branch is complete at once, and waits for the ones before it).
     std::uint64_t sequence = 0;
     std::int64_t lastPublishNs = 0, lastPairPublishNs = 0;
+    std::vector<int> pending;  // observed, not yet complete, in pair order (capacity pairsInFlight)
+    size_t pendingHead = 0, pendingCount = 0;
+    bool liveCamera[2] = {false, false};  // its timestamps are this host's clock now
 
-    void emit(PublishedMeasurement& p) {
+    void emit(PublishedMeasurement& p, bool observed, bool complete) {
+        for (MeasurementSink* s : sinks) {
+            const bool wants = s->timing() == SinkTiming::Observed ? observed : complete;
+            if (wants) s->publish(p);
+        }
+    }
+
+    // A camera-down notice: every sink, at once.
+    void emitNotice(PublishedMeasurement& p) {
         p.sequence = ++sequence;
         p.cameraUp[0] = cams[0].up.load();
         p.cameraUp[1] = cams[1].up.load();
-        for (MeasurementSink* s : sinks) s->publish(p);
+        emit(p, true, true);
         ++published;
-        if (p.m.valid) ++valid;
         lastPublishNs = p.publishedMonoNs;
     }
 
-    void publishStage() {
+    PublishedMeasurement pairPublication(const PairJob& job, const measure::Measurement& m,
+                                         std::int64_t now) {
         PublishedMeasurement p;
-        const bool live[2] = {sources[0]->format().live, sources[1]->format().live};
+        p.sequence = job.sequence;
+        p.m = m;
+        p.fromPair = true;
+        p.leftIndex = job.info[0].sequence;
+        p.rightIndex = job.info[1].sequence;
+        p.leftMonoNs = job.info[0].monoNs;
+        p.rightMonoNs = job.info[1].monoNs;
+        p.leftUtcNs = liveCamera[0] ? wallNowNs() - (now - job.info[0].monoNs) : 0;
+        p.publishedMonoNs = now;
+        // From the capture timestamp when it is this host's clock now, else from arrival.
+        std::int64_t captured = 0;
+        for (int k = 0; k < 2; ++k)
+            captured = std::max(captured, liveCamera[k] ? job.info[k].monoNs : job.receivedMonoNs[k]);
+        p.latencyNs = now - captured;
+        p.cameraUp[0] = cams[0].up.load();
+        p.cameraUp[1] = cams[1].up.load();
+        return p;
+    }
+
+    void publishObserved(int j) {
+        PairJob& job = jobs[static_cast<size_t>(j)];
+        const std::int64_t now = monoNowNs();
+        job.sequence = ++sequence;
+        job.complete = !job.planar;
+        measure::Measurement m = job.observed;
+        if (job.planar)  // not known yet: the planar branch adds them to the CSV row
+            m.diameterPlanarMm = m.qr = m.lambda = m.registrationHeightMm = std::nan("");
+        PublishedMeasurement p = pairPublication(job, m, now);
+        latency.add(p.latencyNs);
+        if (lastPairPublishNs) publishInterval.add(now - lastPairPublishNs);
+        lastPairPublishNs = now;
+        emit(p, true, false);
+        ++published;
+        if (p.m.valid) ++valid;
+        lastPublishNs = now;
+        pending[(pendingHead + pendingCount++) % pending.size()] = j;
+    }
+
+    // The oldest pairs whose planar branch is done, in order; their jobs go back to the pair stage.
+    void publishCompleted() {
+        while (pendingCount) {
+            const int j = pending[pendingHead];
+            PairJob& job = jobs[static_cast<size_t>(j)];
+            if (!job.complete) return;
+            pendingHead = (pendingHead + 1) % pending.size(), --pendingCount;
+            PublishedMeasurement p = pairPublication(job, job.work.m, monoNowNs());
+            completeLatency.add(p.latencyNs);
+            emit(p, false, true);
+            job.complete = false;
+            pushJob(freeJobs, j);
+        }
+    }
+
+    // True when something was published.
+    bool publishReady() {
+        bool any = false;
+        while (auto j = observedRing.tryPop()) publishObserved(*j), any = true;
+        while (auto j = publishRing.tryPop()) {
+            // Its observed publication came before it through the observe stage: take it first.
+            while (auto o = observedRing.tryPop()) publishObserved(*o);
+            jobs[static_cast<size_t>(*j)].complete = true;
+            any = true;
+        }
+        publishCompleted();
+        return any;
+    }
+
+    // No pairs because a camera is down: say so, so nobody takes an old value for a current one.
+    void noticeCameraDown(std::int64_t now) {
+        const bool down = !cams[0].up.load() || !cams[1].up.load();
+        if (down && !(cams[0].ended.load() || cams[1].ended.load()) &&
+            now - lastPublishNs >= opt.downPublishMs * 1'000'000LL) {
+            PublishedMeasurement p;
+            p.fromPair = false;
+            p.m.invalidReason = !cams[0].up.load() ? "left camera is down" : "right camera is down";
+            p.publishedMonoNs = now;
+            emitNotice(p);
+        }
+    }
+
+    void publishStage() {
+        pending.assign(jobs.size(), -1);
+        liveCamera[0] = sources[0]->format().live;
+        liveCamera[1] = sources[1]->format().live;
+        // The cameras have downPublishMs to come up before a first notice says one is down.
+        lastPublishNs = monoNowNs();
         while (running.load()) {
             beat(StageThread::Publish);
-            const std::optional<int> j = publishRing.popWait(std::chrono::milliseconds(opt.waitTimeoutMs));
-            const std::int64_t now = monoNowNs();
-            if (!j) {
-                if (sizeDone.load() && publishRing.empty()) {
-                    finished.store(true);
-                    std::lock_guard<std::mutex> lock(finishedMutex);
-                    finishedCv.notify_all();
-                    return;
-                }
-                // No pairs because a camera is down: say so, so nobody takes an old value for a
-                // current one.
-                const bool down = !cams[0].up.load() || !cams[1].up.load();
-                if (down && !(cams[0].ended.load() || cams[1].ended.load()) &&
-                    now - lastPublishNs >= opt.downPublishMs * 1'000'000LL) {
-                    p = PublishedMeasurement{};
-                    p.fromPair = false;
-                    p.m.invalidReason = !cams[0].up.load() ? "left camera is down" : "right camera is down";
-                    p.publishedMonoNs = now;
-                    emit(p);
-                }
+            // Read first: once set, every job has been pushed to the rings read below.
+            const bool upstreamDone = sizeDone.load();
+            const auto t0 = std::chrono::steady_clock::now();
+            if (publishReady()) {
+                stageTime[static_cast<int>(Stage::Publish)].add(
+                    std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() -
+                                                                         t0)
+                        .count());
                 continue;
             }
-            const auto t0 = std::chrono::steady_clock::now();
-            PairJob& job = jobs[static_cast<size_t>(*j)];
-            p.m = job.work.m;
-            p.fromPair = true;
-            p.leftIndex = job.info[0].sequence;
-            p.rightIndex = job.info[1].sequence;
-            p.leftMonoNs = job.info[0].monoNs;
-            p.rightMonoNs = job.info[1].monoNs;
-            p.leftUtcNs = live[0] ? wallNowNs() - (now - job.info[0].monoNs) : 0;
-            p.publishedMonoNs = now;
-            // From the capture timestamp when it is this host's clock now, else from arrival.
-            std::int64_t captured = 0;
-            for (int k = 0; k < 2; ++k)
-                captured = std::max(captured, live[k] ? job.info[k].monoNs : job.receivedMonoNs[k]);
-            p.latencyNs = now - captured;
-            latency.add(p.latencyNs);
-            if (lastPairPublishNs) publishInterval.add(now - lastPairPublishNs);
-            lastPairPublishNs = now;
-            emit(p);
-            const bool back = freeJobs.tryPush(*j);
-            CV_Assert(back);
-            stageTime[static_cast<int>(Stage::Publish)].add(
-                std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - t0)
-                    .count());
+            if (upstreamDone && observedRing.empty() && publishRing.empty() && !pendingCount) {
+                finished.store(true);
+                std::lock_guard<std::mutex> lock(finishedMutex);
+                finishedCv.notify_all();
+                return;
+            }
+            noticeCameraDown(monoNowNs());
+            publishWaker.wait(std::chrono::milliseconds(opt.waitTimeoutMs), [this] {
+                return !observedRing.empty() || !publishRing.empty() || !running.load();
+            });
         }
     }
 };
@@ -525,6 +707,7 @@ void Pipeline::start() {
     run("hg-capture-L", [&d] { d.capture(0); });
     run("hg-capture-R", [&d] { d.capture(1); });
     run("hg-pair", [&d] { d.pair(); });
+    run("hg-observe", [&d] { d.observeStage(); });
     run("hg-register", [&d] { d.registerStage(); });
     run("hg-fuse", [&d] { d.fuseStage(); });
     run("hg-size", [&d] { d.sizeStage(); });
@@ -539,7 +722,8 @@ void Pipeline::stop() {
         return;
     }
     d.pairWaker.notify();
-    for (SpscRing<int>* r : {&d.registerRing, &d.fuseRing, &d.sizeRing, &d.publishRing, &d.freeJobs})
+    for (SpscRing<int>* r :
+         {&d.observeRing, &d.registerRing, &d.fuseRing, &d.sizeRing, &d.publishRing, &d.freeJobs})
         r->notify();
     for (std::thread& t : d.threads)
         if (t.joinable()) t.join();
@@ -574,13 +758,16 @@ PipelineStats Pipeline::stats() const {
     s.valid = d.valid.load();
     for (int i = 0; i < kStageCount; ++i) s.stage[i] = d.stageTime[i].summary();
     s.latency = d.latency.summary();
+    s.completeLatency = d.completeLatency.summary();
+    s.stageErrors = d.stageErrors.load();
     s.pairSkew = d.pairSkew.summary();
     s.queueDepth[0] = d.captureRing[0].size();
     s.queueDepth[1] = d.captureRing[1].size();
-    s.queueDepth[2] = d.registerRing.size();
-    s.queueDepth[3] = d.fuseRing.size();
-    s.queueDepth[4] = d.sizeRing.size();
-    s.queueDepth[5] = d.publishRing.size();
+    s.queueDepth[2] = d.observeRing.size();
+    s.queueDepth[3] = d.registerRing.size();
+    s.queueDepth[4] = d.fuseRing.size();
+    s.queueDepth[5] = d.sizeRing.size();
+    s.queueDepth[6] = d.publishRing.size() + d.observedRing.size();
     const WindowSummary iv = d.publishInterval.summary();
     s.pairRateHz = iv.count && iv.meanMs > 0 ? 1000.0 / iv.meanMs : 0.0;
     s.finished = d.finished.load();
@@ -601,6 +788,10 @@ bool Pipeline::waitFinished(std::chrono::milliseconds timeout) const {
     std::unique_lock<std::mutex> lock(d.finishedMutex);
     return d.finishedCv.wait_for(lock, timeout, [&d] { return d.finished.load() || !d.running.load(); }) &&
            d.finished.load();
+}
+
+void Pipeline::injectError(StageThread thread) {
+    impl_->errorInjected[static_cast<size_t>(thread)].store(true);
 }
 
 void Pipeline::injectStall(StageThread thread, int ms) {

@@ -1,6 +1,8 @@
 // The daemon's measuring pipeline: one thread per stage — capture (one per camera), pair,
-// register, fuse, size, publish — connected by bounded SPSC rings that carry slot numbers of
-// preallocated frame buffers and pair jobs (docs/architecture.md has the diagram).
+// observe, then the planar branch (register, fuse, size), publish — connected by bounded SPSC
+// rings that carry slot numbers of preallocated frame buffers and pair jobs
+// (docs/architecture.md has the diagram). The registers get a pair as soon as it is observed;
+// the CSV row follows when the planar branch has added its fields.
 //
 // Thread-safety: start(), stop() and the destructor from the owning thread; stats(), beats(),
 // finished() from any thread. Sinks are called on the publish thread only.
@@ -21,9 +23,10 @@
 
 namespace hotgauge::pipeline {
 
-// One publication: a measured pair, or (no pair) the news that a camera is down.
+// One publication: a measured pair, or (no pair) the news that a camera is down. A pair is
+// published twice, with the same sequence: observed (the planar fields NaN) and complete.
 struct PublishedMeasurement {
-    std::uint64_t sequence = 0;  // +1 per publication, from 1
+    std::uint64_t sequence = 0;  // +1 per pair or notice, from 1
     measure::Measurement m;
     bool fromPair = false;                         // false: no pair could be measured (a camera is down)
     std::int64_t leftIndex = 0, rightIndex = 0;    // the cameras' frame sequence numbers
@@ -37,11 +40,17 @@ struct PublishedMeasurement {
     bool cameraUp[2] = {false, false};
 };
 
+// When a sink is given a pair: Observed — as soon as the true diameter, the height and the
+// validity are final (what the PLC acts on; the planar fields are NaN); Complete — once the
+// planar branch has added diameterPlanarMm and Q_R (the CSV). Notices (a camera down) go to both.
+enum class SinkTiming { Observed, Complete };
+
 // Where measurements go (the CSV file, the Modbus registers, a test's memory). Called on the
-// publish thread for every publication, in order; must not block for long.
+// publish thread for every publication of its timing, in order; must not block for long.
 class MeasurementSink {
   public:
     virtual ~MeasurementSink() = default;
+    [[nodiscard]] virtual SinkTiming timing() const { return SinkTiming::Complete; }
     virtual void publish(const PublishedMeasurement& p) = 0;
 };
 
@@ -61,11 +70,11 @@ struct PipelineOptions {
 };
 
 // Threads, in the order beats() reports them.
-enum class StageThread { CaptureLeft = 0, CaptureRight, Pair, Register, Fuse, Size, Publish };
-inline constexpr int kThreadCount = 7;
+enum class StageThread { CaptureLeft = 0, CaptureRight, Pair, Observe, Register, Fuse, Size, Publish };
+inline constexpr int kThreadCount = 8;
 [[nodiscard]] constexpr const char* threadName(int t) {
-    constexpr const char* names[] = {"capture-left", "capture-right", "pair",   "register",
-                                     "fuse",         "size",          "publish"};
+    constexpr const char* names[] = {"capture-left", "capture-right", "pair", "observe",
+                                     "register",     "fuse",          "size", "publish"};
     return names[t];
 }
 
@@ -98,6 +107,9 @@ class Pipeline {
 
     // Test hook (fault injection for the watchdog): the named stage stops taking work for `ms`.
     void injectStall(StageThread thread, int ms);
+    // Test hook: the named measuring stage (observe, register, fuse, size) fails on its next pair
+    // as an OpenCV error inside the engine would.
+    void injectError(StageThread thread);
 
   private:
     struct Impl;

@@ -129,8 +129,11 @@ void PlcInterface::writeMeasurementBlock() {
     b[reg::kStatus] = status;
     b[reg::kSequence] = static_cast<std::uint16_t>(last_.sequence & 0xFFFF);
     b[reg::kHeartbeat] = heartbeat_;
-    b[reg::kQuality] = static_cast<std::uint16_t>(
-        static_cast<std::int16_t>(std::lround(std::clamp(m.qr, -100.0, 100.0) * 10)));
+    // The planar branch's Q_R is not known yet when the registers are published (it follows in the
+    // CSV): the int16 "no value", as for a pair without one.
+    b[reg::kQuality] = std::isfinite(m.qr) ? static_cast<std::uint16_t>(static_cast<std::int16_t>(
+                                                 std::lround(std::clamp(m.qr, -100.0, 100.0) * 10)))
+                                           : kNoQuality;
     const std::uint32_t age = lastMonoNs_ ? static_cast<std::uint32_t>(std::min<std::int64_t>(
                                                 (monoNowNs() - lastMonoNs_) / 1'000'000, 0xFFFFFFFELL))
                                           : 0xFFFFFFFFu;  // no measurement yet

@@ -58,8 +58,11 @@ inline constexpr std::uint16_t kSetpointBlock = 10;
 inline constexpr std::uint16_t kTableSize = 110;
 }  // namespace reg
 
-// Version of this register map (register 80): 1 was 0..49 and 100..109 alone; 2 added 50..99.
-inline constexpr std::uint16_t kRegisterMapVersion = 2;
+// Version of this register map (register 80): 1 was 0..49 and 100..109 alone; 2 added 50..99; 3:
+// register 9 reads kNoQuality, the registers being published before the planar branch's Q_R is known.
+inline constexpr std::uint16_t kRegisterMapVersion = 3;
+// Register 9 without a value: the int16 minimum, outside Q_R's -1000..1000.
+inline constexpr std::uint16_t kNoQuality = 0x8000;
 // The test pattern (registers 84..86): a float whose four bytes all differ, in the configured word
 // order, and a word whose two bytes differ, so a wrong order or an address off by one shows.
 inline constexpr float kTestPatternFloat = 123456.0f;  // 0x47F12000
@@ -127,6 +130,8 @@ class PlcInterface final : public MeasurementSink {
                  bool fromPlc = false);
     ~PlcInterface() override;
 
+    // The registers follow the pair as soon as it is observed (the true diameter is final then).
+    [[nodiscard]] SinkTiming timing() const override { return SinkTiming::Observed; }
     void publish(const PublishedMeasurement& p) override;
     // Health registers from the pipeline's figures (called by the owner, e.g. once a second).
     void health(const PipelineStats& s, const ServiceHealth& service = {});

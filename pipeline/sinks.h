@@ -12,9 +12,11 @@
 
 namespace hotgauge::pipeline {
 
-// Thread-safe: publish() from the publish thread, latest() from anywhere.
+// What the PLC sees (observed timing). Thread-safe: publish() from the publish thread, latest()
+// from anywhere.
 class LatestMeasurement final : public MeasurementSink {
   public:
+    [[nodiscard]] SinkTiming timing() const override { return SinkTiming::Observed; }
     void publish(const PublishedMeasurement& p) override {
         std::lock_guard<std::mutex> lock(mutex_);
         latest_ = p;
@@ -35,10 +37,13 @@ class LatestMeasurement final : public MeasurementSink {
     PublishedMeasurement latest_, lastValid_;
 };
 
-// Every publication, in order. Thread-safe like LatestMeasurement.
+// Every publication of its timing, in order. Thread-safe like LatestMeasurement.
 class CollectingSink final : public MeasurementSink {
   public:
-    explicit CollectingSink(size_t reserve = 0) { all_.reserve(reserve); }
+    explicit CollectingSink(size_t reserve = 0, SinkTiming timing = SinkTiming::Complete) : timing_(timing) {
+        all_.reserve(reserve);
+    }
+    [[nodiscard]] SinkTiming timing() const override { return timing_; }
     void publish(const PublishedMeasurement& p) override {
         std::lock_guard<std::mutex> lock(mutex_);
         all_.push_back(p);
@@ -49,6 +54,7 @@ class CollectingSink final : public MeasurementSink {
     }
 
   private:
+    SinkTiming timing_;
     mutable std::mutex mutex_;
     std::vector<PublishedMeasurement> all_;
 };

@@ -78,10 +78,10 @@ struct CameraHealth {
     std::string lastProblem;       // why it is (or last was) down
 };
 
-enum class Stage { Register = 0, Fuse = 1, Size = 2, Publish = 3 };
-inline constexpr int kStageCount = 4;
+enum class Stage { Observe = 0, Register = 1, Fuse = 2, Size = 3, Publish = 4 };
+inline constexpr int kStageCount = 5;
 [[nodiscard]] constexpr const char* stageName(int s) {
-    constexpr const char* names[] = {"register", "fuse", "size", "publish"};
+    constexpr const char* names[] = {"observe", "register", "fuse", "size", "publish"};
     return names[s];
 }
 
@@ -92,9 +92,11 @@ struct PipelineStats {
     std::int64_t published = 0;  // measurements published (valid or not)
     std::int64_t valid = 0;
     WindowSummary stage[kStageCount];  // processing time per pair
-    WindowSummary latency;             // capture timestamp of the later frame -> published
+    WindowSummary latency;             // capture timestamp of the later frame -> registers (observed)
+    WindowSummary completeLatency;     // the same -> the complete row (after the planar branch)
     WindowSummary pairSkew;            // |right - left| timestamp of the pairs
-    size_t queueDepth[6] = {};         // capture L, capture R, register, fuse, size, publish
+    size_t queueDepth[7] = {};         // capture L, capture R, observe, register, fuse, size, publish
+    std::int64_t stageErrors = 0;      // pairs a step failed on (an OpenCV error): refused, or planar NaN
     double pairRateHz = 0.0;           // published per second over the last few seconds
     bool finished = false;             // a finite replay has been measured to its end
 };

@@ -284,11 +284,14 @@ void renderLive(std::string& o, const Screen& sc, const View& v, const std::dequ
             c.off, v.u(s, reg::kLeftFrames), v.u(s, reg::kLeftDropped), v.u(s, reg::kLeftReconnects),
             st & pipeline::kStatusRightOk ? c.green : c.red, st & pipeline::kStatusRightOk ? "ok" : "DOWN",
             c.off, v.u(s, reg::kRightFrames), v.u(s, reg::kRightDropped), v.u(s, reg::kRightReconnects));
-    appendf(o, "  pipeline   %.1f pairs/s, latency p99 %.1f ms, age %s ms, registration quality %.1f %%%s\n",
-            v.f(s, reg::kPairRate), v.f(s, reg::kLatencyP99),
-            ageMs == kNoMeasurementYet ? "-" : std::to_string(ageMs).c_str(),
-            static_cast<std::int16_t>(s.r[reg::kQuality]) / 10.0,
-            st & pipeline::kStatusCalibrated ? "" : "   NO CALIBRATION");
+    // Register 9 holds no value when the gauge publishes before its planar branch (map version 3).
+    char quality[48] = "";
+    if (s.r[reg::kQuality] != pipeline::kNoQuality)
+        std::snprintf(quality, sizeof quality, ", registration quality %.1f %%",
+                      static_cast<std::int16_t>(s.r[reg::kQuality]) / 10.0);
+    appendf(o, "  pipeline   %.1f pairs/s, latency p99 %.1f ms, age %s ms%s%s\n", v.f(s, reg::kPairRate),
+            v.f(s, reg::kLatencyP99), ageMs == kNoMeasurementYet ? "-" : std::to_string(ageMs).c_str(),
+            quality, st & pipeline::kStatusCalibrated ? "" : "   NO CALIBRATION");
 }
 
 // Why a gauge that answers is not live, or "" when it is.

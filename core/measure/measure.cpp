@@ -305,7 +305,7 @@ Measurement MeasurementEngine::measure(const cv::Mat& leftFrame, const cv::Mat& 
                                        TrackState& track) const {
     PairWork work;
     observePair(leftFrame, rightFrame, track, work);
-    registerBand(leftFrame, rightFrame, track, work);
+    registerBand(leftFrame, rightFrame, track.board, work);
     fusePair(work);
     sizePair(work);
     return work.m;
@@ -381,6 +381,10 @@ void MeasurementEngine::observePair(const cv::Mat& leftFrame, const cv::Mat& rig
         m.invalidReason = "the two cameras' silhouettes disagree";
     else
         m.valid = true;
+    if (!opt_.planar) {
+        m.diameterPlanarMm = m.qr = m.lambda = m.registrationHeightMm = std::nan("");
+        w.finished = true;
+    }
 }
 
 // Selects each camera's profiles within the measuring half length of the section (sc.selected,
@@ -472,7 +476,7 @@ double MeasurementEngine::subSectionSpread(const cv::Vec3d centres[2], PairScrat
 }
 
 // ---- The paper's method: adaptive board search on Q_R, fusion, planar sizing -----------------------
-void MeasurementEngine::registerBand(const cv::Mat& leftFrame, const cv::Mat& rightFrame, TrackState& track,
+void MeasurementEngine::registerBand(const cv::Mat& leftFrame, const cv::Mat& rightFrame, BoardTrack& track,
                                      PairWork& w) const {
     if (w.finished) return;
     PairScratch& sc = w.scratch;
@@ -511,7 +515,7 @@ void MeasurementEngine::registerBand(const cv::Mat& leftFrame, const cv::Mat& ri
 // Algorithm 1's adaptive search over the cached boards from the previous pair's, then regula falsi
 // on the signed offset between the two that bracket the bar; the board into sc.board. False when
 // the bar is not inside the test band or outside the boards' height range (m.qr as far as known).
-bool MeasurementEngine::searchBoard(const cv::Vec2d& u, const cv::Vec2d& n, const TrackState& track,
+bool MeasurementEngine::searchBoard(const cv::Vec2d& u, const cv::Vec2d& n, const BoardTrack& track,
                                     PairScratch& sc, QrEval& qbest) const {
     auto qrAt = [&](const VirtualBoard& vb) { return evalQr(vb, u, n, opt_.testBandHalfPx, sc); };
     const int nb = boards_.size();

@@ -52,6 +52,10 @@ struct MeasureOptions {
     // the planar method's edges. Null: the model-fitted edges (edge_model.h), the default.
     std::shared_ptr<const EdgeMapDetector> edgeMap;
     double edgeMapSearchPx = 3.0;  // a map's peak is looked for this far from the fitted edge
+    // The planar branch (registration, fusion, planar width, Q_R): it adds diameterPlanarMm and
+    // Q_R to a measurement and nothing to what the PLC reads. Off: observePair's measurement is
+    // final and those fields are NaN.
+    bool planar = true;
 };
 
 // Why a pair is not valid, as text in a fixed buffer: refusing a pair, copying its measurement
@@ -111,14 +115,20 @@ struct BarTrack {
     double widthPx = 0.0;
 };
 
-// Carried from one pair to the next: the previous frame's board choice and the bar's place in
-// each image. Lost (found = false) when a pair does not find the bar: the next one searches the
-// whole measuring window again.
-struct TrackState {
+// The previous pair's board choice, where the planar branch's search starts.
+struct BoardTrack {
     bool haveLambda = false;
     double lambda = 0.5;
+};
+
+// Carried from one pair to the next: the bar's place in each image and the previous pair's board
+// choice. A bar is lost (found = false) when a pair does not find it: the next one searches the
+// whole measuring window again. observePair uses `bar` and the counters, registerBand `board`
+// alone, so the daemon's observe and register threads each own one part.
+struct TrackState {
     BarTrack bar[2];
     std::int64_t trackedSearches = 0, fullSearches = 0;  // coarse searches in the tracked ROI / the window
+    BoardTrack board;
 };
 
 // The steps' working vectors, kept in PairWork for their capacity only: nothing in them outlives
@@ -195,19 +205,22 @@ class MeasurementEngine {
     // Step 1, what the PLC reads: the bar's edges in both images, the true diameter and the
     // height from the tangent planes of both cameras, and the pair's validity. work.m is final
     // after it but for the planar method's fields (diameterPlanarMm, qr, lambda,
-    // registrationHeightMm), which the planar steps add.
+    // registrationHeightMm), which the planar steps add (NaN, and work.finished, with
+    // MeasureOptions::planar off).
     void observePair(const cv::Mat& leftFrame, const cv::Mat& rightFrame, TrackState& track,
                      PairWork& work) const;
     // Planar step 1, the frames' last user (the same frames as observePair's): the paper's adaptive
     // registration (Q_R over the virtual boards) and both bands resampled into `work` (left, and
     // right registered onto it). Nothing to do for a refused pair.
-    void registerBand(const cv::Mat& leftFrame, const cv::Mat& rightFrame, TrackState& track,
+    void registerBand(const cv::Mat& leftFrame, const cv::Mat& rightFrame, BoardTrack& track,
                       PairWork& work) const;
     // Planar step 2: FFT fusion of the bands (nothing to do when the pair is finished or has no band).
     void fusePair(PairWork& work) const;
     // Planar step 3: the planar diameter from the fused band.
     void sizePair(PairWork& work) const;
 
+    // MeasureOptions::planar: whether the planar steps have anything to do.
+    [[nodiscard]] bool planarEnabled() const { return opt_.planar; }
     [[nodiscard]] const VirtualBoardSet& boards() const { return boards_; }
     [[nodiscard]] const calib::StationCalibration& calibration() const { return cal_; }
     [[nodiscard]] cv::Vec3d measuringPointWorld() const { return stationCentre_; }
@@ -227,7 +240,7 @@ class MeasurementEngine {
     [[nodiscard]] std::string_view selectSectionProfiles(const cv::Vec3d centres[2], const CylinderFit& first,
                                                          PairScratch& scratch, int& used, int& camera) const;
     [[nodiscard]] double subSectionSpread(const cv::Vec3d centres[2], PairScratch& scratch) const;
-    bool searchBoard(const cv::Vec2d& u, const cv::Vec2d& n, const TrackState& track, PairScratch& scratch,
+    bool searchBoard(const cv::Vec2d& u, const cv::Vec2d& n, const BoardTrack& track, PairScratch& scratch,
                      detail::QrEval& best) const;
     void resampleBand(const detail::Line2 leftLines[2], const cv::Vec2d& u, const cv::Vec2d& n,
                       const VirtualBoard& best, PairWork& work) const;

@@ -144,7 +144,7 @@ class EngineAllocations : public ::testing::Test {
     static void measurePair(const cv::Mat& l, const cv::Mat& r, measure::TrackState& track,
                             measure::PairWork& work) {
         engine_->observePair(l, r, track, work);
-        engine_->registerBand(l, r, track, work);
+        engine_->registerBand(l, r, track.board, work);
         engine_->fusePair(work);
         engine_->sizePair(work);
     }

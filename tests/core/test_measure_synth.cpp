@@ -189,11 +189,11 @@ TEST(MeasureSynth, FftFuserFusionGivesThePlanarDiameterOfTheMirroredDft) {
         const cv::Mat r =
             renderer.frame(Side::Right, synth::frameSchedule(spec, Side::Right)[static_cast<size_t>(i)]);
         engine.observePair(l, r, track, work);
-        engine.registerBand(l, r, track, work);
+        engine.registerBand(l, r, track.board, work);
         engine.fusePair(work);
         engine.sizePair(work);
         engine.observePair(l, r, trackRef, ref);
-        engine.registerBand(l, r, trackRef, ref);
+        engine.registerBand(l, r, trackRef.board, ref);
         ASSERT_TRUE(ref.haveBand);
         testsupport::fuseFftReference(ref.band[0], ref.band[1], ref.fused);
         cv::Mat diff;

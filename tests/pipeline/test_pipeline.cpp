@@ -94,13 +94,29 @@ TEST_F(PipelineTest, MaxPaceReplayGivesTheEngineResultsPairByPair) {
     ro.maxPace = true;
     std::array<io::FrameSourcePtr, 2> src;
     ASSERT_EQ(io::openReplay(ro, src[0], src[1]), "");
-    CollectingSink sink;
-    Pipeline pipe(engine(), std::move(src), PipelineOptions{}, {&sink});
+    CollectingSink sink, observedSink(0, SinkTiming::Observed);
+    Pipeline pipe(engine(), std::move(src), PipelineOptions{}, {&sink, &observedSink});
     pipe.start();
     ASSERT_TRUE(pipe.waitFinished(std::chrono::minutes(5)));
     pipe.stop();
     const std::vector<PublishedMeasurement> got = sink.all();
     ASSERT_EQ(got.size(), pairs.size());
+    // The registers' publication of each pair: the same pair and the same true diameter, height
+    // and validity as its complete row, before it, with the planar fields not known yet.
+    const std::vector<PublishedMeasurement> early = observedSink.all();
+    ASSERT_EQ(early.size(), got.size());
+    for (size_t i = 0; i < got.size(); ++i) {
+        SCOPED_TRACE("observed pair " + std::to_string(i));
+        EXPECT_EQ(early[i].sequence, got[i].sequence);
+        EXPECT_EQ(early[i].leftIndex, got[i].leftIndex);
+        EXPECT_EQ(early[i].m.valid, got[i].m.valid);
+        EXPECT_EQ(early[i].m.invalidReason, got[i].m.invalidReason);
+        EXPECT_EQ(early[i].m.diameterMm, got[i].m.diameterMm);
+        EXPECT_EQ(early[i].m.heightMm, got[i].m.heightMm);
+        EXPECT_TRUE(std::isnan(early[i].m.diameterPlanarMm));
+        EXPECT_TRUE(std::isnan(early[i].m.qr));
+        EXPECT_LE(early[i].publishedMonoNs, got[i].publishedMonoNs);
+    }
     int valid = 0;
     for (size_t i = 0; i < got.size(); ++i) {
         SCOPED_TRACE("pair " + std::to_string(i));
@@ -162,6 +178,105 @@ TEST_F(PipelineTest, MaxPaceReplayMeasuresEveryPairBehindAStalledStage) {
     const PipelineStats s = pipe.stats();
     EXPECT_EQ(s.camera[0].unpaired + s.camera[1].unpaired,
               static_cast<std::int64_t>(left.size() + right.size() - 2 * pairs.size()));
+}
+
+// Runs the suite's recording at max pace through `engine`, with `setup` called on the pipeline
+// before it starts; the complete publications, and the pipeline's figures at the end.
+template <class Setup>
+std::vector<PublishedMeasurement> replayAtMaxPace(const std::string& dir,
+                                                  std::shared_ptr<const measure::MeasurementEngine> engine,
+                                                  Setup setup, PipelineStats* stats = nullptr) {
+    io::ReplayOptions ro;
+    ro.dir = dir;
+    ro.maxPace = true;
+    std::array<io::FrameSourcePtr, 2> src;
+    EXPECT_EQ(io::openReplay(ro, src[0], src[1]), "");
+    CollectingSink sink;
+    Pipeline pipe(std::move(engine), std::move(src), PipelineOptions{}, {&sink});
+    setup(pipe);
+    pipe.start();
+    EXPECT_TRUE(pipe.waitFinished(std::chrono::minutes(5)));
+    pipe.stop();
+    if (stats) *stats = pipe.stats();
+    return sink.all();
+}
+
+// The registers do not wait for the planar branch: with the fusion stage stuck, pairs keep being
+// observed and published to the PLC's sink, while no row is complete; once it moves again every
+// row completes, in order.
+TEST_F(PipelineTest, TheRegistersDoNotWaitForAStalledPlanarBranch) {
+    io::ReplayOptions ro;
+    ro.dir = dir_ + "/recording";
+    ro.maxPace = true;
+    std::array<io::FrameSourcePtr, 2> src;
+    ASSERT_EQ(io::openReplay(ro, src[0], src[1]), "");
+    CollectingSink complete, observed(0, SinkTiming::Observed);
+    PipelineOptions po;
+    Pipeline pipe(engine(), std::move(src), po, {&complete, &observed});
+    pipe.injectStall(StageThread::Fuse, 4000);
+    pipe.start();
+    // Up to one pair per job can be observed while the fusion holds every job behind it.
+    for (int i = 0; i < 300 && observed.all().size() < static_cast<size_t>(po.pairsInFlight - 1); ++i)
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    const size_t early = observed.all().size(), done = complete.all().size();
+    ASSERT_TRUE(pipe.waitFinished(std::chrono::minutes(5)));
+    pipe.stop();
+    EXPECT_GE(early, static_cast<size_t>(po.pairsInFlight - 1)) << "pairs did not reach the registers";
+    EXPECT_EQ(done, 0u) << "a row was completed through a stalled fusion stage";
+    const std::vector<PublishedMeasurement> rows = complete.all();
+    ASSERT_EQ(rows.size(), observed.all().size());
+    for (size_t i = 0; i < rows.size(); ++i) EXPECT_EQ(rows[i].sequence, i + 1);
+}
+
+// measurement.planar_mode off: the same true diameters, heights and validity pair by pair, no
+// planar field, and nothing for the planar stages to do.
+TEST_F(PipelineTest, WithoutThePlanarBranchTheTrueDiametersAreTheSame) {
+    measure::MeasureOptions off;
+    off.planar = false;
+    auto trueOnly = std::make_shared<const measure::MeasurementEngine>(engine_->calibration(), off);
+    PipelineStats offStats;
+    const auto with = replayAtMaxPace(dir_ + "/recording", engine(), [](Pipeline&) {});
+    const auto without = replayAtMaxPace(
+        dir_ + "/recording", trueOnly, [](Pipeline&) {}, &offStats);
+    ASSERT_EQ(with.size(), without.size());
+    int valid = 0;
+    for (size_t i = 0; i < with.size(); ++i) {
+        SCOPED_TRACE("pair " + std::to_string(i));
+        EXPECT_EQ(without[i].m.valid, with[i].m.valid);
+        EXPECT_EQ(without[i].m.diameterMm, with[i].m.diameterMm);
+        EXPECT_EQ(without[i].m.heightMm, with[i].m.heightMm);
+        EXPECT_TRUE(std::isnan(without[i].m.diameterPlanarMm));
+        EXPECT_TRUE(std::isnan(without[i].m.qr));
+        valid += with[i].m.valid && !std::isnan(with[i].m.diameterPlanarMm);
+    }
+    EXPECT_GT(valid, 0) << "the planar branch gave nothing to compare with";
+    EXPECT_EQ(offStats.stage[static_cast<int>(Stage::Fuse)].count, 0);
+}
+
+// An OpenCV error inside a step ends neither the stage's thread nor the run: in the observe step
+// the pair is refused and says why, in the planar branch the pair keeps its true diameter and its
+// planar fields are NaN; each is counted, and every other pair is measured as usual.
+TEST_F(PipelineTest, AnOpenCvErrorInAStepRefusesThatPairAndIsCounted) {
+    const auto clean = replayAtMaxPace(dir_ + "/recording", engine(), [](Pipeline&) {});
+    for (StageThread stage : {StageThread::Observe, StageThread::Fuse}) {
+        SCOPED_TRACE(threadName(static_cast<int>(stage)));
+        PipelineStats st;
+        const auto got = replayAtMaxPace(
+            dir_ + "/recording", engine(), [stage](Pipeline& p) { p.injectError(stage); }, &st);
+        ASSERT_EQ(got.size(), clean.size());
+        EXPECT_EQ(st.stageErrors, 1);
+        ASSERT_TRUE(clean[0].m.valid);
+        if (stage == StageThread::Observe) {
+            EXPECT_FALSE(got[0].m.valid);
+            EXPECT_EQ(got[0].m.invalidReason.view().rfind("the measurement failed: ", 0), 0u)
+                << got[0].m.invalidReason;
+        } else {
+            EXPECT_TRUE(got[0].m.valid);
+            EXPECT_EQ(got[0].m.diameterMm, clean[0].m.diameterMm);
+            EXPECT_TRUE(std::isnan(got[0].m.diameterPlanarMm));
+        }
+        for (size_t i = 1; i < got.size(); ++i) EXPECT_EQ(got[i].m.valid, clean[i].m.valid) << "pair " << i;
+    }
 }
 
 // A live source faster than the measurement: the capture stage drops (oldest first, never

@@ -91,6 +91,12 @@ TEST(PlcInterface, MeasurementBlockCarriesTheValuesAndStatus) {
         EXPECT_EQ(st, kStatusValid | kStatusBarPresent | kStatusLeftOk | kStatusRightOk | kStatusCalibrated);
         EXPECT_EQ(regs(fx.table, reg::kSequence, 1)[0], 7);
         EXPECT_EQ(static_cast<std::int16_t>(regs(fx.table, reg::kQuality, 1)[0]), -973);  // Q_R x 10, rounded
+        // As the pipeline publishes (before the planar branch): Q_R not known, register 9 says so.
+        PublishedMeasurement early = measured(9, 190.25);
+        early.m.qr = std::nan("");
+        fx.plc->publish(early);
+        EXPECT_EQ(regs(fx.table, reg::kQuality, 1)[0], kNoQuality);
+        EXPECT_FLOAT_EQ(fx.f(reg::kDiameter), 190.25f);
         // Not valid: NaN, the valid bit clear, the sequence still counts.
         fx.plc->publish(measured(8, 0.0, false));
         EXPECT_TRUE(std::isnan(fx.f(reg::kDiameter)));
