@@ -17,13 +17,7 @@ namespace {
 namespace fs = std::filesystem;
 
 using testsupport::kSourceDir;
-
-std::string readText(const std::string& path) {
-    std::ifstream in(path, std::ios::binary);
-    std::ostringstream s;
-    s << in.rdbuf();
-    return s.str();
-}
+using testsupport::readText;
 
 // ---- the bad-file corpus -------------------------------------------------------------------
 

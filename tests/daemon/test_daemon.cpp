@@ -66,9 +66,7 @@ struct DaemonChild : testsupport::ChildProcess {
 class Daemon : public ::testing::Test {
   protected:
     static void SetUpTestSuite() {
-        dir_ = ::testing::TempDir() + "hotgauge_daemon_" + std::to_string(::getpid());
-        fs::remove_all(dir_);
-        fs::create_directories(dir_);
+        dir_ = testsupport::freshTempDir("daemon");
         // The shared station's recording and calibration (tests/support/station.h), a copy of its own.
         ASSERT_TRUE(testsupport::copyFromStation("recording", dir_ + "/recording"));
         ASSERT_TRUE(testsupport::copyFromStation("cal.yaml", dir_ + "/cal.yaml"));

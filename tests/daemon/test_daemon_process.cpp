@@ -79,9 +79,7 @@ struct Spawned : testsupport::ChildProcess {
 class DaemonProcess : public ::testing::Test {
   protected:
     void SetUp() override {
-        dir_ = ::testing::TempDir() + "hotgauge_daemon_process_" + std::to_string(::getpid());
-        fs::remove_all(dir_);
-        fs::create_directories(dir_);
+        dir_ = testsupport::freshTempDir("daemon_process");
         ASSERT_TRUE(testsupport::copyFromStation("recording", dir_ + "/recording"));
         ASSERT_TRUE(testsupport::copyFromStation("cal.yaml", dir_ + "/cal.yaml"));
         std::ofstream(dir_ + "/hg.yaml") << "version: 1\nstation: {state_dir: " << dir_ << "/state}\n";

@@ -29,10 +29,7 @@ const std::string kHeader = "a,b,c\n";
 class CsvAppenderTest : public ::testing::Test {
   protected:
     void SetUp() override {
-        dir_ = ::testing::TempDir() + "hotgauge_csv_" + std::to_string(::getpid()) + "_" +
-               ::testing::UnitTest::GetInstance()->current_test_info()->name();
-        fs::remove_all(dir_);
-        fs::create_directories(dir_);
+        dir_ = testsupport::freshTempDir("csv_" + testsupport::currentTestName());
         path_ = dir_ + "/live.csv";
         // The output module's log lines, read by the cases (its own sink stays: the log still goes out).
         sink_ = std::make_shared<spdlog::sinks::ostream_sink_mt>(log_);

@@ -6,27 +6,19 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <iterator>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
 
 #include "io/atomic_file.h"
 #include "io/recording.h"
+#include "tests/support/files.h"
 
 namespace hotgauge::io {
 namespace {
 
 namespace fs = std::filesystem;
 
-fs::path freshDir(const std::string& name) {
-    const fs::path d =
-        fs::temp_directory_path() / ("hotgauge_test_" + name + "_" + std::to_string(::getpid()));
-    fs::remove_all(d);
-    fs::create_directories(d);
-    return d;
-}
-
-void writeText(const fs::path& p, const std::string& s) { std::ofstream(p) << s; }
+using testsupport::writeText;
 
 cv::Mat pattern(int seed, int depth) {
     cv::Mat m(48, 64, depth);
@@ -36,7 +28,7 @@ cv::Mat pattern(int seed, int depth) {
 }
 
 TEST(Recording, RoundTripPngSequenceWithTruth) {
-    const fs::path d = freshDir("roundtrip");
+    const fs::path d = testsupport::freshTempDir("recording_roundtrip");
     RecordingWriter w;
     ASSERT_EQ(w.open(d.string()), "");
     std::vector<cv::Mat> left, right;
@@ -93,7 +85,7 @@ TEST(Recording, BadTimestampFilesGetLineNumberedErrors) {
         {"index,timestamp_ns\n0,100\n1,100\n", ":3: timestamp_ns 100 does not increase"},
         {"index,timestamp_ns\n-1,100\n", ":2: index '-1'"},
     };
-    const fs::path d = freshDir("badcsv");
+    const fs::path d = testsupport::freshTempDir("recording_badcsv");
     for (const Case& c : cases) {
         writeText(d / "t.csv", c.csv);
         std::vector<FrameStamp> st{{7, 7}};
@@ -104,7 +96,7 @@ TEST(Recording, BadTimestampFilesGetLineNumberedErrors) {
 }
 
 TEST(Recording, MissingAndCorruptFramesAreNamed) {
-    const fs::path d = freshDir("corrupt");
+    const fs::path d = testsupport::freshTempDir("recording_corrupt");
     RecordingWriter w;
     ASSERT_EQ(w.open(d.string()), "");
     for (int i = 0; i < 2; ++i) {
@@ -138,9 +130,7 @@ TEST(Recording, MissingAndCorruptFramesAreNamed) {
     ::close(to);
     EXPECT_NE(cutErr.find(cut.string() + ": cannot decode image: a truncated PNG"), std::string::npos)
         << cutErr;
-    std::ifstream errIn(errPath);
-    const std::string stray((std::istreambuf_iterator<char>(errIn)), std::istreambuf_iterator<char>());
-    EXPECT_EQ(stray, "");
+    EXPECT_EQ(testsupport::readText(errPath), "");
     // Remove a listed frame: open refuses and names it.
     fs::remove(d / "left" / "000000.png");
     RecordingReader r2;
@@ -157,7 +147,7 @@ TEST(Recording, MissingAndCorruptFramesAreNamed) {
 }
 
 TEST(Recording, VideoFilesWithFallbackFrameRate) {
-    const fs::path d = freshDir("video");
+    const fs::path d = testsupport::freshTempDir("recording_video");
     for (const char* side : {"left", "right"}) {
         cv::VideoWriter vw((d / (std::string(side) + ".avi")).string(),
                            cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 25.0, {64, 48}, true);
@@ -180,7 +170,7 @@ TEST(Recording, VideoFilesWithFallbackFrameRate) {
 // The formats docs/formats.md lists are read in recordings too (one per camera, its first
 // frame's): a TIFF camera beside a PNG one, lossless, and a frame in another format is named.
 TEST(Recording, FramesInTheOtherListedFormatsAreRead) {
-    const fs::path d = freshDir("formats");
+    const fs::path d = testsupport::freshTempDir("recording_formats");
     RecordingWriter w;
     ASSERT_EQ(w.open(d.string()), "");
     std::vector<cv::Mat> right;
@@ -213,7 +203,7 @@ TEST(Recording, FramesInTheOtherListedFormatsAreRead) {
 
 // Board shots in any listed format: found, and a missing one named with its .png path.
 TEST(Shots, BoardShotsInTheListedFormatsAreFound) {
-    const fs::path d = freshDir("shots");
+    const fs::path d = testsupport::freshTempDir("recording_shots");
     ASSERT_EQ(writeImage(shotsBoardPath(d.string(), false, Side::Left), pattern(1, CV_8U)), "");
     fs::create_directories(d / "boards" / "high");
     ASSERT_TRUE(cv::imwrite((d / "boards" / "high" / "right.JPG").string(), pattern(2, CV_8U)));
@@ -238,7 +228,7 @@ TEST(Shots, BoardShotsInTheListedFormatsAreFound) {
 }
 
 TEST(AtomicFile, ReplacesWholeFileAndLeavesNoTemporary) {
-    const fs::path d = freshDir("atomic");
+    const fs::path d = testsupport::freshTempDir("recording_atomic");
     const std::string p = (d / "state.yaml").string();
     ASSERT_EQ(writeFileAtomically(p, "old\n"), "");
     ASSERT_EQ(writeFileAtomically(p, "new contents\n"), "");

@@ -10,18 +10,12 @@
 
 #include "io/atomic_file.h"
 #include "io/printable.h"
+#include "tests/support/files.h"
 
 namespace hotgauge::io {
 namespace {
 
 namespace fs = std::filesystem;
-
-std::string stateTestDir(const std::string& name) {
-    const std::string d = ::testing::TempDir() + "hotgauge_state_" + name + "_" + std::to_string(::getpid());
-    fs::remove_all(d);
-    fs::create_directories(d);
-    return d;
-}
 
 TEST(Printable, ControlCharactersAreEscapedPrintableTextIsNot) {
     EXPECT_EQ(printable("nominal_mm"), "nominal_mm");
@@ -43,7 +37,7 @@ TEST(Printable, ControlCharactersAreEscapedPrintableTextIsNot) {
 }
 
 TEST(StateDir, UsableFolderIsMadeAFileOrAnUnwritablePlaceIsNamed) {
-    const std::string d = stateTestDir("check");
+    const std::string d = testsupport::freshTempDir("state_check");
     EXPECT_EQ(checkWritableDirectory(d + "/new/state"), "");
     EXPECT_TRUE(fs::is_directory(d + "/new/state"));
     EXPECT_TRUE(fs::is_empty(d + "/new/state"));  // the probe is gone
@@ -56,7 +50,7 @@ TEST(StateDir, UsableFolderIsMadeAFileOrAnUnwritablePlaceIsNamed) {
 }
 
 TEST(StateDir, StaleTemporariesAreRemovedOursAndOthersStay) {
-    const std::string d = stateTestDir("tmp");
+    const std::string d = testsupport::freshTempDir("state_tmp");
     const std::string path = d + "/setpoints.yaml";
     for (const std::string n : {"setpoints.yaml.tmp.12345", "setpoints.yaml.tmp.7", "setpoints.yaml.tmp.x1",
                                 "other.yaml.tmp.12", "setpoints.yaml"})
@@ -73,7 +67,7 @@ TEST(StateDir, StaleTemporariesAreRemovedOursAndOthersStay) {
 }
 
 TEST(StateDir, DamagedFilesAreKeptAsideNumberedAndBounded) {
-    const std::string d = stateTestDir("bad");
+    const std::string d = testsupport::freshTempDir("state_bad");
     const std::string path = d + "/setpoints.yaml";
     std::string err;
     for (int i = 1; i <= 5; ++i) {

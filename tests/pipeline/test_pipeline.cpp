@@ -21,6 +21,7 @@
 #include "io/synthetic_source.h"
 #include "pipeline/pipeline.h"
 #include "pipeline/sinks.h"
+#include "tests/support/files.h"
 #include "tests/support/synth_scenes.h"
 
 namespace hotgauge::pipeline {
@@ -35,8 +36,7 @@ class PipelineTest : public ::testing::Test {
   protected:
     static void SetUpTestSuite() {
         cv::setNumThreads(1);  // the stages are the threads under test
-        dir_ = ::testing::TempDir() + "hotgauge_pipeline_" + std::to_string(::getpid());
-        fs::remove_all(dir_);
+        dir_ = testsupport::freshTempDir("pipeline");
         spec_ = new SceneSpec();
         synth::resizeCameras(*spec_, 676, 380);
         spec_->timing.frames = 12;

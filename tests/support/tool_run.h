@@ -5,10 +5,9 @@
 #include <sys/wait.h>
 
 #include <cstdlib>
-#include <fstream>
-#include <sstream>
 #include <string>
-#include <vector>
+
+#include "tests/support/files.h"
 
 namespace hotgauge::testsupport {
 
@@ -20,28 +19,6 @@ struct ToolRun {
     std::string out;
     std::string err;
 };
-
-inline std::string readText(const std::string& path) {
-    std::ifstream in(path, std::ios::binary);
-    std::ostringstream s;
-    s << in.rdbuf();
-    return s.str();
-}
-
-// A CSV file as rows of fields (no quoting: the project's CSVs have none).
-inline std::vector<std::vector<std::string>> readCsv(const std::string& path) {
-    std::vector<std::vector<std::string>> rows;
-    std::ifstream in(path);
-    std::string line;
-    while (std::getline(in, line)) {
-        std::vector<std::string> f;
-        std::stringstream ss(line);
-        std::string x;
-        while (std::getline(ss, x, ',')) f.push_back(x);
-        rows.push_back(f);
-    }
-    return rows;
-}
 
 // Single-quotes a string for the shell.
 inline std::string quote(const std::string& s) {

@@ -43,9 +43,7 @@ class CalibrateTool : public ::testing::Test {
   protected:
     // One shots folder for the whole suite (per process), copied from the shared station.
     static void SetUpTestSuite() {
-        root_ =
-            new std::string(::testing::TempDir() + "/hotgauge_calibrate_tool_" + std::to_string(::getpid()));
-        fs::remove_all(*root_);
+        root_ = new std::string(testsupport::freshTempDir("calibrate_tool"));
         // The station's shots of off-centre principal points and a turned board, and a view
         // without a board: rejected and reported, not fatal.
         ASSERT_TRUE(testsupport::copyFromStation("turned_board/shots", *root_ + "/shots"));
@@ -60,7 +58,7 @@ class CalibrateTool : public ::testing::Test {
     }
 
     void SetUp() override {
-        dir_ = *root_ + "/" + ::testing::UnitTest::GetInstance()->current_test_info()->name();
+        dir_ = *root_ + "/" + testsupport::currentTestName();
         fs::create_directories(dir_);
     }
 

@@ -21,8 +21,7 @@ using testsupport::ToolRun;
 class CheckConfigFiles : public ::testing::Test {
   protected:
     static void SetUpTestSuite() {
-        dir_ = ::testing::TempDir() + "hotgauge_check_config_" + std::to_string(::getpid());
-        fs::remove_all(dir_);
+        dir_ = testsupport::freshTempDir("check_config");
         fs::create_directories(dir_ + "/empty");
         ASSERT_TRUE(testsupport::copyFromStation("recording", dir_ + "/recording"));
         ASSERT_TRUE(testsupport::copyFromStation("cal.yaml", dir_ + "/cal.yaml"));

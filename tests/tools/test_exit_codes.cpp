@@ -49,8 +49,7 @@ TEST(ExitCodes, TheUnitRetriesExactlyWhatARestartMayCure) {
 }
 
 TEST(ExitCodes, MetricsTellsAMissingImageFromAnUndecodableOne) {
-    const std::string dir = ::testing::TempDir() + "hotgauge_exit_codes_" + std::to_string(::getpid());
-    fs::create_directories(dir);
+    const std::string dir = testsupport::freshTempDir("exit_codes");
     const cv::Mat img(32, 32, CV_8U, cv::Scalar(100));
     ASSERT_TRUE(cv::imwrite(dir + "/a.png", img));
     std::ofstream(dir + "/broken.png") << "not a png at all";

@@ -21,10 +21,7 @@ using testsupport::runTool;
 class FusionTools : public ::testing::Test {
   protected:
     void SetUp() override {
-        dir_ = ::testing::TempDir() + "hotgauge_fusion_tools_" +
-               ::testing::UnitTest::GetInstance()->current_test_info()->name();
-        fs::remove_all(dir_);
-        fs::create_directories(dir_);
+        dir_ = testsupport::freshTempDir("fusion_tools_" + testsupport::currentTestName());
         cv::Mat a(120, 160, CV_8U, cv::Scalar(20)), b;
         cv::rectangle(a, cv::Rect(0, 40, 160, 40), cv::Scalar(200), cv::FILLED);
         cv::GaussianBlur(a, b, cv::Size(0, 0), 3.0);
@@ -81,9 +78,7 @@ TEST_F(FusionTools, BadInputsGetTheirExitCodes) {
 }
 
 TEST(EvaluateTool, WritesTheReportCsvAndFigureForASyntheticRecording) {
-    const std::string dir = ::testing::TempDir() + "hotgauge_evaluate_tool";
-    fs::remove_all(dir);
-    fs::create_directories(dir);
+    const std::string dir = testsupport::freshTempDir("evaluate_tool");
     // The shared station's calibration and recording (tests/support/station.h), read in place.
     const std::string station = testsupport::station();
     ASSERT_FALSE(station.empty());

@@ -27,9 +27,7 @@ class MeasureTool : public ::testing::Test {
     // drop a frame now and then so pairing has work to do. One folder per process: ctest runs each
     // test case as its own process, in parallel.
     static void SetUpTestSuite() {
-        dir_ = ::testing::TempDir() + "hotgauge_measure_tool_" + std::to_string(::getpid());
-        fs::remove_all(dir_);
-        fs::create_directories(dir_);
+        dir_ = testsupport::freshTempDir("measure_tool");
         // The shared station's calibration and its cameras dropping frames (tests/support/station.h).
         ASSERT_TRUE(testsupport::copyFromStation("dropping/recording", dir_ + "/recording"));
         ASSERT_TRUE(testsupport::copyFromStation("cal.yaml", dir_ + "/cal.yaml"));

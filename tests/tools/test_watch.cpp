@@ -156,12 +156,7 @@ bool has(const std::string& text, const std::string& what) { return text.find(wh
 
 class Watch : public ::testing::Test {
   protected:
-    void SetUp() override {
-        dir_ = ::testing::TempDir() + "hotgauge_watch_" + std::to_string(::getpid()) + "_" +
-               ::testing::UnitTest::GetInstance()->current_test_info()->name();
-        fs::remove_all(dir_);
-        fs::create_directories(dir_);
-    }
+    void SetUp() override { dir_ = testsupport::freshTempDir("watch_" + testsupport::currentTestName()); }
     void TearDown() override { fs::remove_all(dir_); }
 
     static ToolRun watch(const std::string& address, const std::string& args) {

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "io/log.h"
+#include "tests/support/files.h"
 
 namespace hotgauge::testing {
 
@@ -27,10 +28,8 @@ class FakeCamera {
   public:
     // Fresh file names for every instance: the shim tells files apart by name first.
     FakeCamera()
-        : dir_(fs::temp_directory_path() / ("hotgauge_fakev4l2_" + std::to_string(::getpid()))),
+        : dir_(testsupport::freshTempDir("fakev4l2")),
           control_(dir_ / ("control" + std::to_string(++instances()))) {
-        fs::remove_all(dir_);
-        fs::create_directories(dir_);
         ::setenv("HOTGAUGE_FAKE_V4L2_CONTROL", control_.c_str(), 1);
     }
     ~FakeCamera() {
