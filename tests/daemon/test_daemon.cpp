@@ -27,6 +27,7 @@
 #include "tests/daemon/notify_listener.h"
 #include "tests/modbus/raw_client.h"
 #include "tests/support/child_process.h"
+#include "tests/support/daemon_run.h"
 #include "tests/support/station.h"
 #include "tests/support/tool_run.h"
 
@@ -37,8 +38,10 @@ namespace fs = std::filesystem;
 using testsupport::quote;
 using testsupport::readCsv;
 using testsupport::readText;
+using testsupport::replayDaemonArgs;
 using testsupport::runCommand;
 using testsupport::runTool;
+using testsupport::writeDaemonConfig;
 
 using io::monoNowNs;
 
@@ -48,19 +51,9 @@ int countOf(const std::string& text, const std::string& what) {
     return n;
 }
 
+using testsupport::DaemonChild;
 using testsupport::freeLoopbackPort;
 using testsupport::loopbackPortAnswers;
-
-// hotgauged started in the background with extra environment; stderr to a file.
-struct DaemonChild : testsupport::ChildProcess {
-    DaemonChild(const std::vector<std::string>& args, const std::vector<std::string>& env,
-                const std::string& errPath)
-        : ChildProcess(withDaemon(args), streamsTo("/dev/null", errPath), env) {}
-    static std::vector<std::string> withDaemon(std::vector<std::string> args) {
-        args.insert(args.begin(), HOTGAUGE_DAEMON);
-        return args;
-    }
-};
 
 // A folder per process (ctest runs each case alone) holding a copy of the shared station.
 class Daemon : public ::testing::Test {
@@ -68,8 +61,7 @@ class Daemon : public ::testing::Test {
     static void SetUpTestSuite() {
         dir_ = testsupport::freshTempDir("daemon");
         // The shared station's recording and calibration (tests/support/station.h), a copy of its own.
-        ASSERT_TRUE(testsupport::copyFromStation("recording", dir_ + "/recording"));
-        ASSERT_TRUE(testsupport::copyFromStation("cal.yaml", dir_ + "/cal.yaml"));
+        ASSERT_TRUE(testsupport::copyReplayFromStation(dir_));
     }
     static void TearDownTestSuite() { fs::remove_all(dir_); }
     static std::string dir_;
@@ -403,24 +395,12 @@ TEST_F(Daemon, AHundredUnplugsLeaveNoDescriptorThreadOrMemoryBehind) {
 
 // ---- as a systemd service: the notify protocol through a NOTIFY_SOCKET this test owns -----------
 
-// The replay looping at its recorded pace (a live-like source), registers on a port of its own.
-std::vector<std::string> serviceArgs(const std::string& dir, int port, const std::string& config) {
-    return {"--config",        config,          "--calibration",
-            dir + "/cal.yaml", "--replay",      dir + "/recording",
-            "--loop",          "--modbus-bind", "127.0.0.1:" + std::to_string(port)};
-}
-
-std::string writeConfig(const std::string& path, const std::string& dir, const std::string& extra = "") {
-    std::ofstream(path) << "version: 1\nstation: {state_dir: " << dir << "/state}\n" << extra;
-    return path;
-}
-
 // systemctl status says when the CSV cannot take rows, with the count (the replay looping at its
 // recorded pace into /dev/full, where every write fails with ENOSPC).
 TEST_F(Daemon, TheStatusLineCountsRowsTheCsvCouldNotTake) {
     testsupport::NotifyListener listener;
     std::vector<std::string> args =
-        serviceArgs(dir_, freeLoopbackPort(), writeConfig(dir_ + "/full.yaml", dir_));
+        replayDaemonArgs(dir_, freeLoopbackPort(), writeDaemonConfig(dir_ + "/full.yaml", dir_));
     args.insert(args.end(), {"--csv", "/dev/full"});
     DaemonChild d(args, {"NOTIFY_SOCKET=" + listener.notifySocket()}, dir_ + "/fullstatus.err");
     std::optional<std::string> status;
@@ -443,7 +423,7 @@ TEST_F(Daemon, NotifiesReadyOnlyOnceServingFeedsTheWatchdogAndStopsCleanly) {
     testsupport::NotifyListener listener;
     const int port = freeLoopbackPort();
     const std::int64_t periodUs = 4'000'000;
-    DaemonChild d(serviceArgs(dir_, port, writeConfig(dir_ + "/svc.yaml", dir_)),
+    DaemonChild d(replayDaemonArgs(dir_, port, writeDaemonConfig(dir_ + "/svc.yaml", dir_)),
                   {"NOTIFY_SOCKET=" + listener.notifySocket(), "WATCHDOG_USEC=" + std::to_string(periodUs)},
                   dir_ + "/svc.err");
     const auto ready = listener.waitFor("READY=1", std::chrono::seconds(120));
@@ -482,7 +462,7 @@ TEST_F(Daemon, NotifiesReadyOnlyOnceServingFeedsTheWatchdogAndStopsCleanly) {
 TEST_F(Daemon, AStalledStageStopsTheWatchdogPings) {
     testsupport::NotifyListener listener;
     const std::int64_t periodUs = 2'000'000;
-    DaemonChild d(serviceArgs(dir_, freeLoopbackPort(), writeConfig(dir_ + "/stall.yaml", dir_)),
+    DaemonChild d(replayDaemonArgs(dir_, freeLoopbackPort(), writeDaemonConfig(dir_ + "/stall.yaml", dir_)),
                   {"NOTIFY_SOCKET=" + listener.notifySocket(), "WATCHDOG_USEC=" + std::to_string(periodUs),
                    "HOTGAUGE_TEST_STALL=fuse:3000:60000"},
                   dir_ + "/stall.err");
@@ -553,14 +533,14 @@ TEST_F(Daemon, ABadConfigSendsNoReadyBindsNoPortAndOpensNoCamera) {
 // refused and the running config stays; a hundred in ten seconds do no harm.
 TEST_F(Daemon, ReloadAppliesAGoodFileRefusesABadOneAndSurvivesAHundred) {
     testsupport::NotifyListener listener;
-    const std::string cfg = writeConfig(dir_ + "/reload.yaml", dir_);
+    const std::string cfg = writeDaemonConfig(dir_ + "/reload.yaml", dir_);
     const std::string err = dir_ + "/reload.err";
-    DaemonChild d(serviceArgs(dir_, freeLoopbackPort(), cfg), {"NOTIFY_SOCKET=" + listener.notifySocket()},
-                  err);
+    DaemonChild d(replayDaemonArgs(dir_, freeLoopbackPort(), cfg),
+                  {"NOTIFY_SOCKET=" + listener.notifySocket()}, err);
     std::size_t at = 0;
     ASSERT_TRUE(listener.waitFor("READY=1", std::chrono::seconds(120), 0, &at)) << readText(err);
 
-    writeConfig(cfg, dir_, "measurement: {min_abs_qr_percent: 25}\nplc: {unit_id: 7}\n");
+    writeDaemonConfig(cfg, dir_, "measurement: {min_abs_qr_percent: 25}\nplc: {unit_id: 7}\n");
     d.signal(SIGHUP);
     ASSERT_TRUE(listener.waitFor("RELOADING=1", std::chrono::seconds(30), at + 1, &at));
     ASSERT_TRUE(listener.waitFor("READY=1", std::chrono::seconds(30), at + 1, &at));
@@ -581,7 +561,7 @@ TEST_F(Daemon, ReloadAppliesAGoodFileRefusesABadOneAndSurvivesAHundred) {
         << *refused->value("STATUS");
     EXPECT_TRUE(d.running());
 
-    writeConfig(cfg, dir_, "measurement: {min_abs_qr_percent: 30}\n");
+    writeDaemonConfig(cfg, dir_, "measurement: {min_abs_qr_percent: 30}\n");
     for (int i = 0; i < 100; ++i) {
         d.signal(SIGHUP);
         std::this_thread::sleep_for(std::chrono::milliseconds(100));
@@ -637,10 +617,10 @@ TEST_F(Daemon, ThirdPartyClientsReadTheMapInEveryWordOrderAndSetTheTolerance) {
         testsupport::NotifyListener listener;
         const int port = freeLoopbackPort();
         const std::string cfg =
-            writeConfig(dir_ + "/plc-" + order + ".yaml", dir_,
-                        "plc: {word_order_mode: " + order + "}\ntolerance: {debounce_count: 2}\n");
+            writeDaemonConfig(dir_ + "/plc-" + order + ".yaml", dir_,
+                              "plc: {word_order_mode: " + order + "}\ntolerance: {debounce_count: 2}\n");
         const std::string err = dir_ + "/plc-" + order + ".err";
-        DaemonChild d(serviceArgs(dir_, port, cfg), {"NOTIFY_SOCKET=" + listener.notifySocket()}, err);
+        DaemonChild d(replayDaemonArgs(dir_, port, cfg), {"NOTIFY_SOCKET=" + listener.notifySocket()}, err);
         ASSERT_TRUE(listener.waitFor("READY=1", std::chrono::seconds(120))) << readText(err);
         // Wait for a valid measurement (status bit 0) through pymodbus.
         bool valid = false;
@@ -710,7 +690,7 @@ TEST_F(Daemon, ThirdPartyClientsReadTheMapInEveryWordOrderAndSetTheTolerance) {
     // A restart keeps the PLC's setpoints.
     testsupport::NotifyListener listener;
     const int port = freeLoopbackPort();
-    DaemonChild d(serviceArgs(dir_, port, writeConfig(dir_ + "/plc-restart.yaml", dir_)),
+    DaemonChild d(replayDaemonArgs(dir_, port, writeDaemonConfig(dir_ + "/plc-restart.yaml", dir_)),
                   {"NOTIFY_SOCKET=" + listener.notifySocket()}, dir_ + "/plc-restart.err");
     ASSERT_TRUE(listener.waitFor("READY=1", std::chrono::seconds(120)));
     const std::string kept = pymodbus(port, "hr:108:1");
@@ -725,7 +705,7 @@ struct ServingDaemon {
     ServingDaemon(const std::string& dir, const std::string& name, const std::string& extra, int port_)
         : port(port_),
           err(dir + "/" + name + ".err"),
-          d(serviceArgs(dir, port, writeConfig(dir + "/" + name + ".yaml", dir, extra)),
+          d(replayDaemonArgs(dir, port, writeDaemonConfig(dir + "/" + name + ".yaml", dir, extra)),
             {"NOTIFY_SOCKET=" + listener.notifySocket()}, err) {
         ready = listener.waitFor("READY=1", std::chrono::seconds(120)).has_value();
     }
@@ -871,7 +851,7 @@ TEST_F(Daemon, SetpointsThatCannotBeKeptAreNeverAcknowledged) {
     const int port = freeLoopbackPort();
     const std::string cfg = dir_ + "/state-file.yaml";
     std::ofstream(cfg) << "version: 1\nstation: {state_dir: " << file << "}\n";
-    DaemonChild bad(serviceArgs(dir_, port, cfg), {}, dir_ + "/state-file.err");
+    DaemonChild bad(replayDaemonArgs(dir_, port, cfg), {}, dir_ + "/state-file.err");
     EXPECT_EQ(bad.wait(120), 73);
     const std::string why = readText(dir_ + "/state-file.err");
     EXPECT_NE(why.find(file + " is not a folder"), std::string::npos) << why;
@@ -880,7 +860,7 @@ TEST_F(Daemon, SetpointsThatCannotBeKeptAreNeverAcknowledged) {
     std::ofstream(cfg) << "version: 1\nstation: {state_dir: " << file << ", state_dir_mode: optional}\n";
     {
         testsupport::NotifyListener listener;
-        DaemonChild d(serviceArgs(dir_, port, cfg), {"NOTIFY_SOCKET=" + listener.notifySocket()},
+        DaemonChild d(replayDaemonArgs(dir_, port, cfg), {"NOTIFY_SOCKET=" + listener.notifySocket()},
                       dir_ + "/state-optional.err");
         ASSERT_TRUE(listener.waitFor("READY=1", std::chrono::seconds(120)))
             << readText(dir_ + "/state-optional.err");
@@ -917,13 +897,13 @@ TEST_F(Daemon, ReloadedToleranceAppliesUntilThePlcWritesThenThePlcsSetpointsStay
     ServingDaemon g(dir_, "reload-tol", "", freeLoopbackPort());
     ASSERT_TRUE(g.ready) << g.log();
     const std::string cfg = dir_ + "/reload-tol.yaml";
-    writeConfig(cfg, dir_, "tolerance: {nominal_mm: 200}\n");
+    writeDaemonConfig(cfg, dir_, "tolerance: {nominal_mm: 200}\n");
     g.d.signal(SIGHUP);
     EXPECT_TRUE(g.logs("applied from the next measurement: tolerance.nominal_mm")) << g.log();
     EXPECT_NE(pymodbus(g.port, "f32:100:ABCD").find("f32 100 ABCD 200.0"), std::string::npos);
     // The PLC writes its nominal (195.0f); a reload no longer moves it.
     EXPECT_NE(pymodbus(g.port, "w16:100:17219,0").find("w16 100 ok"), std::string::npos);
-    writeConfig(cfg, dir_, "tolerance: {nominal_mm: 210}\n");
+    writeDaemonConfig(cfg, dir_, "tolerance: {nominal_mm: 210}\n");
     g.d.signal(SIGHUP);
     EXPECT_TRUE(g.logs(
         "not applied: tolerance.nominal_mm: the PLC's setpoints stay in force (product 0, nominal 195.000"))

@@ -25,6 +25,7 @@
 
 #include "common/exit_codes.h"
 #include "tests/support/child_process.h"
+#include "tests/support/daemon_run.h"
 #include "tests/support/station.h"
 #include "tests/support/tool_run.h"
 
@@ -66,42 +67,25 @@ bool isTheRegistersAnswer(const std::string& r) {
            static_cast<std::uint8_t>(r[1]) == 0x34 && r[5] == 23 && r[6] == 1 && r[7] == 3 && r[8] == 20;
 }
 
-// hotgauged with fds 0..2 as `setup` leaves them.
-struct Spawned : testsupport::ChildProcess {
-    Spawned(const std::vector<std::string>& args, const Setup& setup)
-        : ChildProcess(withDaemon(args), setup) {}
-    static std::vector<std::string> withDaemon(std::vector<std::string> args) {
-        args.insert(args.begin(), HOTGAUGE_DAEMON);
-        return args;
-    }
-};
+using testsupport::DaemonChild;
 
 class DaemonProcess : public ::testing::Test {
   protected:
     void SetUp() override {
         dir_ = testsupport::freshTempDir("daemon_process");
-        ASSERT_TRUE(testsupport::copyFromStation("recording", dir_ + "/recording"));
-        ASSERT_TRUE(testsupport::copyFromStation("cal.yaml", dir_ + "/cal.yaml"));
-        std::ofstream(dir_ + "/hg.yaml") << "version: 1\nstation: {state_dir: " << dir_ << "/state}\n";
+        ASSERT_TRUE(testsupport::copyReplayFromStation(dir_));
+        testsupport::writeDaemonConfig(dir_ + "/hg.yaml", dir_);
         port_ = testsupport::freeLoopbackPort();
     }
     void TearDown() override { fs::remove_all(dir_); }
     // A looping replay at its recorded pace (live-like), connections logged (debug).
     [[nodiscard]] std::vector<std::string> args() const {
-        return {"--config",
-                dir_ + "/hg.yaml",
-                "--calibration",
-                dir_ + "/cal.yaml",
-                "--replay",
-                dir_ + "/recording",
-                "--loop",
-                "--log-level",
-                "debug",
-                "--modbus-bind",
-                "127.0.0.1:" + std::to_string(port_)};
+        std::vector<std::string> a = testsupport::replayDaemonArgs(dir_, port_, dir_ + "/hg.yaml");
+        a.insert(a.end(), {"--log-level", "debug"});
+        return a;
     }
-    bool waitForPort(Spawned& d) {
-        for (int i = 0; i < 1200 && d.poll() == Spawned::kRunning; ++i) {
+    bool waitForPort(DaemonChild& d) {
+        for (int i = 0; i < 1200 && d.poll() == DaemonChild::kRunning; ++i) {
             if (const int fd = testsupport::connectLoopback(port_); fd >= 0) return ::close(fd), true;
             std::this_thread::sleep_for(std::chrono::milliseconds(100));
         }
@@ -114,7 +98,7 @@ class DaemonProcess : public ::testing::Test {
 TEST_F(DaemonProcess, KeepsServingWhenItsStderrPipeIsClosed) {
     int pipeFds[2];
     ASSERT_EQ(::pipe2(pipeFds, O_CLOEXEC), 0);
-    Spawned d(args(), [&](posix_spawn_file_actions_t& fa) {
+    DaemonChild d(args(), [&](posix_spawn_file_actions_t& fa) {
         posix_spawn_file_actions_adddup2(&fa, pipeFds[1], 2);
         posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
     });
@@ -137,12 +121,12 @@ TEST_F(DaemonProcess, KeepsServingWhenItsStderrPipeIsClosed) {
         EXPECT_TRUE(isTheRegistersAnswer(readRegistersRaw(port_, 50))) << "request " << i;
         std::this_thread::sleep_for(std::chrono::milliseconds(100));
     }
-    EXPECT_EQ(d.poll(), Spawned::kRunning) << "hotgauged died (1013 = SIGPIPE)";
+    EXPECT_EQ(d.poll(), DaemonChild::kRunning) << "hotgauged died (1013 = SIGPIPE)";
     EXPECT_EQ(d.terminate(), 0);
 }
 
 TEST_F(DaemonProcess, ClosedStdoutAndStderrAreNotTakenBySocketsOrFiles) {
-    Spawned d(args(), [](posix_spawn_file_actions_t& fa) {
+    DaemonChild d(args(), [](posix_spawn_file_actions_t& fa) {
         posix_spawn_file_actions_addclose(&fa, 1);
         posix_spawn_file_actions_addclose(&fa, 2);
     });
@@ -159,7 +143,7 @@ TEST_F(DaemonProcess, ClosedStdoutAndStderrAreNotTakenBySocketsOrFiles) {
         const std::string r = readRegistersRaw(port_);
         EXPECT_TRUE(isTheRegistersAnswer(r)) << "request " << i << ": " << r.size() << " bytes: " << r;
     }
-    EXPECT_EQ(d.poll(), Spawned::kRunning);
+    EXPECT_EQ(d.poll(), DaemonChild::kRunning);
     EXPECT_EQ(d.terminate(), 0);
 }
 
@@ -168,11 +152,7 @@ TEST_F(DaemonProcess, ClosedStdoutAndStderrAreNotTakenBySocketsOrFiles) {
 TEST_F(DaemonProcess, StartFailuresExitWithTheCodeOfTheirCause) {
     const auto run = [&](const std::vector<std::string>& a, const std::string& name) {
         const std::string err = dir_ + "/" + name + ".err";
-        Spawned d(a, [&](posix_spawn_file_actions_t& fa) {
-            posix_spawn_file_actions_addopen(&fa, 2, err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-            posix_spawn_file_actions_addopen(&fa, 1, (dir_ + "/" + name + ".out").c_str(),
-                                             O_WRONLY | O_CREAT | O_TRUNC, 0644);
-        });
+        DaemonChild d(a, DaemonChild::streamsTo(dir_ + "/" + name + ".out", err));
         const int code = d.wait(120);
         d.kill();  // before reading what it wrote, had it not ended
         return std::make_pair(code, readText(err));
@@ -224,10 +204,7 @@ TEST_F(DaemonProcess, AConnectionStormIsSummarisedNotLoggedPerConnection) {
     const std::string errPath = dir_ + "/storm.err";
     std::vector<std::string> a = args();
     a[std::find(a.begin(), a.end(), "--log-level") - a.begin() + 1] = "info";
-    Spawned d(a, [&](posix_spawn_file_actions_t& fa) {
-        posix_spawn_file_actions_addopen(&fa, 2, errPath.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-        posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
-    });
+    DaemonChild d(a, {}, errPath);
     ASSERT_TRUE(waitForPort(d)) << readText(errPath);
     constexpr int kStorm = 300;  // and the one waitForPort made
     for (int i = 0; i < kStorm; ++i) {

@@ -62,4 +62,11 @@ inline bool copyFromStation(const std::string& part, const std::string& to) {
     return !ec;
 }
 
+// A replay of the station in `dir`, a copy of its own: the station's `recording` ("recording", or
+// "dropping/recording" for the cameras that drop frames) as dir/recording and the calibration as
+// dir/cal.yaml; false after a failure.
+inline bool copyReplayFromStation(const std::string& dir, const std::string& recording = "recording") {
+    return copyFromStation(recording, dir + "/recording") && copyFromStation("cal.yaml", dir + "/cal.yaml");
+}
+
 }  // namespace hotgauge::testsupport

@@ -23,8 +23,7 @@ class CheckConfigFiles : public ::testing::Test {
     static void SetUpTestSuite() {
         dir_ = testsupport::freshTempDir("check_config");
         fs::create_directories(dir_ + "/empty");
-        ASSERT_TRUE(testsupport::copyFromStation("recording", dir_ + "/recording"));
-        ASSERT_TRUE(testsupport::copyFromStation("cal.yaml", dir_ + "/cal.yaml"));
+        ASSERT_TRUE(testsupport::copyReplayFromStation(dir_));
         // A calibration cut in the middle, as a full disk or an interrupted copy leaves it.
         const std::string text = testsupport::readText(dir_ + "/cal.yaml");
         std::ofstream(dir_ + "/cut.yaml") << text.substr(0, text.size() / 2);

@@ -29,8 +29,7 @@ class MeasureTool : public ::testing::Test {
     static void SetUpTestSuite() {
         dir_ = testsupport::freshTempDir("measure_tool");
         // The shared station's calibration and its cameras dropping frames (tests/support/station.h).
-        ASSERT_TRUE(testsupport::copyFromStation("dropping/recording", dir_ + "/recording"));
-        ASSERT_TRUE(testsupport::copyFromStation("cal.yaml", dir_ + "/cal.yaml"));
+        ASSERT_TRUE(testsupport::copyReplayFromStation(dir_, "dropping/recording"));
     }
     static void TearDownTestSuite() { fs::remove_all(dir_); }
     static std::string dir_;

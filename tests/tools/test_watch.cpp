@@ -24,6 +24,7 @@
 #include "pipeline/plc_interface.h"
 #include "tests/modbus/raw_client.h"
 #include "tests/support/child_process.h"
+#include "tests/support/daemon_run.h"
 #include "tests/support/station.h"
 #include "tests/support/tool_run.h"
 
@@ -37,7 +38,7 @@ using testsupport::quote;
 using testsupport::readText;
 using testsupport::ToolRun;
 
-// A process of ours (the pymodbus stand-in, hotgauged), killed when the test is done with it.
+// The pymodbus stand-in, killed when the test is done with it.
 struct Child : testsupport::ChildProcess {
     Child(const std::vector<std::string>& argv, const std::string& outPath, const std::string& errPath)
         : ChildProcess(argv, streamsTo(outPath, errPath)) {}
@@ -327,20 +328,18 @@ TEST_F(Watch, SetpointsInAnotherWordOrderAreNamedNotPlotted) {
 
 // The real daemon on the station's looping replay, SIGKILLed while the watch is showing it.
 TEST_F(Watch, AKilledDaemonTurnsTheWholeScreenAndTheExitCode) {
-    ASSERT_TRUE(testsupport::copyFromStation("recording", dir_ + "/recording"));
-    ASSERT_TRUE(testsupport::copyFromStation("cal.yaml", dir_ + "/cal.yaml"));
+    ASSERT_TRUE(testsupport::copyReplayFromStation(dir_));
     fs::create_directories(dir_ + "/state");
-    std::ofstream(dir_ + "/d.yaml") << "version: 1\nstation: {state_dir: " << dir_ << "/state}\n";
+    const std::string config = testsupport::writeDaemonConfig(dir_ + "/d.yaml", dir_);
     // A port of its own: pymodbus's, after it is gone.
     std::string address;
     {
         FakeGauge probe(dir_);
         address = probe.address();
     }
-    Child daemon({HOTGAUGE_DAEMON, "--config", dir_ + "/d.yaml", "--calibration", dir_ + "/cal.yaml",
-                  "--replay", dir_ + "/recording", "--loop", "--modbus-bind", address},
-                 "/dev/null", dir_ + "/daemon.err");
     const int port = std::stoi(address.substr(address.rfind(':') + 1));
+    testsupport::DaemonChild daemon(testsupport::replayDaemonArgs(dir_, port, config), {},
+                                    dir_ + "/daemon.err");
     ASSERT_TRUE(waitFor([&] { return RawClient().connectTo(port); }, 120000))
         << readText(dir_ + "/daemon.err");
     const std::string out = dir_ + "/watch.out";
