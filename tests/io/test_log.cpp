@@ -3,7 +3,6 @@
 #include <fcntl.h>
 #include <gtest/gtest.h>
 #include <sys/stat.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cctype>
@@ -13,7 +12,8 @@
 #include <string>
 
 #include "io/log.h"
-#include "tests/support/tool_run.h"
+#include "tests/support/child_process.h"
+#include "tests/support/files.h"
 
 namespace hotgauge::io {
 namespace {
@@ -22,11 +22,9 @@ namespace {
 // ("" = unset; "self" = the dev:inode of `path` itself, as systemd sets it). The decision is made
 // once per process, so each case needs a fresh one.
 std::string logInChild(const std::string& path, const std::string& stream) {
-    std::fflush(nullptr);
-    const pid_t pid = ::fork();
-    if (pid == 0) {
+    const int code = testsupport::inChild([&] {
         const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-        if (fd < 0 || ::dup2(fd, 2) < 0) ::_exit(3);
+        if (fd < 0 || ::dup2(fd, 2) < 0) return 3;
         struct stat st {};
         ::fstat(fd, &st);
         if (stream == "self") {
@@ -43,11 +41,9 @@ std::string logInChild(const std::string& path, const std::string& stream) {
         log->error("three");
         std::fprintf(stderr, "%swritten straight\n", errorLinePrefix());
         std::fflush(stderr);
-        ::_exit(0);
-    }
-    int status = 0;
-    ::waitpid(pid, &status, 0);
-    EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
+        return 0;
+    });
+    EXPECT_EQ(code, 0);
     return testsupport::readText(path);
 }
 

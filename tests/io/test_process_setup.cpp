@@ -2,7 +2,6 @@
 // with a SIGPIPE-raising write.
 #include <fcntl.h>
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <csignal>
@@ -10,20 +9,12 @@
 #include <filesystem>
 
 #include "io/process_setup.h"
+#include "tests/support/child_process.h"
 
 namespace hotgauge::io {
 namespace {
 
-// Runs `body` in a child; its exit code (128 + signal when one killed it).
-template <typename F>
-int inChild(F body) {
-    std::fflush(nullptr);
-    const pid_t pid = ::fork();
-    if (pid == 0) ::_exit(body());
-    int status = 0;
-    ::waitpid(pid, &status, 0);
-    return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-}
+using testsupport::inChild;
 
 bool isDevNull(int fd) {
     std::error_code ec;
@@ -54,7 +45,7 @@ TEST(ProcessSetup, AWriteIntoAClosedPipeFailsWithEpipeInsteadOfKilling) {
             return ::write(p[1], "x", 1) < 0 && errno == EPIPE ? 0 : 21;
         });
     };
-    EXPECT_EQ(writeIntoClosedPipe(false), 128 + SIGPIPE);  // what the daemon died of
+    EXPECT_EQ(writeIntoClosedPipe(false), 1000 + SIGPIPE);  // what the daemon died of
     EXPECT_EQ(writeIntoClosedPipe(true), 0);
 }
 

@@ -1,6 +1,7 @@
 // A process a test starts (hotgauged, a Python stand-in) and the loopback ports it serves on:
 // spawned with the standard streams the test sets up and extra environment, and killed (SIGKILL)
-// when the test is done with it, so a failing test leaves nothing running.
+// when the test is done with it, so a failing test leaves nothing running; and a forked child
+// that runs a piece of the test itself.
 #pragma once
 
 #include <arpa/inet.h>
@@ -15,6 +16,7 @@
 
 #include <chrono>
 #include <cstdint>
+#include <cstdio>
 #include <functional>
 #include <string>
 #include <thread>
@@ -129,5 +131,18 @@ class ChildProcess {
     pid_t pid_ = -1;
     int code_ = kRunning;
 };
+
+// Runs `body` in a forked copy of this process and waits for it: for what a process decides once
+// (the journal check of io/log.h, its standard fds). The child exits with what `body` returns; the
+// result is that exit code or, as ChildProcess::poll, 1000 + the signal that ended it.
+template <typename Body>
+int inChild(Body body) {
+    std::fflush(nullptr);  // nothing buffered is written twice
+    const pid_t pid = ::fork();
+    if (pid == 0) ::_exit(body());
+    int status = 0;
+    if (pid < 0 || ::waitpid(pid, &status, 0) != pid) return -1;
+    return WIFEXITED(status) ? WEXITSTATUS(status) : 1000 + WTERMSIG(status);
+}
 
 }  // namespace hotgauge::testsupport

@@ -4,7 +4,6 @@
 #include <linux/videodev2.h>
 #include <sys/ioctl.h>
 #include <sys/stat.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -17,6 +16,8 @@
 
 #include "io/v4l2_source.h"
 #include "tests/fakev4l2/fake_v4l2_pattern.h"
+#include "tests/support/child_process.h"
+#include "tests/support/files.h"
 #include "tests/v4l2/fake_camera.h"
 
 namespace hotgauge::io {
@@ -560,28 +561,20 @@ TEST_F(V4l2Fake, OutOfRangeControlIsClampedWithAWarning) {
 TEST_F(V4l2Fake, LinesGoToTheJournalWithTheirPriority) {
     cam.configure(kDev + " 64x48 GREY 30");
     const std::string base = ::testing::TempDir() + "hotgauge_v4l2_log_" + std::to_string(::getpid());
-    std::fflush(nullptr);
-    const pid_t pid = ::fork();
-    if (pid == 0) {
+    const int code = testsupport::inChild([&] {
         const int err = ::open((base + ".err").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
         const int out = ::open((base + ".out").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-        if (err < 0 || out < 0 || ::dup2(err, 2) < 0 || ::dup2(out, 1) < 0) ::_exit(3);
+        if (err < 0 || out < 0 || ::dup2(err, 2) < 0 || ::dup2(out, 1) < 0) return 3;
         struct stat st {};
         ::fstat(2, &st);
         ::setenv("JOURNAL_STREAM", (std::to_string(st.st_dev) + ":" + std::to_string(st.st_ino)).c_str(), 1);
         V4l2Settings s = settings("GREY");
         s.gain = 1000;  // clamped to the driver's 255, with a warning
         V4l2Source src(s);
-        ::_exit(src.open().empty() ? 0 : 4);
-    }
-    int status = 0;
-    ::waitpid(pid, &status, 0);
-    ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << status;
-    const auto read = [](const std::string& path) {
-        std::ifstream in(path);
-        return std::string(std::istreambuf_iterator<char>(in), {});
-    };
-    const std::string err = read(base + ".err"), out = read(base + ".out");
+        return src.open().empty() ? 0 : 4;
+    });
+    ASSERT_EQ(code, 0);
+    const std::string err = testsupport::readText(base + ".err"), out = testsupport::readText(base + ".out");
     fs::remove(base + ".err");
     fs::remove(base + ".out");
     EXPECT_EQ(out, "") << "nothing on stdout";
