@@ -51,10 +51,12 @@ foreach(module core study config io pipeline tools daemon)
                                  HOTGAUGE_MODBUS_SCRIPTS="${CMAKE_CURRENT_SOURCE_DIR}/modbus")
     endif()
     if(module STREQUAL "daemon")
-      # Runs the real hotgauged, on replays and on the fake V4L2 cameras (defined below).
+      # Runs the real hotgauged, on replays and on the fake V4L2 cameras (defined below), read by
+      # mbpoll and pymodbus (tests/modbus).
       add_dependencies(test_${module} hotgauged hotgauge_fake_v4l2)
       target_compile_definitions(test_${module} PRIVATE HOTGAUGE_DAEMON="$<TARGET_FILE:hotgauged>"
-                                 HOTGAUGE_FAKE_V4L2_PRELOAD="${v4l2_preload}")
+                                 HOTGAUGE_FAKE_V4L2_PRELOAD="${v4l2_preload}"
+                                 HOTGAUGE_MODBUS_SCRIPTS="${CMAKE_CURRENT_SOURCE_DIR}/modbus")
     endif()
     target_compile_definitions(test_${module} PRIVATE
       HOTGAUGE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

@@ -28,6 +28,8 @@
 #include "tests/modbus/raw_client.h"
 #include "tests/support/child_process.h"
 #include "tests/support/daemon_run.h"
+#include "tests/support/loopback.h"
+#include "tests/support/pymodbus.h"
 #include "tests/support/station.h"
 #include "tests/support/tool_run.h"
 
@@ -574,9 +576,7 @@ TEST_F(Daemon, ReloadAppliesAGoodFileRefusesABadOneAndSurvivesAHundred) {
 // ---- the PLC side with third-party clients ---------------------------------------------------------
 
 std::string pymodbus(int port, const std::string& ops) {
-    const auto r = runCommand("/usr/bin/python3 " +
-                              quote(std::string(HOTGAUGE_SOURCE_DIR) + "/tests/modbus/pymodbus_client.py") +
-                              " " + std::to_string(port) + " 1 " + ops);
+    const auto r = runCommand(testsupport::pymodbusClientCommand(port, 1, ops));
     EXPECT_EQ(r.exitCode, 0) << r.out << r.err;
     return r.out;
 }

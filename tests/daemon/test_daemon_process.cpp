@@ -26,6 +26,7 @@
 #include "common/exit_codes.h"
 #include "tests/support/child_process.h"
 #include "tests/support/daemon_run.h"
+#include "tests/support/loopback.h"
 #include "tests/support/station.h"
 #include "tests/support/tool_run.h"
 

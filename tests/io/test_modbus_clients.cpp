@@ -8,12 +8,10 @@
 #include "io/modbus_server.h"
 #include "io/modbus_words.h"
 #include "tests/modbus/raw_client.h"
+#include "tests/support/pymodbus.h"
 
 namespace hotgauge::io {
 namespace {
-
-// Debian's pymodbus lives in the system python; a pyenv or venv python3 first on PATH would not have it.
-const std::string kPython = "/usr/bin/python3 " HOTGAUGE_MODBUS_SCRIPTS "/pymodbus_client.py";
 
 // 120 registers: 0..7 hold 123456.0f in ABCD, CDAB, BADC, DCBA; 8.. hold 500 + address; 100..109 are
 // writable setpoints and the handler refuses values over 1000 (exception 3), as the setpoint checks will.
@@ -122,10 +120,11 @@ TEST_F(ModbusThirdParty, MbpollWritesAndGetsExceptions) {
 }
 
 TEST_F(ModbusThirdParty, PymodbusReadsWritesAndDecodesEveryWordOrder) {
-    const auto r = testing::run(kPython + " " + std::to_string(server.boundPort()) +
-                                " 17 hr:8:3 ir:117:3 f32:0:ABCD f32:2:CDAB f32:4:BADC f32:6:DCBA"
-                                " w16:100:11,12 w6:109:999 hr:100:2 w16:100:1,1001 w6:109:4000 hr:100:2"
-                                " hr:118:5 ir:120:1 w16:0:1 w6:50:1 hr:109:1");
+    const auto r = testing::run(testsupport::pymodbusClientCommand(
+        server.boundPort(), 17,
+        "hr:8:3 ir:117:3 f32:0:ABCD f32:2:CDAB f32:4:BADC f32:6:DCBA"
+        " w16:100:11,12 w6:109:999 hr:100:2 w16:100:1,1001 w6:109:4000 hr:100:2"
+        " hr:118:5 ir:120:1 w16:0:1 w6:50:1 hr:109:1"));
     ASSERT_EQ(r.exitCode, 0) << r.output;
     EXPECT_EQ(r.output,
               "hr 8 508 509 510\n"
@@ -153,7 +152,7 @@ TEST_F(ModbusThirdParty, PymodbusReadsWritesAndDecodesEveryWordOrder) {
 
 TEST_F(ModbusThirdParty, UnitIdFFIsAnsweredAsOurOwn) {
     // The TCP guide's non-significant unit id (§4.4.2), as many PLCs send it: both clients get the words.
-    const auto py = testing::run(kPython + " " + std::to_string(server.boundPort()) + " 255 hr:8:2");
+    const auto py = testing::run(testsupport::pymodbusClientCommand(server.boundPort(), 255, "hr:8:2"));
     ASSERT_EQ(py.exitCode, 0) << py.output;
     EXPECT_EQ(py.output, "hr 8 508 509\n");
     const auto mb = testing::run("mbpoll -m tcp -p " + std::to_string(server.boundPort()) +
@@ -165,7 +164,7 @@ TEST_F(ModbusThirdParty, UnitIdFFIsAnsweredAsOurOwn) {
 
 TEST_F(ModbusThirdParty, OtherUnitIdsAreNotAnswered) {
     // pymodbus with unit 1 while we are 17: no answer, so it times out (5 s) and reports an error.
-    const auto r = testing::run(kPython + " " + std::to_string(server.boundPort()) + " 1 hr:8:1");
+    const auto r = testing::run(testsupport::pymodbusClientCommand(server.boundPort(), 1, "hr:8:1"));
     EXPECT_EQ(r.output.find("hr 8 508"), std::string::npos) << r.output;
     EXPECT_TRUE(testing::waitUntil([&] { return server.stats().wrongUnit >= 1; }));
     EXPECT_EQ(server.stats().requests, 0);

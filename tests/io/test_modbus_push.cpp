@@ -1,17 +1,20 @@
 // Client push mode: the PLC's holding registers get the block (our server, a pymodbus server), the PLC going
 // away is logged once and seen in reachable(), its return is logged once and the block written again.
-#include <fcntl.h>
 #include <gtest/gtest.h>
-#include <signal.h>
 #include <spdlog/sinks/ringbuffer_sink.h>
-#include <sys/wait.h>
 
 #include <algorithm>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "io/log.h"
 #include "io/modbus_client.h"
 #include "io/modbus_server.h"
 #include "tests/modbus/raw_client.h"
+#include "tests/support/files.h"
+#include "tests/support/pymodbus.h"
 
 namespace hotgauge::io {
 namespace {
@@ -158,61 +161,32 @@ TEST(ModbusPush, MoreThan123RegistersGoAsSeveralWrites) {
     EXPECT_LE(requests, 3 * pusher.writes() + 2);
 }
 
-// The pymodbus PLC stand-in as a child process; its port comes back on its stdout.
-struct PythonPlc {
-    pid_t pid = -1;
-    int port = 0;
-    bool start(int wantPort) {
-        int out[2];
-        if (::pipe2(out, O_CLOEXEC) != 0) return false;
-        pid = ::fork();
-        if (pid == 0) {
-            ::dup2(out[1], 1);
-            ::execl("/usr/bin/python3", "python3", HOTGAUGE_MODBUS_SCRIPTS "/pymodbus_server.py",
-                    std::to_string(wantPort).c_str(), static_cast<char*>(nullptr));
-            ::_exit(127);
-        }
-        ::close(out[1]);
-        std::string line;
-        char ch;
-        while (::read(out[0], &ch, 1) == 1 && ch != '\n') line += ch;
-        ::close(out[0]);
-        if (line.rfind("port ", 0) != 0) return false;
-        port = std::stoi(line.substr(5));
-        return port > 0;
-    }
-    void kill() {
-        if (pid > 0) {
-            ::kill(pid, SIGKILL);
-            ::waitpid(pid, nullptr, 0);
-        }
-        pid = -1;
-    }
-    ~PythonPlc() { kill(); }
-    std::optional<std::vector<uint16_t>> block(uint16_t start) {
-        testing::RawClient c(port);
-        return c.readRegisters(3, start, 20);
-    }
-};
+// The holding registers from `start` of the pymodbus PLC stand-in on `port`.
+std::optional<std::vector<uint16_t>> plcBlock(int port, uint16_t start) {
+    testing::RawClient c(port);
+    return c.readRegisters(3, start, 20);
+}
 
 TEST(ModbusPush, WritesAPymodbusServerAndWritesAgainAfterItsRestart) {
     auto log = captureLog();
     RegisterTable source(40);
     source.update(5, sourceBlock(4));
-    PythonPlc plc;
-    ASSERT_TRUE(plc.start(0));
-    const int port = plc.port;
+    const std::string dir = testsupport::freshTempDir("modbus_push");
+    std::optional<testsupport::PymodbusServer> plc(std::in_place, dir);
+    const int port = plc->port();
+    ASSERT_NE(port, 0) << plc->errors();
     ModbusPusher pusher(source, pushOptions(port, 100));
     pusher.start();
-    ASSERT_TRUE(testing::waitUntil([&] { return plc.block(100) == sourceBlock(4); }));
+    ASSERT_TRUE(testing::waitUntil([&] { return plcBlock(port, 100) == sourceBlock(4); }));
     EXPECT_TRUE(testing::waitUntil([&] { return pusher.reachable(); }));
 
-    plc.kill();
+    plc->kill();
     ASSERT_TRUE(testing::waitUntil([&] { return !pusher.reachable() && pusher.failures() >= 3; }));
     EXPECT_EQ(countLines(log, "unreachable"), 1);
 
-    ASSERT_TRUE(plc.start(port));
-    ASSERT_TRUE(testing::waitUntil([&] { return plc.block(100) == sourceBlock(4); }));
+    plc.emplace(dir, port);
+    ASSERT_NE(plc->port(), 0) << plc->errors();
+    ASSERT_TRUE(testing::waitUntil([&] { return plcBlock(port, 100) == sourceBlock(4); }));
     ASSERT_TRUE(testing::waitUntil([&] { return pusher.reachable(); }));
     EXPECT_EQ(countLines(log, "reachable again"), 1);
     EXPECT_EQ(countLines(log, "unreachable"), 1);

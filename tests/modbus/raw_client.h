@@ -2,7 +2,6 @@
 // subprocess runner, and a wait-until helper (conditions with generous timeouts, never timing assertions).
 #pragma once
 
-#include <arpa/inet.h>
 #include <netinet/in.h>
 #include <netinet/tcp.h>
 #include <poll.h>
@@ -18,6 +17,8 @@
 #include <string>
 #include <thread>
 #include <vector>
+
+#include "tests/support/loopback.h"
 
 namespace hotgauge::io::testing {
 
@@ -86,15 +87,8 @@ class RawClient {
 
     bool connectTo(int port) {
         close();
-        fd_ = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
-        sockaddr_in a{};
-        a.sin_family = AF_INET;
-        a.sin_port = htons(static_cast<uint16_t>(port));
-        a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-        if (::connect(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0) {
-            close();
-            return false;
-        }
+        fd_ = testsupport::connectLoopback(port);
+        if (fd_ < 0) return false;
         const int one = 1;
         setsockopt(fd_, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
         return true;

@@ -25,6 +25,7 @@
 #include "tests/modbus/raw_client.h"
 #include "tests/support/child_process.h"
 #include "tests/support/daemon_run.h"
+#include "tests/support/pymodbus.h"
 #include "tests/support/station.h"
 #include "tests/support/tool_run.h"
 
@@ -34,25 +35,10 @@ namespace {
 namespace fs = std::filesystem;
 namespace reg = pipeline::reg;
 using io::testing::RawClient;
+using io::testing::waitUntil;
 using testsupport::quote;
 using testsupport::readText;
 using testsupport::ToolRun;
-
-// The pymodbus stand-in, killed when the test is done with it.
-struct Child : testsupport::ChildProcess {
-    Child(const std::vector<std::string>& argv, const std::string& outPath, const std::string& errPath)
-        : ChildProcess(argv, streamsTo(outPath, errPath)) {}
-};
-
-// Until `cond` holds, at most `timeoutMs`.
-bool waitFor(const std::function<bool()>& cond, int timeoutMs) {
-    const auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeoutMs);
-    while (std::chrono::steady_clock::now() < end) {
-        if (cond()) return true;
-        std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    }
-    return cond();
-}
 
 // The gauge's registers as a running hotgauged would serve them (ABCD): a valid 190.015 mm against
 // 190 -0.5/+0.5 mm, warning at 80 %, both cameras ok, a fresh measurement.
@@ -84,18 +70,12 @@ struct Registers {
 // what the test writes into it with FC 16, so every state of a gauge can be set exactly.
 class FakeGauge {
   public:
-    explicit FakeGauge(const std::string& dir)
-        : out_(dir + "/pymodbus.out"),
-          proc_({"/usr/bin/python3", HOTGAUGE_MODBUS_SCRIPTS "/pymodbus_server.py", "0"}, out_,
-                dir + "/pymodbus.err") {
-        EXPECT_TRUE(waitFor([&] { return readText(out_).find('\n') != std::string::npos; }, 20000))
-            << "pymodbus did not start: " << readText(dir + "/pymodbus.err");
-        const std::string line = readText(out_);
-        port_ = line.rfind("port ", 0) == 0 ? std::stoi(line.substr(5)) : 0;
+    explicit FakeGauge(const std::string& dir) : server_(dir), port_(server_.port()) {
+        EXPECT_NE(port_, 0) << "pymodbus did not start: " << server_.errors();
     }
     ~FakeGauge() { stopBeating(); }
     [[nodiscard]] int port() const { return port_; }
-    [[nodiscard]] std::string address() const { return "127.0.0.1:" + std::to_string(port_); }
+    [[nodiscard]] std::string address() const { return server_.address(); }
 
     // Both blocks the watch reads (0-49 and 100-109).
     bool serve(const Registers& regs) {
@@ -128,8 +108,7 @@ class FakeGauge {
         return answer && answer->size() > 7 && (*answer)[7] == 0x10;
     }
 
-    std::string out_;
-    Child proc_;
+    testsupport::PymodbusServer server_;
     int port_ = 0;
     std::atomic<bool> beating_{false};
     std::thread beater_;
@@ -293,7 +272,7 @@ TEST_F(Watch, TheBellRingsOnceWhenAnAlarmRises) {
             runTo(out, "watch --plain --address " + g.address() + " --count 10 --interval-ms 200" +
                            (bell ? "" : " --no-bell"));
         });
-        const bool shown = waitFor([&] { return screensOf(readText(out)).size() >= 2; }, 20000);
+        const bool shown = waitUntil([&] { return screensOf(readText(out)).size() >= 2; }, 20000);
         regs.real(reg::kDiameter, 191.0f);
         regs.r[reg::kStatus] |= pipeline::kStatusOver;
         const bool served = g.serve(regs);
@@ -340,14 +319,14 @@ TEST_F(Watch, AKilledDaemonTurnsTheWholeScreenAndTheExitCode) {
     const int port = std::stoi(address.substr(address.rfind(':') + 1));
     testsupport::DaemonChild daemon(testsupport::replayDaemonArgs(dir_, port, config), {},
                                     dir_ + "/daemon.err");
-    ASSERT_TRUE(waitFor([&] { return RawClient().connectTo(port); }, 120000))
+    ASSERT_TRUE(waitUntil([&] { return RawClient().connectTo(port); }, 120000))
         << readText(dir_ + "/daemon.err");
     const std::string out = dir_ + "/watch.out";
     int rc = -1;
     std::thread w([&] {
         rc = runTo(out, "watch --plain --no-bell --address " + address + " --count 12 --interval-ms 250");
     });
-    const bool live = waitFor([&] { return has(readText(out), "deviation"); }, 30000);  // a live value
+    const bool live = waitUntil([&] { return has(readText(out), "deviation"); }, 30000);  // a live value
     daemon.kill();
     w.join();
     ASSERT_TRUE(live) << readText(out) << readText(dir_ + "/daemon.err");
