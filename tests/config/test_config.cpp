@@ -363,6 +363,20 @@ TEST(Docs, ConfigurationReferenceIsGeneratedFromTheSchema) {
            "build/tools/hotgauge print-config --reference >> docs/configuration.md";
 }
 
+// The hand-written part above the marker names every section of the schema (its table of
+// sections), so a new section cannot go undescribed.
+TEST(Docs, HandWrittenPartNamesEverySection) {
+    const std::string doc = readText(kSourceDir + "/docs/configuration.md");
+    const size_t at = doc.find(kReferenceMarker);
+    ASSERT_NE(at, std::string::npos) << "docs/configuration.md lacks the marker line";
+    const std::string written = doc.substr(0, at);
+    for (const SectionInfo& s : configSections()) {
+        if (!s.path.empty()) {
+            EXPECT_NE(written.find("`" + s.path + "`"), std::string::npos) << s.path;
+        }
+    }
+}
+
 TEST(Docs, ReferenceListsEveryKeyAndRule) {
     const std::string md = configReferenceMarkdown();
     for (const SectionInfo& s : configSections()) {
