@@ -1,20 +1,17 @@
-// A process a test starts (hotgauged, a Python stand-in) and the loopback ports it serves on:
-// spawned with the standard streams the test sets up and extra environment, and killed (SIGKILL)
-// when the test is done with it, so a failing test leaves nothing running.
+// A process a test starts (hotgauged, a Python stand-in): spawned with the standard streams the
+// test sets up and extra environment, and killed (SIGKILL) when the test is done with it, so a
+// failing test leaves nothing running; and a forked child that runs a piece of the test itself.
 #pragma once
 
-#include <arpa/inet.h>
 #include <fcntl.h>
 #include <gtest/gtest.h>
-#include <netinet/in.h>
 #include <signal.h>
 #include <spawn.h>
-#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
-#include <cstdint>
+#include <cstdio>
 #include <functional>
 #include <string>
 #include <thread>
@@ -23,41 +20,6 @@
 extern char** environ;
 
 namespace hotgauge::testsupport {
-
-// A TCP port on 127.0.0.1 nobody listens on now (probed by binding it), different per process
-// (ctest runs cases side by side).
-inline int freeLoopbackPort() {
-    for (int p = 20000 + static_cast<int>(::getpid() % 20000);; p = p >= 60000 ? 20000 : p + 7) {
-        const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-        sockaddr_in a{};
-        a.sin_family = AF_INET;
-        a.sin_port = htons(static_cast<std::uint16_t>(p));
-        a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-        const bool ok = ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0;
-        ::close(fd);
-        if (ok) return p;
-    }
-}
-
-// A connected socket to 127.0.0.1:port, or -1.
-inline int connectLoopback(int port) {
-    const int fd = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
-    sockaddr_in a{};
-    a.sin_family = AF_INET;
-    a.sin_port = htons(static_cast<std::uint16_t>(port));
-    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    if (::connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0) {
-        ::close(fd);
-        return -1;
-    }
-    return fd;
-}
-
-inline bool loopbackPortAnswers(int port) {
-    const int fd = connectLoopback(port);
-    if (fd >= 0) ::close(fd);
-    return fd >= 0;
-}
 
 class ChildProcess {
   public:
@@ -129,5 +91,18 @@ class ChildProcess {
     pid_t pid_ = -1;
     int code_ = kRunning;
 };
+
+// Runs `body` in a forked copy of this process and waits for it: for what a process decides once
+// (the journal check of io/log.h, its standard fds). The child exits with what `body` returns; the
+// result is that exit code or, as ChildProcess::poll, 1000 + the signal that ended it.
+template <typename Body>
+int inChild(Body body) {
+    std::fflush(nullptr);  // nothing buffered is written twice
+    const pid_t pid = ::fork();
+    if (pid == 0) ::_exit(body());
+    int status = 0;
+    if (pid < 0 || ::waitpid(pid, &status, 0) != pid) return -1;
+    return WIFEXITED(status) ? WEXITSTATUS(status) : 1000 + WTERMSIG(status);
+}
 
 }  // namespace hotgauge::testsupport
