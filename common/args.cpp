@@ -101,6 +101,8 @@ int ArgParser::fail(int code, const std::string& message) const {
     return code;
 }
 
+int ArgParser::fail(const Error& error) const { return fail(exitCode(error.kind), error.text); }
+
 int ArgParser::parse(const std::vector<std::string>& args) {
     auto usage = [&](const std::string& why) {
         return fail(kExitUsage, why + " (see '" + command_ + " --help')");

@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "core/error.h"
+
 namespace hotgauge::cli {
 
 class ArgParser {
@@ -41,6 +43,8 @@ class ArgParser {
     void printHelp(std::FILE* out) const;
     // "hotgauge COMMAND: message" on stderr; returns `code` for `return fail(...)`.
     int fail(int code, const std::string& message) const;
+    // The same for an error value: its text, and the exit code of its kind (exitCode).
+    int fail(const Error& error) const;
 
   private:
     struct Option {

@@ -4,6 +4,8 @@
 #include <filesystem>
 #include <string>
 
+#include "core/error.h"
+
 namespace hotgauge::cli {
 
 // sysexits.h values where one fits. The unit's RestartPreventExitStatus= lists the codes that a
@@ -43,6 +45,25 @@ inline std::string exitCodesHelp() {
         s += "\n  " + std::string(3 - code.size(), ' ') + code + "  " + e.meaning;
     }
     return s;
+}
+
+// The one mapping from an error's kind to the exit code it ends a program with.
+[[nodiscard]] constexpr int exitCode(ErrorKind kind) {
+    switch (kind) {
+        case ErrorKind::Failure:
+            return kExitFailure;
+        case ErrorKind::Usage:
+            return kExitUsage;
+        case ErrorKind::Config:
+            return kExitConfig;
+        case ErrorKind::NoInput:
+            return kExitNoInput;
+        case ErrorKind::Data:
+            return kExitDataErr;
+        case ErrorKind::CantCreate:
+            return kExitCantCreat;
+    }
+    return kExitFailure;  // not reached: -Wswitch names a kind missing above
 }
 
 // For an input file that cannot be used: 66 when it is not there, 65 when it is but cannot be read.

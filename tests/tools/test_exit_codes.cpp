@@ -10,6 +10,7 @@
 #include <set>
 #include <sstream>
 #include <string>
+#include <utility>
 
 #include "common/exit_codes.h"
 #include "tests/support/tool_run.h"
@@ -46,6 +47,24 @@ TEST(ExitCodes, TheUnitRetriesExactlyWhatARestartMayCure) {
         if (e.code != cli::kExitOk && !e.restartMayCure) want.insert(e.code);
     EXPECT_EQ(listed, want);
     EXPECT_EQ(want, (std::set<int>{64, 65, 78}));
+}
+
+// Each kind of error is one row of the table, and no two kinds share a code.
+TEST(ExitCodes, EveryErrorKindEndsWithItsOwnCodeOfTheTable) {
+    const std::pair<ErrorKind, int> kinds[] = {
+        {ErrorKind::Failure, 1},  {ErrorKind::Usage, 64},      {ErrorKind::Data, 65},
+        {ErrorKind::NoInput, 66}, {ErrorKind::CantCreate, 73}, {ErrorKind::Config, 78},
+    };
+    std::set<int> table, seen;
+    for (const cli::ExitCode& e : cli::kExitCodes) table.insert(e.code);
+    for (const auto& [kind, code] : kinds) {
+        EXPECT_EQ(cli::exitCode(kind), code);
+        EXPECT_EQ(table.count(cli::exitCode(kind)), 1u) << code;
+        EXPECT_TRUE(seen.insert(cli::exitCode(kind)).second) << code;
+    }
+    // Every code but 0 is some kind's.
+    seen.insert(cli::kExitOk);
+    EXPECT_EQ(seen, table);
 }
 
 TEST(ExitCodes, MetricsTellsAMissingImageFromAnUndecodableOne) {
