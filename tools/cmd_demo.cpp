@@ -65,8 +65,9 @@ int runDemo(const std::vector<std::string>& args) {
         std::fflush(stdout);
     };
     RecordingSummary s;
-    if (std::string err = measureRecording(engine, reader, ro, outDir + "/diameters.csv", s); !err.empty())
-        return ap.fail(kExitFailure, err);
+    // The demo's help promises 1 for any failed step, whatever its kind.
+    if (const std::optional<Error> err = measureRecording(engine, reader, ro, outDir + "/diameters.csv", s))
+        return ap.fail(kExitFailure, err->text);
     std::printf("\n");
     printSummary(stdout, s);
     // The measurement engine's accuracy targets (docs/accuracy.md), on this scene.

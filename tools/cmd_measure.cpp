@@ -60,8 +60,8 @@ int runMeasure(const std::vector<std::string>& args) {
     ro.maxPairs = maxPairs;
     ro.progress = !quiet;
     RecordingSummary summary;
-    if (const std::string err = measureRecording(engine, reader, ro, csvPath, summary); !err.empty())
-        return ap.fail(err.find("cannot") == 0 ? kExitCantCreat : kExitDataErr, err);
+    if (const std::optional<Error> err = measureRecording(engine, reader, ro, csvPath, summary))
+        return ap.fail(*err);
     printSummary(stdout, summary);
     std::printf("wrote %s\n", csvPath.c_str());
     return kExitOk;

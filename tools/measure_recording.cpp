@@ -12,15 +12,17 @@
 
 namespace hotgauge::tools {
 
-std::string measureRecording(const measure::MeasurementEngine& engine, io::RecordingReader& reader,
-                             const RecordingRunOptions& options, const std::string& csvPath,
-                             RecordingSummary& s) {
+std::optional<Error> measureRecording(const measure::MeasurementEngine& engine, io::RecordingReader& reader,
+                                      const RecordingRunOptions& options, const std::string& csvPath,
+                                      RecordingSummary& s) {
     s = {};
     const auto left = io::pairingRefs(reader.stamps(Side::Left));
     const auto right = io::pairingRefs(reader.stamps(Side::Right));
     std::int64_t tol = options.toleranceNs > 0 ? options.toleranceNs : measure::halfMedianIntervalNs(left);
     if (tol <= 0)
-        return reader.dir() + ": too few left frames to find the frame period; give a pairing tolerance";
+        return Error{
+            ErrorKind::Data,
+            reader.dir() + ": too few left frames to find the frame period; give a pairing tolerance"};
     std::vector<measure::FramePair> pairs =
         measure::pairAll(left, right, tol, &s.unpairedLeft, &s.unpairedRight);
     if (options.maxPairs > 0 && static_cast<std::int64_t>(pairs.size()) > options.maxPairs)
@@ -43,14 +45,15 @@ std::string measureRecording(const measure::MeasurementEngine& engine, io::Recor
             const measure::StampRef& r = side == Side::Left ? p.left : p.right;
             cv::Mat& f = frames[sideIndex(side)];
             const std::string err = reader.readFrame(side, static_cast<size_t>(r.position), f);
-            if (!err.empty()) return err;
+            if (!err.empty()) return Error{ErrorKind::Data, err};
             if (f.size() != sizes[sideIndex(side)]) {
                 char buf[256];
                 std::snprintf(buf, sizeof buf,
                               "%s frame %lld is %dx%d but the calibration's %s camera is %dx%d",
                               sideName(side), static_cast<long long>(r.index), f.cols, f.rows, sideName(side),
                               sizes[sideIndex(side)].width, sizes[sideIndex(side)].height);
-                return reader.dir() + ": " + buf + " (wrong calibration for this recording?)";
+                return Error{ErrorKind::Data,
+                             reader.dir() + ": " + buf + " (wrong calibration for this recording?)"};
             }
         }
         const measure::Measurement m = engine.measure(frames[0], frames[1], track);
@@ -93,7 +96,9 @@ std::string measureRecording(const measure::MeasurementEngine& engine, io::Recor
         s.rmsErrorMm = std::sqrt(se / static_cast<double>(s.compared));
         s.rmsPlanarErrorMm = std::sqrt(sePlanar / static_cast<double>(s.compared));
     }
-    if (!csvPath.empty()) return io::writeFileAtomically(csvPath, csv);
+    if (csvPath.empty()) return {};
+    if (std::string err = io::writeFileAtomically(csvPath, csv); !err.empty())
+        return Error{ErrorKind::CantCreate, std::move(err)};
     return {};
 }
 

@@ -6,9 +6,11 @@
 #include <cstdio>
 #include <functional>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "core/error.h"
 #include "core/measure/measure.h"
 #include "io/recording.h"
 
@@ -39,11 +41,13 @@ struct RecordingRunOptions {
 };
 
 // Measures every pair; writes the CSV (exact header, see docs/formats.md) atomically to csvPath
-// when it is not empty. Returns "" or an error naming the frame or file that failed; a broken
-// frame stops the run (offline there is nothing to soldier on for: the recording is wrong).
-[[nodiscard]] std::string measureRecording(const measure::MeasurementEngine& engine,
-                                           io::RecordingReader& reader, const RecordingRunOptions& options,
-                                           const std::string& csvPath, RecordingSummary& summary);
+// when it is not empty. Returns nothing or an error naming the frame or file that failed: Data for
+// the recording (a broken frame stops the run: offline there is nothing to soldier on for, the
+// recording is wrong), CantCreate for the CSV.
+[[nodiscard]] std::optional<Error> measureRecording(const measure::MeasurementEngine& engine,
+                                                    io::RecordingReader& reader,
+                                                    const RecordingRunOptions& options,
+                                                    const std::string& csvPath, RecordingSummary& summary);
 
 void printSummary(std::FILE* out, const RecordingSummary& s);
 

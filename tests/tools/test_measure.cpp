@@ -7,6 +7,8 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <string>
+#include <utility>
 #include <vector>
 
 #include "tests/support/station.h"
@@ -120,6 +122,27 @@ TEST_F(MeasureTool, ABrokenFrameIsNamedAndNoDiameterIsWritten) {
     EXPECT_NE(r.err.find(fs::path(victim).filename().string()), std::string::npos) << r.err;
     EXPECT_NE(r.err.find("cannot decode"), std::string::npos) << r.err;
     EXPECT_FALSE(fs::exists(csv));
+}
+
+// The exit code follows the kind of error, never its wording: a broken frame of a recording named
+// (relatively) "cannot..." is still bad data, and a CSV that cannot be written is 73.
+TEST_F(MeasureTool, TheExitCodeFollowsTheKindOfErrorNotItsWords) {
+    const std::string rec = dir_ + "/cannot_rec";
+    fs::remove_all(rec);
+    fs::copy(dir_ + "/recording", rec, fs::copy_options::recursive);
+    std::string victim;
+    for (const auto& e : fs::directory_iterator(rec + "/right")) victim = e.path().string();
+    fs::resize_file(victim, 100);
+    auto r = testsupport::runCommand("cd " + quote(dir_) + " && " + quote(HOTGAUGE_TOOL) +
+                                     " measure --calibration cal.yaml --recording cannot_rec --csv out2.csv");
+    EXPECT_EQ(r.exitCode, 65) << r.err;
+    EXPECT_EQ(r.err.find("hotgauge measure: cannot_rec/right/"), 0u) << r.err;
+    EXPECT_FALSE(fs::exists(dir_ + "/out2.csv"));
+
+    r = runTool("measure --calibration " + quote(dir_ + "/cal.yaml") + " --recording " +
+                quote(dir_ + "/recording") + " --csv " + quote(dir_ + "/no/such/folder/out.csv"));
+    EXPECT_EQ(r.exitCode, 73) << r.err;
+    EXPECT_NE(r.err.find("no/such/folder/out.csv"), std::string::npos) << r.err;
 }
 
 TEST_F(MeasureTool, ACalibrationForOtherCamerasIsRefused) {
