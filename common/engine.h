@@ -8,14 +8,16 @@
 
 #include "config/config.h"
 #include "core/calibration.h"
+#include "core/error.h"
 #include "core/measure/measure.h"
 
 namespace hotgauge::cli {
 
 struct EngineResult {
     std::shared_ptr<const measure::MeasurementEngine> engine;  // null when it could not be built
-    std::string error;                                         // why, naming the file
-    int exitCode = 0;  // then: 78 the config names a model file that is not there, 65 it is unreadable
+    // Then why, naming the file: Config when the model file the config names is not there, Data
+    // when it is unreadable.
+    Error error;
 };
 
 [[nodiscard]] EngineResult makeEngine(const config::Config& config,

@@ -296,7 +296,7 @@ StartFailure Service::openCsv() {
 
 StartFailure Service::startPipeline() {
     cli::EngineResult built = cli::makeEngine(cfg_, calibration_);
-    if (!built.engine) return fail(built.exitCode, built.error);
+    if (!built.engine) return fail(cli::exitCode(built.error.kind), built.error.text);
     std::vector<pipeline::MeasurementSink*> sinks{&latest_, plc_.get()};
     if (csvOpen_) sinks.push_back(&csv_);
     // From here the stages are the threads: OpenCV's own pool would only compete with them for
@@ -434,7 +434,7 @@ std::string Service::reload() {
     if (std::any_of(changed.begin(), changed.end(),
                     [](const std::string& k) { return k.rfind("measurement.", 0) == 0; })) {
         cli::EngineResult built = cli::makeEngine(effective, calibration_);
-        if (!built.engine) return built.error;
+        if (!built.engine) return built.error.text;
         pipe_->setEngine(std::move(built.engine));
     }
     plc_->setRules(toAlarmOptions(effective), toBarOptions(effective));

@@ -134,8 +134,8 @@ void checkFiles(const config::Config& c, Findings& f) {
     }
     if (const std::string& path = c.measurement.srfModelFile; !path.empty()) {
         measure::MeasureOptions mo;
-        if (const std::string err = io::configureEdgeMap(path, mo); !err.empty())
-            f.problem("measurement.srf_model_file", err);
+        if (const std::optional<Error> err = io::configureEdgeMap(path, mo))
+            f.problem("measurement.srf_model_file", err->text);
     }
     if (c.source.mode == "replay" && !c.source.replayDir.empty()) {
         io::FrameSourcePtr left, right;

@@ -80,7 +80,7 @@ int runEvaluate(const std::vector<std::string>& args) {
     if (ec) return ap.fail(kExitCantCreat, reportDir + ": " + ec.message());
 
     const cli::EngineResult built = cli::makeEngine(*cfg, *cal.calibration);
-    if (!built.engine) return ap.fail(built.exitCode, built.error);
+    if (!built.engine) return ap.fail(built.error);
     const measure::MeasurementEngine& engine = *built.engine;
     const CameraModel camL = cal.calibration->cameraModel(Side::Left),
                       camR = cal.calibration->cameraModel(Side::Right);

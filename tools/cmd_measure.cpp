@@ -52,7 +52,7 @@ int runMeasure(const std::vector<std::string>& args) {
         return ap.fail(kExitNoInput, err);
 
     const cli::EngineResult built = cli::makeEngine(*cfg, *cal.calibration);
-    if (!built.engine) return ap.fail(built.exitCode, built.error);
+    if (!built.engine) return ap.fail(built.error);
     const measure::MeasurementEngine& engine = *built.engine;
     RecordingRunOptions ro;
     ro.toleranceNs = static_cast<std::int64_t>(

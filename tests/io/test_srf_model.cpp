@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <opencv2/imgproc.hpp>
+#include <optional>
 
 #include "config/config.h"
 #include "core/measure/edge_map.h"
@@ -14,20 +15,31 @@
 namespace hotgauge::io {
 namespace {
 
-TEST(SrfModel, MissingAndCorruptFilesAreNamed) {
+TEST(SrfModel, MissingAndCorruptFilesAreNamedWithTheirKind) {
     std::shared_ptr<const measure::EdgeMapDetector> d;
-    EXPECT_NE(loadStructuredForest("/nonexistent/model.yml.gz", d).find("no such model file"),
-              std::string::npos);
+    // Text or kind of an error, or what a test expects of none.
+    const auto text = [](const std::optional<Error>& e) { return e ? e->text : std::string("(no error)"); };
+    const std::optional<Error> missing = loadStructuredForest("/nonexistent/model.yml.gz", d);
+    ASSERT_TRUE(missing);
+    EXPECT_EQ(missing->kind, ErrorKind::NoInput);
+    EXPECT_NE(missing->text.find("no such model file"), std::string::npos) << missing->text;
+    // A folder in the file's place is there but unusable.
+    const std::optional<Error> folder = loadStructuredForest(::testing::TempDir(), d);
+    ASSERT_TRUE(folder);
+    EXPECT_EQ(folder->kind, ErrorKind::Data) << folder->text;
     const std::string junk = ::testing::TempDir() + "hotgauge_junk_model.yml";
     std::ofstream(junk) << "%YAML:1.0\nnot: a forest\n";
-    const std::string err = loadStructuredForest(junk, d);
-    EXPECT_NE(err.find("not a structured edge detection model"), std::string::npos) << err;
+    const std::optional<Error> err = loadStructuredForest(junk, d);
+    ASSERT_TRUE(err);
+    EXPECT_EQ(err->kind, ErrorKind::Data);
+    EXPECT_NE(err->text.find("not a structured edge detection model"), std::string::npos) << err->text;
     EXPECT_EQ(d, nullptr);
     // A forest with no trees would make OpenCV divide by zero: refused before it gets there.
     std::ofstream(junk) << "%YAML:1.0\noptions:\n  numberOfTrees: 0\n  patchSize: 32\n  stride: 2\n";
-    EXPECT_NE(loadStructuredForest(junk, d).find("no options with trees"), std::string::npos);
+    EXPECT_NE(text(loadStructuredForest(junk, d)).find("no options with trees"), std::string::npos);
     std::ofstream(junk, std::ios::binary) << std::string("\x1f\x8b\x08\x00garbage", 12);
-    EXPECT_NE(loadStructuredForest(junk, d).find("not a structured edge detection model"), std::string::npos);
+    EXPECT_NE(text(loadStructuredForest(junk, d)).find("not a structured edge detection model"),
+              std::string::npos);
     EXPECT_EQ(d, nullptr);
 }
 
@@ -35,7 +47,8 @@ TEST(SrfModel, FindsTheEdgesOfABlurredBarWhenAModelIsAvailable) {
     const char* path = std::getenv("HOTGAUGE_SRF_MODEL");
     if (!path || !std::filesystem::exists(path)) GTEST_SKIP() << "no trained model (set HOTGAUGE_SRF_MODEL)";
     std::shared_ptr<const measure::EdgeMapDetector> d;
-    ASSERT_EQ(loadStructuredForest(path, d), "");
+    const std::optional<Error> err = loadStructuredForest(path, d);
+    ASSERT_FALSE(err) << err->text;
     cv::Mat band(96, 256, CV_32F, cv::Scalar(0.05));
     band(cv::Rect(0, 30, 256, 36)).setTo(0.8);
     cv::GaussianBlur(band, band, {0, 0}, 1.0);
@@ -61,25 +74,31 @@ TEST(SrfModel, ConfiguredModelFileIsParsedAndLoadedOrRefusedByName) {
 
     measure::MeasureOptions o = config::measureOptions(*r.config);
     EXPECT_EQ(o.edgeMap, nullptr);  // config does no I/O: the model is io's to load
-    const std::string err = configureEdgeMap(r.config->measurement.srfModelFile, o);
-    EXPECT_NE(err.find("measurement.srf_model_file"), std::string::npos) << err;
-    EXPECT_NE(err.find("/nonexistent/forest.yml.gz"), std::string::npos) << err;
+    // Missing: the config names a file that is not there, the config's to fix (exit 78).
+    const std::optional<Error> err = configureEdgeMap(r.config->measurement.srfModelFile, o);
+    ASSERT_TRUE(err);
+    EXPECT_EQ(err->kind, ErrorKind::Config);
+    EXPECT_NE(err->text.find("measurement.srf_model_file"), std::string::npos) << err->text;
+    EXPECT_NE(err->text.find("/nonexistent/forest.yml.gz"), std::string::npos) << err->text;
     EXPECT_EQ(o.edgeMap, nullptr);
 
+    // There but not a model: the file is bad (exit 65).
     const std::string junk = ::testing::TempDir() + "hotgauge_junk_forest.yml";
     std::ofstream(junk) << "%YAML:1.0\nnot: a forest\n";
-    const std::string bad = configureEdgeMap(junk, o);
-    EXPECT_NE(bad.find(junk), std::string::npos) << bad;
-    EXPECT_NE(bad.find("not a structured edge detection model"), std::string::npos) << bad;
+    const std::optional<Error> bad = configureEdgeMap(junk, o);
+    ASSERT_TRUE(bad);
+    EXPECT_EQ(bad->kind, ErrorKind::Data);
+    EXPECT_NE(bad->text.find(junk), std::string::npos) << bad->text;
+    EXPECT_NE(bad->text.find("not a structured edge detection model"), std::string::npos) << bad->text;
 
     // None configured: no detector, the engine's default edge locator.
     measure::MeasureOptions d = config::measureOptions(config::defaultConfig());
-    EXPECT_EQ(configureEdgeMap(config::defaultConfig().measurement.srfModelFile, d), "");
+    EXPECT_FALSE(configureEdgeMap(config::defaultConfig().measurement.srfModelFile, d));
     EXPECT_EQ(d.edgeMap, nullptr);
 
     // A trained model, when one is available, becomes the engine's detector.
     if (const char* path = std::getenv("HOTGAUGE_SRF_MODEL"); path && std::filesystem::exists(path)) {
-        ASSERT_EQ(configureEdgeMap(path, d), "");
+        ASSERT_FALSE(configureEdgeMap(path, d));
         EXPECT_NE(d.edgeMap, nullptr);
     }
 }

@@ -145,6 +145,25 @@ TEST_F(MeasureTool, TheExitCodeFollowsTheKindOfErrorNotItsWords) {
     EXPECT_NE(r.err.find("no/such/folder/out.csv"), std::string::npos) << r.err;
 }
 
+// The edge model a config names: missing is the config's to fix (78), there but no model the
+// file's (65); both named by their key.
+TEST_F(MeasureTool, AnEdgeModelIsAConfigErrorWhenMissingAndADataErrorWhenBroken) {
+    const std::string cal = quote(dir_ + "/cal.yaml"), rec = quote(dir_ + "/recording");
+    std::ofstream(dir_ + "/junk_forest.yml") << "%YAML:1.0\nnot: a forest\n";
+    for (const auto& [model, code] :
+         {std::pair<std::string, int>{"no_forest.yml.gz", 78}, {"junk_forest.yml", 65}}) {
+        const std::string config = dir_ + "/with_" + model + ".yaml";
+        std::ofstream(config) << "version: 1\nmeasurement:\n  srf_model_file: '" << dir_ << "/" << model
+                              << "'\n";
+        const auto r = runTool("measure --calibration " + cal + " --recording " + rec + " --csv " +
+                               quote(dir_ + "/model.csv") + " --config " + quote(config));
+        EXPECT_EQ(r.exitCode, code) << model << ": " << r.err;
+        EXPECT_NE(r.err.find("measurement.srf_model_file: " + dir_ + "/" + model), std::string::npos)
+            << r.err;
+    }
+    EXPECT_FALSE(fs::exists(dir_ + "/model.csv"));
+}
+
 TEST_F(MeasureTool, ACalibrationForOtherCamerasIsRefused) {
     // Calibrate a full-size scene's shots? Too slow here: a recording of another size instead.
     const std::string rec = dir_ + "/other_size";
