@@ -87,6 +87,6 @@ int main(int argc, char** argv) {
     pthread_sigmask(SIG_BLOCK, &signals, nullptr);
 
     daemon::Service service(std::move(cfg), o, notifier);
-    if (const daemon::StartFailure f = service.start()) return ap.fail(f.exitCode, f.message);
+    if (const std::optional<Error> e = service.start()) return ap.fail(*e);
     return service.run(signals);
 }

@@ -31,8 +31,6 @@ using io::monoNowNs;
 constexpr int kSummaryPeriodS = 10;
 constexpr int kBadFilesKept = 10;  // damaged setpoints files kept aside (setpoints.yaml.bad.N, the newest)
 
-StartFailure fail(int code, std::string message) { return {code, std::move(message)}; }
-
 // One camera in the summary: every way a frame can miss being measured, so none is lost unseen.
 std::string cameraFigures(const pipeline::CameraHealth& c) {
     return fmt::format("{} ({} dropped, {} unpaired, {} bad frames)", c.up ? "up" : "DOWN", c.dropped,
@@ -157,11 +155,11 @@ Service::Service(config::Config config, Overrides overrides, service::ServiceNot
 
 Service::~Service() { stop(); }
 
-StartFailure Service::start() {
-    for (StartFailure (Service::*step)() :
+std::optional<Error> Service::start() {
+    for (std::optional<Error> (Service::*step)() :
          {&Service::prepareStateDir, &Service::loadCalibration, &Service::openSources, &Service::startPlc,
           &Service::openCsv, &Service::startPipeline})
-        if (StartFailure f = (this->*step)()) return f;
+        if (std::optional<Error> e = (this->*step)()) return e;
     return {};
 }
 
@@ -173,14 +171,14 @@ void Service::stop() {
 }
 
 // Before the long steps: a setpoint the PLC writes must be kept. Optional mode starts without.
-StartFailure Service::prepareStateDir() {
+std::optional<Error> Service::prepareStateDir() {
     stateDir_ = stateDirOf(cfg_);
     setpointsPath_ = stateDir_ + "/setpoints.yaml";
     if (std::string err = io::checkWritableDirectory(stateDir_); !err.empty()) {
         if (cfg_.station.stateDirMode == "required")
-            return fail(cli::kExitCantCreat,
-                        "the state dir for the PLC's setpoints: " + io::printable(err) +
-                            " (station.state_dir_mode: optional runs without keeping them)");
+            return Error{ErrorKind::CantCreate,
+                         "the state dir for the PLC's setpoints: " + io::printable(err) +
+                             " (station.state_dir_mode: optional runs without keeping them)"};
         setpointsKept_ = false;
         log_->warn(
             "the state dir is not usable: {}; the PLC's setpoints apply but are not kept over a restart "
@@ -193,24 +191,25 @@ StartFailure Service::prepareStateDir() {
     return {};
 }
 
-StartFailure Service::loadCalibration() {
+std::optional<Error> Service::loadCalibration() {
     const std::string& path = cfg_.station.calibrationFile;
     if (!path.empty()) {
         // Missing: named by the command line 66, by the config 78 (a restart will not bring it);
         // there but unreadable or corrupt: 65.
         const bool named = !overrides_.calibrationPath.empty();
         if (!std::filesystem::exists(path))
-            return fail(named ? cli::kExitNoInput : cli::kExitConfig,
-                        path + ": no such calibration file (" +
-                            (named ? "--calibration" : "station.calibration_file") + ")");
+            return Error{named ? ErrorKind::NoInput : ErrorKind::Config,
+                         path + ": no such calibration file (" +
+                             (named ? "--calibration" : "station.calibration_file") + ")"};
         const config::CalibrationResult cal = config::loadCalibrationFile(path);
-        if (!cal.ok()) return fail(cli::kExitDataErr, cal.error);
+        if (!cal.ok()) return Error{ErrorKind::Data, cal.error};
         calibration_ = *cal.calibration;
         log_->info("calibration {}", path);
         return {};
     }
     if (cfg_.source.mode != "synthetic")
-        return fail(cli::kExitConfig, "no calibration: give station.calibration_file or --calibration FILE");
+        return Error{ErrorKind::Config,
+                     "no calibration: give station.calibration_file or --calibration FILE"};
     log_->info(
         "calibrating the synthetic station from its rendered checkerboard shots (give "
         "station.calibration_file to skip this)");
@@ -218,23 +217,23 @@ StartFailure Service::loadCalibration() {
     (void)notifier_.extendTimeout(120'000'000);
     synth::Renderer renderer(cfg_.synthetic);
     const calib::ShotCalibration sc = synth::calibrateRenderedStation(renderer);
-    if (!sc.ok()) return fail(cli::kExitFailure, "calibrating the synthetic station: " + sc.error);
+    if (!sc.ok()) return Error{ErrorKind::Failure, "calibrating the synthetic station: " + sc.error};
     calibration_ = sc.calibration;
     log_->info("synthetic station calibrated");
     return {};
 }
 
-StartFailure Service::openSources() {
+std::optional<Error> Service::openSources() {
     if (cfg_.source.mode == "replay") {
         const io::ReplayOptions ro = toReplayOptions(cfg_);
         if (ro.preload) log_->info("decoding the recording {} into memory", ro.dir);
         const bool named = !overrides_.replayDir.empty();
         if (!std::filesystem::exists(ro.dir))
-            return fail(
-                named ? cli::kExitNoInput : cli::kExitConfig,
-                ro.dir + ": no such recording folder (" + (named ? "--replay" : "source.replay_dir") + ")");
+            return Error{
+                named ? ErrorKind::NoInput : ErrorKind::Config,
+                ro.dir + ": no such recording folder (" + (named ? "--replay" : "source.replay_dir") + ")"};
         if (std::string err = io::openReplay(ro, sources_[0], sources_[1]); !err.empty())
-            return fail(cli::kExitDataErr, err);
+            return Error{ErrorKind::Data, err};
     } else if (cfg_.source.mode == "synthetic") {
         io::makeSyntheticSources(cfg_.synthetic, sources_[0], sources_[1]);
     } else {
@@ -246,17 +245,17 @@ StartFailure Service::openSources() {
         const cv::Size want = calibration_.camera(side).intrinsics.imageSize;
         const cv::Size got = source->format().size;
         if (want != got)
-            return fail(cli::kExitConfig, source->name() + " gives " + std::to_string(got.width) + "x" +
-                                              std::to_string(got.height) +
-                                              " frames but the calibration is for " +
-                                              std::to_string(want.width) + "x" + std::to_string(want.height) +
-                                              " (wrong calibration file?)");
+            return Error{ErrorKind::Config, source->name() + " gives " + std::to_string(got.width) + "x" +
+                                                std::to_string(got.height) +
+                                                " frames but the calibration is for " +
+                                                std::to_string(want.width) + "x" +
+                                                std::to_string(want.height) + " (wrong calibration file?)"};
     }
     return {};
 }
 
 // The register map, the setpoints, the server, the heartbeat and, in push mode, the client.
-StartFailure Service::startPlc() {
+std::optional<Error> Service::startPlc() {
     pipeline::PlcOptions plcOptions = toPlcOptions(cfg_);
     plcOptions.setpointsKept = setpointsKept_;
     if (setpointsKept_)
@@ -270,7 +269,7 @@ StartFailure Service::startPlc() {
     if (!cfg_.plc.listenAddress.empty()) {
         // The server logs each client at debug (a few lines a second at most) and a summary of the
         // connections at info every 10 s: a connection storm cannot flood the journal.
-        if (std::string err = server_->start(); !err.empty()) return fail(cli::kExitFailure, err);
+        if (std::string err = server_->start(); !err.empty()) return Error{ErrorKind::Failure, err};
         log_->info("serving the registers on {} (unit {}, word order {})", cfg_.plc.listenAddress,
                    cfg_.plc.unitId, cfg_.plc.wordOrder);
     }
@@ -278,7 +277,7 @@ StartFailure Service::startPlc() {
     if (cfg_.plc.pushAddress.empty()) return {};
     // Client push mode: the measurement block written to a PLC's holding registers.
     io::ModbusPushOptions po;
-    if (std::string err = toPushOptions(cfg_, po); !err.empty()) return fail(cli::kExitConfig, err);
+    if (std::string err = toPushOptions(cfg_, po); !err.empty()) return Error{ErrorKind::Config, err};
     pusher_ = std::make_unique<io::ModbusPusher>(table_, po);
     pusher_->start();
     log_->info("writing the measurement block to the PLC at {} (unit {}, from register {}) every {:.0f} ms",
@@ -286,17 +285,17 @@ StartFailure Service::startPlc() {
     return {};
 }
 
-StartFailure Service::openCsv() {
+std::optional<Error> Service::openCsv() {
     if (cfg_.output.csvFile.empty()) return {};
     if (std::string err = csv_.open(cfg_.output.csvFile, toCsvOptions(cfg_)); !err.empty())
-        return fail(cli::kExitCantCreat, err);
+        return Error{ErrorKind::CantCreate, err};
     csvOpen_ = true;
     return {};
 }
 
-StartFailure Service::startPipeline() {
+std::optional<Error> Service::startPipeline() {
     cli::EngineResult built = cli::makeEngine(cfg_, calibration_);
-    if (!built.engine) return fail(cli::exitCode(built.error.kind), built.error.text);
+    if (!built.engine) return built.error;
     std::vector<pipeline::MeasurementSink*> sinks{&latest_, plc_.get()};
     if (csvOpen_) sinks.push_back(&csv_);
     // From here the stages are the threads: OpenCV's own pool would only compete with them for

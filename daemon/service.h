@@ -11,10 +11,12 @@
 #include <array>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "config/config.h"
 #include "core/calibration.h"
+#include "core/error.h"
 #include "daemon/sd_notify.h"
 #include "io/frame_source.h"
 #include "io/modbus_client.h"
@@ -38,13 +40,6 @@ struct Overrides {
     [[nodiscard]] config::Config apply(config::Config c) const;
 };
 
-// Why start() could not finish: the exit code of the table (common/exit_codes.h) and the message.
-struct StartFailure {
-    int exitCode = 0;
-    std::string message;
-    explicit operator bool() const { return exitCode != 0; }
-};
-
 class Service {
   public:
     Service(config::Config config, Overrides overrides, service::ServiceNotifier& notifier);
@@ -52,8 +47,9 @@ class Service {
     Service(const Service&) = delete;
     Service& operator=(const Service&) = delete;
 
-    // Every part in order; the first that cannot start ends it (what has started is stopped by stop()).
-    [[nodiscard]] StartFailure start();
+    // Every part in order; the first that cannot start ends it (what has started is stopped by stop()),
+    // its error's kind giving the exit code (cli::exitCode).
+    [[nodiscard]] std::optional<Error> start();
     // Until SIGTERM or SIGINT (or a replay measured to its end), the signals blocked by the caller;
     // SIGHUP reloads. Feeds the watchdog, the health registers, STATUS= and the summary. The exit code.
     [[nodiscard]] int run(const sigset_t& signals);
@@ -61,12 +57,12 @@ class Service {
     void stop();
 
   private:
-    [[nodiscard]] StartFailure prepareStateDir();
-    [[nodiscard]] StartFailure loadCalibration();
-    [[nodiscard]] StartFailure openSources();
-    [[nodiscard]] StartFailure startPlc();
-    [[nodiscard]] StartFailure openCsv();
-    [[nodiscard]] StartFailure startPipeline();
+    [[nodiscard]] std::optional<Error> prepareStateDir();
+    [[nodiscard]] std::optional<Error> loadCalibration();
+    [[nodiscard]] std::optional<Error> openSources();
+    [[nodiscard]] std::optional<Error> startPlc();
+    [[nodiscard]] std::optional<Error> openCsv();
+    [[nodiscard]] std::optional<Error> startPipeline();
     // Bounded: until both cameras deliver, the wait runs out, or a stop signal (false: stop now).
     [[nodiscard]] bool waitForCameras(const sigset_t& signals);
     // SIGHUP: "" or why the new file was refused (the running config stays).
