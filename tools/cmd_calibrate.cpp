@@ -34,10 +34,13 @@ struct Options {
     bool acceptHeightMismatch = false;
 };
 
-// Returns -1 when parsed, else an exit code (after printing the reason).
-int parseArgs(const std::vector<std::string>& args, Options& o) {
+// What the options are read into before they become Options (given or not is the parser's).
+struct RawArgs {
     int boardX = 0, boardY = 0;
     double squareMm = 0, lowMm = 0, highMm = 0, cameraMm = 0;
+};
+
+ArgParser makeParser(Options& o, RawArgs& raw) {
     ArgParser ap(
         "calibrate", "calibrate --shots DIR --out FILE [options]",
         "Calibrates both cameras and the low/high board positions from a shots folder:\n"
@@ -55,41 +58,46 @@ int parseArgs(const std::vector<std::string>& args, Options& o) {
     ap.text("--out", "FILE", &o.outPath, "the calibration file to write (atomically)", true);
     ap.text("--config", "FILE", &o.configPath,
             "take the board, the heights and any camera intrinsics from it");
-    ap.size("--board", "WxH", &boardX, &boardY,
+    ap.size("--board", "WxH", &raw.boardX, &raw.boardY,
             "inner corners of the board, not squares: 10x7 squares are 9x6 (default 9x6, or the config's)", 3,
             100);
-    ap.number("--square-mm", "S", &squareMm, "square size in mm (default 80, or the config's)");
-    ap.number("--low-height-mm", "H", &lowMm,
+    ap.number("--square-mm", "S", &raw.squareMm, "square size in mm (default 80, or the config's)");
+    ap.number("--low-height-mm", "H", &raw.lowMm,
               "plant height of the low board surface (required, or the config's)");
-    ap.number("--high-height-mm", "H", &highMm,
+    ap.number("--high-height-mm", "H", &raw.highMm,
               "plant height of the high board surface (required, or the config's)");
     ap.number("--separation-tolerance-mm", "T", &o.toleranceMm,
               "the measured low->high separation may differ from the given one by T (default 3)");
     ap.number(
-        "--camera-height-mm", "H", &cameraMm,
+        "--camera-height-mm", "H", &raw.cameraMm,
         "plant height of the cameras' optical centres, checked (default: the config's camera_height_mm)");
     ap.number("--camera-height-tolerance-mm", "T", &o.cameraToleranceMm,
               "the cameras' measured heights may differ from the given one by T (default 50)");
     ap.flag("--accept-height-mismatch", &o.acceptHeightMismatch,
             "write the calibration although it disagrees with the given heights (a warning in the file)");
-    if (const int rc = ap.parse(args); rc >= 0) return rc;
+    return ap;
+}
+
+// The parsed options into `o`, checked.
+std::optional<Error> takeArgs(const ArgParser& ap, const RawArgs& raw, Options& o) {
     if (ap.given("--board")) {
         BoardSpec b;
-        b.innerCornersX = boardX;
-        b.innerCornersY = boardY;
+        b.innerCornersX = raw.boardX;
+        b.innerCornersY = raw.boardY;
         o.boardSize = b;
     }
     if (ap.given("--square-mm")) {
-        if (!(squareMm > 0)) return ap.fail(kExitUsage, "--square-mm wants a positive number");
-        o.squareMm = squareMm;
+        if (!(raw.squareMm > 0)) return Error{ErrorKind::Usage, "--square-mm wants a positive number"};
+        o.squareMm = raw.squareMm;
     }
-    if (ap.given("--low-height-mm")) o.lowMm = lowMm;
-    if (ap.given("--high-height-mm")) o.highMm = highMm;
-    if (ap.given("--camera-height-mm")) o.cameraMm = cameraMm;
-    if (!(o.toleranceMm > 0)) return ap.fail(kExitUsage, "--separation-tolerance-mm wants a positive number");
+    if (ap.given("--low-height-mm")) o.lowMm = raw.lowMm;
+    if (ap.given("--high-height-mm")) o.highMm = raw.highMm;
+    if (ap.given("--camera-height-mm")) o.cameraMm = raw.cameraMm;
+    if (!(o.toleranceMm > 0))
+        return Error{ErrorKind::Usage, "--separation-tolerance-mm wants a positive number"};
     if (!(o.cameraToleranceMm > 0))
-        return ap.fail(kExitUsage, "--camera-height-tolerance-mm wants a positive number");
-    return -1;
+        return Error{ErrorKind::Usage, "--camera-height-tolerance-mm wants a positive number"};
+    return {};
 }
 
 std::string relativeTo(const std::string& path, const std::string& base) {
@@ -146,135 +154,156 @@ void printSummary(const calib::StationCalibration& cal, const std::string& outPa
     std::printf("station fit RMS %.3f px (both cameras, both boards)\n", cal.stationRmsPx);
 }
 
-int run(const Options& opt) {
-    // ---- Configuration: board, heights, intrinsics.
+// What the calibration is given besides the images: from the config, overridden by the options.
+struct Inputs {
     BoardSpec board;
-    std::optional<double> lowMm = opt.lowMm, highMm = opt.highMm, cameraMm = opt.cameraMm;
-    std::array<std::optional<Intrinsics>, 2> given;
+    std::optional<double> lowMm, highMm, cameraMm;
+    std::array<std::optional<Intrinsics>, 2> given;  // by sideIndex
     std::array<std::optional<cv::Size>, 2> sizes;
-    if (!opt.configPath.empty()) {
-        const config::ConfigResult cr = config::loadConfigFile(opt.configPath);
-        if (!cr.ok()) {
-            std::fprintf(stderr, "hotgauge calibrate: %s\n", cr.error.c_str());
-            return kExitConfig;
-        }
-        board = cr.config->station.board;
-        if (!lowMm && !highMm) {
-            lowMm = cr.config->station.lowBoardHeightMm;
-            highMm = cr.config->station.highBoardHeightMm;
-        }
-        if (!cameraMm && cr.config->station.cameraHeightMm != 0) cameraMm = cr.config->station.cameraHeightMm;
-        for (Side s : {Side::Left, Side::Right}) {
-            const config::CameraConfig& cc = cr.config->camera(s);
-            const size_t k = static_cast<size_t>(sideIndex(s));
-            given[k] = cc.intrinsics;
-            if (cc.widthPx > 0 && cc.heightPx > 0) sizes[k] = cv::Size(cc.widthPx, cc.heightPx);
-        }
+};
+
+// The config's board, heights and camera intrinsics, when --config names one.
+std::optional<Error> readConfig(const std::string& path, Inputs& in) {
+    const config::ConfigResult cr = config::loadConfigFile(path);
+    if (!cr.ok()) return Error{ErrorKind::Config, cr.error};
+    const config::StationConfig& station = cr.config->station;
+    in.board = station.board;
+    if (!in.lowMm && !in.highMm) {
+        in.lowMm = station.lowBoardHeightMm;
+        in.highMm = station.highBoardHeightMm;
     }
+    if (!in.cameraMm && station.cameraHeightMm != 0) in.cameraMm = station.cameraHeightMm;
+    for (Side s : {Side::Left, Side::Right}) {
+        const config::CameraConfig& cc = cr.config->camera(s);
+        const size_t k = static_cast<size_t>(sideIndex(s));
+        in.given[k] = cc.intrinsics;
+        if (cc.widthPx > 0 && cc.heightPx > 0) in.sizes[k] = cv::Size(cc.widthPx, cc.heightPx);
+    }
+    return {};
+}
+
+// Board, heights and intrinsics from the config and the options; the heights are required.
+std::optional<Error> readInputs(const Options& opt, Inputs& in) {
+    in.lowMm = opt.lowMm;
+    in.highMm = opt.highMm;
+    in.cameraMm = opt.cameraMm;
+    if (!opt.configPath.empty())
+        if (std::optional<Error> err = readConfig(opt.configPath, in)) return err;
     if (opt.boardSize) {
-        board.innerCornersX = opt.boardSize->innerCornersX;
-        board.innerCornersY = opt.boardSize->innerCornersY;
+        in.board.innerCornersX = opt.boardSize->innerCornersX;
+        in.board.innerCornersY = opt.boardSize->innerCornersY;
     }
-    if (opt.squareMm) board.squareMm = *opt.squareMm;
-    if (!lowMm || !highMm) {
-        std::fprintf(
-            stderr,
-            "hotgauge calibrate: the plant heights of the board surfaces are required: give --low-height-mm "
-            "and --high-height-mm (or --config with station.low_board_height_mm and high_board_height_mm); "
-            "the measured separation is checked against them\n");
-        return kExitUsage;
+    if (opt.squareMm) in.board.squareMm = *opt.squareMm;
+    if (!in.lowMm || !in.highMm)
+        return Error{ErrorKind::Usage,
+                     "the plant heights of the board surfaces are required: give --low-height-mm and "
+                     "--high-height-mm (or --config with station.low_board_height_mm and "
+                     "high_board_height_mm); the measured separation is checked against them"};
+    if (!(*in.highMm > *in.lowMm)) {
+        char buf[160];
+        std::snprintf(buf, sizeof buf, "the high board height (%g mm) must be above the low one (%g mm)",
+                      *in.highMm, *in.lowMm);
+        return Error{ErrorKind::Usage, buf};
     }
-    if (!(*highMm > *lowMm)) {
-        std::fprintf(stderr,
-                     "hotgauge calibrate: the high board height (%g mm) must be above the low one (%g mm)\n",
-                     *highMm, *lowMm);
-        return kExitUsage;
-    }
+    return {};
+}
+
+// Every image of the shots folder behind a loader, read one at a time by the calibration. All
+// of them are looked for before the slow part starts.
+std::optional<Error> findShots(const std::string& shotsDir, const Inputs& in, calib::ShotSet& shots) {
     std::error_code ec;
-    if (!fs::is_directory(opt.shotsDir, ec)) {
-        std::fprintf(stderr, "hotgauge calibrate: %s: no such shots folder\n", opt.shotsDir.c_str());
-        return kExitNoInput;
-    }
-    // Every board shot must be there before the slow part starts.
+    if (!fs::is_directory(shotsDir, ec))
+        return Error{ErrorKind::NoInput, shotsDir + ": no such shots folder"};
     std::string boardShot[2][2];  // [high][side]
     for (bool high : {false, true}) {
         for (Side s : {Side::Left, Side::Right}) {
             std::string& path = boardShot[high][sideIndex(s)];
-            if (const std::string err = io::findShotsBoard(opt.shotsDir, high, s, path); !err.empty()) {
-                std::fprintf(stderr, "hotgauge calibrate: %s (the %s board shot of the %s camera)\n",
-                             err.c_str(), high ? "high" : "low", sideName(s));
-                return kExitNoInput;
-            }
+            if (const std::string err = io::findShotsBoard(shotsDir, high, s, path); !err.empty())
+                return Error{ErrorKind::NoInput, err + " (the " + (high ? "high" : "low") +
+                                                     " board shot of the " + sideName(s) + " camera)"};
         }
     }
-
-    // ---- The shots: files behind loaders, read one at a time by the calibration.
-    calib::ShotSet shots;
     for (Side s : {Side::Left, Side::Right}) {
         const size_t k = static_cast<size_t>(sideIndex(s));
-        shots.givenIntrinsics[k] = given[k];
-        shots.expectedSize[k] = sizes[k];
-        if (!given[k]) {
-            const std::string dir = io::shotsIntrinsicsDir(opt.shotsDir, s);
+        shots.givenIntrinsics[k] = in.given[k];
+        shots.expectedSize[k] = in.sizes[k];
+        if (!in.given[k]) {
+            const std::string dir = io::shotsIntrinsicsDir(shotsDir, s);
             const std::vector<std::string> files = io::listImages(dir);
-            if (files.empty()) {
-                std::fprintf(stderr,
-                             "hotgauge calibrate: %s: no intrinsics shots (png, jpg, tif, bmp, pgm) for the "
-                             "%s camera, "
-                             "and no intrinsics for it in a config\n",
-                             dir.c_str(), sideName(s));
-                return kExitNoInput;
-            }
-            for (const std::string& f : files) shots.intrinsics[k].push_back(fileShot(f, opt.shotsDir));
+            if (files.empty())
+                return Error{ErrorKind::NoInput,
+                             dir + ": no intrinsics shots (png, jpg, tif, bmp, pgm) for the " + sideName(s) +
+                                 " camera, and no intrinsics for it in a config"};
+            for (const std::string& f : files) shots.intrinsics[k].push_back(fileShot(f, shotsDir));
         }
-        shots.low[k] = fileShot(boardShot[0][k], opt.shotsDir);
-        shots.high[k] = fileShot(boardShot[1][k], opt.shotsDir);
+        shots.low[k] = fileShot(boardShot[0][k], shotsDir);
+        shots.high[k] = fileShot(boardShot[1][k], shotsDir);
     }
+    return {};
+}
+
+calib::ShotOptions shotOptions(const Options& opt, const Inputs& in) {
     calib::ShotOptions so;
-    so.board = board;
-    so.givenLowHeightMm = lowMm;
-    so.givenHighHeightMm = highMm;
+    so.board = in.board;
+    so.givenLowHeightMm = in.lowMm;
+    so.givenHighHeightMm = in.highMm;
     so.separationToleranceMm = opt.toleranceMm;
-    so.givenCameraHeightMm = cameraMm;
+    so.givenCameraHeightMm = in.cameraMm;
     so.cameraHeightToleranceMm = opt.cameraToleranceMm;
     so.acceptHeightMismatch = opt.acceptHeightMismatch;
     so.progress = [](const std::string& line) { std::fprintf(stderr, "calibrate: %s\n", line.c_str()); };
-    const calib::ShotCalibration sc = calib::calibrateShots(shots, so);
-    if (!sc.ok()) {
-        if (sc.errorKind == calib::ShotError::HeightMismatch) {
-            std::fprintf(
-                stderr,
-                "hotgauge calibrate: %s\nhotgauge calibrate: nothing written; if the heights are right and "
-                "the fit is known good, --accept-height-mismatch writes it with this as a warning\n",
-                sc.error.c_str());
-            return kExitDataErr;
-        }
-        std::fprintf(stderr, "hotgauge calibrate: %s\n", sc.error.c_str());
-        return sc.errorKind == calib::ShotError::BadImage ? kExitDataErr : kExitFailure;
+    return so;
+}
+
+// A failed calibration as the command reports it; a height mismatch with the way out.
+Error shotError(const calib::ShotCalibration& sc) {
+    switch (sc.errorKind) {
+        case calib::ShotError::HeightMismatch:
+            return {ErrorKind::Data,
+                    sc.error +
+                        "\nhotgauge calibrate: nothing written; if the heights are right and the "
+                        "fit is known good, --accept-height-mismatch writes it with this as a "
+                        "warning"};
+        case calib::ShotError::BadImage:
+            return {ErrorKind::Data, sc.error};
+        case calib::ShotError::None:
+        case calib::ShotError::Failed:
+            break;
     }
+    return {ErrorKind::Failure, sc.error};
+}
+
+std::optional<Error> calibrate(const Options& opt) {
+    Inputs in;
+    if (std::optional<Error> err = readInputs(opt, in)) return err;
+    calib::ShotSet shots;
+    if (std::optional<Error> err = findShots(opt.shotsDir, in, shots)) return err;
+    const calib::ShotCalibration sc = calib::calibrateShots(shots, shotOptions(opt, in));
+    if (!sc.ok()) return shotError(sc);
     calib::StationCalibration cal = sc.calibration;
     cal.createdUtc = utcNow();
     cal.toolVersion = kToolVersion;
 
-    // ---- Write atomically: a reader sees the old file or the whole new one.
-    const std::string err = io::writeFileAtomically(opt.outPath, config::renderCalibrationYaml(cal));
-    if (!err.empty()) {
-        std::fprintf(stderr, "hotgauge calibrate: %s\n", err.c_str());
-        return kExitCantCreat;
-    }
+    // Atomically: a reader sees the old file or the whole new one.
+    if (std::string err = io::writeFileAtomically(opt.outPath, config::renderCalibrationYaml(cal));
+        !err.empty())
+        return Error{ErrorKind::CantCreate, std::move(err)};
     printSummary(cal, opt.outPath);
     for (const std::string& w : cal.warnings)
         std::fprintf(stderr, "hotgauge calibrate: WARNING: %s\n", w.c_str());
-    return kExitOk;
+    return {};
 }
 
 }  // namespace
 
 int runCalibrate(const std::vector<std::string>& args) {
     Options opt;
-    const int parsed = parseArgs(args, opt);
-    if (parsed >= 0) return parsed;
-    return run(opt);
+    RawArgs raw;
+    ArgParser ap = makeParser(opt, raw);
+    if (const int rc = ap.parse(args); rc >= 0) return rc;
+    if (std::optional<Error> err = takeArgs(ap, raw, opt)) return ap.fail(*err);
+    if (std::optional<Error> err = calibrate(opt)) return ap.fail(*err);
+    return kExitOk;
 }
 
 }  // namespace hotgauge::tools
