@@ -308,6 +308,141 @@ std::vector<std::string> heightMismatches(const StationInput& in, const StationC
     return off;
 }
 
+// Each camera's own view of the station before the joint fit: its pose through the low board and
+// the high board's pose through it.
+struct FirstGuess {
+    std::array<Pose, 2> worldToCam;
+    std::array<Pose, 2> highViaCam;
+};
+
+// Both cameras' board poses from their own corners (solvePnP), the joint problem's measurements,
+// and the shots' corners kept in the calibration. False (out.error says why) for a shot with the
+// wrong corner count or when OpenCV gives up.
+bool firstGuess(const StationInput& in, const std::vector<cv::Point3f>& obj, JointProblem& prob,
+                FirstGuess& guess, StationResult& out) {
+    try {
+        for (int s = 0; s < 2; ++s) {
+            const size_t k = static_cast<size_t>(s);
+            for (const NamedCorners* nc : {&in.low[s], &in.high[s]}) {
+                if (nc->cornersPx.size() != obj.size()) {
+                    out.error = nc->name + ": " + std::to_string(nc->cornersPx.size()) +
+                                " corners, the board has " + std::to_string(obj.size());
+                    return false;
+                }
+            }
+            CameraCalibration& cc = out.calibration.cameras[k];
+            cc.intrinsics = in.intrinsics[k];
+            const BoardPose low = estimateBoardPose(in.low[s].cornersPx, cc.intrinsics, in.board);
+            const BoardPose high = estimateBoardPose(in.high[s].cornersPx, cc.intrinsics, in.board);
+            guess.worldToCam[k] = low.boardToCamera.compose(prob.lowToWorld.inverse());
+            guess.highViaCam[k] = guess.worldToCam[k].inverse().compose(high.boardToCamera);
+            prob.K[k] = cc.intrinsics.cameraMatrix();
+            prob.lowPx[k] = undistortPixels(in.low[s].cornersPx, cc.intrinsics);
+            prob.highPx[k] = undistortPixels(in.high[s].cornersPx, cc.intrinsics);
+            cc.low.image = in.low[s].name;
+            cc.high.image = in.high[s].name;
+            for (const cv::Point2f& p : in.low[s].cornersPx) cc.low.cornersPx.emplace_back(p.x, p.y);
+            for (const cv::Point2f& p : in.high[s].cornersPx) cc.high.cornersPx.emplace_back(p.x, p.y);
+            cc.low.cornersUndistortedPx = prob.lowPx[k];
+            cc.high.cornersUndistortedPx = prob.highPx[k];
+        }
+    } catch (const cv::Exception& e) {
+        out.error = std::string("board pose estimation failed (OpenCV: ") + e.what() + ")";
+        return false;
+    }
+    return true;
+}
+
+// Agreement of the two cameras on the high board, each through its own low-board pose.
+void highBoardAgreement(const std::vector<cv::Vec3d>& objd, const FirstGuess& guess,
+                        StationCalibration& cal) {
+    double maxMm = 0, zSum[2] = {0, 0};
+    for (const cv::Vec3d& X : objd) {
+        const cv::Vec3d a = guess.highViaCam[0].toCamera(X), b = guess.highViaCam[1].toCamera(X);
+        maxMm = std::max(maxMm, cv::norm(a - b));
+        zSum[0] += a[2];
+        zSum[1] += b[2];
+    }
+    cal.highLeftRightMaxMm = maxMm;
+    cal.highLeftRightHeightMm = (zSum[1] - zSum[0]) / static_cast<double>(objd.size());
+}
+
+// Both camera poses and the high board's refined together over all four shots, from the first
+// guess (the high board midway between the cameras' views of it). False when the fit diverges
+// or puts a camera below the low board.
+bool jointFit(const StationInput& in, const std::vector<cv::Point3f>& obj, JointProblem& prob,
+              const FirstGuess& guess, StationResult& out) {
+    StationCalibration& cal = out.calibration;
+    Pose highInit{nearestRotation(guess.highViaCam[0].R + guess.highViaCam[1].R),
+                  0.5 * (guess.highViaCam[0].t + guess.highViaCam[1].t)};
+    const JointProblem::Params p =
+        prob.solve(JointProblem::pack(guess.worldToCam[0], guess.worldToCam[1], highInit));
+    Eigen::VectorXd r;
+    prob.residuals(p, r);
+    if (!r.allFinite()) {
+        out.error = "the joint fit of the station diverged (a board behind a camera?)";
+        return false;
+    }
+    cal.stationRmsPx = std::sqrt(r.squaredNorm() / static_cast<double>(r.size() / 2));
+    cal.highBoardToWorld = JointProblem::poseOf(p, 12);
+    for (int s = 0; s < 2; ++s) {
+        CameraCalibration& cc = cal.cameras[static_cast<size_t>(s)];
+        cc.worldToCamera = JointProblem::poseOf(p, 6 * s);
+        cc.low.boardToCamera = cc.worldToCamera.compose(prob.lowToWorld);
+        cc.high.boardToCamera = cc.worldToCamera.compose(cal.highBoardToWorld);
+        const CameraModel camOnly{cc.intrinsics, Pose{}};
+        cc.low.rmsPx = viewRmsPx(camOnly, cc.low.boardToCamera, obj, in.low[s].cornersPx);
+        cc.high.rmsPx = viewRmsPx(camOnly, cc.high.boardToCamera, obj, in.high[s].cornersPx);
+        if (!(cc.centreWorldMm()[2] > 0)) {
+            out.error = std::string("the ") + sideName(static_cast<Side>(s)) +
+                        " camera comes out below the low board: the corner order is inconsistent";
+            return false;
+        }
+    }
+    return true;
+}
+
+// The fitted high board's height above the low one and its tilt; false when it is not above.
+bool highBoardFigures(const std::vector<cv::Vec3d>& objd, StationResult& out) {
+    StationCalibration& cal = out.calibration;
+    double zc = 0;
+    for (const cv::Vec3d& X : objd) zc += cal.highBoardToWorld.toCamera(X)[2];
+    cal.highBoardHeightMm = zc / static_cast<double>(objd.size());
+    const cv::Vec3d upHigh =
+        -cv::Vec3d(cal.highBoardToWorld.R(0, 2), cal.highBoardToWorld.R(1, 2), cal.highBoardToWorld.R(2, 2));
+    cal.highBoardTiltDeg = std::acos(std::clamp(upHigh[2], -1.0, 1.0)) * 180.0 / CV_PI;
+    if (!(cal.highBoardHeightMm > 0)) {
+        out.error = fmt("the high board comes out %.1f mm above the low one: it must be higher",
+                        cal.highBoardHeightMm);
+        return false;
+    }
+    return true;
+}
+
+// The fit against the given heights (an error unless accepted, then warnings) and the warnings
+// of a tilted high board or cameras that disagree on it.
+bool checkAgainstPlant(const StationInput& in, StationResult& out) {
+    StationCalibration& cal = out.calibration;
+    if (const std::vector<std::string> off = heightMismatches(in, cal); !off.empty()) {
+        if (!in.acceptHeightMismatch) {
+            out.heightMismatch = true;
+            out.error = off[0];
+            for (size_t i = 1; i < off.size(); ++i) out.error += "; " + off[i];
+            return false;
+        }
+        cal.warnings.insert(cal.warnings.end(), off.begin(), off.end());
+    }
+    if (cal.highBoardTiltDeg > 1.0) {
+        cal.warnings.push_back(
+            fmt("the high board is tilted %.2f deg against the low one", cal.highBoardTiltDeg));
+    }
+    if (cal.highLeftRightMaxMm > 5.0) {
+        cal.warnings.push_back(
+            fmt("the two cameras disagree on the high board by up to %.1f mm", cal.highLeftRightMaxMm));
+    }
+    return true;
+}
+
 }  // namespace
 
 Pose lowBoardToWorld() { return Pose{cv::Matx33d(1, 0, 0, 0, -1, 0, 0, 0, -1), cv::Vec3d(0, 0, 0)}; }
@@ -325,105 +460,11 @@ StationResult calibrateStation(const StationInput& in) {
     JointProblem prob;
     prob.obj = objd;
     prob.lowToWorld = lowBoardToWorld();
-    std::array<Pose, 2> worldToCam;
-    std::array<Pose, 2> highViaCam;
-    try {
-        for (int s = 0; s < 2; ++s) {
-            for (const NamedCorners* nc : {&in.low[s], &in.high[s]}) {
-                if (nc->cornersPx.size() != obj.size()) {
-                    out.error = nc->name + ": " + std::to_string(nc->cornersPx.size()) +
-                                " corners, the board has " + std::to_string(obj.size());
-                    return out;
-                }
-            }
-            CameraCalibration& cc = cal.cameras[static_cast<size_t>(s)];
-            cc.intrinsics = in.intrinsics[static_cast<size_t>(s)];
-            const BoardPose low = estimateBoardPose(in.low[s].cornersPx, cc.intrinsics, in.board);
-            const BoardPose high = estimateBoardPose(in.high[s].cornersPx, cc.intrinsics, in.board);
-            worldToCam[static_cast<size_t>(s)] = low.boardToCamera.compose(prob.lowToWorld.inverse());
-            highViaCam[static_cast<size_t>(s)] =
-                worldToCam[static_cast<size_t>(s)].inverse().compose(high.boardToCamera);
-            prob.K[static_cast<size_t>(s)] = cc.intrinsics.cameraMatrix();
-            prob.lowPx[static_cast<size_t>(s)] = undistortPixels(in.low[s].cornersPx, cc.intrinsics);
-            prob.highPx[static_cast<size_t>(s)] = undistortPixels(in.high[s].cornersPx, cc.intrinsics);
-            cc.low.image = in.low[s].name;
-            cc.high.image = in.high[s].name;
-            for (const cv::Point2f& p : in.low[s].cornersPx) cc.low.cornersPx.emplace_back(p.x, p.y);
-            for (const cv::Point2f& p : in.high[s].cornersPx) cc.high.cornersPx.emplace_back(p.x, p.y);
-            cc.low.cornersUndistortedPx = prob.lowPx[static_cast<size_t>(s)];
-            cc.high.cornersUndistortedPx = prob.highPx[static_cast<size_t>(s)];
-        }
-    } catch (const cv::Exception& e) {
-        out.error = std::string("board pose estimation failed (OpenCV: ") + e.what() + ")";
+    FirstGuess guess;
+    if (!firstGuess(in, obj, prob, guess, out)) return out;
+    highBoardAgreement(objd, guess, cal);
+    if (!jointFit(in, obj, prob, guess, out) || !highBoardFigures(objd, out) || !checkAgainstPlant(in, out))
         return out;
-    }
-
-    // Agreement of the two cameras on the high board, each through its own low-board pose.
-    double maxMm = 0, zSum[2] = {0, 0};
-    for (const cv::Vec3d& X : objd) {
-        const cv::Vec3d a = highViaCam[0].toCamera(X), b = highViaCam[1].toCamera(X);
-        maxMm = std::max(maxMm, cv::norm(a - b));
-        zSum[0] += a[2];
-        zSum[1] += b[2];
-    }
-    cal.highLeftRightMaxMm = maxMm;
-    cal.highLeftRightHeightMm = (zSum[1] - zSum[0]) / static_cast<double>(objd.size());
-
-    Pose highInit{nearestRotation(highViaCam[0].R + highViaCam[1].R),
-                  0.5 * (highViaCam[0].t + highViaCam[1].t)};
-    const JointProblem::Params p = prob.solve(JointProblem::pack(worldToCam[0], worldToCam[1], highInit));
-    Eigen::VectorXd r;
-    prob.residuals(p, r);
-    if (!r.allFinite()) {
-        out.error = "the joint fit of the station diverged (a board behind a camera?)";
-        return out;
-    }
-    cal.stationRmsPx = std::sqrt(r.squaredNorm() / static_cast<double>(r.size() / 2));
-    cal.highBoardToWorld = JointProblem::poseOf(p, 12);
-    for (int s = 0; s < 2; ++s) {
-        CameraCalibration& cc = cal.cameras[static_cast<size_t>(s)];
-        cc.worldToCamera = JointProblem::poseOf(p, 6 * s);
-        cc.low.boardToCamera = cc.worldToCamera.compose(prob.lowToWorld);
-        cc.high.boardToCamera = cc.worldToCamera.compose(cal.highBoardToWorld);
-        const CameraModel camOnly{cc.intrinsics, Pose{}};
-        cc.low.rmsPx = viewRmsPx(camOnly, cc.low.boardToCamera, obj, in.low[s].cornersPx);
-        cc.high.rmsPx = viewRmsPx(camOnly, cc.high.boardToCamera, obj, in.high[s].cornersPx);
-        if (!(cc.centreWorldMm()[2] > 0)) {
-            out.error = std::string("the ") + sideName(static_cast<Side>(s)) +
-                        " camera comes out below the low board: the corner order is inconsistent";
-            return out;
-        }
-    }
-
-    double zc = 0;
-    for (const cv::Vec3d& X : objd) zc += cal.highBoardToWorld.toCamera(X)[2];
-    cal.highBoardHeightMm = zc / static_cast<double>(objd.size());
-    const cv::Vec3d upHigh =
-        -cv::Vec3d(cal.highBoardToWorld.R(0, 2), cal.highBoardToWorld.R(1, 2), cal.highBoardToWorld.R(2, 2));
-    cal.highBoardTiltDeg = std::acos(std::clamp(upHigh[2], -1.0, 1.0)) * 180.0 / CV_PI;
-    if (!(cal.highBoardHeightMm > 0)) {
-        out.error = fmt("the high board comes out %.1f mm above the low one: it must be higher",
-                        cal.highBoardHeightMm);
-        return out;
-    }
-
-    if (const std::vector<std::string> off = heightMismatches(in, cal); !off.empty()) {
-        if (!in.acceptHeightMismatch) {
-            out.heightMismatch = true;
-            out.error = off[0];
-            for (size_t i = 1; i < off.size(); ++i) out.error += "; " + off[i];
-            return out;
-        }
-        cal.warnings.insert(cal.warnings.end(), off.begin(), off.end());
-    }
-    if (cal.highBoardTiltDeg > 1.0) {
-        cal.warnings.push_back(
-            fmt("the high board is tilted %.2f deg against the low one", cal.highBoardTiltDeg));
-    }
-    if (cal.highLeftRightMaxMm > 5.0) {
-        cal.warnings.push_back(
-            fmt("the two cameras disagree on the high board by up to %.1f mm", cal.highLeftRightMaxMm));
-    }
     out.ok = true;
     return out;
 }
