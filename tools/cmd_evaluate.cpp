@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <opencv2/imgproc.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -34,12 +35,13 @@ void toUnitGrey(const cv::Mat& frame, cv::Mat& out) {
     g.convertTo(out, CV_32F, g.depth() == CV_16U ? 1.0 / 257.0 : 1.0);
 }
 
-}  // namespace
-
-int runEvaluate(const std::vector<std::string>& args) {
+struct EvaluateArgs {
     std::string calibrationPath, recordingDir, reportDir, configPath, wisdom;
     std::int64_t frames = 5, levels = 3, threads = 2;
     double fps = 0;
+};
+
+ArgParser makeParser(EvaluateArgs& a) {
     ArgParser ap(
         "evaluate", "evaluate --calibration FILE --recording DIR --report DIR [--frames N] [options]",
         "The fusion study of docs/fusion.md on a recording. Each frame pair is measured as\n"
@@ -53,77 +55,90 @@ int runEvaluate(const std::vector<std::string>& args) {
         "and DWT16-fused band side by side).",
         "exit codes: 0 ok, 1 no pair could be registered, 64 bad command line, 65 bad frames or\n"
         "calibration, 66 missing recording or calibration, 73 cannot write the report, 78 bad config");
-    ap.text("--calibration", "FILE", &calibrationPath, "calibration file from 'hotgauge calibrate'", true);
-    ap.text("--recording", "DIR", &recordingDir, "recording folder (docs/formats.md)", true);
-    ap.text("--report", "DIR", &reportDir, "folder for report.md, metrics.csv and figure.png", true);
-    ap.text("--config", "FILE", &configPath, "configuration (measurement settings); defaults when absent");
-    ap.integer("--frames", "N", &frames, "pairs evaluated (the first N registered ones; default 5)", 1,
+    ap.text("--calibration", "FILE", &a.calibrationPath, "calibration file from 'hotgauge calibrate'", true);
+    ap.text("--recording", "DIR", &a.recordingDir, "recording folder (docs/formats.md)", true);
+    ap.text("--report", "DIR", &a.reportDir, "folder for report.md, metrics.csv and figure.png", true);
+    ap.text("--config", "FILE", &a.configPath, "configuration (measurement settings); defaults when absent");
+    ap.integer("--frames", "N", &a.frames, "pairs evaluated (the first N registered ones; default 5)", 1,
                100000);
-    ap.integer("--levels", "N", &levels, "DWT decomposition levels (default 3)", 1, 10);
-    ap.integer("--threads", "N", &threads, "FFTW threads (default 2)", 1, 64);
-    ap.number("--fps", "HZ", &fps, "frame rate of video recordings that have no timestamps CSV");
-    ap.text("--wisdom", "FILE", &wisdom, "FFTW wisdom file (default ~/.cache/hotgauge/fftw-wisdom)");
-    if (const int rc = ap.parse(args); rc >= 0) return rc;
+    ap.integer("--levels", "N", &a.levels, "DWT decomposition levels (default 3)", 1, 10);
+    ap.integer("--threads", "N", &a.threads, "FFTW threads (default 2)", 1, 64);
+    ap.number("--fps", "HZ", &a.fps, "frame rate of video recordings that have no timestamps CSV");
+    ap.text("--wisdom", "FILE", &a.wisdom, "FFTW wisdom file (default ~/.cache/hotgauge/fftw-wisdom)");
+    return ap;
+}
 
-    const config::ConfigResult loaded = config::loadConfigOrDefaults(configPath);
-    if (!loaded.ok()) return ap.fail(kExitConfig, loaded.error);
-    const std::shared_ptr<const config::Config> cfg = loaded.config;
-    if (!std::filesystem::exists(calibrationPath))
-        return ap.fail(kExitNoInput, calibrationPath + ": no such file");
-    const config::CalibrationResult cal = config::loadCalibrationFile(calibrationPath);
-    if (!cal.ok()) return ap.fail(kExitDataErr, cal.error);
+// What the study runs on, opened and checked before any frame is read.
+struct EvaluateInputs {
+    std::shared_ptr<const config::Config> config;
+    std::shared_ptr<const calib::StationCalibration> calibration;
     io::RecordingReader reader;
-    if (const std::string err = reader.open(recordingDir, fps); !err.empty())
-        return ap.fail(kExitNoInput, err);
-    std::error_code ec;
-    std::filesystem::create_directories(reportDir, ec);
-    if (ec) return ap.fail(kExitCantCreat, reportDir + ": " + ec.message());
+    std::shared_ptr<const measure::MeasurementEngine> engine;
+};
 
-    const cli::EngineResult built = cli::makeEngine(*cfg, *cal.calibration);
-    if (!built.engine) return ap.fail(built.error);
-    const measure::MeasurementEngine& engine = *built.engine;
-    const CameraModel camL = cal.calibration->cameraModel(Side::Left),
-                      camR = cal.calibration->cameraModel(Side::Right);
-    const cv::Size size = camL.intrinsics.imageSize;
-    const auto left = io::pairingRefs(reader.stamps(Side::Left)),
-               right = io::pairingRefs(reader.stamps(Side::Right));
-    std::int64_t tol = static_cast<std::int64_t>(cfg->pairing.toleranceMs * 1e6);
+std::optional<Error> openInputs(const EvaluateArgs& a, EvaluateInputs& in) {
+    const config::ConfigResult loaded = config::loadConfigOrDefaults(a.configPath);
+    if (!loaded.ok()) return Error{ErrorKind::Config, loaded.error};
+    in.config = loaded.config;
+    if (!std::filesystem::exists(a.calibrationPath))
+        return Error{ErrorKind::NoInput, a.calibrationPath + ": no such file"};
+    const config::CalibrationResult cal = config::loadCalibrationFile(a.calibrationPath);
+    if (!cal.ok()) return Error{ErrorKind::Data, cal.error};
+    in.calibration = cal.calibration;
+    if (const std::string err = in.reader.open(a.recordingDir, a.fps); !err.empty())
+        return Error{ErrorKind::NoInput, err};
+    std::error_code ec;
+    std::filesystem::create_directories(a.reportDir, ec);
+    if (ec) return Error{ErrorKind::CantCreate, a.reportDir + ": " + ec.message()};
+    cli::EngineResult built = cli::makeEngine(*in.config, *in.calibration);
+    if (!built.engine) return built.error;
+    in.engine = std::move(built.engine);
+    return {};
+}
+
+// The pairs of the recording, with the config's tolerance or half the left frame period.
+std::optional<Error> pairFrames(const EvaluateArgs& a, EvaluateInputs& in,
+                                std::vector<measure::FramePair>& pairs) {
+    const auto left = io::pairingRefs(in.reader.stamps(Side::Left)),
+               right = io::pairingRefs(in.reader.stamps(Side::Right));
+    std::int64_t tol = static_cast<std::int64_t>(in.config->pairing.toleranceMs * 1e6);
     if (tol <= 0) tol = measure::halfMedianIntervalNs(left);
     if (tol <= 0)
-        return ap.fail(kExitDataErr, recordingDir + ": too few left frames to find the frame period");
-    const std::vector<measure::FramePair> pairs = measure::pairAll(left, right, tol);
+        return Error{ErrorKind::Data, a.recordingDir + ": too few left frames to find the frame period"};
+    pairs = measure::pairAll(left, right, tol);
+    return {};
+}
 
-    const std::string wp = wisdomPath(wisdom);
-    loadWisdom(wp);
-    fusion::FuserOptions fo;
-    fo.fft.threads = static_cast<int>(threads);
-    fo.dwtLevels = static_cast<int>(levels);
-    fusion::FusionStudy study(size, fo);
-    saveWisdom(wp);
-
+// Pair by pair: measured, and when valid registered on its virtual board and added to the study,
+// until the study has a.frames pairs. `skipped` counts the pairs with no valid measurement.
+std::optional<Error> registerPairs(const EvaluateArgs& a, EvaluateInputs& in,
+                                   const std::vector<measure::FramePair>& pairs, fusion::FusionStudy& study,
+                                   int& skipped) {
+    const CameraModel camL = in.calibration->cameraModel(Side::Left),
+                      camR = in.calibration->cameraModel(Side::Right);
+    const cv::Size size = camL.intrinsics.imageSize;
     measure::TrackState track;
     cv::Mat map, frameL, frameR, gl, gr, reg;
     double mapLambda = std::nan("");
-    int skipped = 0;
     Progress progress("evaluate");
-    for (size_t k = 0; k < pairs.size() && study.pairs() < frames; ++k) {
+    for (size_t k = 0; k < pairs.size() && study.pairs() < a.frames; ++k) {
         if (std::string err =
-                reader.readFrame(Side::Left, static_cast<size_t>(pairs[k].left.position), frameL);
+                in.reader.readFrame(Side::Left, static_cast<size_t>(pairs[k].left.position), frameL);
             !err.empty())
-            return ap.fail(kExitDataErr, err);
+            return Error{ErrorKind::Data, err};
         if (std::string err =
-                reader.readFrame(Side::Right, static_cast<size_t>(pairs[k].right.position), frameR);
+                in.reader.readFrame(Side::Right, static_cast<size_t>(pairs[k].right.position), frameR);
             !err.empty())
-            return ap.fail(kExitDataErr, err);
+            return Error{ErrorKind::Data, err};
         if (frameL.size() != size || frameR.size() != camR.intrinsics.imageSize)
-            return ap.fail(kExitDataErr,
-                           recordingDir + ": frame size differs from the calibration's cameras");
-        const measure::Measurement m = engine.measure(frameL, frameR, track);
+            return Error{ErrorKind::Data,
+                         a.recordingDir + ": frame size differs from the calibration's cameras"};
+        const measure::Measurement m = in.engine->measure(frameL, frameR, track);
         if (!m.valid) {
             ++skipped;
             continue;
         }
-        const measure::VirtualBoard board = engine.boards().interpolate(m.lambda);
+        const measure::VirtualBoard board = in.engine->boards().interpolate(m.lambda);
         if (!(m.lambda == mapLambda)) {
             // The engine's registration (core/measure/registration.h) over the whole left frame.
             measure::RegistrationGrid grid;
@@ -135,25 +150,55 @@ int runEvaluate(const std::vector<std::string>& args) {
         toUnitGrey(frameR, gr);
         cv::remap(gr, reg, map, cv::noArray(), cv::INTER_LINEAR, cv::BORDER_REPLICATE);
         if (const std::string err = study.addPair(gl, reg, board.middleLeftPx); !err.empty())
-            return ap.fail(kExitFailure, err);
-        progress.show("pairs", study.pairs(), frames);
+            return Error{ErrorKind::Failure, err};
+        progress.show("pairs", study.pairs(), a.frames);
     }
     if (study.pairs() == 0)
-        return ap.fail(kExitFailure, "no pair of " + recordingDir + " gave a valid measurement to register");
+        return Error{ErrorKind::Failure,
+                     "no pair of " + a.recordingDir + " gave a valid measurement to register"};
+    return {};
+}
 
-    const std::string command = "hotgauge evaluate --calibration " + calibrationPath + " --recording " +
-                                recordingDir + " --frames " + std::to_string(frames) + " --report " +
-                                reportDir;
-    const std::string md = study.reportMarkdown({recordingDir, command, skipped});
+// report.md, metrics.csv and figure.png into the report folder; the report also on stdout.
+std::optional<Error> writeReport(const EvaluateArgs& a, const fusion::FusionStudy& study, int skipped) {
+    const std::string command = "hotgauge evaluate --calibration " + a.calibrationPath + " --recording " +
+                                a.recordingDir + " --frames " + std::to_string(a.frames) + " --report " +
+                                a.reportDir;
+    const std::string md = study.reportMarkdown({a.recordingDir, command, skipped});
     const std::string csv = study.metricsCsv();
     for (const auto& [name, text] :
          {std::pair<std::string, const std::string*>{"report.md", &md}, {"metrics.csv", &csv}})
-        if (const std::string err = io::writeFileAtomically(reportDir + "/" + name, *text); !err.empty())
-            return ap.fail(kExitCantCreat, err);
-    if (const std::string err = io::writeImage(reportDir + "/figure.png", study.figure()); !err.empty())
-        return ap.fail(kExitCantCreat, err);
+        if (std::string err = io::writeFileAtomically(a.reportDir + "/" + name, *text); !err.empty())
+            return Error{ErrorKind::CantCreate, std::move(err)};
+    if (std::string err = io::writeImage(a.reportDir + "/figure.png", study.figure()); !err.empty())
+        return Error{ErrorKind::CantCreate, std::move(err)};
     std::fputs(md.c_str(), stdout);
-    std::printf("\nwrote %s/report.md, metrics.csv, figure.png\n", reportDir.c_str());
+    std::printf("\nwrote %s/report.md, metrics.csv, figure.png\n", a.reportDir.c_str());
+    return {};
+}
+
+}  // namespace
+
+int runEvaluate(const std::vector<std::string>& args) {
+    EvaluateArgs a;
+    ArgParser ap = makeParser(a);
+    if (const int rc = ap.parse(args); rc >= 0) return rc;
+    EvaluateInputs in;
+    if (std::optional<Error> err = openInputs(a, in)) return ap.fail(*err);
+    std::vector<measure::FramePair> pairs;
+    if (std::optional<Error> err = pairFrames(a, in, pairs)) return ap.fail(*err);
+
+    const std::string wp = wisdomPath(a.wisdom);
+    loadWisdom(wp);
+    fusion::FuserOptions fo;
+    fo.fft.threads = static_cast<int>(a.threads);
+    fo.dwtLevels = static_cast<int>(a.levels);
+    fusion::FusionStudy study(in.calibration->cameraModel(Side::Left).intrinsics.imageSize, fo);
+    saveWisdom(wp);
+
+    int skipped = 0;
+    if (std::optional<Error> err = registerPairs(a, in, pairs, study, skipped)) return ap.fail(*err);
+    if (std::optional<Error> err = writeReport(a, study, skipped)) return ap.fail(*err);
     return kExitOk;
 }
 
