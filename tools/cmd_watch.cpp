@@ -347,12 +347,13 @@ void poll(modbus_t* ctx, bool& connected, Screen& sc) {
     sc.reachable = true;
 }
 
-}  // namespace
-
-int runWatch(const std::vector<std::string>& args) {
+struct WatchArgs {
     std::string address = "127.0.0.1:1502", order = "ABCD";
     std::int64_t unit = 1, intervalMs = 500, count = 0, trendLength = 60;
     bool once = false, plain = false, noBell = false;
+};
+
+ArgParser makeParser(WatchArgs& a) {
     ArgParser ap(
         "watch", "watch [--address HOST:PORT] [--unit N] [--word-order ABCD] [--interval-ms MS] [--once]",
         "Shows a running gauge as an operator wants to see it: the diameter against the nominal and the\n"
@@ -363,98 +364,137 @@ int runWatch(const std::vector<std::string>& args) {
         "as current. The terminal bell rings once when an alarm rises. Ctrl-C ends it.",
         "exit codes: 0 ok, 1 the gauge was not live at the last poll (cannot be reached, answers wrongly,\n"
         "heartbeat stopped, measurement over 1 s old), 64 bad command line");
-    ap.text("--address", "HOST:PORT", &address, "the gauge's Modbus server (default 127.0.0.1:1502)");
-    ap.integer("--unit", "N", &unit, "Modbus unit id (default 1)", 0, 255);
-    ap.text("--word-order", "ABCD|CDAB|BADC|DCBA", &order, "the gauge's plc.word_order_mode (default ABCD)");
-    ap.integer("--interval-ms", "MS", &intervalMs, "poll period (default 500)", 10, 60000);
-    ap.integer("--trend", "N", &trendLength, "trend samples shown (default 60: 30 s at 500 ms)", 1, 200);
-    ap.integer("--count", "N", &count, "stop after N polls (default: until Ctrl-C)", 0, 1000000000);
-    ap.flag("--once", &once, "print one plain snapshot and exit (scripts, logs)");
-    ap.flag("--plain", &plain, "no colours or screen clearing");
-    ap.flag("--no-bell", &noBell, "do not ring the terminal bell when an alarm rises");
-    if (const int rc = ap.parse(args); rc >= 0) return rc;
+    ap.text("--address", "HOST:PORT", &a.address, "the gauge's Modbus server (default 127.0.0.1:1502)");
+    ap.integer("--unit", "N", &a.unit, "Modbus unit id (default 1)", 0, 255);
+    ap.text("--word-order", "ABCD|CDAB|BADC|DCBA", &a.order,
+            "the gauge's plc.word_order_mode (default ABCD)");
+    ap.integer("--interval-ms", "MS", &a.intervalMs, "poll period (default 500)", 10, 60000);
+    ap.integer("--trend", "N", &a.trendLength, "trend samples shown (default 60: 30 s at 500 ms)", 1, 200);
+    ap.integer("--count", "N", &a.count, "stop after N polls (default: until Ctrl-C)", 0, 1000000000);
+    ap.flag("--once", &a.once, "print one plain snapshot and exit (scripts, logs)");
+    ap.flag("--plain", &a.plain, "no colours or screen clearing");
+    ap.flag("--no-bell", &a.noBell, "do not ring the terminal bell when an alarm rises");
+    return ap;
+}
+
+// How every screen is drawn, fixed at start.
+struct Display {
     View v;
-    if (const auto o = io::parseWordOrder(order))
-        v.order = *o;
+    bool colour = false;  // colours and screen clearing
+    int retryMs = 1000;   // the wait after a poll that did not reach the gauge
+    std::int64_t trendLength = 60;
+    bool bell = true;
+};
+
+// What the polls remember of each other.
+struct WatchState {
+    std::deque<double> trend;
+    Tracker tracker;
+    std::optional<Snapshot> last;  // the last map read, and when
+    Clock::time_point lastAt{};
+    bool connected = false;
+};
+
+// Whether the gauge is live at this poll: reachable, its heartbeat moving and its measurement
+// fresh; sc.why says what is not.
+bool judgeLive(Screen& sc, const View& v, Tracker& tracker, Clock::time_point now) {
+    if (sc.reachable) {
+        sc.heartbeatStillMs = tracker.heartbeatStillMs(sc.s.r[reg::kHeartbeat], now);
+        sc.why = staleness(sc, v);
+    } else {
+        tracker.haveHeartbeat = false;  // a gauge that is back starts a fresh judgement
+    }
+    return sc.reachable && sc.why.empty();
+}
+
+// One poll's screen: the trend, the bell when an alarm rises, the live or the not-live view.
+std::string pollScreen(Screen& sc, bool live, const Display& d, Clock::time_point now, WatchState& w) {
+    const View& v = d.v;
+    const Colours c(d.colour);
+    std::string o;
+    if (d.colour) o += "\033[H\033[2J";
+    const std::uint16_t st = sc.s.r[reg::kStatus];
+    w.trend.push_back(live && (st & pipeline::kStatusValid) ? v.f(sc.s, reg::kDiameter) : std::nan(""));
+    while (static_cast<std::int64_t>(w.trend.size()) > d.trendLength) w.trend.pop_front();
+    if (live) {
+        sc.latched = judgeLatched(w.tracker, sc.s, v, now);
+        const std::uint16_t alarms = st & kAlarmBits;
+        if (d.bell && w.tracker.haveAlarms && (alarms & ~w.tracker.alarmBits)) o += '\a';  // once per rise
+        w.tracker.alarmBits = alarms;
+        w.tracker.haveAlarms = true;
+        renderLive(o, sc, v, w.trend, c);
+    } else {
+        if (sc.reachable)
+            sc.last = sc.s;
+        else if (w.last)
+            sc.last = w.last;
+        if (sc.last)
+            sc.lastAgoS = std::chrono::duration<double>(now - (sc.reachable ? now : w.lastAt)).count();
+        renderNotLive(o, sc, v, c, d.retryMs);
+        w.tracker.haveAlarms = false;
+        w.tracker.latchedPolls = 0;
+    }
+    if (sc.reachable) {
+        w.last = sc.s;
+        w.lastAt = now;
+    }
+    return o;
+}
+
+}  // namespace
+
+int runWatch(const std::vector<std::string>& args) {
+    WatchArgs a;
+    ArgParser ap = makeParser(a);
+    if (const int rc = ap.parse(args); rc >= 0) return rc;
+    Display d;
+    if (const auto o = io::parseWordOrder(a.order))
+        d.v.order = *o;
     else
-        return ap.fail(kExitUsage, "--word-order must be ABCD, CDAB, BADC or DCBA, not '" + order + "'");
-    const auto colon = address.rfind(':');
+        return ap.fail(kExitUsage, "--word-order must be ABCD, CDAB, BADC or DCBA, not '" + a.order + "'");
+    const auto colon = a.address.rfind(':');
     if (colon == std::string::npos || colon == 0)
-        return ap.fail(kExitUsage, "--address must be HOST:PORT, not '" + address + "'");
-    const std::string host = address.substr(0, colon);
-    const int port = std::atoi(address.c_str() + colon + 1);
-    if (once) count = 1, plain = true;
-    const bool colour = !plain && isatty(fileno(stdout));
-    const Colours c(colour);
+        return ap.fail(kExitUsage, "--address must be HOST:PORT, not '" + a.address + "'");
+    const std::string host = a.address.substr(0, colon);
+    const int port = std::atoi(a.address.c_str() + colon + 1);
+    if (a.once) a.count = 1, a.plain = true;
+    d.colour = !a.plain && isatty(fileno(stdout));
+    d.retryMs = static_cast<int>(std::max<std::int64_t>(a.intervalMs, 1000));
+    d.trendLength = a.trendLength;
+    d.bell = !a.noBell;
 
     modbus_t* ctx = modbus_new_tcp(host.c_str(), port);
-    if (!ctx) return ap.fail(kExitFailure, "cannot make a Modbus client for " + address);
-    modbus_set_slave(ctx, static_cast<int>(unit));
+    if (!ctx) return ap.fail(kExitFailure, "cannot make a Modbus client for " + a.address);
+    modbus_set_slave(ctx, static_cast<int>(a.unit));
     // Under a second: a gauge that takes longer to answer is not live either.
     modbus_set_response_timeout(ctx, 0, 900000);
     std::signal(SIGINT, onSignal);
     std::signal(SIGTERM, onSignal);
-    const int retryMs = static_cast<int>(std::max<std::int64_t>(intervalMs, 1000));
-    std::deque<double> trend;
-    Tracker tracker;
-    std::optional<Snapshot> last;
-    Clock::time_point lastAt{};
-    bool connected = false, live = false;
+    WatchState w;
+    bool live = false, lastReachable = false;
     std::string lastWhy = "not polled";
-    bool lastReachable = false;
-    for (std::int64_t n = 0; !gStop && (count == 0 || n < count); ++n) {
+    for (std::int64_t n = 0; !gStop && (a.count == 0 || n < a.count); ++n) {
         Screen sc;
-        sc.target = address;
-        poll(ctx, connected, sc);
+        sc.target = a.address;
+        poll(ctx, w.connected, sc);
         const Clock::time_point now = Clock::now();
-        std::string o;
-        if (colour) o += "\033[H\033[2J";
-        if (sc.reachable) {
-            sc.heartbeatStillMs = tracker.heartbeatStillMs(sc.s.r[reg::kHeartbeat], now);
-            sc.why = staleness(sc, v);
-        } else {
-            tracker.haveHeartbeat = false;  // a gauge that is back starts a fresh judgement
-        }
-        live = sc.reachable && sc.why.empty();
+        live = judgeLive(sc, d.v, w.tracker, now);
         lastWhy = sc.why;
         lastReachable = sc.reachable;
-        const std::uint16_t st = sc.s.r[reg::kStatus];
-        trend.push_back(live && (st & pipeline::kStatusValid) ? v.f(sc.s, reg::kDiameter) : std::nan(""));
-        while (static_cast<std::int64_t>(trend.size()) > trendLength) trend.pop_front();
-        if (live) {
-            sc.latched = judgeLatched(tracker, sc.s, v, now);
-            const std::uint16_t alarms = st & kAlarmBits;
-            if (!noBell && tracker.haveAlarms && (alarms & ~tracker.alarmBits)) o += '\a';  // once per rise
-            tracker.alarmBits = alarms;
-            tracker.haveAlarms = true;
-            renderLive(o, sc, v, trend, c);
-        } else {
-            if (sc.reachable)
-                sc.last = sc.s;
-            else if (last)
-                sc.last = last;
-            if (sc.last)
-                sc.lastAgoS = std::chrono::duration<double>(now - (sc.reachable ? now : lastAt)).count();
-            renderNotLive(o, sc, v, c, retryMs);
-            tracker.haveAlarms = false;
-            tracker.latchedPolls = 0;
-        }
-        if (sc.reachable) {
-            last = sc.s;
-            lastAt = now;
-        }
+        const std::string o = pollScreen(sc, live, d, now, w);
         std::fwrite(o.data(), 1, o.size(), stdout);
         std::fflush(stdout);
-        if (count == 0 || n + 1 < count) {
-            const std::int64_t waitMs = sc.reachable ? intervalMs : retryMs;
+        if (a.count == 0 || n + 1 < a.count) {
+            const std::int64_t waitMs = sc.reachable ? a.intervalMs : d.retryMs;
             std::this_thread::sleep_for(std::chrono::milliseconds(waitMs));
         }
     }
     modbus_close(ctx);
     modbus_free(ctx);
     if (live) return kExitOk;
-    if (!lastReachable) return ap.fail(kExitFailure, "cannot reach the gauge at " + address + ": " + lastWhy);
-    return ap.fail(kExitFailure, "the gauge at " + address + " is not live: " + lastWhy);
+    if (!lastReachable)
+        return ap.fail(kExitFailure, "cannot reach the gauge at " + a.address + ": " + lastWhy);
+    return ap.fail(kExitFailure, "the gauge at " + a.address + " is not live: " + lastWhy);
 }
 
 }  // namespace hotgauge::tools
