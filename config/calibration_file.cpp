@@ -264,11 +264,8 @@ void readBoardView(const Reader& rd, const YAML::Node& boards, const std::string
         rd.corners(rd.required(n, p, "corners_undistorted_px"), p + ".corners_undistorted_px", board);
 }
 
-calib::StationCalibration parse(const Reader& rd, const YAML::Node& root) {
-    calib::StationCalibration cal;
-    rd.mapping(root, "(top level)",
-               {"format", "version", "created_utc", "tool_version", "board", "plant_heights", "high_board",
-                "station_rms_px", "warnings", "cameras"});
+// format, version, when and by what it was made.
+void readHeader(const Reader& rd, const YAML::Node& root, calib::StationCalibration& cal) {
     const std::string format = rd.string(rd.required(root, "", "format"), "format");
     if (format != kCalibrationFormat) {
         rd.fail(root["format"], "format", "is '" + format + "', expected '" + kCalibrationFormat + "'");
@@ -281,7 +278,9 @@ calib::StationCalibration parse(const Reader& rd, const YAML::Node& root) {
     }
     cal.createdUtc = rd.string(rd.required(root, "", "created_utc"), "created_utc");
     cal.toolVersion = rd.string(rd.required(root, "", "tool_version"), "tool_version");
+}
 
+void readBoard(const Reader& rd, const YAML::Node& root, calib::StationCalibration& cal) {
     const YAML::Node b = rd.required(root, "", "board");
     rd.mapping(b, "board", {"inner_corners_x", "inner_corners_y", "square_mm", "margin_mm"});
     cal.board.innerCornersX = rd.integer(rd.required(b, "board", "inner_corners_x"), "board.inner_corners_x");
@@ -294,7 +293,10 @@ calib::StationCalibration parse(const Reader& rd, const YAML::Node& root) {
         rd.fail(b["inner_corners_y"], "board.inner_corners_y", "must be 3..100");
     if (!(cal.board.squareMm > 0)) rd.fail(b["square_mm"], "board.square_mm", "must be positive");
     if (cal.board.marginMm < 0) rd.fail(b["margin_mm"], "board.margin_mm", "must not be negative");
+}
 
+// The heights the calibration was checked against, when it was.
+void readPlantHeights(const Reader& rd, const YAML::Node& root, calib::StationCalibration& cal) {
     if (const YAML::Node ph = root["plant_heights"]; ph.IsDefined() && !ph.IsNull()) {
         rd.mapping(ph, "plant_heights", {"low_board_mm", "high_board_mm"});
         cal.givenLowHeightMm =
@@ -302,7 +304,9 @@ calib::StationCalibration parse(const Reader& rd, const YAML::Node& root) {
         cal.givenHighHeightMm =
             rd.real(rd.required(ph, "plant_heights", "high_board_mm"), "plant_heights.high_board_mm");
     }
+}
 
+void readHighBoard(const Reader& rd, const YAML::Node& root, calib::StationCalibration& cal) {
     const YAML::Node hb = rd.required(root, "", "high_board");
     rd.mapping(hb, "high_board",
                {"board_to_world", "height_mm", "tilt_deg", "left_right_max_mm", "left_right_height_mm"});
@@ -315,89 +319,108 @@ calib::StationCalibration parse(const Reader& rd, const YAML::Node& root) {
         rd.real(rd.required(hb, "high_board", "left_right_max_mm"), "high_board.left_right_max_mm");
     cal.highLeftRightHeightMm =
         rd.real(rd.required(hb, "high_board", "left_right_height_mm"), "high_board.left_right_height_mm");
-    cal.stationRmsPx = rd.real(rd.required(root, "", "station_rms_px"), "station_rms_px");
+}
 
+void readWarnings(const Reader& rd, const YAML::Node& root, calib::StationCalibration& cal) {
     const YAML::Node w = rd.required(root, "", "warnings");
     if (!w.IsSequence()) rd.fail(w, "warnings", "expected a sequence of strings");
     for (size_t i = 0; i < w.size(); ++i)
         cal.warnings.push_back(rd.string(w[i], "warnings[" + std::to_string(i) + "]"));
+}
 
+// The intrinsics section of the camera at `p`, and the views they were fitted to.
+void readIntrinsics(const Reader& rd, const YAML::Node& c, const std::string& p,
+                    calib::CameraCalibration& cc) {
+    Intrinsics& in = cc.intrinsics;
+    const std::string ip = p + ".intrinsics";
+    const YAML::Node i = rd.required(c, p, "intrinsics");
+    rd.mapping(
+        i, ip,
+        {"source", "camera_matrix_px", "distortion", "rms_px", "k3_fixed", "views_used", "views_rejected"});
+    cc.intrinsicsSource = rd.string(rd.required(i, ip, "source"), ip + ".source");
+    if (cc.intrinsicsSource != "shots" && cc.intrinsicsSource != "config") {
+        rd.fail(i["source"], ip + ".source", "must be 'shots' or 'config'");
+    }
+    const cv::Matx33d K = rd.matrix3(rd.required(i, ip, "camera_matrix_px"), ip + ".camera_matrix_px");
+    if (K(0, 1) != 0 || K(1, 0) != 0 || K(2, 0) != 0 || K(2, 1) != 0 || K(2, 2) != 1) {
+        rd.fail(i["camera_matrix_px"], ip + ".camera_matrix_px",
+                "must be [[fx, 0, cx], [0, fy, cy], [0, 0, 1]]");
+    }
+    if (!(K(0, 0) > 0) || !(K(1, 1) > 0)) {
+        rd.fail(i["camera_matrix_px"], ip + ".camera_matrix_px", "focal lengths fx, fy must be positive");
+    }
+    in.fxPx = K(0, 0);
+    in.fyPx = K(1, 1);
+    in.cxPx = K(0, 2);
+    in.cyPx = K(1, 2);
+    const std::vector<double> d = rd.reals(rd.required(i, ip, "distortion"), ip + ".distortion", 5);
+    in.k1 = d[0];
+    in.k2 = d[1];
+    in.p1 = d[2];
+    in.p2 = d[3];
+    in.k3 = d[4];
+    cc.intrinsicsRmsPx = rd.real(rd.required(i, ip, "rms_px"), ip + ".rms_px");
+    cc.k3Fixed = rd.boolean(rd.required(i, ip, "k3_fixed"), ip + ".k3_fixed");
+    if (const YAML::Node u = i["views_used"]; u.IsDefined() && !u.IsNull()) {
+        if (!u.IsSequence()) rd.fail(u, ip + ".views_used", "expected a sequence of image names");
+        for (size_t k = 0; k < u.size(); ++k)
+            cc.viewsUsed.push_back(rd.string(u[k], ip + ".views_used[" + std::to_string(k) + "]"));
+    }
+    if (const YAML::Node r = i["views_rejected"]; r.IsDefined() && !r.IsNull()) {
+        if (!r.IsSequence()) rd.fail(r, ip + ".views_rejected", "expected a sequence");
+        for (size_t k = 0; k < r.size(); ++k) {
+            const std::string rp = ip + ".views_rejected[" + std::to_string(k) + "]";
+            rd.mapping(r[k], rp, {"image", "reason"});
+            cc.viewsRejected.push_back({rd.string(rd.required(r[k], rp, "image"), rp + ".image"),
+                                        rd.string(rd.required(r[k], rp, "reason"), rp + ".reason")});
+        }
+    }
+}
+
+void readCamera(const Reader& rd, const YAML::Node& cams, Side side, calib::StationCalibration& cal) {
+    const std::string p = std::string("cameras.") + sideName(side);
+    const YAML::Node c = rd.required(cams, "cameras", sideName(side));
+    calib::CameraCalibration& cc = cal.cameras[static_cast<size_t>(sideIndex(side))];
+    rd.mapping(
+        c, p,
+        {"image_width_px", "image_height_px", "intrinsics", "world_to_camera", "centre_world_mm", "boards"});
+    Intrinsics& in = cc.intrinsics;
+    in.imageSize.width = rd.integer(rd.required(c, p, "image_width_px"), p + ".image_width_px");
+    in.imageSize.height = rd.integer(rd.required(c, p, "image_height_px"), p + ".image_height_px");
+    if (in.imageSize.width <= 0) rd.fail(c["image_width_px"], p + ".image_width_px", "must be positive");
+    if (in.imageSize.height <= 0) rd.fail(c["image_height_px"], p + ".image_height_px", "must be positive");
+    readIntrinsics(rd, c, p, cc);
+    cc.worldToCamera = rd.pose(c, p, "world_to_camera");
+    const cv::Vec3d centre = rd.vec3(rd.required(c, p, "centre_world_mm"), p + ".centre_world_mm");
+    if (cv::norm(centre - cc.worldToCamera.centreWorld()) > 1e-3) {
+        rd.fail(c["centre_world_mm"], p + ".centre_world_mm", "does not match world_to_camera");
+    }
+    if (!(centre[2] > 0))
+        rd.fail(c["centre_world_mm"], p + ".centre_world_mm",
+                "the camera must be above the low board (z > 0)");
+
+    const YAML::Node bs = rd.required(c, p, "boards");
+    rd.mapping(bs, p + ".boards", {"low", "high"});
+    readBoardView(rd, bs, p + ".boards", "low", cal.board, cc.worldToCamera.compose(calib::lowBoardToWorld()),
+                  cc.low);
+    readBoardView(rd, bs, p + ".boards", "high", cal.board, cc.worldToCamera.compose(cal.highBoardToWorld),
+                  cc.high);
+}
+
+calib::StationCalibration parse(const Reader& rd, const YAML::Node& root) {
+    calib::StationCalibration cal;
+    rd.mapping(root, "(top level)",
+               {"format", "version", "created_utc", "tool_version", "board", "plant_heights", "high_board",
+                "station_rms_px", "warnings", "cameras"});
+    readHeader(rd, root, cal);
+    readBoard(rd, root, cal);
+    readPlantHeights(rd, root, cal);
+    readHighBoard(rd, root, cal);
+    cal.stationRmsPx = rd.real(rd.required(root, "", "station_rms_px"), "station_rms_px");
+    readWarnings(rd, root, cal);
     const YAML::Node cams = rd.required(root, "", "cameras");
     rd.mapping(cams, "cameras", {"left", "right"});
-    for (Side side : {Side::Left, Side::Right}) {
-        const std::string p = std::string("cameras.") + sideName(side);
-        const YAML::Node c = rd.required(cams, "cameras", sideName(side));
-        calib::CameraCalibration& cc = cal.cameras[static_cast<size_t>(sideIndex(side))];
-        rd.mapping(c, p,
-                   {"image_width_px", "image_height_px", "intrinsics", "world_to_camera", "centre_world_mm",
-                    "boards"});
-        Intrinsics& in = cc.intrinsics;
-        in.imageSize.width = rd.integer(rd.required(c, p, "image_width_px"), p + ".image_width_px");
-        in.imageSize.height = rd.integer(rd.required(c, p, "image_height_px"), p + ".image_height_px");
-        if (in.imageSize.width <= 0) rd.fail(c["image_width_px"], p + ".image_width_px", "must be positive");
-        if (in.imageSize.height <= 0)
-            rd.fail(c["image_height_px"], p + ".image_height_px", "must be positive");
-
-        const std::string ip = p + ".intrinsics";
-        const YAML::Node i = rd.required(c, p, "intrinsics");
-        rd.mapping(i, ip,
-                   {"source", "camera_matrix_px", "distortion", "rms_px", "k3_fixed", "views_used",
-                    "views_rejected"});
-        cc.intrinsicsSource = rd.string(rd.required(i, ip, "source"), ip + ".source");
-        if (cc.intrinsicsSource != "shots" && cc.intrinsicsSource != "config") {
-            rd.fail(i["source"], ip + ".source", "must be 'shots' or 'config'");
-        }
-        const cv::Matx33d K = rd.matrix3(rd.required(i, ip, "camera_matrix_px"), ip + ".camera_matrix_px");
-        if (K(0, 1) != 0 || K(1, 0) != 0 || K(2, 0) != 0 || K(2, 1) != 0 || K(2, 2) != 1) {
-            rd.fail(i["camera_matrix_px"], ip + ".camera_matrix_px",
-                    "must be [[fx, 0, cx], [0, fy, cy], [0, 0, 1]]");
-        }
-        if (!(K(0, 0) > 0) || !(K(1, 1) > 0)) {
-            rd.fail(i["camera_matrix_px"], ip + ".camera_matrix_px", "focal lengths fx, fy must be positive");
-        }
-        in.fxPx = K(0, 0);
-        in.fyPx = K(1, 1);
-        in.cxPx = K(0, 2);
-        in.cyPx = K(1, 2);
-        const std::vector<double> d = rd.reals(rd.required(i, ip, "distortion"), ip + ".distortion", 5);
-        in.k1 = d[0];
-        in.k2 = d[1];
-        in.p1 = d[2];
-        in.p2 = d[3];
-        in.k3 = d[4];
-        cc.intrinsicsRmsPx = rd.real(rd.required(i, ip, "rms_px"), ip + ".rms_px");
-        cc.k3Fixed = rd.boolean(rd.required(i, ip, "k3_fixed"), ip + ".k3_fixed");
-        if (const YAML::Node u = i["views_used"]; u.IsDefined() && !u.IsNull()) {
-            if (!u.IsSequence()) rd.fail(u, ip + ".views_used", "expected a sequence of image names");
-            for (size_t k = 0; k < u.size(); ++k)
-                cc.viewsUsed.push_back(rd.string(u[k], ip + ".views_used[" + std::to_string(k) + "]"));
-        }
-        if (const YAML::Node r = i["views_rejected"]; r.IsDefined() && !r.IsNull()) {
-            if (!r.IsSequence()) rd.fail(r, ip + ".views_rejected", "expected a sequence");
-            for (size_t k = 0; k < r.size(); ++k) {
-                const std::string rp = ip + ".views_rejected[" + std::to_string(k) + "]";
-                rd.mapping(r[k], rp, {"image", "reason"});
-                cc.viewsRejected.push_back({rd.string(rd.required(r[k], rp, "image"), rp + ".image"),
-                                            rd.string(rd.required(r[k], rp, "reason"), rp + ".reason")});
-            }
-        }
-
-        cc.worldToCamera = rd.pose(c, p, "world_to_camera");
-        const cv::Vec3d centre = rd.vec3(rd.required(c, p, "centre_world_mm"), p + ".centre_world_mm");
-        if (cv::norm(centre - cc.worldToCamera.centreWorld()) > 1e-3) {
-            rd.fail(c["centre_world_mm"], p + ".centre_world_mm", "does not match world_to_camera");
-        }
-        if (!(centre[2] > 0))
-            rd.fail(c["centre_world_mm"], p + ".centre_world_mm",
-                    "the camera must be above the low board (z > 0)");
-
-        const YAML::Node bs = rd.required(c, p, "boards");
-        rd.mapping(bs, p + ".boards", {"low", "high"});
-        readBoardView(rd, bs, p + ".boards", "low", cal.board,
-                      cc.worldToCamera.compose(calib::lowBoardToWorld()), cc.low);
-        readBoardView(rd, bs, p + ".boards", "high", cal.board,
-                      cc.worldToCamera.compose(cal.highBoardToWorld), cc.high);
-    }
+    for (Side side : {Side::Left, Side::Right}) readCamera(rd, cams, side, cal);
     return cal;
 }
 
