@@ -433,6 +433,91 @@ TileMask tileMask(const TraceContext& c, const cv::Mat& rays, const cv::Matx33d&
     return m;
 }
 
+// A camera's corner-ray table cut into tiles of kTile corners, each with what its rays can hit.
+// Tile (tx, ty) covers corners [kTile tx, kTile tx + kTile] (clipped): every pixel's four corners
+// lie in the tile of its top-left corner.
+struct TiledRays {
+    const cv::Mat& rays;  // CV_32FC2, (h + 1) x (w + 1)
+    cv::Matx33d camToWorld;
+    int w = 0, h = 0;  // pixels
+    int tilesX = 0, tilesY = 0;
+    std::vector<TileMask> masks;
+
+    TiledRays(const TraceContext& ctx, const cv::Mat& cornerRays, const cv::Matx33d& toWorld)
+        : rays(cornerRays), camToWorld(toWorld), w(rays.cols - 1), h(rays.rows - 1) {
+        tilesX = w / kTile + 1;
+        tilesY = h / kTile + 1;
+        masks.resize(static_cast<size_t>(tilesX) * tilesY);
+        cv::parallel_for_(cv::Range(0, tilesY), [&](const cv::Range& r) {
+            for (int ty = r.start; ty < r.end; ++ty) {
+                for (int tx = 0; tx < tilesX; ++tx) {
+                    masks[static_cast<size_t>(ty) * tilesX + tx] =
+                        tileMask(ctx, rays, camToWorld, tx * kTile, std::min((tx + 1) * kTile, w), ty * kTile,
+                                 std::min((ty + 1) * kTile, h));
+                }
+            }
+        });
+    }
+    [[nodiscard]] const TileMask& maskOf(int i, int j) const {
+        return masks[static_cast<size_t>(j / kTile) * tilesX + i / kTile];
+    }
+};
+
+// Radiance and surface id at every pixel corner.
+void traceCorners(const TraceContext& ctx, const TiledRays& t, cv::Mat& radiance, cv::Mat& ids) {
+    radiance.create(t.h + 1, t.w + 1, CV_32F);
+    ids.create(t.h + 1, t.w + 1, CV_32S);
+    cv::parallel_for_(cv::Range(0, t.h + 1), [&](const cv::Range& r) {
+        for (int j = r.start; j < r.end; ++j) {
+            const auto* ray = t.rays.ptr<cv::Vec2f>(j);
+            float* rad = radiance.ptr<float>(j);
+            auto* id = ids.ptr<std::uint32_t>(j);
+            for (int i = 0; i <= t.w; ++i) {
+                const RaySample s =
+                    trace(ctx, cornerDirection(t.camToWorld, ray[i][0], ray[i][1]), t.maskOf(i, j));
+                rad[i] = s.radiance;
+                id[i] = s.id;
+            }
+        }
+    });
+}
+
+// n sub-pixel sample positions and the quarter of the pixel each falls in (x half + 2 y half),
+// for the half-pixel grid the optics blur near sharp radiance runs on (image()).
+struct SubPixelPattern {
+    std::vector<cv::Point2d> at;
+    std::vector<int> quarter;
+
+    explicit SubPixelPattern(int n) : at(static_cast<size_t>(n)), quarter(static_cast<size_t>(n)) {
+        for (int k = 0; k < n; ++k) at[k] = subsamplePosition(k, n);
+        for (int k = 0; k < n; ++k) quarter[k] = (at[k].x >= 0.5) + 2 * (at[k].y >= 0.5);
+    }
+};
+
+// The mean radiance of the pixel whose corner rays are c00 (top left), c10, c01, c11 over the
+// pattern's sub-pixel rays, and the mean of each quarter (the pixel mean for an empty quarter).
+// Sub-pixel rays are interpolated bilinearly in the corner table: the lens is smooth on that
+// scale (error far below 1e-3 px).
+float supersamplePixel(const TraceContext& ctx, const cv::Matx33d& camToWorld, const TileMask& mask,
+                       const cv::Vec2d (&c)[4], const SubPixelPattern& pattern, float (&quarterMean)[4]) {
+    const cv::Vec2d &c00 = c[0], &c10 = c[1], &c01 = c[2], &c11 = c[3];
+    const cv::Vec2d ex = c10 - c00, ey = c01 - c00, exy = c11 - c10 - c01 + c00;
+    double sum = 0.0, quarterSum[4] = {0, 0, 0, 0};
+    int quarterCount[4] = {0, 0, 0, 0};
+    for (size_t k = 0; k < pattern.at.size(); ++k) {
+        const cv::Point2d& f = pattern.at[k];
+        const cv::Vec2d q = c00 + f.x * ex + f.y * ey + (f.x * f.y) * exy;
+        const double L = trace(ctx, cornerDirection(camToWorld, q[0], q[1]), mask).radiance;
+        sum += L;
+        quarterSum[pattern.quarter[k]] += L;
+        ++quarterCount[pattern.quarter[k]];
+    }
+    const float mean = static_cast<float>(sum / static_cast<double>(pattern.at.size()));
+    for (int q = 0; q < 4; ++q)
+        quarterMean[q] = quarterCount[q] ? static_cast<float>(quarterSum[q] / quarterCount[q]) : mean;
+    return mean;
+}
+
 }  // namespace
 
 cv::Mat Renderer::radiance(Side side, const Exposure& exposure) {
@@ -442,58 +527,18 @@ cv::Mat Renderer::radiance(Side side, const Exposure& exposure) {
 }
 
 void Renderer::radianceInto(Side side, const Exposure& exposure, cv::Mat& out) {
-    const cv::Mat& rays = rayTable(side);
     const CameraModel& cam = camera(side);
     TraceContext ctx = makeContext(spec_, exposure, cam.centreWorld());
     ctx.pxPerRadian = cam.intrinsics.fxPx;
-    const cv::Matx33d camToWorld = cam.pose.R.t();
-    const int w = rays.cols - 1, h = rays.rows - 1;
-    // Tile (tx, ty) covers corners [kTile tx, kTile tx + kTile] (clipped): every pixel's four
-    // corners lie in the tile of its top-left corner.
-    const int tilesX = w / kTile + 1, tilesY = h / kTile + 1;
-    std::vector<TileMask> masks(static_cast<size_t>(tilesX) * tilesY);
-    cv::parallel_for_(cv::Range(0, tilesY), [&](const cv::Range& r) {
-        for (int ty = r.start; ty < r.end; ++ty) {
-            for (int tx = 0; tx < tilesX; ++tx) {
-                masks[static_cast<size_t>(ty) * tilesX + tx] =
-                    tileMask(ctx, rays, camToWorld, tx * kTile, std::min((tx + 1) * kTile, w), ty * kTile,
-                             std::min((ty + 1) * kTile, h));
-            }
-        }
-    });
-    auto maskOf = [&](int i, int j) -> const TileMask& {
-        return masks[static_cast<size_t>(j / kTile) * tilesX + i / kTile];
-    };
-    cornerRadiance_.create(h + 1, w + 1, CV_32F);
-    cornerId_.create(h + 1, w + 1, CV_32S);
-    cv::parallel_for_(cv::Range(0, h + 1), [&](const cv::Range& r) {
-        for (int j = r.start; j < r.end; ++j) {
-            const auto* ray = rays.ptr<cv::Vec2f>(j);
-            float* rad = cornerRadiance_.ptr<float>(j);
-            auto* ids = cornerId_.ptr<std::uint32_t>(j);
-            for (int i = 0; i <= w; ++i) {
-                const RaySample s =
-                    trace(ctx, cornerDirection(camToWorld, ray[i][0], ray[i][1]), maskOf(i, j));
-                rad[i] = s.radiance;
-                ids[i] = s.id;
-            }
-        }
-    });
+    const TiledRays tiles(ctx, rayTable(side), cam.pose.R.t());
+    traceCorners(ctx, tiles, cornerRadiance_, cornerId_);
+    const int w = tiles.w, h = tiles.h;
     out.create(h, w, CV_32F);
     const int side1 = std::max(1, spec_.sensor.supersampling);
     const int n = side1 * side1;
     // Pixels inside the limb (all corners on the bar, darkening non-linear) need fewer samples
     // than pixels a silhouette crosses: a quarter, at least 4.
-    const int nLimb = std::min(n, std::max(4, n / 4));
-    std::vector<cv::Point2d> subsamples(n), limbSamples(nLimb);
-    for (int k = 0; k < n; ++k) subsamples[k] = subsamplePosition(k, n);
-    for (int k = 0; k < nLimb; ++k) limbSamples[k] = subsamplePosition(k, nLimb);
-    // Which quarter of the pixel each sub-pixel sample falls in (x half + 2 y half), for the
-    // half-pixel grid the optics blur near sharp radiance runs on (image()).
-    std::vector<int> subQuarter(n), limbQuarter(nLimb);
-    for (int k = 0; k < n; ++k) subQuarter[k] = (subsamples[k].x >= 0.5) + 2 * (subsamples[k].y >= 0.5);
-    for (int k = 0; k < nLimb; ++k)
-        limbQuarter[k] = (limbSamples[k].x >= 0.5) + 2 * (limbSamples[k].y >= 0.5);
+    const SubPixelPattern full(n), limb(std::min(n, std::max(4, n / 4)));
     std::atomic<std::int64_t> mixed{0};
     std::mutex mixedLock;
     mixed_.clear();
@@ -501,8 +546,8 @@ void Renderer::radianceInto(Side side, const Exposure& exposure, cv::Mat& out) {
         std::int64_t localMixed = 0;
         std::vector<MixedPixel> local;
         for (int j = r.start; j < r.end; ++j) {
-            const auto* ray0 = rays.ptr<cv::Vec2f>(j);
-            const auto* ray1 = rays.ptr<cv::Vec2f>(j + 1);
+            const auto* ray0 = tiles.rays.ptr<cv::Vec2f>(j);
+            const auto* ray1 = tiles.rays.ptr<cv::Vec2f>(j + 1);
             const float* rad0 = cornerRadiance_.ptr<float>(j);
             const float* rad1 = cornerRadiance_.ptr<float>(j + 1);
             const auto* id0 = cornerId_.ptr<std::uint32_t>(j);
@@ -514,29 +559,11 @@ void Renderer::radianceInto(Side side, const Exposure& exposure, cv::Mat& out) {
                     continue;
                 }
                 ++localMixed;
-                const TileMask& mask = maskOf(i, j);
-                // Sub-pixel rays interpolated bilinearly in the corner table: the lens is
-                // smooth on that scale (error far below 1e-3 px).
-                const cv::Vec2d c00 = ray0[i], c10 = ray0[i + 1], c01 = ray1[i], c11 = ray1[i + 1];
-                const cv::Vec2d ex = c10 - c00, ey = c01 - c00, exy = c11 - c10 - c01 + c00;
                 const bool sameSurface = id0[i] == id0[i + 1] && id0[i] == id1[i] && id0[i] == id1[i + 1];
-                const std::vector<cv::Point2d>& pattern = sameSurface ? limbSamples : subsamples;
-                const std::vector<int>& quarterOf = sameSurface ? limbQuarter : subQuarter;
-                double sum = 0.0, quarterSum[4] = {0, 0, 0, 0};
-                int quarterCount[4] = {0, 0, 0, 0};
-                for (size_t k = 0; k < pattern.size(); ++k) {
-                    const cv::Point2d& f = pattern[k];
-                    const cv::Vec2d q = c00 + f.x * ex + f.y * ey + (f.x * f.y) * exy;
-                    const double L = trace(ctx, cornerDirection(camToWorld, q[0], q[1]), mask).radiance;
-                    sum += L;
-                    quarterSum[quarterOf[k]] += L;
-                    ++quarterCount[quarterOf[k]];
-                }
-                dst[i] = static_cast<float>(sum / static_cast<double>(pattern.size()));
+                const cv::Vec2d corners[4] = {ray0[i], ray0[i + 1], ray1[i], ray1[i + 1]};
                 MixedPixel mp{j * w + i, {}};
-                for (int q = 0; q < 4; ++q)
-                    mp.quarter[q] =
-                        quarterCount[q] ? static_cast<float>(quarterSum[q] / quarterCount[q]) : dst[i];
+                dst[i] = supersamplePixel(ctx, tiles.camToWorld, tiles.maskOf(i, j), corners,
+                                          sameSurface ? limb : full, mp.quarter);
                 local.push_back(mp);
             }
         }
@@ -545,6 +572,11 @@ void Renderer::radianceInto(Side side, const Exposure& exposure, cv::Mat& out) {
         mixed_.insert(mixed_.end(), local.begin(), local.end());
     });
     supersampled_ = mixed.load();
+    indexMixedPixels(w, h);
+}
+
+// mixed_ in index order, and where each row's run of it starts.
+void Renderer::indexMixedPixels(int w, int h) {
     std::sort(mixed_.begin(), mixed_.end(),
               [](const MixedPixel& a, const MixedPixel& b) { return a.index < b.index; });
     mixedWidth_ = w;

@@ -75,6 +75,7 @@ class Renderer {
   private:
     const cv::Mat& rayTable(Side side);
     void radianceInto(Side side, const Exposure& exposure, cv::Mat& out);
+    void indexMixedPixels(int w, int h);
     void refineBlurNearSharpRadiance(double sigmaPx, cv::Mat& blurred) const;
 
     // A supersampled pixel of the last radiance() call: the means of its sub-pixel samples per
