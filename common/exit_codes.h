@@ -66,10 +66,11 @@ inline std::string exitCodesHelp() {
     return kExitFailure;  // not reached: -Wswitch names a kind missing above
 }
 
-// For an input file that cannot be used: 66 when it is not there, 65 when it is but cannot be read.
-inline int unusableInputExitCode(const std::string& path) {
+// For an input file that cannot be used: NoInput (66) when it is not there, Data (65) when it is
+// but cannot be read.
+inline ErrorKind unusableInputKind(const std::string& path) {
     std::error_code ec;
-    return std::filesystem::exists(path, ec) ? kExitDataErr : kExitNoInput;
+    return std::filesystem::exists(path, ec) ? ErrorKind::Data : ErrorKind::NoInput;
 }
 
 }  // namespace hotgauge::cli

@@ -38,7 +38,7 @@ int runFuse(const std::vector<std::string>& args) {
     for (int k = 0; k < 2; ++k) {
         cv::Mat raw;
         if (const std::string err = io::readImage(paths[k], raw); !err.empty())
-            return ap.fail(unusableInputExitCode(paths[k]), err);
+            return ap.fail({unusableInputKind(paths[k]), err});
         toGrey(raw, img[k]);
     }
     if (img[0].size() != img[1].size())

@@ -32,7 +32,7 @@ int runMetrics(const std::vector<std::string>& args) {
     for (int k = 0; k < 3; ++k) {
         cv::Mat raw, grey;
         if (const std::string err = io::readImage(paths[k], raw); !err.empty())
-            return ap.fail(unusableInputExitCode(paths[k]), err);
+            return ap.fail({unusableInputKind(paths[k]), err});
         toGrey(raw, grey);
         if (grey.depth() == CV_16U)
             grey.convertTo(img[k], CV_8U, 1.0 / 257.0);

@@ -19,7 +19,7 @@ using cli::kExitFailure;
 using cli::kExitNoInput;
 using cli::kExitOk;
 using cli::kExitUsage;
-using cli::unusableInputExitCode;
+using cli::unusableInputKind;
 
 struct Command {
     const char* name;
