@@ -4,6 +4,8 @@
 #include <filesystem>
 #include <string>
 
+#include "core/error.h"
+
 namespace hotgauge::cli {
 
 // sysexits.h values where one fits. The unit's RestartPreventExitStatus= lists the codes that a
@@ -45,10 +47,30 @@ inline std::string exitCodesHelp() {
     return s;
 }
 
-// For an input file that cannot be used: 66 when it is not there, 65 when it is but cannot be read.
-inline int unusableInputExitCode(const std::string& path) {
+// The one mapping from an error's kind to the exit code it ends a program with.
+[[nodiscard]] constexpr int exitCode(ErrorKind kind) {
+    switch (kind) {
+        case ErrorKind::Failure:
+            return kExitFailure;
+        case ErrorKind::Usage:
+            return kExitUsage;
+        case ErrorKind::Config:
+            return kExitConfig;
+        case ErrorKind::NoInput:
+            return kExitNoInput;
+        case ErrorKind::Data:
+            return kExitDataErr;
+        case ErrorKind::CantCreate:
+            return kExitCantCreat;
+    }
+    return kExitFailure;  // not reached: -Wswitch names a kind missing above
+}
+
+// For an input file that cannot be used: NoInput (66) when it is not there, Data (65) when it is
+// but cannot be read.
+inline ErrorKind unusableInputKind(const std::string& path) {
     std::error_code ec;
-    return std::filesystem::exists(path, ec) ? kExitDataErr : kExitNoInput;
+    return std::filesystem::exists(path, ec) ? ErrorKind::Data : ErrorKind::NoInput;
 }
 
 }  // namespace hotgauge::cli

@@ -52,7 +52,7 @@ int runMeasure(const std::vector<std::string>& args) {
         return ap.fail(kExitNoInput, err);
 
     const cli::EngineResult built = cli::makeEngine(*cfg, *cal.calibration);
-    if (!built.engine) return ap.fail(built.exitCode, built.error);
+    if (!built.engine) return ap.fail(built.error);
     const measure::MeasurementEngine& engine = *built.engine;
     RecordingRunOptions ro;
     ro.toleranceNs = static_cast<std::int64_t>(
@@ -60,8 +60,8 @@ int runMeasure(const std::vector<std::string>& args) {
     ro.maxPairs = maxPairs;
     ro.progress = !quiet;
     RecordingSummary summary;
-    if (const std::string err = measureRecording(engine, reader, ro, csvPath, summary); !err.empty())
-        return ap.fail(err.find("cannot") == 0 ? kExitCantCreat : kExitDataErr, err);
+    if (const std::optional<Error> err = measureRecording(engine, reader, ro, csvPath, summary))
+        return ap.fail(*err);
     printSummary(stdout, summary);
     std::printf("wrote %s\n", csvPath.c_str());
     return kExitOk;
