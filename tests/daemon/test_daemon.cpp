@@ -763,7 +763,7 @@ TEST_F(Daemon, FirstConnectionRecipeReadsIdentityAndTestPatternWithMbpollAndPymo
         ASSERT_TRUE(g.ready) << g.log();
         // mbpoll counts from 1: -r 81 is register 80.
         const std::string ids = mbpoll(g.port, "-t 3 -r 81 -c 7 -1 127.0.0.1");
-        EXPECT_EQ(mbpollValue(ids, 81), 2.0) << ids;  // the map's version
+        EXPECT_EQ(mbpollValue(ids, 81), 3.0) << ids;  // the map's version (docs/registers.md)
         int major = -1, minor = -1, patch = -1;
         ASSERT_EQ(std::sscanf(HOTGAUGE_VERSION, "%d.%d.%d", &major, &minor, &patch), 3);
         EXPECT_EQ(mbpollValue(ids, 82), major) << ids;

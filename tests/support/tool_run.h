@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <cstdlib>
 #include <string>
@@ -27,14 +28,15 @@ inline std::string quote(const std::string& s) {
     return q + "'";
 }
 
-// Runs a shell command line; the streams go through files named after the running test.
+// Runs a shell command line; the streams go through files named after the running test and process.
 inline ToolRun runCommand(const std::string& commandLine) {
     // Outside a test (SetUpTestSuite) there is no test info: name the files after the suite step.
     const ::testing::TestInfo* info = ::testing::UnitTest::GetInstance()->current_test_info();
     const ::testing::TestSuite* suite = ::testing::UnitTest::GetInstance()->current_test_suite();
     const std::string base = ::testing::TempDir() + "hotgauge_" +
                              (info ? std::string(info->test_suite_name()) + "_" + info->name()
-                                   : std::string(suite ? suite->name() : "setup") + "_setup");
+                                   : std::string(suite ? suite->name() : "setup") + "_setup") +
+                             "_" + std::to_string(::getpid());  // two checkouts' tests run at once
     const std::string command = commandLine + " >" + quote(base + ".out") + " 2>" + quote(base + ".err");
     const int status = std::system(command.c_str());
     ToolRun r;
