@@ -186,135 +186,170 @@ struct Pipeline::Impl {
     }
 
     // ---- capture: never blocks on downstream when the source is live ---------------------------
-    void capture(int k) {
-        const StageThread me = k == 0 ? StageThread::CaptureLeft : StageThread::CaptureRight;
-        io::FrameSource& src = *sources[static_cast<size_t>(k)];
-        FramePool& pool = *pools[k];
-        SpscRing<int>& out = captureRing[k];
-        const io::FrameFormat fmt = src.format();
-        const std::int64_t period =
-            static_cast<std::int64_t>(1e9 / (fmt.nominalFps > 0 ? fmt.nominalFps : 30.0));
-        const std::int64_t stallNs =
-            std::max<std::int64_t>(opt.stallMinMs * 1'000'000LL, opt.stallPeriods * period);
-        const int grabTimeoutMs = static_cast<int>(std::min<std::int64_t>(100, stallNs / 1'000'000));
-        // A frame with no free buffer goes here and is dropped; written now, as the pool's slots.
-        cv::Mat scratch = cv::Mat::zeros(fmt.size, fmt.type);
-        std::int64_t backoffMs = opt.reconnectMinMs, nextOpenNs = 0, lastFrameNs = monoNowNs();
+    // One capture thread's state (nested: see PairJob).
+    struct CaptureState {
+        int k = 0;
+        io::FrameSource* src = nullptr;
+        io::FrameFormat fmt;
+        std::int64_t stallNs = 0;  // a live camera silent this long is down
+        int grabTimeoutMs = 0;
+        cv::Mat scratch;  // a frame with no free buffer goes here and is dropped
+        std::int64_t backoffMs = 0, nextOpenNs = 0, lastFrameNs = 0;
         bool everOpened = false, failingToOpen = false;
         std::string detail;
         std::vector<std::string> skipCauses;  // why frames were skipped, as newSkipCause keeps them
+    };
+
+    CaptureState captureState(int k) {
+        CaptureState c;
+        c.k = k;
+        c.src = sources[static_cast<size_t>(k)].get();
+        c.fmt = c.src->format();
+        const std::int64_t period =
+            static_cast<std::int64_t>(1e9 / (c.fmt.nominalFps > 0 ? c.fmt.nominalFps : 30.0));
+        c.stallNs = std::max<std::int64_t>(opt.stallMinMs * 1'000'000LL, opt.stallPeriods * period);
+        c.grabTimeoutMs = static_cast<int>(std::min<std::int64_t>(100, c.stallNs / 1'000'000));
+        c.scratch = cv::Mat::zeros(c.fmt.size, c.fmt.type);  // written now, as the pool's slots
+        c.backoffMs = opt.reconnectMinMs;
+        c.lastFrameNs = monoNowNs();
+        return c;
+    }
+
+    // Opens the source when its retry time has come; true when it is open.
+    bool openWhenDue(CaptureState& c) {
+        io::FrameSource& src = *c.src;
+        const std::int64_t now = monoNowNs();
+        if (now < c.nextOpenNs) {
+            sleepUnlessStopped(std::min<std::int64_t>(c.nextOpenNs - now, opt.waitTimeoutMs * 1'000'000LL));
+            return false;
+        }
+        if (const std::string err = src.open(); !err.empty()) {
+            // Said once per outage, not once per retry.
+            if (!c.failingToOpen)
+                log->warn("{} cannot be opened: {}; retrying every {} to {} s", src.name(), err,
+                          opt.reconnectMinMs / 1000.0, opt.reconnectMaxMs / 1000.0);
+            c.failingToOpen = true;
+            setProblem(c.k, err);
+            cams[c.k].up.store(false);
+            cams[c.k].down.store(true);
+            c.nextOpenNs = monoNowNs() + c.backoffMs * 1'000'000LL;
+            c.backoffMs = std::min<std::int64_t>(2 * c.backoffMs, opt.reconnectMaxMs);
+            return false;
+        }
+        if (c.everOpened) {
+            ++cams[c.k].reconnects;
+            log->info("{} is back", src.name());
+        } else {
+            log->info("{} streaming {}x{} {} at {:.1f} Hz", src.name(), c.fmt.size.width, c.fmt.size.height,
+                      c.fmt.type == CV_16UC1 ? "16-bit" : "8-bit", c.fmt.nominalFps);
+        }
+        c.everOpened = true;
+        c.failingToOpen = false;
+        c.backoffMs = opt.reconnectMinMs;
+        c.lastFrameNs = monoNowNs();
+        cams[c.k].down.store(false);
+        cams[c.k].up.store(true);
+        setProblem(c.k, "");
+        return true;
+    }
+
+    // A grabbed frame to the pair stage: a live camera evicts the oldest waiting frame when the
+    // ring is full, a replay waits for room.
+    void handOn(CaptureState& c, std::optional<int> slot, const io::FrameInfo& info) {
+        FramePool& pool = *pools[c.k];
+        SpscRing<int>& out = captureRing[c.k];
+        const std::int64_t now = monoNowNs();
+        c.lastFrameNs = now;
+        if (!slot) {
+            ++cams[c.k].droppedNoBuffer;
+            return;
+        }
+        FrameSlot& fs = pool.slot(*slot);
+        fs.info = info;
+        fs.receivedMonoNs = now;
+        ++cams[c.k].frames;
+        if (c.fmt.live) {
+            if (const auto evicted = out.pushEvictOldest(*slot)) {
+                pool.release(*evicted);
+                ++cams[c.k].droppedEvicted;
+            }
+            return;
+        }
+        while (!out.tryPush(*slot)) {
+            if (!running.load()) {
+                pool.release(*slot);
+                return;
+            }
+            std::this_thread::sleep_for(std::chrono::milliseconds(1));
+        }
+    }
+
+    // Said once per cause (a camera sending broken frames would flood the log), the rest at
+    // debug; every one is counted (errorFrames).
+    void logSkipped(CaptureState& c) {
+        if (newSkipCause(c.skipCauses, c.detail))
+            log->warn(
+                "{}: frame skipped, counted as an error frame: {} (further frames skipped for this cause are "
+                "logged at debug level)",
+                c.src->name(), c.detail);
+        else
+            log->debug("{}: frame skipped: {}", c.src->name(), c.detail);
+    }
+
+    // One grab and what follows from its status; false at the end of a recording.
+    bool grabOnce(CaptureState& c) {
+        io::FrameSource& src = *c.src;
+        FramePool& pool = *pools[c.k];
+        std::optional<int> slot = pool.acquire();
+        if (!slot && !c.fmt.live) {  // a replay can wait for a buffer
+            std::this_thread::sleep_for(std::chrono::milliseconds(1));
+            return true;
+        }
+        io::FrameInfo info;
+        const io::GrabStatus st =
+            src.grab(slot ? pool.slot(*slot).image : c.scratch, info, c.grabTimeoutMs, c.detail);
+        const io::FrameSourceCounters sc = src.counters();
+        cams[c.k].droppedBySource.store(sc.droppedFrames);
+        cams[c.k].errorFrames.store(sc.errorFrames);
+        if (st != io::GrabStatus::Frame && slot) pool.release(*slot);
+        switch (st) {
+            case io::GrabStatus::Frame:
+                handOn(c, slot, info);
+                break;
+            case io::GrabStatus::Timeout:
+                if (c.fmt.live && monoNowNs() - c.lastFrameNs > c.stallNs) {
+                    char why[96];
+                    std::snprintf(why, sizeof why, "no frame for %.1f s",
+                                  (monoNowNs() - c.lastFrameNs) * 1e-9);
+                    cameraDown(c.k, why);
+                    c.nextOpenNs = monoNowNs() + c.backoffMs * 1'000'000LL;
+                }
+                break;
+            case io::GrabStatus::Skipped:
+                logSkipped(c);
+                break;
+            case io::GrabStatus::Lost:
+                cameraDown(c.k, c.detail.empty() ? "the device is gone" : c.detail);
+                c.nextOpenNs = monoNowNs() + c.backoffMs * 1'000'000LL;
+                break;
+            case io::GrabStatus::End:
+                log->info("{}: end of the recording", src.name());
+                cams[c.k].ended.store(true);
+                pairWaker.notify();
+                return false;
+        }
+        return true;
+    }
+
+    void capture(int k) {
+        const StageThread me = k == 0 ? StageThread::CaptureLeft : StageThread::CaptureRight;
+        CaptureState c = captureState(k);
         while (running.load()) {
             beat(me);
-            if (!src.isOpen()) {
-                const std::int64_t now = monoNowNs();
-                if (now < nextOpenNs) {
-                    sleepUnlessStopped(
-                        std::min<std::int64_t>(nextOpenNs - now, opt.waitTimeoutMs * 1'000'000LL));
-                    continue;
-                }
-                const std::string err = src.open();
-                if (!err.empty()) {
-                    // Said once per outage, not once per retry.
-                    if (!failingToOpen)
-                        log->warn("{} cannot be opened: {}; retrying every {} to {} s", src.name(), err,
-                                  opt.reconnectMinMs / 1000.0, opt.reconnectMaxMs / 1000.0);
-                    failingToOpen = true;
-                    setProblem(k, err);
-                    cams[k].up.store(false);
-                    cams[k].down.store(true);
-                    nextOpenNs = monoNowNs() + backoffMs * 1'000'000LL;
-                    backoffMs = std::min<std::int64_t>(2 * backoffMs, opt.reconnectMaxMs);
-                    continue;
-                }
-                if (everOpened) {
-                    ++cams[k].reconnects;
-                    log->info("{} is back", src.name());
-                } else {
-                    log->info("{} streaming {}x{} {} at {:.1f} Hz", src.name(), fmt.size.width,
-                              fmt.size.height, fmt.type == CV_16UC1 ? "16-bit" : "8-bit", fmt.nominalFps);
-                }
-                everOpened = true;
-                failingToOpen = false;
-                backoffMs = opt.reconnectMinMs;
-                lastFrameNs = monoNowNs();
-                cams[k].down.store(false);
-                cams[k].up.store(true);
-                setProblem(k, "");
-            }
-            std::optional<int> slot = pool.acquire();
-            if (!slot && !fmt.live) {  // a replay can wait for a buffer
-                std::this_thread::sleep_for(std::chrono::milliseconds(1));
-                continue;
-            }
-            cv::Mat& target = slot ? pool.slot(*slot).image : scratch;
-            io::FrameInfo info;
-            const io::GrabStatus st = src.grab(target, info, grabTimeoutMs, detail);
-            const io::FrameSourceCounters sc = src.counters();
-            cams[k].droppedBySource.store(sc.droppedFrames);
-            cams[k].errorFrames.store(sc.errorFrames);
-            if (st != io::GrabStatus::Frame && slot) pool.release(*slot);
-            switch (st) {
-                case io::GrabStatus::Frame: {
-                    const std::int64_t now = monoNowNs();
-                    lastFrameNs = now;
-                    if (!slot) {
-                        ++cams[k].droppedNoBuffer;
-                        break;
-                    }
-                    FrameSlot& fs = pool.slot(*slot);
-                    fs.info = info;
-                    fs.receivedMonoNs = now;
-                    ++cams[k].frames;
-                    if (fmt.live) {
-                        if (const auto evicted = out.pushEvictOldest(*slot)) {
-                            pool.release(*evicted);
-                            ++cams[k].droppedEvicted;
-                        }
-                    } else {
-                        while (!out.tryPush(*slot)) {
-                            if (!running.load()) {
-                                pool.release(*slot);
-                                break;
-                            }
-                            std::this_thread::sleep_for(std::chrono::milliseconds(1));
-                        }
-                    }
-                    break;
-                }
-                case io::GrabStatus::Timeout:
-                    if (fmt.live && monoNowNs() - lastFrameNs > stallNs) {
-                        char why[96];
-                        std::snprintf(why, sizeof why, "no frame for %.1f s",
-                                      (monoNowNs() - lastFrameNs) * 1e-9);
-                        cameraDown(k, why);
-                        nextOpenNs = monoNowNs() + backoffMs * 1'000'000LL;
-                    }
-                    break;
-                case io::GrabStatus::Skipped:
-                    // Said once per cause (a camera sending broken frames would flood the log), the
-                    // rest at debug; every one is counted (errorFrames).
-                    if (newSkipCause(skipCauses, detail))
-                        log->warn(
-                            "{}: frame skipped, counted as an error frame: {} (further frames skipped for "
-                            "this "
-                            "cause are logged at debug level)",
-                            src.name(), detail);
-                    else
-                        log->debug("{}: frame skipped: {}", src.name(), detail);
-                    break;
-                case io::GrabStatus::Lost:
-                    cameraDown(k, detail.empty() ? "the device is gone" : detail);
-                    nextOpenNs = monoNowNs() + backoffMs * 1'000'000LL;
-                    break;
-                case io::GrabStatus::End:
-                    log->info("{}: end of the recording", src.name());
-                    cams[k].ended.store(true);
-                    pairWaker.notify();
-                    if (src.isOpen()) src.close();
-                    return;
-            }
+            if (!c.src->isOpen() && !openWhenDue(c)) continue;
+            if (!grabOnce(c)) break;
         }
-        if (src.isOpen()) src.close();
+        if (c.src->isOpen()) c.src->close();
     }
 
     // ---- pair ----------------------------------------------------------------------------------
