@@ -103,7 +103,6 @@ constexpr LiveSection kLiveSections[] = {
     {"bar_statistics.",
      [](config::Config& r, const config::Config& n) { r.barStatistics = n.barStatistics; }},
     {"logging.", [](config::Config& r, const config::Config& n) { r.logging = n.logging; }},
-    {"service.", [](config::Config& r, const config::Config& n) { r.service = n.service; }},
 };
 
 bool isLive(const std::string& key) {
@@ -421,8 +420,6 @@ std::string Service::reload() {
     const config::ConfigResult r = config::loadConfigFile(path);
     if (!r.ok()) return r.error;
     const config::Config next = overrides_.apply(*r.config);
-    if (!io::setLogLevel(next.logging.level))
-        return "logging.level '" + next.logging.level + "' is not a level";
     const std::vector<std::string> changed = config::changedKeys(cfg_, next);
     if (changed.empty()) {
         log_->info("SIGHUP: {} re-read, nothing changed", io::printable(path));
@@ -430,12 +427,17 @@ std::string Service::reload() {
     }
     config::Config effective = cfg_;
     for (const LiveSection& s : kLiveSections) s.takeOver(effective, next);
+    // Everything that can refuse the reload first, so that a refused one changes nothing.
+    std::shared_ptr<const measure::MeasurementEngine> engine;
     if (std::any_of(changed.begin(), changed.end(),
                     [](const std::string& k) { return k.rfind("measurement.", 0) == 0; })) {
         cli::EngineResult built = cli::makeEngine(effective, calibration_);
         if (!built.engine) return built.error.text;
-        pipe_->setEngine(std::move(built.engine));
+        engine = std::move(built.engine);
     }
+    if (!io::setLogLevel(effective.logging.level))
+        return "logging.level '" + effective.logging.level + "' is not a level";
+    if (engine) pipe_->setEngine(std::move(engine));
     plc_->setRules(toAlarmOptions(effective), toBarOptions(effective));
     const bool defaultsChanged = std::any_of(changed.begin(), changed.end(), isSetpointDefault);
     const bool plcHolds = defaultsChanged && plc_->setDefaults(configSetpoints(effective)) ==

@@ -537,8 +537,8 @@ TEST_F(Daemon, ReloadAppliesAGoodFileRefusesABadOneAndSurvivesAHundred) {
     testsupport::NotifyListener listener;
     const std::string cfg = writeDaemonConfig(dir_ + "/reload.yaml", dir_);
     const std::string err = dir_ + "/reload.err";
-    DaemonChild d(replayDaemonArgs(dir_, freeLoopbackPort(), cfg),
-                  {"NOTIFY_SOCKET=" + listener.notifySocket()}, err);
+    const int port = freeLoopbackPort();
+    DaemonChild d(replayDaemonArgs(dir_, port, cfg), {"NOTIFY_SOCKET=" + listener.notifySocket()}, err);
     std::size_t at = 0;
     ASSERT_TRUE(listener.waitFor("READY=1", std::chrono::seconds(120), 0, &at)) << readText(err);
 
@@ -562,6 +562,17 @@ TEST_F(Daemon, ReloadAppliesAGoodFileRefusesABadOneAndSurvivesAHundred) {
     EXPECT_NE(refused->value("STATUS")->find("virtual_board_count"), std::string::npos)
         << *refused->value("STATUS");
     EXPECT_TRUE(d.running());
+
+    // A file that parses but whose engine cannot be built is refused as a whole: its log level is
+    // not taken either (a Modbus connection, logged at debug level, stays unlogged).
+    writeDaemonConfig(cfg, dir_,
+                      "logging: {level: debug}\nmeasurement: {srf_model_file: /nonexistent/m.yml.gz}\n");
+    d.signal(SIGHUP);
+    ASSERT_TRUE(listener.waitFor("STATUS=reload refused", std::chrono::seconds(30), at + 1, &at))
+        << readText(err);
+    ::close(testsupport::connectLoopback(port));
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    EXPECT_EQ(readText(err).find(" connected ("), std::string::npos) << readText(err);
 
     writeDaemonConfig(cfg, dir_, "measurement: {min_abs_qr_percent: 30}\n");
     for (int i = 0; i < 100; ++i) {
