@@ -265,9 +265,10 @@ class Loader {
             return true;
         }
         if (f.type == ValueType::Choice) {
-            if (std::find(f.choices.begin(), f.choices.end(), text) == f.choices.end())
+            const auto it = std::find(f.choices.begin(), f.choices.end(), text);
+            if (it == f.choices.end())
                 return fail(valueAt, f.path, quoteValue(text) + " is not " + formatRange(f));
-            *std::get<std::string*>(ref) = text;
+            std::get<ChoiceRef>(ref).set(static_cast<int>(it - f.choices.begin()));
             return true;
         }
         // Plain scalars carry the tag "?"; quoted and block scalars "!", and !!str its full tag.
@@ -298,8 +299,8 @@ class Loader {
             if (!inRange(f, number))
                 return fail(valueAt, f.path, quoteValue(text) + " is outside " + formatRange(f));
             std::visit(
-                [integer](auto* target) {
-                    using T = std::remove_pointer_t<decltype(target)>;
+                [integer](const auto& target) {
+                    using T = std::remove_pointer_t<std::decay_t<decltype(target)>>;
                     if constexpr (std::is_integral_v<T>) *target = static_cast<T>(integer);
                 },
                 ref);
@@ -388,8 +389,7 @@ ConfigResult loadConfigOrDefaults(const std::string& path) {
 measure::MeasureOptions measureOptions(const Config& c) {
     measure::MeasureOptions o;
     const MeasurementConfig& m = c.measurement;
-    o.boardInterpolation = m.boardInterpolation == "image" ? measure::BoardInterpolation::Image
-                                                           : measure::BoardInterpolation::Exact;
+    o.boardInterpolation = m.boardInterpolation;
     o.virtualBoards = m.virtualBoardCount;
     o.testBandHalfPx = m.testBandHalfPx;
     o.measureHalfLengthMm = m.measureHalfLengthMm;
@@ -402,7 +402,7 @@ measure::MeasureOptions measureOptions(const Config& c) {
     o.maxResidualMm = m.maxResidualMm;
     o.maxRadiusSensitivity = m.maxRadiusSensitivity;
     o.minAbsQr = m.minAbsQrPercent;
-    o.planar = m.planarMode == "on";
+    o.planar = m.planarMode == PlanarMode::On;
     for (Side s : {Side::Left, Side::Right}) o.gamma[sideIndex(s)] = c.camera(s).responseGamma;
     return o;
 }
@@ -419,11 +419,14 @@ bool operator==(const Config& a, const Config& b) {
         }
         for (const FieldInfo& f : s.fields) {
             const bool same = std::visit(
-                [](auto* p, auto* q) {
-                    if constexpr (std::is_same_v<decltype(p), decltype(q)>) {
-                        return *p == *q;
-                    } else {
+                [](const auto& p, const auto& q) {
+                    using P = std::decay_t<decltype(p)>;
+                    if constexpr (!std::is_same_v<P, std::decay_t<decltype(q)>>) {
                         return false;
+                    } else if constexpr (std::is_same_v<P, ChoiceRef>) {
+                        return p.get() == q.get();
+                    } else {
+                        return *p == *q;
                     }
                 },
                 f.bind(x), f.bind(y));

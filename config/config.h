@@ -4,18 +4,129 @@
 #include <array>
 #include <memory>
 #include <optional>
+#include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "core/camera.h"
 #include "core/measure/measure.h"
 #include "core/scene_spec.h"
 #include "core/side.h"
+#include "io/modbus_words.h"  // io::WordOrder only (header, no link): plc.word_order_mode is one
 
 namespace hotgauge::config {
 
 // The only file layout this build reads; a file must say so with `version: 1`.
 inline constexpr int kConfigVersion = 1;
+
+// A choice key holds an enum once the file is read; its YAML spellings are one table per enum,
+// `choiceNames(E)`, listing every value in the order the schema (and its "one of ..." error) names
+// them. Keying the table by value, not by position, lets a module's enum keep its own order.
+template <class E>
+struct ChoiceName {
+    E value;
+    const char* name;
+};
+
+enum class StateDirMode { Required, Optional };
+inline std::span<const ChoiceName<StateDirMode>> choiceNames(StateDirMode) {
+    static constexpr ChoiceName<StateDirMode> kNames[] = {{StateDirMode::Required, "required"},
+                                                          {StateDirMode::Optional, "optional"}};
+    return kNames;
+}
+
+// The V4L2 fourccs a live camera may ask for.
+enum class PixelFormat { Grey, Y16, Yuyv, Mjpg };
+inline std::span<const ChoiceName<PixelFormat>> choiceNames(PixelFormat) {
+    static constexpr ChoiceName<PixelFormat> kNames[] = {{PixelFormat::Grey, "GREY"},
+                                                         {PixelFormat::Y16, "Y16"},
+                                                         {PixelFormat::Yuyv, "YUYV"},
+                                                         {PixelFormat::Mjpg, "MJPG"}};
+    return kNames;
+}
+
+enum class CameraMode { V4l2, Replay, Synthetic };
+inline std::span<const ChoiceName<CameraMode>> choiceNames(CameraMode) {
+    static constexpr ChoiceName<CameraMode> kNames[] = {
+        {CameraMode::V4l2, "v4l2"}, {CameraMode::Replay, "replay"}, {CameraMode::Synthetic, "synthetic"}};
+    return kNames;
+}
+
+enum class ReplayLoop { Once, Loop };
+inline std::span<const ChoiceName<ReplayLoop>> choiceNames(ReplayLoop) {
+    static constexpr ChoiceName<ReplayLoop> kNames[] = {{ReplayLoop::Once, "once"},
+                                                        {ReplayLoop::Loop, "loop"}};
+    return kNames;
+}
+
+enum class ReplayPace { Recorded, Max };
+inline std::span<const ChoiceName<ReplayPace>> choiceNames(ReplayPace) {
+    static constexpr ChoiceName<ReplayPace> kNames[] = {{ReplayPace::Recorded, "recorded"},
+                                                        {ReplayPace::Max, "max"}};
+    return kNames;
+}
+
+enum class ReplayDecode { Each, Preload };
+inline std::span<const ChoiceName<ReplayDecode>> choiceNames(ReplayDecode) {
+    static constexpr ChoiceName<ReplayDecode> kNames[] = {{ReplayDecode::Each, "each"},
+                                                          {ReplayDecode::Preload, "preload"}};
+    return kNames;
+}
+
+inline std::span<const ChoiceName<io::WordOrder>> choiceNames(io::WordOrder) {
+    static constexpr ChoiceName<io::WordOrder> kNames[] = {{io::WordOrder::ABCD, "ABCD"},
+                                                           {io::WordOrder::CDAB, "CDAB"},
+                                                           {io::WordOrder::BADC, "BADC"},
+                                                           {io::WordOrder::DCBA, "DCBA"}};
+    return kNames;
+}
+
+enum class AlarmLatch { Unlatched, Latched };
+inline std::span<const ChoiceName<AlarmLatch>> choiceNames(AlarmLatch) {
+    static constexpr ChoiceName<AlarmLatch> kNames[] = {{AlarmLatch::Unlatched, "unlatched"},
+                                                        {AlarmLatch::Latched, "latched"}};
+    return kNames;
+}
+
+inline std::span<const ChoiceName<measure::BoardInterpolation>> choiceNames(measure::BoardInterpolation) {
+    static constexpr ChoiceName<measure::BoardInterpolation> kNames[] = {
+        {measure::BoardInterpolation::Exact, "exact"}, {measure::BoardInterpolation::Image, "image"}};
+    return kNames;
+}
+
+enum class PlanarMode { On, Off };
+inline std::span<const ChoiceName<PlanarMode>> choiceNames(PlanarMode) {
+    static constexpr ChoiceName<PlanarMode> kNames[] = {{PlanarMode::On, "on"}, {PlanarMode::Off, "off"}};
+    return kNames;
+}
+
+// spdlog's levels under the names io::setLogLevel takes.
+enum class LogLevel { Trace, Debug, Info, Warn, Error, Critical, Off };
+inline std::span<const ChoiceName<LogLevel>> choiceNames(LogLevel) {
+    static constexpr ChoiceName<LogLevel> kNames[] = {
+        {LogLevel::Trace, "trace"}, {LogLevel::Debug, "debug"}, {LogLevel::Info, "info"},
+        {LogLevel::Warn, "warn"},   {LogLevel::Error, "error"}, {LogLevel::Critical, "critical"},
+        {LogLevel::Off, "off"}};
+    return kNames;
+}
+
+// After every table: unqualified lookup, not ADL, finds the tables of io:: and measure:: enums.
+// The YAML spelling of a choice value ("?" for one missing from its table, a bug).
+template <class E>
+[[nodiscard]] const char* choiceName(E value) {
+    for (const ChoiceName<E>& c : choiceNames(value))
+        if (c.value == value) return c.name;
+    return "?";
+}
+
+// The value spelled `text`, exactly as the schema accepts it; nullopt for anything else.
+template <class E>
+[[nodiscard]] std::optional<E> parseChoice(std::string_view text) {
+    for (const ChoiceName<E>& c : choiceNames(E{}))
+        if (text == c.name) return c.value;
+    return std::nullopt;
+}
 
 // The measuring station as built: the calibration board and the two heights it is laid at.
 struct StationConfig {
@@ -32,9 +143,9 @@ struct StationConfig {
     // Where the daemon keeps what it learns (the PLC's setpoints): "" = $STATE_DIRECTORY (set by
     // systemd's StateDirectory=) or /var/lib/hotgauge.
     std::string stateDir;
-    // "required": hotgauged does not start (exit 73) when the state dir cannot be written;
-    // "optional": it starts, says so, and the PLC's setpoints apply without being kept.
-    std::string stateDirMode = "required";
+    // Required: hotgauged does not start (exit 73) when the state dir cannot be written;
+    // Optional: it starts, says so, and the PLC's setpoints apply without being kept.
+    StateDirMode stateDirMode = StateDirMode::Required;
 };
 
 // One real camera. A zero size means "take it from the images"; intrinsics, when given, override
@@ -45,12 +156,12 @@ struct CameraConfig {
     double responseGamma = 1.0;  // 1 = linear machine-vision camera; a consumer camera ~2.2
     std::optional<Intrinsics> intrinsics;
     // The live camera (source.camera_mode v4l2).
-    std::string devicePath;            // "/dev/video0" (left), "/dev/video1" (right) by default
-    std::string pixelFormat = "GREY";  // V4L2 fourcc: GREY, Y16, YUYV, MJPG
-    double frameRateHz = 0.0;          // 0 = the driver's
-    double exposureUs = 0.0;           // 0 = leave the driver's
-    int gain = -1;                     // driver units; -1 = leave the driver's
-    int bufferCount = 4;               // mmap buffers queued to the driver
+    std::string devicePath;                       // "/dev/video0" (left), "/dev/video1" (right) by default
+    PixelFormat pixelFormat = PixelFormat::Grey;  // V4L2 fourcc
+    double frameRateHz = 0.0;                     // 0 = the driver's
+    double exposureUs = 0.0;                      // 0 = leave the driver's
+    int gain = -1;                                // driver units; -1 = leave the driver's
+    int bufferCount = 4;                          // mmap buffers queued to the driver
 };
 
 [[nodiscard]] inline CameraConfig cameraOnDevice(std::string devicePath) {
@@ -61,20 +172,20 @@ struct CameraConfig {
 
 // Where the daemon's frames come from.
 struct SourceConfig {
-    std::string mode =
-        "synthetic";        // "v4l2" (cameras.*), "replay" (a recording), "synthetic" (rendered live)
+    // V4l2 (cameras.*), Replay (a recording), Synthetic (rendered live)
+    CameraMode mode = CameraMode::Synthetic;
     std::string replayDir;  // recording folder (docs/formats.md) for mode replay
-    std::string replayLoop = "once";      // "once" or "loop"
-    std::string replayPace = "recorded";  // "recorded" (its own timestamps) or "max" (as fast as measured)
-    std::string replayDecode =
-        "each";  // "each" frame as it is replayed, or "preload" all into memory at start
+    ReplayLoop replayLoop = ReplayLoop::Once;
+    ReplayPace replayPace =
+        ReplayPace::Recorded;  // Recorded (its own timestamps) or Max (as fast as measured)
+    ReplayDecode replayDecode = ReplayDecode::Each;  // Each frame as it is replayed, or Preload all at start
 };
 
 // The PLC interface (docs/registers.md).
 struct PlcConfig {
     std::string listenAddress = "127.0.0.1:1502";  // Modbus TCP server "ADDR:PORT"; "" = no server
     int unitId = 1;
-    std::string wordOrder = "ABCD";  // of every 32-bit value: ABCD (high word first), CDAB, BADC, DCBA
+    io::WordOrder wordOrder = io::WordOrder::ABCD;  // of every 32-bit value
     int maxClients = 16;
     double idleTimeoutS = 60.0;
     std::string pushAddress;  // "HOST:PORT" of a PLC whose holding registers get the block; "" = off
@@ -92,7 +203,7 @@ struct ToleranceConfig {
     int productId = 0;
     int debounceCount = 3;
     double hysteresisFraction = 0.1;
-    std::string latch = "unlatched";  // "latched": alarms stay until acknowledged (register 109)
+    AlarmLatch latch = AlarmLatch::Unlatched;  // Latched: alarms stay until acknowledged (register 109)
 };
 
 struct BarStatisticsConfig {
@@ -119,7 +230,7 @@ struct OutputConfig {
 
 // How a frame pair is measured (core/measure). Defaults are the engine's own.
 struct MeasurementConfig {
-    std::string boardInterpolation = "exact";  // "exact" (3-D pose) or "image" (the paper's eq. 2)
+    measure::BoardInterpolation boardInterpolation = measure::BoardInterpolation::Exact;
     int virtualBoardCount = measure::MeasureOptions{}.virtualBoards;
     double testBandHalfPx = measure::MeasureOptions{}.testBandHalfPx;
     double measureHalfLengthMm = measure::MeasureOptions{}.measureHalfLengthMm;
@@ -133,7 +244,7 @@ struct MeasurementConfig {
     double maxRadiusSensitivity = measure::MeasureOptions{}.maxRadiusSensitivity;
     double minAbsQrPercent = measure::MeasureOptions{}.minAbsQr;
     std::string srfModelFile;  // structured-forest model for the fused band's edges; "" = model-fitted edges
-    std::string planarMode = "on";  // "off": no planar branch (no planar diameter, no Q_R in the CSV)
+    PlanarMode planarMode = PlanarMode::On;  // Off: no planar branch (no planar diameter, no Q_R in the CSV)
 };
 
 struct PairingConfig {
@@ -142,7 +253,7 @@ struct PairingConfig {
 };
 
 struct LoggingConfig {
-    std::string level = "info";  // spdlog level name: trace, debug, info, warn, error, critical, off
+    LogLevel level = LogLevel::Info;
 };
 
 struct Config {

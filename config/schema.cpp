@@ -12,8 +12,22 @@ namespace {
 // Wide enough for any plant coordinate yet small enough to catch a value in the wrong unit.
 constexpr double kWorldMm = 100000.0;
 
+// A choice key's enum member, its type erased: what reaches it and its names (see choice()).
 template <class S>
-using Member = std::variant<double S::*, int S::*, std::int64_t S::*, std::uint64_t S::*, std::string S::*>;
+struct ChoiceMember {
+    std::function<ChoiceRef(S&)> bind;
+    const std::vector<std::string>* names;
+};
+
+// A row's member when the key is a choice: `choice(&SourceConfig::mode)`.
+template <class S, class E>
+ChoiceMember<S> choice(E S::*member) {
+    return {[member](S& s) { return choiceRef(s.*member); }, &choiceSpellings<E>()};
+}
+
+template <class S>
+using Member = std::variant<double S::*, int S::*, std::int64_t S::*, std::uint64_t S::*, std::string S::*,
+                            ChoiceMember<S>>;
 
 // One row of a section table.
 template <class S>
@@ -24,7 +38,6 @@ struct Key {
     Range range;
     const char* description;
     bool required = false;
-    std::vector<std::string> choices = {};
 };
 
 Range closed(double min, double max) { return {min, max, false, false}; }
@@ -37,6 +50,8 @@ ValueType valueTypeOf(const Member<S>& member) {
         case 0:
             return ValueType::Real;
         case 4:
+            return ValueType::Text;
+        case 5:
             return ValueType::Choice;
         default:
             return ValueType::Integer;
@@ -53,16 +68,23 @@ std::vector<FieldInfo> makeFields(const std::string& sectionPath, Locate locate,
         f.key = k.key;
         f.path = sectionPath.empty() ? f.key : sectionPath + "." + f.key;
         f.type = valueTypeOf(k.member);
-        if (f.type == ValueType::Choice && k.choices.empty()) f.type = ValueType::Text;
         f.unit = k.unit;
         f.range = k.range;
-        f.choices = k.choices;
+        if (const auto* c = std::get_if<ChoiceMember<S>>(&k.member)) f.choices = *c->names;
         f.required = k.required;
         f.description = k.description;
         const Member<S> member = k.member;
         f.bind = [locate, member](Config& c) -> ValueRef {
             S& s = locate(c);
-            return std::visit([&s](auto m) -> ValueRef { return &(s.*m); }, member);
+            return std::visit(
+                [&s](const auto& m) -> ValueRef {
+                    if constexpr (std::is_same_v<std::decay_t<decltype(m)>, ChoiceMember<S>>) {
+                        return m.bind(s);
+                    } else {
+                        return &(s.*m);
+                    }
+                },
+                member);
         };
         fields.push_back(std::move(f));
     }
@@ -147,12 +169,10 @@ const std::vector<Key<CameraConfig>> kCameraKeys = {
      "the camera's response curve, undone before any edge model: 1 = linear, ~2.2 = consumer camera"},
     {"device_path", &CameraConfig::devicePath, "", {}, "V4L2 device node (source.camera_mode v4l2)"},
     {"pixel_format_mode",
-     &CameraConfig::pixelFormat,
+     choice(&CameraConfig::pixelFormat),
      "",
      {},
-     "V4L2 pixel format asked for; a driver granting another is refused",
-     false,
-     {"GREY", "Y16", "YUYV", "MJPG"}},
+     "V4L2 pixel format asked for; a driver granting another is refused"},
     {"frame_rate_hz", &CameraConfig::frameRateHz, "Hz", closed(0, 1000),
      "frame rate asked for; 0 = the driver's"},
     {"exposure_us", &CameraConfig::exposureUs, "us", closed(0, 1.0e7),
@@ -214,14 +234,12 @@ std::vector<SectionInfo> buildSections() {
              "where the PLC's setpoints are kept over restarts; empty = $STATE_DIRECTORY or "
              "/var/lib/hotgauge"},
             {"state_dir_mode",
-             &StationConfig::stateDirMode,
+             choice(&StationConfig::stateDirMode),
              "",
              {},
              "required = hotgauged exits 73 at start when the state dir cannot be written; optional = it "
              "starts with "
-             "status bit 10 set and the PLC's setpoints apply without being kept over a restart",
-             false,
-             {"required", "optional"}},
+             "status bit 10 set and the PLC's setpoints apply without being kept over a restart"},
         }));
     s.push_back(makeSection<BoardSpec>(
         "station.board",
@@ -396,13 +414,11 @@ std::vector<SectionInfo> buildSections() {
         [](Config& c) -> MeasurementConfig& { return c.measurement; },
         {
             {"board_interpolation_mode",
-             &MeasurementConfig::boardInterpolation,
+             choice(&MeasurementConfig::boardInterpolation),
              "",
              {},
              "virtual boards: exact = the board's 3-D pose interpolated; image = the paper's corner "
-             "interpolation",
-             false,
-             {"exact", "image"}},
+             "interpolation"},
             {"virtual_board_count", &MeasurementConfig::virtualBoardCount, "", closed(3, 1001),
              "virtual boards cached at start, from a little below the low board to a little above the high "
              "one"},
@@ -440,13 +456,11 @@ std::vector<SectionInfo> buildSections() {
              "missing or bad "
              "file stops start-up"},
             {"planar_mode",
-             &MeasurementConfig::planarMode,
+             choice(&MeasurementConfig::planarMode),
              "",
              {},
              "the paper's planar branch (registration, fusion, planar diameter and Q_R in the CSV), run "
-             "behind the registers on its own threads; off = the true diameter alone",
-             false,
-             {"on", "off"}},
+             "behind the registers on its own threads; off = the true diameter alone"},
         }));
     s.push_back(makeSection<PairingConfig>(
         "pairing", "Pairing the two cameras' frames by timestamp.",
@@ -462,42 +476,34 @@ std::vector<SectionInfo> buildSections() {
         [](Config& c) -> SourceConfig& { return c.source; },
         {
             {"camera_mode",
-             &SourceConfig::mode,
+             choice(&SourceConfig::mode),
              "",
              {},
              "v4l2 = the live cameras of cameras.*; replay = a recording; synthetic = the scene of "
-             "synthetic.* rendered live",
-             false,
-             {"v4l2", "replay", "synthetic"}},
+             "synthetic.* rendered live"},
             {"replay_dir",
              &SourceConfig::replayDir,
              "",
              {},
              "recording folder replayed in replay mode (docs/formats.md)"},
             {"replay_loop_mode",
-             &SourceConfig::replayLoop,
+             choice(&SourceConfig::replayLoop),
              "",
              {},
-             "once = stop at its end; loop = start again",
-             false,
-             {"once", "loop"}},
+             "once = stop at its end; loop = start again"},
             {"replay_pace_mode",
-             &SourceConfig::replayPace,
+             choice(&SourceConfig::replayPace),
              "",
              {},
              "recorded = at its timestamps, dropping what cannot be measured; max = every pair, as fast as "
-             "measured",
-             false,
-             {"recorded", "max"}},
+             "measured"},
             {"replay_decode_mode",
-             &SourceConfig::replayDecode,
+             choice(&SourceConfig::replayDecode),
              "",
              {},
              "each = decode every frame as it is replayed; preload = decode them all into memory at start (a "
              "2.7K "
-             "PNG takes longer to decode than a frame period)",
-             false,
-             {"each", "preload"}},
+             "PNG takes longer to decode than a frame period)"},
         }));
     s.push_back(makeSection<PlcConfig>(
         "plc", "The PLC interface: Modbus TCP server and client push (docs/registers.md).",
@@ -513,12 +519,10 @@ std::vector<SectionInfo> buildSections() {
              "Modbus unit id answered (and 0xFF, the TCP guide's non-significant value); requests for others "
              "are ignored"},
             {"word_order_mode",
-             &PlcConfig::wordOrder,
+             choice(&PlcConfig::wordOrder),
              "",
              {},
-             "order of the two registers and their bytes in every 32-bit value; ABCD = high word first",
-             false,
-             {"ABCD", "CDAB", "BADC", "DCBA"}},
+             "order of the two registers and their bytes in every 32-bit value; ABCD = high word first"},
             {"max_client_count", &PlcConfig::maxClients, "", closed(1, 256),
              "concurrent Modbus connections; at the cap the one idle longest gives way"},
             {"idle_timeout_s", &PlcConfig::idleTimeoutS, "s", closed(1, 86400),
@@ -553,12 +557,10 @@ std::vector<SectionInfo> buildSections() {
             {"hysteresis_fraction", &ToleranceConfig::hysteresisFraction, "", closed(0, 1),
              "of the tolerance: how far inside its limit a measurement must be to clear an alarm"},
             {"latch_mode",
-             &ToleranceConfig::latch,
+             choice(&ToleranceConfig::latch),
              "",
              {},
-             "latched = alarms stay until acknowledged (register 109); unlatched = they clear by themselves",
-             false,
-             {"unlatched", "latched"}},
+             "latched = alarms stay until acknowledged (register 109); unlatched = they clear by themselves"},
         }));
     s.push_back(makeSection<BarStatisticsConfig>(
         "bar_statistics", "Statistics of each bar going through (registers 12-18).",
@@ -598,13 +600,7 @@ std::vector<SectionInfo> buildSections() {
     s.push_back(makeSection<LoggingConfig>(
         "logging", "Log output.", [](Config& c) -> LoggingConfig& { return c.logging; },
         {
-            {"level",
-             &LoggingConfig::level,
-             "",
-             {},
-             "least severe message written",
-             false,
-             {"trace", "debug", "info", "warn", "error", "critical", "off"}},
+            {"level", choice(&LoggingConfig::level), "", {}, "least severe message written"},
         }));
 
     // Children follow from the paths, so a new section cannot be forgotten by its parent.
@@ -743,7 +739,7 @@ std::vector<RuleInfo> buildRules() {
          }});
     r.push_back({"source.camera_mode v4l2 needs both cameras' width_px, height_px and distinct device_path.",
                  [](const Config& c) -> std::optional<Violation> {
-                     if (c.source.mode != "v4l2") return {};
+                     if (c.source.mode != CameraMode::V4l2) return {};
                      for (int k = 0; k < 2; ++k) {
                          const std::string cam = std::string("cameras.") + (k == 0 ? "left" : "right");
                          if (c.cameras[k].widthPx == 0 || c.cameras[k].heightPx == 0)
@@ -783,7 +779,7 @@ std::vector<RuleInfo> buildRules() {
                  }});
     r.push_back({"source.camera_mode replay needs source.replay_dir.",
                  [](const Config& c) -> std::optional<Violation> {
-                     if (c.source.mode != "replay" || !c.source.replayDir.empty()) return {};
+                     if (c.source.mode != CameraMode::Replay || !c.source.replayDir.empty()) return {};
                      return fail({"source.replay_dir", "source.camera_mode"},
                                  "replay mode needs the recording folder");
                  }});
@@ -830,9 +826,13 @@ std::string formatReal(double value) {
 
 std::string formatValue(const ValueRef& ref) {
     return std::visit(
-        [](auto* p) -> std::string {
-            using T = std::remove_pointer_t<decltype(p)>;
-            if constexpr (std::is_same_v<T, double>) {
+        [](const auto& p) -> std::string {
+            using T = std::remove_pointer_t<std::decay_t<decltype(p)>>;
+            if constexpr (std::is_same_v<T, ChoiceRef>) {
+                // The names are plain YAML scalars, as the tables spell them.
+                const int i = p.get();
+                return i < 0 ? "?" : (*p.names)[static_cast<size_t>(i)];
+            } else if constexpr (std::is_same_v<T, double>) {
                 return formatReal(*p);
             } else if constexpr (std::is_same_v<T, std::string>) {
                 // Names and paths read back as plain YAML scalars; anything else is quoted.

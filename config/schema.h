@@ -23,8 +23,38 @@ struct Range {
     bool maxOpen = false;
 };
 
+// A choice key's enum inside a Config, seen as the position of its value in `names` (the enum's
+// choiceNames table), so parsing, printing and comparing need not know the enum.
+struct ChoiceRef {
+    std::function<int()> get;
+    std::function<void(int)> set;
+    const std::vector<std::string>* names;
+};
+
 // Where one key's value lives inside a Config.
-using ValueRef = std::variant<double*, int*, std::int64_t*, std::uint64_t*, std::string*>;
+using ValueRef = std::variant<double*, int*, std::int64_t*, std::uint64_t*, std::string*, ChoiceRef>;
+
+// The spellings of choiceNames(E), in its order: a choice key's `choices`.
+template <class E>
+[[nodiscard]] const std::vector<std::string>& choiceSpellings() {
+    static const std::vector<std::string> names = [] {
+        std::vector<std::string> out;
+        for (const ChoiceName<E>& c : choiceNames(E{})) out.push_back(c.name);
+        return out;
+    }();
+    return names;
+}
+
+template <class E>
+[[nodiscard]] ChoiceRef choiceRef(E& value) {
+    auto table = choiceNames(E{});
+    return {[&value, table] {
+                for (size_t i = 0; i < table.size(); ++i)
+                    if (table[i].value == value) return static_cast<int>(i);
+                return -1;
+            },
+            [&value, table](int i) { value = table[static_cast<size_t>(i)].value; }, &choiceSpellings<E>()};
+}
 
 struct FieldInfo {
     std::string key;   // as written in YAML: "diameter_mm"
@@ -32,7 +62,7 @@ struct FieldInfo {
     ValueType type = ValueType::Real;
     std::string unit;                  // "mm", "px", ...; empty when dimensionless
     Range range;                       // for Real and Integer
-    std::vector<std::string> choices;  // for Choice (a string key without choices is Text)
+    std::vector<std::string> choices;  // for Choice: its enum's names, in their order
     bool required = false;
     std::string description;
     // The value inside `config`; the section must exist (see SectionInfo::create).

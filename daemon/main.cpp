@@ -55,7 +55,7 @@ int main(int argc, char** argv) {
     pipeline::tuneAllocatorForSteadyState();
     std::vector<std::string> args(argv + 1, argv + argc);
     if (const int rc = ap.parse(args); rc >= 0) return rc;
-    if (!o.pace.empty() && o.pace != "recorded" && o.pace != "max")
+    if (!o.pace.empty() && !config::parseChoice<config::ReplayPace>(o.pace))
         return ap.fail(cli::kExitUsage,
                        "--pace must be recorded or max, not '" + io::printable(o.pace) + "'");
 
@@ -70,9 +70,9 @@ int main(int argc, char** argv) {
         !daemon::splitHostPort(cfg.plc.listenAddress, modbusHost, modbusPort))
         return ap.fail(cli::kExitUsage,
                        "--modbus-bind must be ADDR:PORT, not '" + io::printable(cfg.plc.listenAddress) + "'");
-    if (!io::setLogLevel(cfg.logging.level))
-        return ap.fail(cli::kExitUsage,
-                       "--log-level: '" + io::printable(cfg.logging.level) + "' is not a level");
+    if (!o.logLevel.empty() && !config::parseChoice<config::LogLevel>(o.logLevel))
+        return ap.fail(cli::kExitUsage, "--log-level: '" + io::printable(o.logLevel) + "' is not a level");
+    (void)io::setLogLevel(config::choiceName(cfg.logging.level));  // each LogLevel name is spdlog's
     auto log = io::moduleLogger("daemon");
     setAssertionLinePrefix(io::errorLinePrefix());  // a bug's last line reaches the journal as an error
     if (!notifier.setupError().empty()) log->warn("{}", notifier.setupError());

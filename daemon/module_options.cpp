@@ -26,7 +26,7 @@ io::V4l2Settings toV4l2Settings(const config::Config& config, Side side) {
     v.side = side;
     v.widthPx = c.widthPx;
     v.heightPx = c.heightPx;
-    v.pixelFormat = c.pixelFormat;
+    v.pixelFormat = config::choiceName(c.pixelFormat);
     v.frameRateHz = c.frameRateHz;
     v.exposure100us = c.exposureUs > 0 ? static_cast<int>(c.exposureUs / 100.0 + 0.5) : -1;
     v.gain = c.gain;
@@ -37,9 +37,9 @@ io::V4l2Settings toV4l2Settings(const config::Config& config, Side side) {
 io::ReplayOptions toReplayOptions(const config::Config& c) {
     io::ReplayOptions ro;
     ro.dir = c.source.replayDir;
-    ro.loop = c.source.replayLoop == "loop";
-    ro.maxPace = c.source.replayPace == "max";
-    ro.preload = c.source.replayDecode == "preload";
+    ro.loop = c.source.replayLoop == config::ReplayLoop::Loop;
+    ro.maxPace = c.source.replayPace == config::ReplayPace::Max;
+    ro.preload = c.source.replayDecode == config::ReplayDecode::Preload;
     return ro;
 }
 
@@ -58,7 +58,8 @@ io::CsvAppenderOptions toCsvOptions(const config::Config& c) {
 }
 
 pipeline::AlarmOptions toAlarmOptions(const config::Config& c) {
-    return {c.tolerance.debounceCount, c.tolerance.hysteresisFraction, c.tolerance.latch == "latched"};
+    return {c.tolerance.debounceCount, c.tolerance.hysteresisFraction,
+            c.tolerance.latch == config::AlarmLatch::Latched};
 }
 
 pipeline::BarStatisticsOptions toBarOptions(const config::Config& c) {
@@ -68,10 +69,10 @@ pipeline::BarStatisticsOptions toBarOptions(const config::Config& c) {
 
 pipeline::PlcOptions toPlcOptions(const config::Config& c) {
     pipeline::PlcOptions o;
-    o.wordOrder = *io::parseWordOrder(c.plc.wordOrder);
+    o.wordOrder = c.plc.wordOrder;
     o.alarms = toAlarmOptions(c);
     o.bars = toBarOptions(c);
-    o.simulatedInput = c.source.mode != "v4l2";
+    o.simulatedInput = c.source.mode != config::CameraMode::V4l2;
     return o;
 }
 

@@ -137,10 +137,11 @@ std::function<void(pipeline::Pipeline&)> testStallHook() {
 
 config::Config Overrides::apply(config::Config c) const {
     if (!calibrationPath.empty()) c.station.calibrationFile = calibrationPath;
-    if (!replayDir.empty()) c.source.mode = "replay", c.source.replayDir = replayDir;
-    if (loop) c.source.replayLoop = "loop";
-    if (!pace.empty()) c.source.replayPace = pace;
-    if (!logLevel.empty()) c.logging.level = logLevel;
+    if (!replayDir.empty()) c.source.mode = config::CameraMode::Replay, c.source.replayDir = replayDir;
+    if (loop) c.source.replayLoop = config::ReplayLoop::Loop;
+    // main() refuses a --pace or --log-level that is not one of the names.
+    if (const auto p = config::parseChoice<config::ReplayPace>(pace)) c.source.replayPace = *p;
+    if (const auto l = config::parseChoice<config::LogLevel>(logLevel)) c.logging.level = *l;
     if (!csvPath.empty()) c.output.csvFile = csvPath;
     if (!modbusBind.empty()) c.plc.listenAddress = modbusBind;
     return c;
@@ -175,7 +176,7 @@ std::optional<Error> Service::prepareStateDir() {
     stateDir_ = stateDirOf(cfg_);
     setpointsPath_ = stateDir_ + "/setpoints.yaml";
     if (std::string err = io::checkWritableDirectory(stateDir_); !err.empty()) {
-        if (cfg_.station.stateDirMode == "required")
+        if (cfg_.station.stateDirMode == config::StateDirMode::Required)
             return Error{ErrorKind::CantCreate,
                          "the state dir for the PLC's setpoints: " + io::printable(err) +
                              " (station.state_dir_mode: optional runs without keeping them)"};
@@ -207,7 +208,7 @@ std::optional<Error> Service::loadCalibration() {
         log_->info("calibration {}", path);
         return {};
     }
-    if (cfg_.source.mode != "synthetic")
+    if (cfg_.source.mode != config::CameraMode::Synthetic)
         return Error{ErrorKind::Config,
                      "no calibration: give station.calibration_file or --calibration FILE"};
     log_->info(
@@ -224,7 +225,7 @@ std::optional<Error> Service::loadCalibration() {
 }
 
 std::optional<Error> Service::openSources() {
-    if (cfg_.source.mode == "replay") {
+    if (cfg_.source.mode == config::CameraMode::Replay) {
         const io::ReplayOptions ro = toReplayOptions(cfg_);
         if (ro.preload) log_->info("decoding the recording {} into memory", ro.dir);
         const bool named = !overrides_.replayDir.empty();
@@ -234,7 +235,7 @@ std::optional<Error> Service::openSources() {
                 ro.dir + ": no such recording folder (" + (named ? "--replay" : "source.replay_dir") + ")"};
         if (std::string err = io::openReplay(ro, sources_[0], sources_[1]); !err.empty())
             return Error{ErrorKind::Data, err};
-    } else if (cfg_.source.mode == "synthetic") {
+    } else if (cfg_.source.mode == config::CameraMode::Synthetic) {
         io::makeSyntheticSources(cfg_.synthetic, sources_[0], sources_[1]);
     } else {
         for (Side side : {Side::Left, Side::Right})
@@ -271,7 +272,7 @@ std::optional<Error> Service::startPlc() {
         // connections at info every 10 s: a connection storm cannot flood the journal.
         if (std::string err = server_->start(); !err.empty()) return Error{ErrorKind::Failure, err};
         log_->info("serving the registers on {} (unit {}, word order {})", cfg_.plc.listenAddress,
-                   cfg_.plc.unitId, cfg_.plc.wordOrder);
+                   cfg_.plc.unitId, config::choiceName(cfg_.plc.wordOrder));
     }
     plc_->startHeartbeat();
     if (cfg_.plc.pushAddress.empty()) return {};
@@ -303,7 +304,7 @@ std::optional<Error> Service::startPipeline() {
     cv::setNumThreads(1);
     pipe_ = std::make_unique<pipeline::Pipeline>(std::move(built.engine), std::move(sources_),
                                                  toPipelineOptions(cfg_), sinks);
-    log_->info("hotgauged {} measuring ({} cameras)", HOTGAUGE_VERSION, cfg_.source.mode);
+    log_->info("hotgauged {} measuring ({} cameras)", HOTGAUGE_VERSION, config::choiceName(cfg_.source.mode));
     pipe_->start();
     stallHook_ = testStallHook();
     return {};
@@ -421,8 +422,7 @@ std::string Service::reload() {
     const config::ConfigResult r = config::loadConfigFile(path);
     if (!r.ok()) return r.error;
     const config::Config next = overrides_.apply(*r.config);
-    if (!io::setLogLevel(next.logging.level))
-        return "logging.level '" + next.logging.level + "' is not a level";
+    (void)io::setLogLevel(config::choiceName(next.logging.level));  // each LogLevel name is spdlog's
     const std::vector<std::string> changed = config::changedKeys(cfg_, next);
     if (changed.empty()) {
         log_->info("SIGHUP: {} re-read, nothing changed", io::printable(path));

@@ -100,7 +100,7 @@ void checkStateDir(const config::Config& c, Findings& f) {
             why = dir + " does not exist and cannot be made in " + parent.string();
     }
     if (why.empty()) return;
-    if (c.station.stateDirMode == "required")
+    if (c.station.stateDirMode == config::StateDirMode::Required)
         f.problem("station.state_dir", why +
                                            ": hotgauged would exit 73 (station.state_dir_mode: optional runs "
                                            "without keeping the PLC's setpoints)");
@@ -120,7 +120,7 @@ void checkFiles(const config::Config& c, Findings& f) {
                       path + ": no such file (make it with 'hotgauge calibrate')");
         } else if (const config::CalibrationResult cal = config::loadCalibrationFile(path); !cal.ok()) {
             f.problem("station.calibration_file", cal.error);
-        } else if (c.source.mode == "v4l2") {
+        } else if (c.source.mode == config::CameraMode::V4l2) {
             for (Side side : {Side::Left, Side::Right}) {
                 const cv::Size want = cal.calibration->camera(side).intrinsics.imageSize;
                 const config::CameraConfig& cam = c.camera(side);
@@ -137,7 +137,7 @@ void checkFiles(const config::Config& c, Findings& f) {
         if (const std::optional<Error> err = io::configureEdgeMap(path, mo))
             f.problem("measurement.srf_model_file", err->text);
     }
-    if (c.source.mode == "replay" && !c.source.replayDir.empty()) {
+    if (c.source.mode == config::CameraMode::Replay && !c.source.replayDir.empty()) {
         io::FrameSourcePtr left, right;
         if (!fs::exists(c.source.replayDir, ec))
             f.problem("source.replay_dir", c.source.replayDir + ": no such folder");
@@ -192,9 +192,9 @@ int runCheckConfig(const std::vector<std::string>& args) {
     }
     const config::Config& c = *result.config;
     Findings f{file};
-    if (c.station.calibrationFile.empty() && c.source.mode != "synthetic")
+    if (c.station.calibrationFile.empty() && c.source.mode != config::CameraMode::Synthetic)
         f.problem("station.calibration_file",
-                  "empty, but camera_mode " + c.source.mode +
+                  std::string("empty, but camera_mode ") + config::choiceName(c.source.mode) +
                       " needs a calibration (hotgauged starts only with --calibration FILE)");
     checkListenAddress(c, !noFiles, unitDir, f);
     if (!noFiles) checkFiles(c, f);

@@ -108,7 +108,7 @@ TEST(GoodConfig, DefaultsAreTheSceneSpecDefaults) {
     EXPECT_EQ(c.synthetic.seed, scene.seed);
     EXPECT_EQ(c.synthetic.calibration.lowBoardZMm, scene.calibration.lowBoardZMm);
     EXPECT_EQ(c.synthetic.calibration.highBoardZMm, scene.calibration.highBoardZMm);
-    EXPECT_EQ(c.logging.level, "info");
+    EXPECT_EQ(c.logging.level, LogLevel::Info);
     for (const CameraConfig& cam : c.cameras) {
         EXPECT_EQ(cam.widthPx, 0);
         EXPECT_FALSE(cam.intrinsics.has_value());
@@ -184,7 +184,7 @@ TEST(GoodConfig, SettingsReachTheirFields) {
     EXPECT_EQ(c.synthetic.timing.frames, 10);
     EXPECT_EQ(c.synthetic.timing.dropProbability, 0.25);
     EXPECT_EQ(c.synthetic.timing.startNs, 123456789012345);
-    EXPECT_EQ(c.logging.level, "debug");
+    EXPECT_EQ(c.logging.level, LogLevel::Debug);
 }
 
 TEST(GoodConfig, EmptySectionMeansDefaults) {
@@ -245,7 +245,7 @@ TEST(RoundTrip, PrintedConfigWithIntrinsicsAndAwkwardNumbersLoadsBackEqual) {
     c.synthetic.bar.headStartMm = -9.87654321e11;
     c.synthetic.timing.startNs = 999999999999999999;
     c.synthetic.timing.dropProbability = 0.49999999999999994;
-    c.logging.level = "critical";
+    c.logging.level = LogLevel::Critical;
     const ConfigResult r = loadConfigString(renderConfigYaml(c), "printed.yaml");
     ASSERT_TRUE(r.ok()) << r.error;
     EXPECT_TRUE(*r.config == c);
@@ -264,9 +264,11 @@ TEST(RoundTrip, EqualityNoticesEveryKey) {
             if (s.optional) s.create(a);
             Config b = a;
             std::visit(
-                [](auto* p) {
-                    using T = std::remove_pointer_t<decltype(p)>;
-                    if constexpr (std::is_same_v<T, std::string>) {
+                [](const auto& p) {
+                    using T = std::remove_pointer_t<std::decay_t<decltype(p)>>;
+                    if constexpr (std::is_same_v<T, ChoiceRef>) {
+                        p.set((p.get() + 1) % static_cast<int>(p.names->size()));
+                    } else if constexpr (std::is_same_v<T, std::string>) {
                         *p += "x";
                     } else {
                         *p = static_cast<T>(*p + 1);
@@ -319,13 +321,14 @@ TEST(Schema, DefaultsLieInTheirRanges) {
         if (s.optional) s.create(c);
         for (const FieldInfo& f : s.fields) {
             if (f.type == ValueType::Choice) {
-                const std::string v = *std::get<std::string*>(f.bind(c));
-                EXPECT_NE(std::find(f.choices.begin(), f.choices.end(), v), f.choices.end()) << f.path;
+                const ChoiceRef v = std::get<ChoiceRef>(f.bind(c));
+                EXPECT_GE(v.get(), 0) << f.path << ": its default is missing from its enum's names";
+                EXPECT_EQ(*v.names, f.choices) << f.path;
                 continue;
             }
             const double v = std::visit(
-                [](auto* p) -> double {
-                    if constexpr (std::is_arithmetic_v<std::remove_pointer_t<decltype(p)>>) {
+                [](const auto& p) -> double {
+                    if constexpr (std::is_arithmetic_v<std::remove_pointer_t<std::decay_t<decltype(p)>>>) {
                         return static_cast<double>(*p);
                     } else {
                         return 0.0;
