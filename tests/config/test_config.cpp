@@ -187,6 +187,68 @@ TEST(GoodConfig, SettingsReachTheirFields) {
     EXPECT_EQ(c.logging.level, LogLevel::Debug);
 }
 
+TEST(GoodConfig, ChoicesReadIntoTheirEnums) {
+    const ConfigResult r = loadConfigString(
+        "version: 1\n"
+        "station: {state_dir_mode: optional}\n"
+        "cameras: {left: {pixel_format_mode: MJPG}}\n"
+        "measurement: {board_interpolation_mode: image, planar_mode: off}\n"
+        "source: {camera_mode: replay, replay_dir: rec, replay_loop_mode: loop, replay_pace_mode: max,\n"
+        "         replay_decode_mode: preload}\n"
+        "plc: {word_order_mode: BADC}\n"
+        "tolerance: {latch_mode: latched}\n"
+        "logging: {level: off}\n",
+        "site.yaml");
+    ASSERT_TRUE(r.ok()) << r.error;
+    const Config& c = *r.config;
+    EXPECT_EQ(c.station.stateDirMode, StateDirMode::Optional);
+    EXPECT_EQ(c.cameras[0].pixelFormat, PixelFormat::Mjpg);
+    EXPECT_EQ(c.cameras[1].pixelFormat, PixelFormat::Grey);
+    // The engine's enum lists Image first, the schema "exact" first: the table maps by value.
+    EXPECT_EQ(c.measurement.boardInterpolation, measure::BoardInterpolation::Image);
+    EXPECT_EQ(measureOptions(c).boardInterpolation, measure::BoardInterpolation::Image);
+    EXPECT_EQ(c.measurement.planarMode, PlanarMode::Off);
+    EXPECT_FALSE(measureOptions(c).planar);
+    EXPECT_EQ(c.source.mode, CameraMode::Replay);
+    EXPECT_EQ(c.source.replayLoop, ReplayLoop::Loop);
+    EXPECT_EQ(c.source.replayPace, ReplayPace::Max);
+    EXPECT_EQ(c.source.replayDecode, ReplayDecode::Preload);
+    EXPECT_EQ(c.plc.wordOrder, io::WordOrder::BADC);
+    EXPECT_EQ(c.tolerance.latch, AlarmLatch::Latched);
+    EXPECT_EQ(c.logging.level, LogLevel::Off);
+    EXPECT_EQ(measureOptions(defaultConfig()).boardInterpolation, measure::BoardInterpolation::Exact);
+}
+
+// Every name of every choice key reads back as itself and as the value its table gives it.
+TEST(GoodConfig, EveryChoiceNameRoundTrips) {
+    for (const SectionInfo& s : configSections()) {
+        for (const FieldInfo& f : s.fields) {
+            if (f.type != ValueType::Choice) continue;
+            ASSERT_FALSE(f.choices.empty()) << f.path;
+            for (size_t i = 0; i < f.choices.size(); ++i) {
+                Config c = defaultConfig();
+                if (s.optional) s.create(c);
+                const ChoiceRef ref = std::get<ChoiceRef>(f.bind(c));
+                ref.set(static_cast<int>(i));
+                EXPECT_EQ(ref.get(), static_cast<int>(i)) << f.path << " " << f.choices[i];
+                EXPECT_EQ(formatValue(ref), f.choices[i]) << f.path;
+                const ConfigResult r = loadConfigString(renderConfigYaml(c), "printed.yaml");
+                // camera_mode v4l2 needs sizes the defaults lack, replay a folder: a rule, not the name.
+                if (!r.ok()) {
+                    EXPECT_EQ(f.path, "source.camera_mode") << r.error;
+                    continue;
+                }
+                EXPECT_TRUE(*r.config == c) << f.path << " " << f.choices[i];
+            }
+        }
+    }
+    EXPECT_EQ(parseChoice<ReplayPace>("max"), ReplayPace::Max);
+    EXPECT_FALSE(parseChoice<ReplayPace>("Max").has_value());
+    EXPECT_FALSE(parseChoice<LogLevel>("warning").has_value());
+    EXPECT_STREQ(choiceName(io::WordOrder::DCBA), "DCBA");
+    EXPECT_STREQ(choiceName(measure::BoardInterpolation::Image), "image");
+}
+
 TEST(GoodConfig, EmptySectionMeansDefaults) {
     const ConfigResult r =
         loadConfigString("version: 1\nsynthetic:\n  steam:\n  # blob_count: 3\n", "x.yaml");
