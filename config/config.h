@@ -111,8 +111,8 @@ inline std::span<const ChoiceName<LogLevel>> choiceNames(LogLevel) {
     return kNames;
 }
 
-// After every table: unqualified lookup, not ADL, finds the tables of io:: and measure:: enums.
-// The YAML spelling of a choice value ("?" for one missing from its table, a bug).
+// The YAML spelling of a choice value ("?" for one missing from its table, a bug). Defined after
+// every table: for io:: and measure:: enums ADL would not look in config::, plain lookup must.
 template <class E>
 [[nodiscard]] const char* choiceName(E value) {
     for (const ChoiceName<E>& c : choiceNames(value))
