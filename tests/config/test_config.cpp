@@ -108,7 +108,7 @@ TEST(GoodConfig, DefaultsAreTheSceneSpecDefaults) {
     EXPECT_EQ(c.synthetic.seed, scene.seed);
     EXPECT_EQ(c.synthetic.calibration.lowBoardZMm, scene.calibration.lowBoardZMm);
     EXPECT_EQ(c.synthetic.calibration.highBoardZMm, scene.calibration.highBoardZMm);
-    EXPECT_EQ(c.logging.level, "info");
+    EXPECT_EQ(c.logging.level, LogLevel::Info);
     for (const CameraConfig& cam : c.cameras) {
         EXPECT_EQ(cam.widthPx, 0);
         EXPECT_FALSE(cam.intrinsics.has_value());
@@ -184,7 +184,69 @@ TEST(GoodConfig, SettingsReachTheirFields) {
     EXPECT_EQ(c.synthetic.timing.frames, 10);
     EXPECT_EQ(c.synthetic.timing.dropProbability, 0.25);
     EXPECT_EQ(c.synthetic.timing.startNs, 123456789012345);
-    EXPECT_EQ(c.logging.level, "debug");
+    EXPECT_EQ(c.logging.level, LogLevel::Debug);
+}
+
+TEST(GoodConfig, ChoicesReadIntoTheirEnums) {
+    const ConfigResult r = loadConfigString(
+        "version: 1\n"
+        "station: {state_dir_mode: optional}\n"
+        "cameras: {left: {pixel_format_mode: MJPG}}\n"
+        "measurement: {board_interpolation_mode: image, planar_mode: off}\n"
+        "source: {camera_mode: replay, replay_dir: rec, replay_loop_mode: loop, replay_pace_mode: max,\n"
+        "         replay_decode_mode: preload}\n"
+        "plc: {word_order_mode: BADC}\n"
+        "tolerance: {latch_mode: latched}\n"
+        "logging: {level: off}\n",
+        "site.yaml");
+    ASSERT_TRUE(r.ok()) << r.error;
+    const Config& c = *r.config;
+    EXPECT_EQ(c.station.stateDirMode, StateDirMode::Optional);
+    EXPECT_EQ(c.cameras[0].pixelFormat, PixelFormat::Mjpg);
+    EXPECT_EQ(c.cameras[1].pixelFormat, PixelFormat::Grey);
+    // The engine's enum lists Image first, the schema "exact" first: the table maps by value.
+    EXPECT_EQ(c.measurement.boardInterpolation, measure::BoardInterpolation::Image);
+    EXPECT_EQ(measureOptions(c).boardInterpolation, measure::BoardInterpolation::Image);
+    EXPECT_EQ(c.measurement.planarMode, PlanarMode::Off);
+    EXPECT_FALSE(measureOptions(c).planar);
+    EXPECT_EQ(c.source.mode, CameraMode::Replay);
+    EXPECT_EQ(c.source.replayLoop, ReplayLoop::Loop);
+    EXPECT_EQ(c.source.replayPace, ReplayPace::Max);
+    EXPECT_EQ(c.source.replayDecode, ReplayDecode::Preload);
+    EXPECT_EQ(c.plc.wordOrder, io::WordOrder::BADC);
+    EXPECT_EQ(c.tolerance.latch, AlarmLatch::Latched);
+    EXPECT_EQ(c.logging.level, LogLevel::Off);
+    EXPECT_EQ(measureOptions(defaultConfig()).boardInterpolation, measure::BoardInterpolation::Exact);
+}
+
+// Every name of every choice key reads back as itself and as the value its table gives it.
+TEST(GoodConfig, EveryChoiceNameRoundTrips) {
+    for (const SectionInfo& s : configSections()) {
+        for (const FieldInfo& f : s.fields) {
+            if (f.type != ValueType::Choice) continue;
+            ASSERT_FALSE(f.choices.empty()) << f.path;
+            for (size_t i = 0; i < f.choices.size(); ++i) {
+                Config c = defaultConfig();
+                if (s.optional) s.create(c);
+                const ChoiceRef ref = std::get<ChoiceRef>(f.bind(c));
+                ref.set(static_cast<int>(i));
+                EXPECT_EQ(ref.get(), static_cast<int>(i)) << f.path << " " << f.choices[i];
+                EXPECT_EQ(formatValue(ref), f.choices[i]) << f.path;
+                const ConfigResult r = loadConfigString(renderConfigYaml(c), "printed.yaml");
+                // camera_mode v4l2 needs sizes the defaults lack, replay a folder: a rule, not the name.
+                if (!r.ok()) {
+                    EXPECT_EQ(f.path, "source.camera_mode") << r.error;
+                    continue;
+                }
+                EXPECT_TRUE(*r.config == c) << f.path << " " << f.choices[i];
+            }
+        }
+    }
+    EXPECT_EQ(parseChoice<ReplayPace>("max"), ReplayPace::Max);
+    EXPECT_FALSE(parseChoice<ReplayPace>("Max").has_value());
+    EXPECT_FALSE(parseChoice<LogLevel>("warning").has_value());
+    EXPECT_STREQ(choiceName(io::WordOrder::DCBA), "DCBA");
+    EXPECT_STREQ(choiceName(measure::BoardInterpolation::Image), "image");
 }
 
 TEST(GoodConfig, EmptySectionMeansDefaults) {
@@ -245,7 +307,7 @@ TEST(RoundTrip, PrintedConfigWithIntrinsicsAndAwkwardNumbersLoadsBackEqual) {
     c.synthetic.bar.headStartMm = -9.87654321e11;
     c.synthetic.timing.startNs = 999999999999999999;
     c.synthetic.timing.dropProbability = 0.49999999999999994;
-    c.logging.level = "critical";
+    c.logging.level = LogLevel::Critical;
     const ConfigResult r = loadConfigString(renderConfigYaml(c), "printed.yaml");
     ASSERT_TRUE(r.ok()) << r.error;
     EXPECT_TRUE(*r.config == c);
@@ -264,9 +326,11 @@ TEST(RoundTrip, EqualityNoticesEveryKey) {
             if (s.optional) s.create(a);
             Config b = a;
             std::visit(
-                [](auto* p) {
-                    using T = std::remove_pointer_t<decltype(p)>;
-                    if constexpr (std::is_same_v<T, std::string>) {
+                [](const auto& p) {
+                    using T = std::remove_pointer_t<std::decay_t<decltype(p)>>;
+                    if constexpr (std::is_same_v<T, ChoiceRef>) {
+                        p.set((p.get() + 1) % static_cast<int>(p.names->size()));
+                    } else if constexpr (std::is_same_v<T, std::string>) {
                         *p += "x";
                     } else {
                         *p = static_cast<T>(*p + 1);
@@ -319,13 +383,14 @@ TEST(Schema, DefaultsLieInTheirRanges) {
         if (s.optional) s.create(c);
         for (const FieldInfo& f : s.fields) {
             if (f.type == ValueType::Choice) {
-                const std::string v = *std::get<std::string*>(f.bind(c));
-                EXPECT_NE(std::find(f.choices.begin(), f.choices.end(), v), f.choices.end()) << f.path;
+                const ChoiceRef v = std::get<ChoiceRef>(f.bind(c));
+                EXPECT_GE(v.get(), 0) << f.path << ": its default is missing from its enum's names";
+                EXPECT_EQ(*v.names, f.choices) << f.path;
                 continue;
             }
             const double v = std::visit(
-                [](auto* p) -> double {
-                    if constexpr (std::is_arithmetic_v<std::remove_pointer_t<decltype(p)>>) {
+                [](const auto& p) -> double {
+                    if constexpr (std::is_arithmetic_v<std::remove_pointer_t<std::decay_t<decltype(p)>>>) {
                         return static_cast<double>(*p);
                     } else {
                         return 0.0;
