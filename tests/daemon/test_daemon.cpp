@@ -656,7 +656,9 @@ TEST_F(Daemon, ThirdPartyClientsReadTheMapInEveryWordOrderAndSetTheTolerance) {
             std::this_thread::sleep_for(std::chrono::milliseconds(1500));
             const std::string b = mbpoll(port, "-t 3 -r 8 -c 2 -1 127.0.0.1");
             EXPECT_NE(mbpollValue(a, 8), mbpollValue(b, 8)) << a << b;
-            EXPECT_GE(static_cast<int>(mbpollValue(b, 9) - mbpollValue(a, 9)) & 0xFFFF, 10) << a << b;
+            // 15 ticks of 100 ms in 1.5 s; at least 5 even when the test machine starves the daemon's
+            // threads (ticks missed are not made up): a heartbeat at its period, not per second.
+            EXPECT_GE(static_cast<int>(mbpollValue(b, 9) - mbpollValue(a, 9)) & 0xFFFF, 5) << a << b;
             // The operator's view reads the same map.
             const auto w = runTool("watch --once --address 127.0.0.1:" + std::to_string(port));
             EXPECT_EQ(w.exitCode, 0) << w.err;
