@@ -114,7 +114,7 @@ Station makeStation(int w, int h, int count, const std::string& dir) {
     }
     st.engine = std::make_shared<const measure::MeasurementEngine>(sc.calibration, measure::MeasureOptions{});
     measure::MeasureOptions off;
-    off.planar = false;
+    off.planar = measure::PlanarMode::Off;
     st.trueOnly = std::make_shared<const measure::MeasurementEngine>(sc.calibration, off);
     return st;
 }

@@ -387,22 +387,7 @@ ConfigResult loadConfigOrDefaults(const std::string& path) {
 }
 
 measure::MeasureOptions measureOptions(const Config& c) {
-    measure::MeasureOptions o;
-    const MeasurementConfig& m = c.measurement;
-    o.boardInterpolation = m.boardInterpolation;
-    o.virtualBoards = m.virtualBoardCount;
-    o.testBandHalfPx = m.testBandHalfPx;
-    o.measureHalfLengthMm = m.measureHalfLengthMm;
-    o.profiles.spacingPx = m.profileSpacingPx;
-    o.profiles.maxProfiles = m.maxProfileCount;
-    o.minProfilesPerCamera = m.minProfileCount;
-    o.profiles.sigmaGuessPx = m.edgeSigmaGuessPx;
-    o.profiles.clipLevel = m.clipLevelFraction;
-    o.profiles.minContrast = m.minContrastFraction;
-    o.maxResidualMm = m.maxResidualMm;
-    o.maxRadiusSensitivity = m.maxRadiusSensitivity;
-    o.minAbsQr = m.minAbsQrPercent;
-    o.planar = m.planarMode == PlanarMode::On;
+    measure::MeasureOptions o = c.measurement.options;
     for (Side s : {Side::Left, Side::Right}) o.gamma[sideIndex(s)] = c.camera(s).responseGamma;
     return o;
 }

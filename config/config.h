@@ -95,9 +95,9 @@ inline std::span<const ChoiceName<measure::BoardInterpolation>> choiceNames(meas
     return kNames;
 }
 
-enum class PlanarMode { On, Off };
-inline std::span<const ChoiceName<PlanarMode>> choiceNames(PlanarMode) {
-    static constexpr ChoiceName<PlanarMode> kNames[] = {{PlanarMode::On, "on"}, {PlanarMode::Off, "off"}};
+inline std::span<const ChoiceName<measure::PlanarMode>> choiceNames(measure::PlanarMode) {
+    static constexpr ChoiceName<measure::PlanarMode> kNames[] = {{measure::PlanarMode::On, "on"},
+                                                                 {measure::PlanarMode::Off, "off"}};
     return kNames;
 }
 
@@ -229,22 +229,12 @@ struct OutputConfig {
 };
 
 // How a frame pair is measured (core/measure). Defaults are the engine's own.
+// The engine's own options (core/measure/measure.h): the schema binds its keys to their fields,
+// so the defaults and the values are MeasureOptions' (one knob = its field and one schema row).
+// The cameras' response gammas come from cameras.*, the edge map from srf_model_file.
 struct MeasurementConfig {
-    measure::BoardInterpolation boardInterpolation = measure::BoardInterpolation::Exact;
-    int virtualBoardCount = measure::MeasureOptions{}.virtualBoards;
-    double testBandHalfPx = measure::MeasureOptions{}.testBandHalfPx;
-    double measureHalfLengthMm = measure::MeasureOptions{}.measureHalfLengthMm;
-    double profileSpacingPx = measure::ProfileOptions{}.spacingPx;
-    int maxProfileCount = measure::ProfileOptions{}.maxProfiles;
-    int minProfileCount = measure::MeasureOptions{}.minProfilesPerCamera;
-    double edgeSigmaGuessPx = measure::ProfileOptions{}.sigmaGuessPx;
-    double clipLevelFraction = measure::ProfileOptions{}.clipLevel;
-    double minContrastFraction = measure::ProfileOptions{}.minContrast;
-    double maxResidualMm = measure::MeasureOptions{}.maxResidualMm;
-    double maxRadiusSensitivity = measure::MeasureOptions{}.maxRadiusSensitivity;
-    double minAbsQrPercent = measure::MeasureOptions{}.minAbsQr;
+    measure::MeasureOptions options;
     std::string srfModelFile;  // structured-forest model for the fused band's edges; "" = model-fitted edges
-    PlanarMode planarMode = PlanarMode::On;  // Off: no planar branch (no planar diameter, no Q_R in the CSV)
 };
 
 struct PairingConfig {

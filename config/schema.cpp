@@ -25,9 +25,56 @@ ChoiceMember<S> choice(E S::*member) {
     return {[member](S& s) { return choiceRef(s.*member); }, &choiceSpellings<E>()};
 }
 
+// A row's member inside a struct the section holds, its type erased: `inside(&MeasurementConfig::options,
+// &measure::MeasureOptions::virtualBoards)`, so a section can keep a module's own options struct.
+template <class S>
+struct NestedMember {
+    ValueType type;
+    std::function<ValueRef(S&)> bind;
+    const std::vector<std::string>* names = nullptr;  // a choice's
+};
+
+template <class T>
+ValueRef refTo(T& value) {
+    if constexpr (std::is_enum_v<T>)
+        return choiceRef(value);
+    else
+        return &value;
+}
+
+template <class T>
+constexpr ValueType valueTypeOfField() {
+    if constexpr (std::is_enum_v<T>)
+        return ValueType::Choice;
+    else if constexpr (std::is_same_v<T, double>)
+        return ValueType::Real;
+    else if constexpr (std::is_same_v<T, std::string>)
+        return ValueType::Text;
+    else
+        return ValueType::Integer;
+}
+
+template <class T>
+const std::vector<std::string>* namesOf() {
+    if constexpr (std::is_enum_v<T>)
+        return &choiceSpellings<T>();
+    else
+        return nullptr;
+}
+
+template <class S, class A, class T>
+NestedMember<S> inside(A S::*outer, T A::*inner) {
+    return {valueTypeOfField<T>(), [outer, inner](S& s) { return refTo(s.*outer.*inner); }, namesOf<T>()};
+}
+template <class S, class A, class B, class T>
+NestedMember<S> inside(A S::*outer, B A::*middle, T B::*inner) {
+    return {valueTypeOfField<T>(), [outer, middle, inner](S& s) { return refTo(s.*outer.*middle.*inner); },
+            namesOf<T>()};
+}
+
 template <class S>
 using Member = std::variant<double S::*, int S::*, std::int64_t S::*, std::uint64_t S::*, std::string S::*,
-                            ChoiceMember<S>>;
+                            ChoiceMember<S>, NestedMember<S>>;
 
 // One row of a section table.
 template <class S>
@@ -53,6 +100,8 @@ ValueType valueTypeOf(const Member<S>& member) {
             return ValueType::Text;
         case 5:
             return ValueType::Choice;
+        case 6:
+            return std::get<NestedMember<S>>(member).type;
         default:
             return ValueType::Integer;
     }
@@ -71,6 +120,7 @@ std::vector<FieldInfo> makeFields(const std::string& sectionPath, Locate locate,
         f.unit = k.unit;
         f.range = k.range;
         if (const auto* c = std::get_if<ChoiceMember<S>>(&k.member)) f.choices = *c->names;
+        if (const auto* n = std::get_if<NestedMember<S>>(&k.member); n && n->names) f.choices = *n->names;
         f.required = k.required;
         f.description = k.description;
         const Member<S> member = k.member;
@@ -78,7 +128,8 @@ std::vector<FieldInfo> makeFields(const std::string& sectionPath, Locate locate,
             S& s = locate(c);
             return std::visit(
                 [&s](const auto& m) -> ValueRef {
-                    if constexpr (std::is_same_v<std::decay_t<decltype(m)>, ChoiceMember<S>>) {
+                    using M = std::decay_t<decltype(m)>;
+                    if constexpr (std::is_same_v<M, ChoiceMember<S>> || std::is_same_v<M, NestedMember<S>>) {
                         return m.bind(s);
                     } else {
                         return &(s.*m);
@@ -414,36 +465,56 @@ std::vector<SectionInfo> buildSections() {
         [](Config& c) -> MeasurementConfig& { return c.measurement; },
         {
             {"board_interpolation_mode",
-             choice(&MeasurementConfig::boardInterpolation),
+             inside(&MeasurementConfig::options, &measure::MeasureOptions::boardInterpolation),
              "",
              {},
              "virtual boards: exact = the board's 3-D pose interpolated; image = the paper's corner "
              "interpolation"},
-            {"virtual_board_count", &MeasurementConfig::virtualBoardCount, "", closed(3, 1001),
+            {"virtual_board_count",
+             inside(&MeasurementConfig::options, &measure::MeasureOptions::virtualBoards), "",
+             closed(3, 1001),
              "virtual boards cached at start, from a little below the low board to a little above the high "
              "one"},
-            {"test_band_half_px", &MeasurementConfig::testBandHalfPx, "px", closed(4, 2000),
-             "half length along the bar of the registration test band (the paper's P_re)"},
-            {"measure_half_length_mm", &MeasurementConfig::measureHalfLengthMm, "mm", closed(20, kWorldMm),
-             "profiles within this distance of the measuring section are used"},
-            {"profile_spacing_px", &MeasurementConfig::profileSpacingPx, "px", closed(1, 1000),
-             "distance between profiles across the bar"},
-            {"max_profile_count", &MeasurementConfig::maxProfileCount, "", closed(4, 10000),
-             "profiles per camera and frame at most"},
-            {"min_profile_count", &MeasurementConfig::minProfileCount, "", closed(3, 10000),
+            {"test_band_half_px",
+             inside(&MeasurementConfig::options, &measure::MeasureOptions::testBandHalfPx), "px",
+             closed(4, 2000), "half length along the bar of the registration test band (the paper's P_re)"},
+            {"measure_half_length_mm",
+             inside(&MeasurementConfig::options, &measure::MeasureOptions::measureHalfLengthMm), "mm",
+             closed(20, kWorldMm), "profiles within this distance of the measuring section are used"},
+            {"profile_spacing_px",
+             inside(&MeasurementConfig::options, &measure::MeasureOptions::profiles,
+                    &measure::ProfileOptions::spacingPx),
+             "px", closed(1, 1000), "distance between profiles across the bar"},
+            {"max_profile_count",
+             inside(&MeasurementConfig::options, &measure::MeasureOptions::profiles,
+                    &measure::ProfileOptions::maxProfiles),
+             "", closed(4, 10000), "profiles per camera and frame at most"},
+            {"min_profile_count",
+             inside(&MeasurementConfig::options, &measure::MeasureOptions::minProfilesPerCamera), "",
+             closed(3, 10000),
              "clean profiles a camera must give at the measuring section for a valid diameter"},
-            {"edge_sigma_guess_px", &MeasurementConfig::edgeSigmaGuessPx, "px", closed(0.3, 4),
-             "expected optics blur; used as is where saturation hides it"},
-            {"clip_level_fraction", &MeasurementConfig::clipLevelFraction, "", closed(0.5, 1),
-             "samples at or above this fraction of full scale are treated as saturated"},
-            {"min_contrast_fraction", &MeasurementConfig::minContrastFraction, "", closed(0.001, 1),
+            {"edge_sigma_guess_px",
+             inside(&MeasurementConfig::options, &measure::MeasureOptions::profiles,
+                    &measure::ProfileOptions::sigmaGuessPx),
+             "px", closed(0.3, 4), "expected optics blur; used as is where saturation hides it"},
+            {"clip_level_fraction",
+             inside(&MeasurementConfig::options, &measure::MeasureOptions::profiles,
+                    &measure::ProfileOptions::clipLevel),
+             "", closed(0.5, 1), "samples at or above this fraction of full scale are treated as saturated"},
+            {"min_contrast_fraction",
+             inside(&MeasurementConfig::options, &measure::MeasureOptions::profiles,
+                    &measure::ProfileOptions::minContrast),
+             "", closed(0.001, 1),
              "bar minus background, as a fraction of full scale, below which there is no bar"},
-            {"max_residual_mm", &MeasurementConfig::maxResidualMm, "mm", aboveZero(1000),
+            {"max_residual_mm", inside(&MeasurementConfig::options, &measure::MeasureOptions::maxResidualMm),
+             "mm", aboveZero(1000),
              "the two cameras' silhouettes may disagree this much before a pair is not valid"},
-            {"max_radius_sensitivity_coefficient", &MeasurementConfig::maxRadiusSensitivity, "",
+            {"max_radius_sensitivity_coefficient",
+             inside(&MeasurementConfig::options, &measure::MeasureOptions::maxRadiusSensitivity), "",
              aboveZero(1e6),
              "mm of radius per mm of edge error above which the geometry is degenerate (not valid)"},
-            {"min_abs_qr_percent", &MeasurementConfig::minAbsQrPercent, "%", closed(0, 100),
+            {"min_abs_qr_percent", inside(&MeasurementConfig::options, &measure::MeasureOptions::minAbsQr),
+             "%", closed(0, 100),
              "registration quality |Q_R| below which the planar branch gives no planar diameter (NaN); "
              "validity does not use it"},
             {"srf_model_file",
@@ -456,7 +527,7 @@ std::vector<SectionInfo> buildSections() {
              "missing or bad "
              "file stops start-up"},
             {"planar_mode",
-             choice(&MeasurementConfig::planarMode),
+             inside(&MeasurementConfig::options, &measure::MeasureOptions::planar),
              "",
              {},
              "the paper's planar branch (registration, fusion, planar diameter and Q_R in the CSV), run "

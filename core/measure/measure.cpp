@@ -381,7 +381,7 @@ void MeasurementEngine::observePair(const cv::Mat& leftFrame, const cv::Mat& rig
         m.invalidReason = "the two cameras' silhouettes disagree";
     else
         m.valid = true;
-    if (!opt_.planar) {
+    if (!planarEnabled()) {
         m.diameterPlanarMm = m.qr = m.lambda = m.registrationHeightMm = std::nan("");
         w.finished = true;
     }

@@ -20,6 +20,10 @@
 
 namespace hotgauge::measure {
 
+enum class PlanarMode { On, Off };
+
+// The engine's settings; config's `measurement` section holds one (config/config.h), so a knob
+// here is a field and one schema row.
 struct MeasureOptions {
     BoardInterpolation boardInterpolation = BoardInterpolation::Exact;
     int virtualBoards = 41;        // cached boards from lambdaMin to lambdaMax
@@ -55,7 +59,7 @@ struct MeasureOptions {
     // The planar branch (registration, fusion, planar width, Q_R): it adds diameterPlanarMm and
     // Q_R to a measurement and nothing to what the PLC reads. Off: observePair's measurement is
     // final and those fields are NaN.
-    bool planar = true;
+    PlanarMode planar = PlanarMode::On;
 };
 
 // Why a pair is not valid, as text in a fixed buffer: refusing a pair, copying its measurement
@@ -220,7 +224,7 @@ class MeasurementEngine {
     void sizePair(PairWork& work) const;
 
     // MeasureOptions::planar: whether the planar steps have anything to do.
-    [[nodiscard]] bool planarEnabled() const { return opt_.planar; }
+    [[nodiscard]] bool planarEnabled() const { return opt_.planar == PlanarMode::On; }
     [[nodiscard]] const VirtualBoardSet& boards() const { return boards_; }
     [[nodiscard]] const calib::StationCalibration& calibration() const { return cal_; }
     [[nodiscard]] cv::Vec3d measuringPointWorld() const { return stationCentre_; }

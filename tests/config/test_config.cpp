@@ -205,10 +205,10 @@ TEST(GoodConfig, ChoicesReadIntoTheirEnums) {
     EXPECT_EQ(c.cameras[0].pixelFormat, PixelFormat::Mjpg);
     EXPECT_EQ(c.cameras[1].pixelFormat, PixelFormat::Grey);
     // The engine's enum lists Image first, the schema "exact" first: the table maps by value.
-    EXPECT_EQ(c.measurement.boardInterpolation, measure::BoardInterpolation::Image);
+    EXPECT_EQ(c.measurement.options.boardInterpolation, measure::BoardInterpolation::Image);
     EXPECT_EQ(measureOptions(c).boardInterpolation, measure::BoardInterpolation::Image);
-    EXPECT_EQ(c.measurement.planarMode, PlanarMode::Off);
-    EXPECT_FALSE(measureOptions(c).planar);
+    EXPECT_EQ(c.measurement.options.planar, measure::PlanarMode::Off);
+    EXPECT_EQ(measureOptions(c).planar, measure::PlanarMode::Off);
     EXPECT_EQ(c.source.mode, CameraMode::Replay);
     EXPECT_EQ(c.source.replayLoop, ReplayLoop::Loop);
     EXPECT_EQ(c.source.replayPace, ReplayPace::Max);

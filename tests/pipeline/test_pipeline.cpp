@@ -232,7 +232,7 @@ TEST_F(PipelineTest, TheRegistersDoNotWaitForAStalledPlanarBranch) {
 // planar field, and nothing for the planar stages to do.
 TEST_F(PipelineTest, WithoutThePlanarBranchTheTrueDiametersAreTheSame) {
     measure::MeasureOptions off;
-    off.planar = false;
+    off.planar = measure::PlanarMode::Off;
     auto trueOnly = std::make_shared<const measure::MeasurementEngine>(engine_->calibration(), off);
     PipelineStats offStats;
     const auto with = replayAtMaxPace(dir_ + "/recording", engine(), [](Pipeline&) {});
