@@ -535,43 +535,40 @@ struct Pipeline::Impl {
         m.diameterPlanarMm = m.qr = m.lambda = m.registrationHeightMm = std::nan("");
         job.work.finished = true;
     }
+    // One planar step on the job, an OpenCV error in it caught here; the ring the job goes to next.
+    template <class Step>
+    SpscRing<int>* planarStep(PairJob& job, StageThread me, SpscRing<int>& next, Step step) {
+        try {
+            throwIfInjected(me);
+            step();
+        } catch (const cv::Exception& e) {
+            planarError(job, threadName(static_cast<int>(me)), e);
+        }
+        return &next;
+    }
     void registerStage() {
         measure::BoardTrack track;  // this thread's alone, as the observe stage's bar track
         runStep(StageThread::Register, Stage::Register, registerRing, observeDone, registerDone, {&fuseRing},
                 [&](PairJob& job) {
-                    try {
-                        throwIfInjected(StageThread::Register);
+                    SpscRing<int>* next = planarStep(job, StageThread::Register, fuseRing, [&] {
                         job.engine->registerBand(pools[0]->slot(job.slot[0]).image,
                                                  pools[1]->slot(job.slot[1]).image, track, job.work);
-                    } catch (const cv::Exception& e) {
-                        planarError(job, "register", e);
-                    }
+                    });
                     releaseFrames(job);
-                    return &fuseRing;
+                    return next;
                 });
     }
     void fuseStage() {
-        runStep(StageThread::Fuse, Stage::Fuse, fuseRing, registerDone, fuseDone, {&sizeRing},
-                [&](PairJob& job) {
-                    try {
-                        throwIfInjected(StageThread::Fuse);
-                        job.engine->fusePair(job.work);
-                    } catch (const cv::Exception& e) {
-                        planarError(job, "fuse", e);
-                    }
-                    return &sizeRing;
-                });
+        runStep(
+            StageThread::Fuse, Stage::Fuse, fuseRing, registerDone, fuseDone, {&sizeRing}, [&](PairJob& job) {
+                return planarStep(job, StageThread::Fuse, sizeRing, [&] { job.engine->fusePair(job.work); });
+            });
     }
     void sizeStage() {
         runStep(StageThread::Size, Stage::Size, sizeRing, fuseDone, sizeDone, {&publishRing},
                 [&](PairJob& job) {
-                    try {
-                        throwIfInjected(StageThread::Size);
-                        job.engine->sizePair(job.work);
-                    } catch (const cv::Exception& e) {
-                        planarError(job, "size", e);
-                    }
-                    return &publishRing;
+                    return planarStep(job, StageThread::Size, publishRing,
+                                      [&] { job.engine->sizePair(job.work); });
                 });
     }
 
