@@ -12,6 +12,7 @@
 #include <optional>
 #include <vector>
 
+#include "core/check.h"
 #include "io/frame_source.h"
 
 namespace hotgauge::pipeline {
@@ -27,7 +28,7 @@ class FramePool {
     static constexpr int kMaxSlots = 64;
 
     FramePool(const io::FrameFormat& format, int count) : slots_(static_cast<size_t>(count)) {
-        CV_Assert(count > 0 && count <= kMaxSlots);
+        HG_ASSERT(count > 0 && count <= kMaxSlots, "a frame pool of 1 to 64 slots");
         // Every slot written once now: a buffer only allocated is not resident until first
         // touched, and acquire() hands out the lowest free slot, so the highest slots are first
         // used minutes or days later, when a stall fills the rings — resident memory would then
@@ -51,7 +52,7 @@ class FramePool {
     void release(int slot) {
         const std::uint64_t bit = std::uint64_t{1} << slot;
         const std::uint64_t before = free_.fetch_or(bit, std::memory_order_acq_rel);
-        CV_Assert(!(before & bit));  // released twice: a bug in the stage hand-off
+        HG_ASSERT(!(before & bit), "a frame slot released twice: a bug in the stage hand-off");
     }
 
     [[nodiscard]] FrameSlot& slot(int i) { return slots_[static_cast<size_t>(i)]; }

@@ -57,5 +57,16 @@ TEST(FramePool, HandsOutEachSlotOnceUntilReleased) {
     EXPECT_EQ(pool.acquire(), std::optional<int>(3));
 }
 
+// A slot released twice would be handed to two stages at once (one overwriting the other's frame):
+// the process stops, naming it, in every build type.
+TEST(FramePool, ASlotReleasedTwiceStopsTheProgram) {
+    GTEST_FLAG_SET(death_test_style, "threadsafe");
+    FramePool pool(frameFormat(64, 48), 2);
+    const std::optional<int> s = pool.acquire();
+    ASSERT_TRUE(s);
+    pool.release(*s);
+    EXPECT_DEATH(pool.release(*s), "internal error .*a frame slot released twice");
+}
+
 }  // namespace
 }  // namespace hotgauge::pipeline
