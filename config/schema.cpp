@@ -12,23 +12,10 @@ namespace {
 // Wide enough for any plant coordinate yet small enough to catch a value in the wrong unit.
 constexpr double kWorldMm = 100000.0;
 
-// A choice key's enum member, its type erased: what reaches it and its names (see choice()).
+// A row's member reached through a function, its type erased: an enum field (a choice key) or a
+// field of a struct the section holds (a module's own options). Made by choice() and inside().
 template <class S>
-struct ChoiceMember {
-    std::function<ChoiceRef(S&)> bind;
-    const std::vector<std::string>* names;
-};
-
-// A row's member when the key is a choice: `choice(&SourceConfig::mode)`.
-template <class S, class E>
-ChoiceMember<S> choice(E S::*member) {
-    return {[member](S& s) { return choiceRef(s.*member); }, &choiceSpellings<E>()};
-}
-
-// A row's member inside a struct the section holds, its type erased: `inside(&MeasurementConfig::options,
-// &measure::MeasureOptions::virtualBoards)`, so a section can keep a module's own options struct.
-template <class S>
-struct NestedMember {
+struct BoundMember {
     ValueType type;
     std::function<ValueRef(S&)> bind;
     const std::vector<std::string>* names = nullptr;  // a choice's
@@ -62,19 +49,33 @@ const std::vector<std::string>* namesOf() {
         return nullptr;
 }
 
+// `reach` (S& -> T&) finds the field.
+template <class T, class S, class Reach>
+BoundMember<S> boundTo(Reach reach) {
+    return {valueTypeOfField<T>(), [reach](S& s) { return refTo(reach(s)); }, namesOf<T>()};
+}
+
+// A choice key's row member: `choice(&SourceConfig::mode)`.
+template <class S, class E>
+BoundMember<S> choice(E S::*member) {
+    static_assert(std::is_enum_v<E>, "a choice key's field is an enum");
+    return boundTo<E, S>([member](S& s) -> E& { return s.*member; });
+}
+
+// A row member inside a struct the section holds: `inside(&MeasurementConfig::options,
+// &measure::MeasureOptions::virtualBoards)`, and one level deeper.
 template <class S, class A, class T>
-NestedMember<S> inside(A S::*outer, T A::*inner) {
-    return {valueTypeOfField<T>(), [outer, inner](S& s) { return refTo(s.*outer.*inner); }, namesOf<T>()};
+BoundMember<S> inside(A S::*outer, T A::*inner) {
+    return boundTo<T, S>([outer, inner](S& s) -> T& { return s.*outer.*inner; });
 }
 template <class S, class A, class B, class T>
-NestedMember<S> inside(A S::*outer, B A::*middle, T B::*inner) {
-    return {valueTypeOfField<T>(), [outer, middle, inner](S& s) { return refTo(s.*outer.*middle.*inner); },
-            namesOf<T>()};
+BoundMember<S> inside(A S::*outer, B A::*middle, T B::*inner) {
+    return boundTo<T, S>([outer, middle, inner](S& s) -> T& { return s.*outer.*middle.*inner; });
 }
 
 template <class S>
 using Member = std::variant<double S::*, int S::*, std::int64_t S::*, std::uint64_t S::*, std::string S::*,
-                            ChoiceMember<S>, NestedMember<S>>;
+                            BoundMember<S>>;
 
 // One row of a section table.
 template <class S>
@@ -99,9 +100,7 @@ ValueType valueTypeOf(const Member<S>& member) {
         case 4:
             return ValueType::Text;
         case 5:
-            return ValueType::Choice;
-        case 6:
-            return std::get<NestedMember<S>>(member).type;
+            return std::get<BoundMember<S>>(member).type;
         default:
             return ValueType::Integer;
     }
@@ -119,8 +118,7 @@ std::vector<FieldInfo> makeFields(const std::string& sectionPath, Locate locate,
         f.type = valueTypeOf(k.member);
         f.unit = k.unit;
         f.range = k.range;
-        if (const auto* c = std::get_if<ChoiceMember<S>>(&k.member)) f.choices = *c->names;
-        if (const auto* n = std::get_if<NestedMember<S>>(&k.member); n && n->names) f.choices = *n->names;
+        if (const auto* b = std::get_if<BoundMember<S>>(&k.member); b && b->names) f.choices = *b->names;
         f.required = k.required;
         f.description = k.description;
         const Member<S> member = k.member;
@@ -128,8 +126,7 @@ std::vector<FieldInfo> makeFields(const std::string& sectionPath, Locate locate,
             S& s = locate(c);
             return std::visit(
                 [&s](const auto& m) -> ValueRef {
-                    using M = std::decay_t<decltype(m)>;
-                    if constexpr (std::is_same_v<M, ChoiceMember<S>> || std::is_same_v<M, NestedMember<S>>) {
+                    if constexpr (std::is_same_v<std::decay_t<decltype(m)>, BoundMember<S>>) {
                         return m.bind(s);
                     } else {
                         return &(s.*m);
