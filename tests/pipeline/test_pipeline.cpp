@@ -144,6 +144,28 @@ TEST_F(PipelineTest, MaxPaceReplayGivesTheEngineResultsPairByPair) {
     EXPECT_TRUE(s.finished);
 }
 
+// Runs a recording at max pace through `engine`, with `setup` called on the pipeline before it
+// starts; the complete publications, and the pipeline's figures at the end.
+template <class Setup>
+std::vector<PublishedMeasurement> replayAtMaxPace(const std::string& dir,
+                                                  std::shared_ptr<const measure::MeasurementEngine> engine,
+                                                  Setup setup, PipelineStats* stats = nullptr,
+                                                  const PipelineOptions& options = {}) {
+    io::ReplayOptions ro;
+    ro.dir = dir;
+    ro.maxPace = true;
+    std::array<io::FrameSourcePtr, 2> src;
+    EXPECT_EQ(io::openReplay(ro, src[0], src[1]), "");
+    CollectingSink sink;
+    Pipeline pipe(std::move(engine), std::move(src), options, {&sink});
+    setup(pipe);
+    pipe.start();
+    EXPECT_TRUE(pipe.waitFinished(std::chrono::minutes(5)));
+    pipe.stop();
+    if (stats) *stats = pipe.stats();
+    return sink.all();
+}
+
 // A replay at max pace while a stage is stalled: the rings fill behind it and the pair stage
 // then takes several frames of each camera at once. Every pair is still measured, the same as
 // pairAll's (the wait is shortened to one frame period so that frames queued two deep would
@@ -155,50 +177,20 @@ TEST_F(PipelineTest, MaxPaceReplayMeasuresEveryPairBehindAStalledStage) {
                right = io::pairingRefs(reader.stamps(Side::Right));
     const auto pairs = measure::pairAll(left, right, measure::halfMedianIntervalNs(left));
     ASSERT_GE(pairs.size(), 6u);
-    io::ReplayOptions ro;
-    ro.dir = dir_ + "/recording";
-    ro.maxPace = true;
-    std::array<io::FrameSourcePtr, 2> src;
-    ASSERT_EQ(io::openReplay(ro, src[0], src[1]), "");
-    CollectingSink sink;
     PipelineOptions po;
     po.maxPairWaitNs = 2 * measure::halfMedianIntervalNs(left);
-    Pipeline pipe(engine(), std::move(src), po, {&sink});
-    pipe.injectStall(StageThread::Register, 1500);
-    pipe.start();
-    ASSERT_TRUE(pipe.waitFinished(std::chrono::minutes(5)));
-    pipe.stop();
-    const std::vector<PublishedMeasurement> got = sink.all();
+    PipelineStats s;
+    const std::vector<PublishedMeasurement> got = replayAtMaxPace(
+        dir_ + "/recording", engine(), [](Pipeline& p) { p.injectStall(StageThread::Register, 1500); }, &s,
+        po);
     ASSERT_EQ(got.size(), pairs.size());
     for (size_t i = 0; i < got.size(); ++i) {
         EXPECT_EQ(got[i].leftIndex, pairs[i].left.index) << "pair " << i;
         EXPECT_EQ(got[i].rightIndex, pairs[i].right.index) << "pair " << i;
         EXPECT_EQ(got[i].leftUtcNs, 0) << "a recording has no wall clock";
     }
-    const PipelineStats s = pipe.stats();
     EXPECT_EQ(s.camera[0].unpaired + s.camera[1].unpaired,
               static_cast<std::int64_t>(left.size() + right.size() - 2 * pairs.size()));
-}
-
-// Runs the suite's recording at max pace through `engine`, with `setup` called on the pipeline
-// before it starts; the complete publications, and the pipeline's figures at the end.
-template <class Setup>
-std::vector<PublishedMeasurement> replayAtMaxPace(const std::string& dir,
-                                                  std::shared_ptr<const measure::MeasurementEngine> engine,
-                                                  Setup setup, PipelineStats* stats = nullptr) {
-    io::ReplayOptions ro;
-    ro.dir = dir;
-    ro.maxPace = true;
-    std::array<io::FrameSourcePtr, 2> src;
-    EXPECT_EQ(io::openReplay(ro, src[0], src[1]), "");
-    CollectingSink sink;
-    Pipeline pipe(std::move(engine), std::move(src), PipelineOptions{}, {&sink});
-    setup(pipe);
-    pipe.start();
-    EXPECT_TRUE(pipe.waitFinished(std::chrono::minutes(5)));
-    pipe.stop();
-    if (stats) *stats = pipe.stats();
-    return sink.all();
 }
 
 // The registers do not wait for the planar branch: with the fusion stage stuck, pairs keep being
@@ -420,20 +412,12 @@ TEST_F(PipelineTest, BadFramesInAReplayAreNamedCountedAndSkipped) {
     std::ostringstream log;
     auto sink = std::make_shared<spdlog::sinks::ostream_sink_mt>(log);
     io::moduleLogger("pipeline")->sinks().push_back(sink);
-    io::ReplayOptions ro;
-    ro.dir = rec;
-    ro.maxPace = true;
-    std::array<io::FrameSourcePtr, 2> src;
-    ASSERT_EQ(io::openReplay(ro, src[0], src[1]), "");
-    CollectingSink got;
-    Pipeline pipe(engine(), std::move(src), PipelineOptions{}, {&got});
-    pipe.start();
-    ASSERT_TRUE(pipe.waitFinished(std::chrono::minutes(5)));
-    pipe.stop();
+    PipelineStats s;
+    const std::vector<PublishedMeasurement> got = replayAtMaxPace(
+        rec, engine(), [](Pipeline&) {}, &s);
     auto& sinks = io::moduleLogger("pipeline")->sinks();
     sinks.erase(std::remove(sinks.begin(), sinks.end(), sink), sinks.end());
 
-    const PipelineStats s = pipe.stats();
     EXPECT_EQ(s.camera[0].errorFrames, 2);
     EXPECT_EQ(s.camera[1].errorFrames, 1);
     const std::string text = log.str();
@@ -443,11 +427,10 @@ TEST_F(PipelineTest, BadFramesInAReplayAreNamedCountedAndSkipped) {
     EXPECT_NE(text.find(otherSize + ": the image is 60x100 8-bit, unlike the recording's first 676x380"),
               std::string::npos)
         << text;
-    const auto all = got.all();
-    ASSERT_EQ(all.size(), pairs.size());
-    for (size_t i = 0; i < all.size(); ++i) {
-        EXPECT_EQ(all[i].leftIndex, pairs[i].left.index) << "pair " << i;
-        EXPECT_EQ(all[i].rightIndex, pairs[i].right.index) << "pair " << i;
+    ASSERT_EQ(got.size(), pairs.size());
+    for (size_t i = 0; i < got.size(); ++i) {
+        EXPECT_EQ(got[i].leftIndex, pairs[i].left.index) << "pair " << i;
+        EXPECT_EQ(got[i].rightIndex, pairs[i].right.index) << "pair " << i;
     }
 }
 
