@@ -34,6 +34,16 @@ class MeasureTool : public ::testing::Test {
         ASSERT_TRUE(testsupport::copyReplayFromStation(dir_, "dropping/recording"));
     }
     static void TearDownTestSuite() { fs::remove_all(dir_); }
+    // The suite's recording copied to `rec` with one right frame (the last listed) cut to 100 bytes;
+    // that frame.
+    static std::string copyWithATruncatedFrame(const std::string& rec) {
+        fs::remove_all(rec);
+        fs::copy(dir_ + "/recording", rec, fs::copy_options::recursive);
+        std::string victim;
+        for (const auto& e : fs::directory_iterator(rec + "/right")) victim = e.path().string();
+        fs::resize_file(victim, 100);
+        return victim;
+    }
     static std::string dir_;
 };
 std::string MeasureTool::dir_;
@@ -105,13 +115,8 @@ TEST_F(MeasureTool, BadInputsGetClearErrorsAndNoCsv) {
 }
 
 TEST_F(MeasureTool, ABrokenFrameIsNamedAndNoDiameterIsWritten) {
-    // A copy of the recording with one truncated frame.
     const std::string rec = dir_ + "/broken_rec";
-    fs::remove_all(rec);
-    fs::copy(dir_ + "/recording", rec, fs::copy_options::recursive);
-    std::string victim;
-    for (const auto& e : fs::directory_iterator(rec + "/right")) victim = e.path().string();
-    fs::resize_file(victim, 100);
+    const std::string victim = copyWithATruncatedFrame(rec);
     const std::string csv = dir_ + "/broken.csv";
     const auto r = runTool("measure --calibration " + quote(dir_ + "/cal.yaml") + " --recording " +
                            quote(rec) + " --csv " + quote(csv));
@@ -124,12 +129,7 @@ TEST_F(MeasureTool, ABrokenFrameIsNamedAndNoDiameterIsWritten) {
 // The exit code follows the kind of error, never its wording: a broken frame of a recording named
 // (relatively) "cannot..." is still bad data, and a CSV that cannot be written is 73.
 TEST_F(MeasureTool, TheExitCodeFollowsTheKindOfErrorNotItsWords) {
-    const std::string rec = dir_ + "/cannot_rec";
-    fs::remove_all(rec);
-    fs::copy(dir_ + "/recording", rec, fs::copy_options::recursive);
-    std::string victim;
-    for (const auto& e : fs::directory_iterator(rec + "/right")) victim = e.path().string();
-    fs::resize_file(victim, 100);
+    (void)copyWithATruncatedFrame(dir_ + "/cannot_rec");
     auto r = testsupport::runCommand("cd " + quote(dir_) + " && " + quote(HOTGAUGE_TOOL) +
                                      " measure --calibration cal.yaml --recording cannot_rec --csv out2.csv");
     EXPECT_EQ(r.exitCode, 65) << r.err;
