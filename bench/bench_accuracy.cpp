@@ -37,6 +37,13 @@ std::vector<Geometry> sweep(int pairs) {
     add(
         "along the bar (degenerate)",
         [&](SceneSpec& s) { place(s.left, 0, -1250, 5000), place(s.right, 0, 1250, 5000); }, false);
+    for (const double deg : {5.0, 10.0, 20.0, 30.0}) {
+        const double a = deg * CV_PI / 180.0;
+        add("baseline " + std::to_string(static_cast<int>(deg)) + " deg from the bar", [&](SceneSpec& s) {
+            place(s.left, -1250 * std::sin(a), -1250 * std::cos(a), 5000);
+            place(s.right, 1250 * std::sin(a), 1250 * std::cos(a), 5000);
+        });
+    }
     add("diagonal 45 deg",
         [&](SceneSpec& s) { place(s.left, -884, -884, 5000), place(s.right, 884, 884, 5000); });
     add("0 / 25 deg off vertical, z 4.5 / 5.2 m",
@@ -109,8 +116,9 @@ int main(int argc, char** argv) {
     measure::MeasureOptions options;
     options.profiles.thinBarFitsBlur = thinFitsBlur;
     measuretest::IntrinsicsCache cache;
-    std::printf("%-40s %5s %4s %7s %9s %9s %10s %9s %8s %6s\n", "geometry", "pairs", "bar", "valid%",
-                "RMS mm", "max mm", "planar mm", "height mm", "ms/pair", "s");
+    std::printf("%-40s %5s %4s %7s %8s %8s %8s %6s %6s %9s %8s %8s %6s %8s %6s\n", "geometry", "pairs", "bar",
+                "valid%", "RMS mm", "max mm", "sigma mm", "ratio", "in 3s", "planar mm", "h max", "h RMS",
+                "ratio", "ms/pair", "s");
     double se = 0, maxAll = 0, heightAll = 0;
     int withBar = 0, validWithBar = 0, validNoBar = 0, alongValid = 0, alongPairs = 0;
     std::vector<std::string> notes;
@@ -122,20 +130,22 @@ int main(int argc, char** argv) {
                 if (verbose)
                     std::printf(
                         "    pair %2d: truth %s %.3f z %.2f | %s d %.3f planar %.3f z %.2f qr %.1f prof %d "
-                        "sens %.2f res %.3f %s\n",
+                        "sens %.2f res %.3f sigma %.3f hsigma %.3f %s\n",
                         i, o.truthPresent ? "bar" : "none", o.truthDiameterMm, o.truthHeightMm,
                         o.m.valid ? "valid" : "INVALID", o.m.diameterMm, o.m.diameterPlanarMm, o.m.heightMm,
-                        o.m.qr, o.m.profiles, o.m.radiusSensitivity, o.m.residualMm,
-                        o.m.invalidReason.c_str());
+                        o.m.qr, o.m.profiles, o.m.radiusSensitivity, o.m.residualMm, o.m.diameterSigmaMm,
+                        o.m.heightSigmaMm, o.m.invalidReason.c_str());
             });
         if (!r.error.empty()) {
             std::printf("%-40s calibration failed: %s\n", g.name.c_str(), r.error.c_str());
             notes.push_back(g.name + ": calibration failed");
             continue;
         }
-        std::printf("%-40s %5d %4d %6.0f%% %9.3f %9.3f %+10.3f %9.3f %8.1f %6.1f\n", r.name.c_str(), r.pairs,
-                    r.withBar, r.validPercent(), r.rmsMm, r.maxMm, r.planarRmsMm, r.heightMaxMm, r.measureMs,
-                    r.totalS);
+        std::printf(
+            "%-40s %5d %4d %6.0f%% %8.3f %8.3f %8.3f %6.2f %5.0f%% %+9.3f %8.3f %8.3f %6.2f %8.1f %6.1f\n",
+            r.name.c_str(), r.pairs, r.withBar, r.validPercent(), r.rmsMm, r.maxMm, r.sigmaMm, r.sigmaRatio(),
+            r.validWithBar ? 100.0 * r.within3Sigma / r.validWithBar : 0.0, r.planarRmsMm, r.heightMaxMm,
+            r.heightRmsMm, r.heightSigmaRatio(), r.measureMs, r.totalS);
         std::fflush(stdout);
         for (const auto& [why, count] : r.invalidReasons)
             if (g.expectValid) notes.push_back(g.name + ": " + std::to_string(count) + " x " + why);

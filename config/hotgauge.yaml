@@ -188,7 +188,7 @@ measurement:
   clip_level_fraction: 0.995            # [0.5, 1]: samples at or above this fraction of full scale are treated as saturated
   min_contrast_fraction: 0.08           # [0.001, 1]: bar minus background, as a fraction of full scale, below which there is no bar
   max_residual_mm: 0.8                  # mm, (0, 1000]: the two cameras' silhouettes may disagree this much before a pair is not valid
-  max_radius_sensitivity_coefficient: 5 # (0, 1000000]: mm of radius per mm of edge error above which the geometry is degenerate (not valid)
+  max_diameter_sigma_mm: 0.25           # mm, (0, 1000]: a pair whose diameter uncertainty (1 sigma) is larger is not valid: the cameras' geometry (a baseline near the bar's direction) or its profiles cannot fix the diameter
   min_abs_qr_percent: 20                # %, [0, 100]: registration quality |Q_R| below which the planar branch gives no planar diameter (NaN); validity does not use it
   srf_model_file: ""                    # text: structured random forest model (OpenCV ximgproc, .yml.gz) whose edge map locates the edges in the fused band (the paper's edge step, planar diameter); empty = the model-fitted edge locator; a missing or bad file stops start-up
   planar_mode: on                       # one of on, off: the paper's planar branch (registration, fusion, planar diameter and Q_R in the CSV), run behind the registers on its own threads; off = the true diameter alone

@@ -506,10 +506,11 @@ std::vector<SectionInfo> buildSections() {
             {"max_residual_mm", inside(&MeasurementConfig::options, &measure::MeasureOptions::maxResidualMm),
              "mm", aboveZero(1000),
              "the two cameras' silhouettes may disagree this much before a pair is not valid"},
-            {"max_radius_sensitivity_coefficient",
-             inside(&MeasurementConfig::options, &measure::MeasureOptions::maxRadiusSensitivity), "",
-             aboveZero(1e6),
-             "mm of radius per mm of edge error above which the geometry is degenerate (not valid)"},
+            {"max_diameter_sigma_mm",
+             inside(&MeasurementConfig::options, &measure::MeasureOptions::maxDiameterSigmaMm), "mm",
+             aboveZero(1000),
+             "a pair whose diameter uncertainty (1 sigma) is larger is not valid: the cameras' geometry "
+             "(a baseline near the bar's direction) or its profiles cannot fix the diameter"},
             {"min_abs_qr_percent", inside(&MeasurementConfig::options, &measure::MeasureOptions::minAbsQr),
              "%", closed(0, 100),
              "registration quality |Q_R| below which the planar branch gives no planar diameter (NaN); "

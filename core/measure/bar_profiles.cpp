@@ -441,6 +441,7 @@ bool fitSeparateEdges(const std::vector<float>& prof, const ProfileLayout& lay, 
         const EdgeFit f = fitEdge(win, lay.tOf(ja), barSide, guess, fo);
         if (!(f.ok && std::abs(f.edgePx - guess) < 3.0)) return false;
         bp.edge[side].px = P + cv::Point2d(f.edgePx * obs.normalDir[0], f.edgePx * obs.normalDir[1]);
+        bp.edge[side].positionSigmaPx = f.edgeSigmaPx;
         bp.edge[side].sigmaPx = f.sigmaPx;
         bp.edge[side].residual = f.rmsResidual;
     }
@@ -495,6 +496,7 @@ void fitThinProfiles(const std::vector<ThinProfile>& thin, const ProfileOptions&
         for (int side = 0; side < 2; ++side) {
             bp.edge[side].px =
                 tp.centre + cv::Point2d(f.edgePx[side] * obs.normalDir[0], f.edgePx[side] * obs.normalDir[1]);
+            bp.edge[side].positionSigmaPx = f.edgeSigmaPx[side];
             bp.edge[side].sigmaPx = sigma;
             bp.edge[side].residual = f.rmsResidual;
         }

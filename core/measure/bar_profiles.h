@@ -39,7 +39,8 @@ struct ProfileOptions {
 };
 
 struct EdgePoint {
-    cv::Point2d px;  // on the silhouette, image (distorted) pixels
+    cv::Point2d px;              // on the silhouette, image (distorted) pixels
+    double positionSigmaPx = 0;  // standard uncertainty of px along the profile (the edge fit's)
     double sigmaPx = 0;
     double residual = 0;
 };

@@ -255,9 +255,11 @@ struct EdgeProblem {
         });
         return s;
     }
-    void normalEquations(lm::Matrix<N>& H, lm::Vector<N>& g) const {
+    // With `meat`: also sum r_i^2 J_i J_i^T, for the heteroscedasticity-consistent covariance.
+    void normalEquations(lm::Matrix<N>& H, lm::Vector<N>& g, lm::Matrix<N>* meat = nullptr) const {
         H.setZero();
         g.setZero();
+        if (meat) meat->setZero();
         auto accumulate = [&](double x, double y, bool censored) {
             Basis b{};
             const double model = modelAt(x, p, side, invD, &b);
@@ -270,6 +272,7 @@ struct EdgeProblem {
             if constexpr (N == 6) row[5] = p.a * b.sStep + p.k * b.sLimb;
             H.noalias() += row * row.transpose();
             g.noalias() += row * resid;
+            if (meat) meat->noalias() += (resid * resid) * row * row.transpose();
         };
         in.each(false, [&](double x, double y) { accumulate(x, y, false); });
         in.each(true, [&](double x, double) { accumulate(x, 0.0, true); });
@@ -291,14 +294,33 @@ struct EdgeProblem {
     }
 };
 
+// The variance of parameter 0 of a least-squares fit at its optimum, heteroscedasticity-consistent:
+// H^-1 (sum r_i^2 J_i J_i^T) H^-1 with H = J^T J, times n / (n - N) for the parameters fitted.
+// Shot noise grows with the radiance, so the samples on the ramp, which fix the edge, are less
+// noisy than the plateau's: the residuals' mean scatter through H^-1 overstated the edge's
+// uncertainty (x 1.2 on the default station).
+template <int N>
+double firstParameterVariance(const lm::Matrix<N>& H, const lm::Matrix<N>& meat, int samples) {
+    if (samples <= N) return std::nan("");
+    lm::Vector<N> unit = lm::Vector<N>::Zero();
+    unit[0] = 1.0;
+    const lm::Vector<N> h0 = H.ldlt().solve(unit);
+    return h0.dot(meat * h0) * samples / (samples - N);
+}
+
+// The fit's parameters; its cost and the edge position's variance into the references.
 template <int N>
 Params fitEdgeModel(const EdgeSamples& in, int side, double invD, Params start, int maxIterations,
-                    double& cost) {
+                    int samples, double& cost, double& edgeVariance) {
     EdgeProblem<N> problem{in, side, invD, start};
     problem.solveLinear();
     lm::Settings settings;
     settings.maxIterations = maxIterations;
     cost = lm::minimise<N>(problem, problem.cost(problem.p), settings);
+    lm::Matrix<N> H, meat;
+    lm::Vector<N> g;
+    problem.normalEquations(H, g, &meat);
+    edgeVariance = firstParameterVariance<N>(H, meat, samples);
     return problem.p;
 }
 
@@ -322,10 +344,11 @@ EdgeFit fitEdge(std::span<const float> samples, double x0, int barSide, double e
     const bool fitSigma = options.fitSigma && out.samplesClipped * 4 < static_cast<int>(samples.size());
     if (n < (fitSigma ? 6 : 5) + 3) return out;
     const Params start{edgeGuessPx, std::clamp(options.sigmaGuessPx, 0.3, 4.0), 0, 0, 0, 0};
-    double c = 0.0;
-    const Params p = fitSigma ? fitEdgeModel<6>(in, side, invD, start, options.maxIterations, c)
-                              : fitEdgeModel<5>(in, side, invD, start, options.maxIterations, c);
+    double c = 0.0, variance = 0.0;
+    const Params p = fitSigma ? fitEdgeModel<6>(in, side, invD, start, options.maxIterations, n, c, variance)
+                              : fitEdgeModel<5>(in, side, invD, start, options.maxIterations, n, c, variance);
     out.edgePx = p.e;
+    out.edgeSigmaPx = std::sqrt(variance);
     out.sigmaPx = p.sigma;
     out.stepLevel = p.a;
     out.limbSlope = p.k;
@@ -650,10 +673,14 @@ BarFit fitBarProfile(std::span<const float> samples, double x0, double edge0Gues
     out.stepLevel = cur.lin[kA];
     out.limbLevel = cur.lin[kK];
     out.rmsResidual = std::sqrt(cur.cost / out.samplesUsed);
-    if (fitSigma) {
-        const Eigen::Matrix3d Hi = (cur.H + 1e-12 * Eigen::Matrix3d::Identity()).inverse();
-        out.sigmaInformation = Hi(2, 2) > 0 && std::isfinite(Hi(2, 2)) ? 1.0 / Hi(2, 2) : 0.0;
-    }
+    const Eigen::Matrix3d Hi = (cur.H + 1e-12 * Eigen::Matrix3d::Identity()).inverse();
+    if (fitSigma) out.sigmaInformation = Hi(2, 2) > 0 && std::isfinite(Hi(2, 2)) ? 1.0 / Hi(2, 2) : 0.0;
+    // The edges' variances, as fitEdge's: the residuals' scatter (the linear parameters and the
+    // edges, and the blur when fitted, use up degrees of freedom) through the projected curvature.
+    const int dof = out.samplesUsed - 5 - (fitSigma ? 3 : 2);
+    for (int side = 0; side < 2; ++side)
+        out.edgeSigmaPx[side] =
+            dof > 0 ? std::sqrt(std::max(0.0, cur.cost / dof * Hi(side, side))) : std::nan("");
     double lo = 0, hi = 0;
     problem.unclippedRange(lo, hi);
     out.ok = std::isfinite(e0) && std::isfinite(e1) && e0 > lo && e1 < hi && e1 - e0 > kMinWidthPx &&

@@ -35,6 +35,9 @@ struct EdgeFitOptions {
 struct EdgeFit {
     bool ok = false;
     double edgePx = 0.0;  // position of the silhouette along the profile
+    // Its standard uncertainty from the fit: the residuals' scatter through the cost's curvature
+    // (the clipped samples that hold the model up count; the censored rest do not).
+    double edgeSigmaPx = 0.0;
     double sigmaPx = 0.0;
     double stepLevel = 0.0;    // a: radiance jump at the edge (in image units)
     double limbSlope = 0.0;    // k
@@ -70,7 +73,8 @@ struct EdgeFit {
 // fitEdge's windows (bar_profiles.cpp says when).
 struct BarFit {
     bool ok = false;
-    double edgePx[2] = {0.0, 0.0};  // e0 < e1, along the profile
+    double edgePx[2] = {0.0, 0.0};       // e0 < e1, along the profile
+    double edgeSigmaPx[2] = {0.0, 0.0};  // their standard uncertainties, as EdgeFit's
     double sigmaPx = 0.0;
     double stepLevel = 0.0;   // a
     double limbLevel = 0.0;   // k

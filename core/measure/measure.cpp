@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <numeric>
 #include <opencv2/imgproc.hpp>
@@ -139,20 +140,34 @@ QrEval evalQr(const VirtualBoard& vb, const cv::Vec2d& u, const cv::Vec2d& n, do
 // ---- tangent planes ------------------------------------------------------------------------------
 // The rays of one camera through both edges and the centre line of its ok profiles, into
 // s.rayEdge[k][side] and s.rayMid[k].
+// With each edge ray, the variance of its angle across the silhouette's plane (s.rayVariance):
+// the edge fit's uncertainty along the profile, turned into an angle by how far the ray turns
+// for a pixel's step across the bar there.
 void raysOf(const CameraModel& cam, const BarObservation& obs, int k, PairScratch& s) {
     for (auto& e : s.rayEdge[k]) e.clear();
+    for (auto& e : s.rayVariance[k]) e.clear();
     s.rayMid[k].clear();
+    const cv::Point2d across(obs.normalDir[0], obs.normalDir[1]);
     for (const BarProfile& p : obs.profiles) {
         if (!p.ok) continue;
-        for (int side = 0; side < 2; ++side) s.rayEdge[k][side].push_back(cam.rayWorld(p.edge[side].px));
+        for (int side = 0; side < 2; ++side) {
+            const EdgePoint& e = p.edge[side];
+            const cv::Vec3d ray = cv::normalize(cam.rayWorld(e.px));
+            const double radPerPx = cv::norm(cv::normalize(cam.rayWorld(e.px + across)) - ray);
+            const double sigmaRad = e.positionSigmaPx * radPerPx;
+            s.rayEdge[k][side].push_back(ray);
+            s.rayVariance[k][side].push_back(std::isfinite(sigmaRad) ? sigmaRad * sigmaRad : 0.0);
+        }
         s.rayMid[k].push_back(cam.rayWorld(0.5 * (p.edge[0].px + p.edge[1].px)));
     }
 }
 
 // Plane fit with rejection of rays that stray from it (a spoiled profile the 2-D checks missed).
+// variances: of each ray's angle across the plane (s.planeVariance).
 TangentPlane robustPlane(const cv::Vec3d& centre, const std::vector<cv::Vec3d>& rays, const cv::Vec3d& inside,
                          PairScratch& s) {
-    TangentPlane p = fitTangentPlane(centre, rays, inside);
+    const std::vector<double>& variances = s.planeVariance;
+    TangentPlane p = fitTangentPlane(centre, rays, inside, variances);
     std::vector<double>& dev = s.deviation;
     dev.clear();
     for (const auto& d : rays) dev.push_back(std::abs(p.normal.dot(cv::normalize(d))));
@@ -162,25 +177,32 @@ TangentPlane robustPlane(const cv::Vec3d& centre, const std::vector<cv::Vec3d>& 
                      sorted.end());
     const double limit = std::max(4.0 * 1.4826 * sorted[sorted.size() / 2], 2e-5);
     std::vector<cv::Vec3d>& kept = s.keptRays;
+    std::vector<double>& keptVariances = s.keptVariance;
     kept.clear();
+    keptVariances.clear();
     for (size_t i = 0; i < rays.size(); ++i)
-        if (dev[i] <= limit) kept.push_back(rays[i]);
-    if (kept.size() >= 3 && kept.size() < rays.size()) p = fitTangentPlane(centre, kept, inside);
+        if (dev[i] <= limit) kept.push_back(rays[i]), keptVariances.push_back(variances[i]);
+    if (kept.size() >= 3 && kept.size() < rays.size())
+        p = fitTangentPlane(centre, kept, inside, keptVariances);
     return p;
 }
 
+using PairPlanes = std::array<TangentPlane, 4>;  // both cameras, both edges
+
 // Cylinder over a subset of the rays in `s` (selected[k][i] says whether ray i of camera k is
-// used); centre[k]: camera k's centre.
+// used); centre[k]: camera k's centre. The planes it was fitted to into `planes`.
 CylinderFit cylinderOver(const cv::Vec3d centre[2], const std::vector<char> selected[2], const cv::Vec3d& ref,
-                         int minRays, PairScratch& s) {
-    std::array<TangentPlane, 4> planes;  // both cameras, both edges
+                         int minRays, PairScratch& s, PairPlanes& planes) {
     for (int k = 0; k < 2; ++k) {
         for (int side = 0; side < 2; ++side) {
             std::vector<cv::Vec3d>& rays = s.planeRays;
             rays.clear();
+            s.planeVariance.clear();
             cv::Vec3d inside(0, 0, 0);
             for (size_t i = 0; i < s.rayEdge[k][side].size(); ++i)
-                if (selected[k][i]) rays.push_back(s.rayEdge[k][side][i]), inside += s.rayMid[k][i];
+                if (selected[k][i])
+                    rays.push_back(s.rayEdge[k][side][i]),
+                        s.planeVariance.push_back(s.rayVariance[k][side][i]), inside += s.rayMid[k][i];
             if (static_cast<int>(rays.size()) < minRays) return {};
             planes[static_cast<size_t>(2 * k + side)] = robustPlane(centre[k], rays, inside, s);
         }
@@ -339,6 +361,19 @@ void refuse(PairWork& w, std::string_view why, std::string_view more = {}) {
     w.finished = true;
 }
 
+// Why a pair's diameter is too uncertain, with its sigma: the geometry (each plane's error moves the
+// radius more than kIllConditioned times as much: the across-the-bar station's is 0.5) or the edges.
+void uncertainReason(Measurement& m, double limitMm) {
+    constexpr double kIllConditioned = 2.0;
+    char text[ReasonText::kCapacity + 1];
+    std::snprintf(text, sizeof text, "%s: sigma %.2f mm > %.2f mm",
+                  m.radiusSensitivity > kIllConditioned
+                      ? "the cameras' geometry does not fix the size (baseline near the bar's direction?)"
+                      : "the edges do not fix the diameter",
+                  m.diameterSigmaMm, limitMm);
+    m.invalidReason = text;
+}
+
 }  // namespace
 
 // A thin silhouette is fitted whole (both edges, one blur shared by the bar's profiles), but below
@@ -374,9 +409,8 @@ void MeasurementEngine::observePair(const cv::Mat& leftFrame, const cv::Mat& rig
         return refuse(w, cameraPrefix(k), "the bar is too thin in the image to size");
     if (!fitTrueDiameter(w)) return;
     Measurement& m = w.m;
-    if (m.radiusSensitivity > opt_.maxRadiusSensitivity)
-        m.invalidReason =
-            "the cameras' geometry cannot separate size from distance (baseline along the bar?)";
+    if (!(m.diameterSigmaMm <= opt_.maxDiameterSigmaMm))
+        uncertainReason(m, opt_.maxDiameterSigmaMm);
     else if (m.residualMm > opt_.maxResidualMm)
         m.invalidReason = "the two cameras' silhouettes disagree";
     else
@@ -431,21 +465,23 @@ bool MeasurementEngine::fitTrueDiameter(PairWork& w) const {
         sc.axial[k].clear();
     }
     const int minRays = std::max(3, opt_.minProfilesPerCamera / 2);
-    const CylinderFit first = cylinderOver(centres, sc.selected, stationCentre_, minRays, sc);
+    PairPlanes planes;
+    const CylinderFit first = cylinderOver(centres, sc.selected, stationCentre_, minRays, sc, planes);
     if (!first.ok) return refuse(w, "the silhouettes give no consistent cylinder"), false;
     int used = 0, camera = 0;
     if (const std::string_view why = selectSectionProfiles(centres, first, sc, used, camera); !why.empty())
         return refuse(w, cameraPrefix(camera), why), false;
-    const CylinderFit fit = cylinderOver(centres, sc.selected, stationCentre_, minRays, sc);
+    const CylinderFit fit = cylinderOver(centres, sc.selected, stationCentre_, minRays, sc, planes);
     if (!fit.ok) return refuse(w, "the silhouettes give no consistent cylinder"), false;
     Measurement& m = w.m;
     m.profiles = used;
     m.diameterMm = 2.0 * fit.radiusMm;
-    const cv::Vec3d axisAtSection =
-        fit.axisPoint + ((stationCentre_ - fit.axisPoint).dot(fit.axisDirection)) * fit.axisDirection;
-    m.heightMm = axisAtSection[2] + cal_.plantDatumMm();
+    m.heightMm = axisHeightAt(fit, stationCentre_) + cal_.plantDatumMm();
     m.residualMm = fit.residualMm;
     m.radiusSensitivity = fit.radiusSensitivity;
+    const CylinderSigma sigma = cylinderSigma(planes, stationCentre_, stationCentre_);
+    m.diameterSigmaMm = 2.0 * sigma.radiusMm;
+    m.heightSigmaMm = sigma.heightMm;
     m.spreadMm = subSectionSpread(centres, sc);
     return true;
 }
@@ -465,7 +501,8 @@ double MeasurementEngine::subSectionSpread(const cv::Vec3d centres[2], PairScrat
                 sc.subset[k][i] = sc.selected[k][i] && s >= g * segMm && s < (g + 1) * segMm;
             }
         }
-        const CylinderFit f = cylinderOver(centres, sc.subset, stationCentre_, 3, sc);
+        PairPlanes planes;
+        const CylinderFit f = cylinderOver(centres, sc.subset, stationCentre_, 3, sc, planes);
         if (f.ok) ds.push_back(2.0 * f.radiusMm);
     }
     if (ds.size() < 2) return 0.0;

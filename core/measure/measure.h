@@ -3,6 +3,7 @@
 // planar sizing) beside it.
 #pragma once
 
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <iosfwd>
@@ -45,8 +46,10 @@ struct MeasureOptions {
     // unbiased to < 0.05 px per edge from 5 px up; below, width and blur trade off and the bias
     // under noise grows (tests/core/test_edge_model.cpp, BarModel).
     double minBarWidthPx = 5.0;
-    double maxResidualMm = 0.8;         // tangency residual above which the views disagree
-    double maxRadiusSensitivity = 5.0;  // mm of radius per mm of plane error: degenerate geometry
+    double maxResidualMm = 0.8;  // tangency residual above which the views disagree
+    // A pair whose diameter is less sure than this is not valid: the geometry (a baseline near the
+    // bar's direction), too few or scattered profiles (docs/accuracy.md, "Uncertainty").
+    double maxDiameterSigmaMm = 0.25;
     double minAbsQr = 20.0;
     double trimFraction = 0.2;  // of the planar profile diameters, each end
     double bandMarginPx = 4.0;  // fused band: beyond what the profiles across it need
@@ -64,7 +67,7 @@ struct MeasureOptions {
 
 // Why a pair is not valid, as text in a fixed buffer: refusing a pair, copying its measurement
 // and publishing it allocate nothing (issue #5; std::string's heap began at 16 characters). Holds
-// kCapacity characters (the engine's longest reason has 84); longer text is cut there.
+// kCapacity characters (the engine's longest reason has 106); longer text is cut there.
 class ReasonText {
   public:
     static constexpr std::size_t kCapacity = 127;
@@ -109,6 +112,11 @@ struct Measurement {
     double spreadMm = 0.0;    // standard deviation of the sub-section diameters
     double residualMm = 0.0;  // tangency residual
     double radiusSensitivity = 0.0;
+    // 1-sigma standard uncertainties of diameterMm and heightMm from what the pair shows (each
+    // tangent plane's scatter through the cylinder fit) and the calibration (docs/accuracy.md,
+    // "Uncertainty"); NaN when the pair gave no cylinder.
+    double diameterSigmaMm = std::nan("");
+    double heightSigmaMm = std::nan("");
 };
 
 // Where the bar was in one camera's image on the previous pair (the adaptive region of interest).
@@ -138,15 +146,17 @@ struct TrackState {
 // The steps' working vectors, kept in PairWork for their capacity only: nothing in them outlives
 // a step, they are cleared and refilled, so a reused PairWork allocates none of them again.
 struct PairScratch {
-    BarObservation obs[2];                       // observePair: the bar in each camera
-    BarObservation fusedObs;                     // sizePair: the bar in the fused band
-    ProfileScratch profiles;                     // observeBar's own
-    std::vector<double> values;                  // widths, sub-section diameters, planar diameters
-    std::vector<double> axial[2];                // profiles' positions along the fitted axis
-    std::vector<char> selected[2], subset[2];    // profiles used, per camera
-    std::vector<cv::Vec3d> rayEdge[2][2];        // [camera][side]: rays through the edges
-    std::vector<cv::Vec3d> rayMid[2];            // and through the bar's centre line
-    std::vector<cv::Vec3d> planeRays, keptRays;  // one tangent plane's rays, and the ones it keeps
+    BarObservation obs[2];                            // observePair: the bar in each camera
+    BarObservation fusedObs;                          // sizePair: the bar in the fused band
+    ProfileScratch profiles;                          // observeBar's own
+    std::vector<double> values;                       // widths, sub-section diameters, planar diameters
+    std::vector<double> axial[2];                     // profiles' positions along the fitted axis
+    std::vector<char> selected[2], subset[2];         // profiles used, per camera
+    std::vector<cv::Vec3d> rayEdge[2][2];             // [camera][side]: rays through the edges (unit)
+    std::vector<double> rayVariance[2][2];            // and the variances of their angles across the plane
+    std::vector<double> planeVariance, keptVariance;  // one tangent plane's, and its kept rays
+    std::vector<cv::Vec3d> rayMid[2];                 // and through the bar's centre line
+    std::vector<cv::Vec3d> planeRays, keptRays;       // one tangent plane's rays, and the ones it keeps
     std::vector<double> deviation, sortedDeviation;
     std::vector<cv::Point2d> leftUnd[2], rightUnd[2];  // undistorted edge points, per side
     std::vector<cv::Point2d> mapped[2], near;          // Q_R: right edges on the left image; near the band

@@ -2,6 +2,8 @@
 #include "core/measure/tangent_geometry.h"
 
 #include <Eigen/Dense>
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <vector>
 
@@ -12,10 +14,41 @@ namespace {
 Eigen::Vector3d toEigen(const cv::Vec3d& v) { return {v[0], v[1], v[2]}; }
 cv::Vec3d toCv(const Eigen::Vector3d& v) { return {v[0], v[1], v[2]}; }
 
+// The plane's tilt axes and the covariance of its two tilts: a ray u_i strays n . u_i from the
+// plane, and tilting n by (alpha, beta) changes that by alpha tilt[0] . u_i + beta tilt[1] . u_i,
+// so (alpha, beta) are a linear least-squares fit with rows J_i = (tilt[0] . u_i, tilt[1] . u_i):
+// covariance (J^T J)^-1 J^T V J (J^T J)^-1 for rays of variances V (the fit is unweighted), or
+// s^2 (J^T J)^-1 with s^2 the rays' scatter about the plane (N - 2 degrees of freedom).
+void tiltCovariance(std::span<const cv::Vec3d> rays, std::span<const double> variances,
+                    const Eigen::Vector3d& n, TangentPlane& p) {
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    for (const cv::Vec3d& d : rays) mean += toEigen(d).normalized();
+    const Eigen::Vector3d e1 = (mean - mean.dot(n) * n).normalized();
+    const Eigen::Vector3d e2 = n.cross(e1);
+    p.tilt[0] = toCv(e1);
+    p.tilt[1] = toCv(e2);
+    const auto count = static_cast<double>(rays.size());
+    if (rays.size() < 3) return;
+    const bool given = variances.size() == rays.size();
+    Eigen::Matrix2d JtJ = Eigen::Matrix2d::Zero(), JtVJ = Eigen::Matrix2d::Zero();
+    double ss = 0.0;
+    for (std::size_t i = 0; i < rays.size(); ++i) {
+        const Eigen::Vector3d u = toEigen(rays[i]).normalized();
+        const Eigen::Vector2d j(e1.dot(u), e2.dot(u));
+        JtJ += j * j.transpose();
+        if (given) JtVJ += variances[i] * j * j.transpose();
+        ss += n.dot(u) * n.dot(u);
+    }
+    const Eigen::Matrix2d inv = JtJ.inverse();
+    const Eigen::Matrix2d c =
+        given ? Eigen::Matrix2d(inv * JtVJ * inv) : Eigen::Matrix2d(ss / (count - 2.0) * inv);
+    p.tiltCovariance = cv::Matx22d(c(0, 0), c(0, 1), c(1, 0), c(1, 1));
+}
+
 }  // namespace
 
 TangentPlane fitTangentPlane(const cv::Vec3d& centre, std::span<const cv::Vec3d> rayDirections,
-                             const cv::Vec3d& insideDirection) {
+                             const cv::Vec3d& insideDirection, std::span<const double> rayVariances) {
     TangentPlane p;
     if (rayDirections.size() < 2) return p;
     Eigen::Matrix3d S = Eigen::Matrix3d::Zero();
@@ -31,6 +64,8 @@ TangentPlane fitTangentPlane(const cv::Vec3d& centre, std::span<const cv::Vec3d>
     p.offsetMm = p.normal.dot(centre);
     p.rays = static_cast<int>(rayDirections.size());
     p.rmsRadians = std::sqrt(std::max(0.0, es.eigenvalues()[0]) / static_cast<double>(rayDirections.size()));
+    p.centre = centre;
+    tiltCovariance(rayDirections, rayVariances, n, p);
     return p;
 }
 
@@ -103,6 +138,45 @@ CylinderFit fitCylinderToTangentPlanes(std::span<const TangentPlane> planes, con
     return fit;
 }
 
+double axisHeightAt(const CylinderFit& fit, const cv::Vec3d& section) {
+    const cv::Vec3d a = fit.axisDirection;
+    return (fit.axisPoint + ((section - fit.axisPoint).dot(a)) * a)[2];
+}
+
+CylinderSigma cylinderSigma(std::span<const TangentPlane> planes, const cv::Vec3d& reference,
+                            const cv::Vec3d& section) {
+    constexpr std::size_t kMaxPlanes = 8;
+    constexpr double kStepRad = 1e-6;  // ~0.005 mm at 5 m: linear, far above rounding
+    std::array<TangentPlane, kMaxPlanes> tilted;
+    const std::size_t m = std::min(planes.size(), kMaxPlanes);
+    std::copy_n(planes.begin(), m, tilted.begin());
+    const std::span<const TangentPlane> view(tilted.data(), m);
+    CylinderSigma out;
+    for (std::size_t i = 0; i < m; ++i) {
+        double dR[2], dH[2];  // derivatives in the plane's two tilts
+        for (int t = 0; t < 2; ++t) {
+            CylinderFit f[2];
+            for (int sgn = 0; sgn < 2; ++sgn) {
+                const double step = sgn ? kStepRad : -kStepRad;
+                TangentPlane& p = tilted[i];
+                p.normal = cv::normalize(planes[i].normal + step * planes[i].tilt[t]);
+                p.offsetMm = p.normal.dot(planes[i].centre);
+                f[sgn] = fitCylinderToTangentPlanes(view, reference);
+            }
+            tilted[i] = planes[i];
+            if (!f[0].ok || !f[1].ok) return {std::nan(""), std::nan("")};
+            dR[t] = (f[1].radiusMm - f[0].radiusMm) / (2 * kStepRad);
+            dH[t] = (axisHeightAt(f[1], section) - axisHeightAt(f[0], section)) / (2 * kStepRad);
+        }
+        const cv::Matx22d& c = planes[i].tiltCovariance;
+        out.radiusMm += dR[0] * dR[0] * c(0, 0) + 2 * dR[0] * dR[1] * c(0, 1) + dR[1] * dR[1] * c(1, 1);
+        out.heightMm += dH[0] * dH[0] * c(0, 0) + 2 * dH[0] * dH[1] * c(0, 1) + dH[1] * dH[1] * c(1, 1);
+    }
+    out.radiusMm = std::sqrt(out.radiusMm);
+    out.heightMm = std::sqrt(out.heightMm);
+    return out;
+}
+
 bool tangentPlanesFrom(const cv::Vec3d& centre, const cv::Vec3d& axisPoint, const cv::Vec3d& axisDirection,
                        double radiusMm, TangentPlane out[2]) {
     const cv::Vec3d a = cv::normalize(axisDirection);
@@ -119,6 +193,7 @@ bool tangentPlanesFrom(const cv::Vec3d& centre, const cv::Vec3d& axisPoint, cons
         out[k].offsetMm = out[k].normal.dot(axisPoint + radiusMm * radial);
         out[k].rmsRadians = 0.0;
         out[k].rays = 0;
+        out[k].centre = centre;
     }
     return true;
 }

@@ -16,13 +16,24 @@ struct TangentPlane {
     double offsetMm = 0.0;
     double rmsRadians = 0.0;  // how far the rays it was fitted to stray from it
     int rays = 0;
+    // How sure the plane is, as rotations about the camera centre it passes through: the normal
+    // tilted to n + alpha tilt[0] + beta tilt[1] (tilt[0] the rays' mean direction, tilt[1] = n x
+    // tilt[0], along the silhouette), and the covariance of (alpha, beta) in rad^2 from the rays'
+    // scatter about the plane (zero for a plane that was not fitted).
+    cv::Vec3d centre{0, 0, 0};
+    cv::Vec3d tilt[2] = {{1, 0, 0}, {0, 1, 0}};
+    cv::Matx22d tiltCovariance = cv::Matx22d::zeros();
 };
 
 // Fits the plane through `centre` that contains the given ray directions (unit or not), e.g. the
 // back-projected points of one silhouette edge. `insideDirection` is any direction from the
 // plane towards the bar (e.g. a ray through the bar's middle), used only to orient the normal.
+// `rayVariances` (one per ray, rad^2, or empty): how far each ray's angle across the plane is
+// uncertain, from the edge fits; the tilt covariance follows from them (the scatter of the rays
+// about the plane when empty).
 [[nodiscard]] TangentPlane fitTangentPlane(const cv::Vec3d& centre, std::span<const cv::Vec3d> rayDirections,
-                                           const cv::Vec3d& insideDirection);
+                                           const cv::Vec3d& insideDirection,
+                                           std::span<const double> rayVariances = {});
 
 struct CylinderFit {
     bool ok = false;
@@ -42,6 +53,20 @@ struct CylinderFit {
 // least-squares problem in (centre, R).
 [[nodiscard]] CylinderFit fitCylinderToTangentPlanes(std::span<const TangentPlane> planes,
                                                      const cv::Vec3d& reference);
+
+// 1-sigma uncertainties of a cylinder fitted to `planes` from their tilt covariances: of the
+// radius, and of the height (z) of the axis where it passes `section` (the point of the axis
+// nearest to it). The fit linearised by central differences in each plane's two tilts; the
+// planes' errors independent. NaN when the perturbed fits fail.
+struct CylinderSigma {
+    double radiusMm = 0.0;
+    double heightMm = 0.0;
+};
+[[nodiscard]] CylinderSigma cylinderSigma(std::span<const TangentPlane> planes, const cv::Vec3d& reference,
+                                          const cv::Vec3d& section);
+
+// The z of the fitted axis at its point nearest to `section`.
+[[nodiscard]] double axisHeightAt(const CylinderFit& fit, const cv::Vec3d& section);
 
 // The two tangent planes of a cylinder seen from a point (for tests and for the synthetic truth).
 // Returns false when the point is inside the cylinder.

@@ -48,11 +48,20 @@ struct GeometryResult {
     double planarRmsMm = 0;       // the paper's planar method, same pairs where it gave a number
     int planarNaN = 0;            // valid pairs with a bar whose planar diameter is NaN (registration failed)
     double heightMaxMm = 0;
+    double heightRmsMm = 0;
+    // The reported uncertainties over the same pairs (root mean square, to compare with the RMS
+    // errors), and the pairs whose diameter error is within 3 of their own sigma.
+    double sigmaMm = 0, heightSigmaMm = 0;
+    int within3Sigma = 0;
     double measureMs = 0;  // mean wall time of one measure() call
     double calibrationS = 0, totalS = 0;
     std::map<std::string, int> invalidReasons;  // of the pairs with a bar
     bool expectValid = true;
     [[nodiscard]] double validPercent() const { return withBar ? 100.0 * validWithBar / withBar : 0.0; }
+    [[nodiscard]] double sigmaRatio() const { return rmsMm > 0 ? sigmaMm / rmsMm : std::nan(""); }
+    [[nodiscard]] double heightSigmaRatio() const {
+        return heightRmsMm > 0 ? heightSigmaMm / heightRmsMm : std::nan("");
+    }
 };
 
 // A scene at reduced resolution: sizes and focal length scaled together so the geometry (field
@@ -186,7 +195,7 @@ GeometryResult runGeometry(const Geometry& g, const measure::MeasureOptions& opt
     const auto left = synth::frameSchedule(spec, Side::Left);
     const auto right = synth::frameSchedule(spec, Side::Right);
     measure::TrackState track;
-    double se = 0, sep = 0, msSum = 0;
+    double se = 0, sep = 0, msSum = 0, seh = 0, ss = 0, ssh = 0;
     for (int i = 0; i < g.pairs && i < static_cast<int>(std::min(left.size(), right.size())); ++i) {
         const cv::Mat lf = renderer.frame(Side::Left, left[static_cast<size_t>(i)]);
         const cv::Mat rf = renderer.frame(Side::Right, right[static_cast<size_t>(i)]);
@@ -213,12 +222,20 @@ GeometryResult runGeometry(const Geometry& g, const measure::MeasureOptions& opt
             else
                 ++r.planarNaN;
             r.maxMm = std::max(r.maxMm, std::abs(e));
-            r.heightMaxMm = std::max(r.heightMaxMm, std::abs(o.m.heightMm - o.truthHeightMm));
+            const double eh = o.m.heightMm - o.truthHeightMm;
+            r.heightMaxMm = std::max(r.heightMaxMm, std::abs(eh));
+            seh += eh * eh;
+            ss += o.m.diameterSigmaMm * o.m.diameterSigmaMm;
+            ssh += o.m.heightSigmaMm * o.m.heightSigmaMm;
+            r.within3Sigma += std::abs(e) <= 3.0 * o.m.diameterSigmaMm;
         }
         perPair(i, o);
     }
     if (r.validWithBar) {
         r.rmsMm = std::sqrt(se / r.validWithBar);
+        r.heightRmsMm = std::sqrt(seh / r.validWithBar);
+        r.sigmaMm = std::sqrt(ss / r.validWithBar);
+        r.heightSigmaMm = std::sqrt(ssh / r.validWithBar);
         r.planarRmsMm =
             r.validWithBar > r.planarNaN ? std::sqrt(sep / (r.validWithBar - r.planarNaN)) : std::nan("");
     }
