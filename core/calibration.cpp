@@ -445,6 +445,66 @@ bool checkAgainstPlant(const StationInput& in, StationResult& out) {
 
 }  // namespace
 
+Pose perturbedPose(const Pose& worldToCamera, const cv::Vec3d& rotation, const cv::Vec3d& shift) {
+    cv::Matx33d turn;
+    cv::Rodrigues(rotation, turn);
+    // World rays turn by `turn`: X_cam = R turn^T (X - C').
+    const cv::Matx33d R = worldToCamera.R * turn.t();
+    const cv::Vec3d centre = worldToCamera.centreWorld() + shift;
+    return Pose{R, -(R * centre)};
+}
+
+StationPoseCovariance stationPoseCovariance(const StationCalibration& cal) {
+    using P = JointProblem::Params;
+    StationPoseCovariance out = StationPoseCovariance::zeros();
+    JointProblem prob;
+    for (const cv::Point3f& o : boardObjectPoints(cal.board)) prob.obj.emplace_back(o.x, o.y, o.z);
+    for (int s = 0; s < 2; ++s) {
+        const CameraCalibration& c = cal.cameras[static_cast<size_t>(s)];
+        prob.K[static_cast<size_t>(s)] = c.intrinsics.cameraMatrix();
+        prob.lowPx[static_cast<size_t>(s)] = c.low.cornersUndistortedPx;
+        prob.highPx[static_cast<size_t>(s)] = c.high.cornersUndistortedPx;
+        if (c.low.cornersUndistortedPx.size() != prob.obj.size() ||
+            c.high.cornersUndistortedPx.size() != prob.obj.size())
+            return out;
+    }
+    prob.lowToWorld = lowBoardToWorld();
+    const Pose cams[2] = {cal.cameras[0].worldToCamera, cal.cameras[1].worldToCamera};
+    prob.p = JointProblem::pack(cams[0], cams[1], cal.highBoardToWorld);
+    prob.residuals(prob.p, prob.r);
+    lm::Matrix<JointProblem::kParams> H;
+    lm::Vector<JointProblem::kParams> g;
+    prob.normalEquations(H, g);
+    const double dof = static_cast<double>(prob.r.size()) - JointProblem::kParams;
+    if (dof <= 0) return out;
+    const lm::Matrix<JointProblem::kParams> covP = prob.r.squaredNorm() / dof * H.inverse();
+    // From the fit's parameters (each camera's world -> camera rotation vector and translation)
+    // to a turn about the centre and a shift of it: p = p0 + G theta near the solution.
+    Eigen::Matrix<double, JointProblem::kParams, 12> G =
+        Eigen::Matrix<double, JointProblem::kParams, 12>::Zero();
+    constexpr double kStep[2] = {1e-7, 1e-4};
+    for (int k = 0; k < 2; ++k)
+        for (int j = 0; j < 6; ++j) {
+            P q[2];
+            for (int sgn = 0; sgn < 2; ++sgn) {
+                cv::Vec3d rot(0, 0, 0), shift(0, 0, 0);
+                (j < 3 ? rot : shift)[j % 3] = (sgn ? 1.0 : -1.0) * kStep[j / 3];
+                Pose moved[2] = {cams[0], cams[1]};
+                moved[k] = perturbedPose(cams[k], rot, shift);
+                q[sgn] = JointProblem::pack(moved[0], moved[1], cal.highBoardToWorld);
+            }
+            G.col(6 * k + j) = (q[1] - q[0]) / (2 * kStep[j / 3]);
+        }
+    // theta = G+ (p - p0) over the cameras' twelve parameters (G's camera rows are invertible).
+    const Eigen::Matrix<double, 12, 12> Gc = G.topRows<12>();
+    const Eigen::Matrix<double, 12, 12> Gi = Gc.inverse();
+    const Eigen::Matrix<double, 12, 12> cov = Gi * covP.topLeftCorner<12, 12>() * Gi.transpose();
+    if (!cov.allFinite()) return out;
+    for (int r = 0; r < 12; ++r)
+        for (int c = 0; c < 12; ++c) out(r, c) = cov(r, c);
+    return out;
+}
+
 Pose lowBoardToWorld() { return Pose{cv::Matx33d(1, 0, 0, 0, -1, 0, 0, 0, -1), cv::Vec3d(0, 0, 0)}; }
 
 StationResult calibrateStation(const StationInput& in) {

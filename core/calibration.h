@@ -167,6 +167,19 @@ struct StationCalibration {
     [[nodiscard]] double plantDatumMm() const { return givenLowHeightMm.value_or(0.0); }
 };
 
+// How well the calibration fixes the cameras in the world: the covariance (12 x 12) of each
+// camera's rotation about its centre (rad, world axes) and shift of its centre (mm), left camera's
+// six then the right's. From the joint station fit (both cameras, the high board's pose; the low
+// board is the world) at its solution: its Jacobian over all four views' corners and their scatter.
+// The two cameras' errors are correlated through the high board they share. Zero when the
+// calibration holds no corners to say it.
+using StationPoseCovariance = cv::Matx<double, 12, 12>;
+[[nodiscard]] StationPoseCovariance stationPoseCovariance(const StationCalibration& calibration);
+
+// The camera moved by a rotation about its centre (world axes, rad) and a shift of its centre (mm).
+[[nodiscard]] Pose perturbedPose(const Pose& worldToCamera, const cv::Vec3d& rotation,
+                                 const cv::Vec3d& shift);
+
 struct StationResult {
     bool ok = false;
     bool heightMismatch = false;  // failed only because the given heights disagree (see StationInput)

@@ -269,6 +269,7 @@ MeasurementEngine::MeasurementEngine(const calib::StationCalibration& calibratio
               options.boardInterpolation) {
     cams_[0] = cal_.cameraModel(Side::Left);
     cams_[1] = cal_.cameraModel(Side::Right);
+    poseCovariance_ = calib::stationPoseCovariance(cal_);
     const double cx = 0.5 * (cal_.board.innerCornersX - 1) * cal_.board.squareMm;
     const double cy = 0.5 * (cal_.board.innerCornersY - 1) * cal_.board.squareMm;
     stationCentre_ = cal_.boardToWorld(false).toCamera({cx, cy, 0.0});
@@ -479,9 +480,14 @@ bool MeasurementEngine::fitTrueDiameter(PairWork& w) const {
     m.heightMm = axisHeightAt(fit, stationCentre_) + cal_.plantDatumMm();
     m.residualMm = fit.residualMm;
     m.radiusSensitivity = fit.radiusSensitivity;
-    const CylinderSigma sigma = cylinderSigma(planes, stationCentre_, stationCentre_);
-    m.diameterSigmaMm = 2.0 * sigma.radiusMm;
-    m.heightSigmaMm = sigma.heightMm;
+    // What this pair's edges leave uncertain, and what the calibration does (the same at every pair
+    // with the bar in this place): independent, so their variances add.
+    const CylinderSigma edges = cylinderSigma(planes, stationCentre_, stationCentre_);
+    constexpr int kCameraOfPlane[4] = {0, 0, 1, 1};
+    const CylinderSigma station =
+        cameraPoseSigma(planes, kCameraOfPlane, poseCovariance_, stationCentre_, stationCentre_);
+    m.diameterSigmaMm = 2.0 * std::hypot(edges.radiusMm, station.radiusMm);
+    m.heightSigmaMm = std::hypot(edges.heightMm, station.heightMm);
     m.spreadMm = subSectionSpread(centres, sc);
     return true;
 }

@@ -262,6 +262,7 @@ class MeasurementEngine {
     calib::StationCalibration cal_;
     MeasureOptions opt_;
     CameraModel cams_[2];
+    calib::StationPoseCovariance poseCovariance_;  // how well the calibration fixes the cameras' poses
     VirtualBoardSet boards_;
     cv::Vec3d stationCentre_;
     std::vector<float> lut8_[2], lut16_[2];  // raw value -> linear, per camera (its gamma)

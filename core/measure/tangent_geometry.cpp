@@ -143,30 +143,51 @@ double axisHeightAt(const CylinderFit& fit, const cv::Vec3d& section) {
     return (fit.axisPoint + ((section - fit.axisPoint).dot(a)) * a)[2];
 }
 
+namespace {
+
+constexpr std::size_t kMaxSigmaPlanes = 8;
+
+// The derivatives of the fitted radius and axis height at `section` in one parameter, by central
+// differences: `move(tilted, step)` changes the planes (copies of `planes`) by `step` of it.
+// False when a moved fit fails.
+template <class Move>
+bool centralDifference(std::span<const TangentPlane> planes, const cv::Vec3d& reference,
+                       const cv::Vec3d& section, double step, Move&& move, double& dR, double& dH) {
+    std::array<TangentPlane, kMaxSigmaPlanes> tilted;
+    const std::size_t m = std::min(planes.size(), kMaxSigmaPlanes);
+    CylinderFit f[2];
+    for (int sgn = 0; sgn < 2; ++sgn) {
+        std::copy_n(planes.begin(), m, tilted.begin());
+        move(std::span<TangentPlane>(tilted.data(), m), sgn ? step : -step);
+        f[sgn] = fitCylinderToTangentPlanes(std::span<const TangentPlane>(tilted.data(), m), reference);
+        if (!f[sgn].ok) return false;
+    }
+    dR = (f[1].radiusMm - f[0].radiusMm) / (2 * step);
+    dH = (axisHeightAt(f[1], section) - axisHeightAt(f[0], section)) / (2 * step);
+    return true;
+}
+
+// A plane turned about its centre: the normal by `turn` (a small rotation vector, world axes).
+void turnPlane(TangentPlane& p, const cv::Vec3d& turn) {
+    p.normal = cv::normalize(p.normal + turn.cross(p.normal));
+    p.offsetMm = p.normal.dot(p.centre);
+}
+
+}  // namespace
+
 CylinderSigma cylinderSigma(std::span<const TangentPlane> planes, const cv::Vec3d& reference,
                             const cv::Vec3d& section) {
-    constexpr std::size_t kMaxPlanes = 8;
     constexpr double kStepRad = 1e-6;  // ~0.005 mm at 5 m: linear, far above rounding
-    std::array<TangentPlane, kMaxPlanes> tilted;
-    const std::size_t m = std::min(planes.size(), kMaxPlanes);
-    std::copy_n(planes.begin(), m, tilted.begin());
-    const std::span<const TangentPlane> view(tilted.data(), m);
     CylinderSigma out;
-    for (std::size_t i = 0; i < m; ++i) {
+    for (std::size_t i = 0; i < std::min(planes.size(), kMaxSigmaPlanes); ++i) {
         double dR[2], dH[2];  // derivatives in the plane's two tilts
         for (int t = 0; t < 2; ++t) {
-            CylinderFit f[2];
-            for (int sgn = 0; sgn < 2; ++sgn) {
-                const double step = sgn ? kStepRad : -kStepRad;
-                TangentPlane& p = tilted[i];
-                p.normal = cv::normalize(planes[i].normal + step * planes[i].tilt[t]);
-                p.offsetMm = p.normal.dot(planes[i].centre);
-                f[sgn] = fitCylinderToTangentPlanes(view, reference);
-            }
-            tilted[i] = planes[i];
-            if (!f[0].ok || !f[1].ok) return {std::nan(""), std::nan("")};
-            dR[t] = (f[1].radiusMm - f[0].radiusMm) / (2 * kStepRad);
-            dH[t] = (axisHeightAt(f[1], section) - axisHeightAt(f[0], section)) / (2 * kStepRad);
+            auto tilt = [&](std::span<TangentPlane> q, double step) {
+                q[i].normal = cv::normalize(planes[i].normal + step * planes[i].tilt[t]);
+                q[i].offsetMm = q[i].normal.dot(planes[i].centre);
+            };
+            if (!centralDifference(planes, reference, section, kStepRad, tilt, dR[t], dH[t]))
+                return {std::nan(""), std::nan("")};
         }
         const cv::Matx22d& c = planes[i].tiltCovariance;
         out.radiusMm += dR[0] * dR[0] * c(0, 0) + 2 * dR[0] * dR[1] * c(0, 1) + dR[1] * dR[1] * c(1, 1);
@@ -175,6 +196,31 @@ CylinderSigma cylinderSigma(std::span<const TangentPlane> planes, const cv::Vec3
     out.radiusMm = std::sqrt(out.radiusMm);
     out.heightMm = std::sqrt(out.heightMm);
     return out;
+}
+
+CylinderSigma cameraPoseSigma(std::span<const TangentPlane> planes, std::span<const int> cameraOfPlane,
+                              const cv::Matx<double, 12, 12>& poseCovariance, const cv::Vec3d& reference,
+                              const cv::Vec3d& section) {
+    constexpr double kStep[2] = {1e-6, 1e-3};  // rad, mm
+    cv::Vec<double, 12> gR, gH;                // derivatives in both cameras' six pose parameters
+    for (int p = 0; p < 12; ++p) {
+        const int k = p / 6, j = p % 6;
+        auto move = [&](std::span<TangentPlane> q, double step) {
+            cv::Vec3d v(0, 0, 0);
+            v[j % 3] = step;
+            for (std::size_t i = 0; i < q.size(); ++i) {
+                if (cameraOfPlane[i] != k) continue;
+                if (j < 3)
+                    turnPlane(q[i], v);
+                else
+                    q[i].centre += v, q[i].offsetMm = q[i].normal.dot(q[i].centre);
+            }
+        };
+        if (!centralDifference(planes, reference, section, kStep[j / 3], move, gR[p], gH[p]))
+            return {std::nan(""), std::nan("")};
+    }
+    return {std::sqrt(std::max(0.0, gR.dot(poseCovariance * gR))),
+            std::sqrt(std::max(0.0, gH.dot(poseCovariance * gH)))};
 }
 
 bool tangentPlanesFrom(const cv::Vec3d& centre, const cv::Vec3d& axisPoint, const cv::Vec3d& axisDirection,

@@ -65,6 +65,15 @@ struct CylinderSigma {
 [[nodiscard]] CylinderSigma cylinderSigma(std::span<const TangentPlane> planes, const cv::Vec3d& reference,
                                           const cv::Vec3d& section);
 
+// The same from the cameras' poses: plane i is seen by camera cameraOfPlane[i] (0 or 1); the
+// covariance of both cameras' rotations about their centres (rad) and shifts of their centres
+// (mm), 12 x 12 (calib::stationPoseCovariance). Moving a camera moves all its planes alike: the
+// station's fixed error at this bar's place.
+[[nodiscard]] CylinderSigma cameraPoseSigma(std::span<const TangentPlane> planes,
+                                            std::span<const int> cameraOfPlane,
+                                            const cv::Matx<double, 12, 12>& poseCovariance,
+                                            const cv::Vec3d& reference, const cv::Vec3d& section);
+
 // The z of the fitted axis at its point nearest to `section`.
 [[nodiscard]] double axisHeightAt(const CylinderFit& fit, const cv::Vec3d& section);
 

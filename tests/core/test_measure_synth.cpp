@@ -145,6 +145,38 @@ TEST(MeasureSynth, AlongTheBarIsFlaggedInvalid) {
     ASSERT_TRUE(r.error.empty()) << r.error;
     EXPECT_GT(r.withBar, 0);
     EXPECT_EQ(r.valid, 0) << "the silhouettes cannot fix size and distance: no number";
+    ASSERT_FALSE(r.invalidReasons.empty());
+    for (const auto& [why, n] : r.invalidReasons)
+        EXPECT_NE(why.find("the cameras' geometry does not fix the size"), std::string::npos) << why;
+}
+
+TEST(MeasureSynth, EveryDiameterCarriesAnHonestUncertainty) {
+    // The bar moving between pairs (15 mm across, 10 mm up, the pairs half a second apart, both
+    // exposures at once), so that each pair draws its pixel phases afresh: bench_accuracy
+    // --uncertainty's Monte Carlo in small. 16 pairs fix an RMS to about +-18 %: the reported sigma
+    // within 0.6-1.6 of the observed RMS, and no error beyond 4 sigma. At full size: at half size
+    // the edges come out 0.02 px inwards on every pair (-0.12 mm on the diameter, sigma 0.08),
+    // a bias of the edge model the sigma does not hold (docs/accuracy.md, "Uncertainty").
+    int beyond = 0, checked = 0;
+    Geometry g;
+    g.name = "moving bar";
+    g.spec.bar.lateralJitterMm = 15.0, g.spec.bar.heightJitterMm = 10.0;
+    g.spec.timing.fps = 2.0, g.spec.timing.rightOffsetMs = 0.0, g.spec.timing.rightDriftPpm = 0.0;
+    g.pairs = 16;
+    const GeometryResult r = measuretest::runGeometry(
+        g, measure::MeasureOptions{}, &cache(), [&](int, const measuretest::PairOutcome& o) {
+            if (!o.m.valid || !o.truthPresent) return;
+            ++checked;
+            beyond += std::abs(o.m.diameterMm - o.truthDiameterMm) > 4.0 * o.m.diameterSigmaMm;
+            EXPECT_GT(o.m.heightSigmaMm, 0.0);
+        });
+    ASSERT_TRUE(r.error.empty()) << r.error;
+    std::printf("[ measured ] moving bar: RMS %.3f sigma %.3f (ratio %.2f), height RMS %.3f sigma %.3f\n",
+                r.rmsMm, r.sigmaMm, r.sigmaRatio(), r.heightRmsMm, r.heightSigmaMm);
+    EXPECT_EQ(checked, r.withBar);
+    EXPECT_EQ(beyond, 0);
+    EXPECT_GT(r.sigmaRatio(), 0.6);
+    EXPECT_LT(r.sigmaRatio(), 1.6);
 }
 
 TEST(MeasureSynth, NoBarAndBrokenFramesAreInvalid) {
