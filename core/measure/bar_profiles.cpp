@@ -493,6 +493,7 @@ void fitThinProfiles(const std::vector<ThinProfile>& thin, const ProfileOptions&
         bp.ok =
             f.ok && std::abs(f.edgePx[0] - tp.guess[0]) < 3.0 && std::abs(f.edgePx[1] - tp.guess[1]) < 3.0;
         if (!bp.ok) continue;
+        bp.edgeCorrelation = f.edgeCorrelation;
         for (int side = 0; side < 2; ++side) {
             bp.edge[side].px =
                 tp.centre + cv::Point2d(f.edgePx[side] * obs.normalDir[0], f.edgePx[side] * obs.normalDir[1]);

@@ -46,8 +46,9 @@ struct EdgePoint {
 };
 
 struct BarProfile {
-    double alongPx = 0;  // position along the bar axis from the blob centre
-    EdgePoint edge[2];   // edge[0] on the negative-normal side, edge[1] on the positive
+    double alongPx = 0;          // position along the bar axis from the blob centre
+    EdgePoint edge[2];           // edge[0] on the negative-normal side, edge[1] on the positive
+    double edgeCorrelation = 0;  // of the two edges' position errors (0: fitted apart)
     bool ok = false;
 };
 

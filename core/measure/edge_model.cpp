@@ -681,6 +681,8 @@ BarFit fitBarProfile(std::span<const float> samples, double x0, double edge0Gues
     for (int side = 0; side < 2; ++side)
         out.edgeSigmaPx[side] =
             dof > 0 ? std::sqrt(std::max(0.0, cur.cost / dof * Hi(side, side))) : std::nan("");
+    const double hh = Hi(0, 0) * Hi(1, 1);
+    out.edgeCorrelation = hh > 0 ? std::clamp(Hi(0, 1) / std::sqrt(hh), -1.0, 1.0) : 0.0;
     double lo = 0, hi = 0;
     problem.unclippedRange(lo, hi);
     out.ok = std::isfinite(e0) && std::isfinite(e1) && e0 > lo && e1 < hi && e1 - e0 > kMinWidthPx &&

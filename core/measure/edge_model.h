@@ -75,6 +75,9 @@ struct BarFit {
     bool ok = false;
     double edgePx[2] = {0.0, 0.0};       // e0 < e1, along the profile
     double edgeSigmaPx[2] = {0.0, 0.0};  // their standard uncertainties, as EdgeFit's
+    // The correlation of the two edges' errors (positions along the profile): one fit, one
+    // blur, levels and width that trade off, so they err together.
+    double edgeCorrelation = 0.0;
     double sigmaPx = 0.0;
     double stepLevel = 0.0;   // a
     double limbLevel = 0.0;   // k

@@ -189,6 +189,35 @@ TangentPlane robustPlane(const cv::Vec3d& centre, const std::vector<cv::Vec3d>& 
 
 using PairPlanes = std::array<TangentPlane, 4>;  // both cameras, both edges
 
+// The covariance of one camera's two planes' tilts (planes[0] and [1], fitted to its selected
+// profiles' edges) through the profiles whose two edges were fitted together and so err together
+// (a thin bar, BarProfile::edgeCorrelation): tilt_s = -A_s^-1 sum_i J_si dev_si with
+// dev_si = g_si de_si, g_si the ray's turn across plane s per pixel along the profile, so
+// Cov(tilt_0, tilt_1) = A_0^-1 (sum_i J_0i J_1i^T g_0i g_1i rho_i sigma_0i sigma_1i) A_1^-1.
+cv::Matx22d edgePairCovariance(const CameraModel& cam, const BarObservation& obs,
+                               const std::vector<char>& selected, const TangentPlane* planes) {
+    const cv::Point2d across(obs.normalDir[0], obs.normalDir[1]);
+    cv::Matx22d A[2] = {cv::Matx22d::zeros(), cv::Matx22d::zeros()}, M = cv::Matx22d::zeros();
+    std::size_t j = 0;
+    for (const BarProfile& p : obs.profiles) {
+        if (!p.ok) continue;
+        if (!selected[j++]) continue;
+        cv::Vec2d J[2];
+        double g[2];
+        for (int s = 0; s < 2; ++s) {
+            const cv::Vec3d u = cv::normalize(cam.rayWorld(p.edge[s].px));
+            J[s] = {planes[s].tilt[0].dot(u), planes[s].tilt[1].dot(u)};
+            g[s] = planes[s].normal.dot(cv::normalize(cam.rayWorld(p.edge[s].px + across)) - u);
+            A[s] += J[s] * J[s].t();
+        }
+        const double c =
+            g[0] * g[1] * p.edgeCorrelation * p.edge[0].positionSigmaPx * p.edge[1].positionSigmaPx;
+        if (std::isfinite(c)) M += c * (J[0] * J[1].t());
+    }
+    if (M == cv::Matx22d::zeros()) return M;
+    return A[0].inv() * M * A[1].inv();
+}
+
 // Cylinder over a subset of the rays in `s` (selected[k][i] says whether ray i of camera k is
 // used); centre[k]: camera k's centre. The planes it was fitted to into `planes`.
 CylinderFit cylinderOver(const cv::Vec3d centre[2], const std::vector<char> selected[2], const cv::Vec3d& ref,
@@ -367,7 +396,7 @@ void refuse(PairWork& w, std::string_view why, std::string_view more = {}) {
 void uncertainReason(Measurement& m, double limitMm) {
     constexpr double kIllConditioned = 2.0;
     char text[ReasonText::kCapacity + 1];
-    std::snprintf(text, sizeof text, "%s: sigma %.2f mm > %.2f mm",
+    std::snprintf(text, sizeof text, "%s: sigma %.3f mm > %.3f mm",
                   m.radiusSensitivity > kIllConditioned
                       ? "the cameras' geometry does not fix the size (baseline near the bar's direction?)"
                       : "the edges do not fix the diameter",
@@ -482,7 +511,10 @@ bool MeasurementEngine::fitTrueDiameter(PairWork& w) const {
     m.radiusSensitivity = fit.radiusSensitivity;
     // What this pair's edges leave uncertain, and what the calibration does (the same at every pair
     // with the bar in this place): independent, so their variances add.
-    const CylinderSigma edges = cylinderSigma(planes, stationCentre_, stationCentre_);
+    const TiltCrossCovariance pairs[2] = {
+        {0, 1, edgePairCovariance(cams_[0], sc.obs[0], sc.selected[0], &planes[0])},
+        {2, 3, edgePairCovariance(cams_[1], sc.obs[1], sc.selected[1], &planes[2])}};
+    const CylinderSigma edges = cylinderSigma(planes, stationCentre_, stationCentre_, pairs);
     constexpr int kCameraOfPlane[4] = {0, 0, 1, 1};
     const CylinderSigma station =
         cameraPoseSigma(planes, kCameraOfPlane, poseCovariance_, stationCentre_, stationCentre_);

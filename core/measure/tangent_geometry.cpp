@@ -176,26 +176,31 @@ void turnPlane(TangentPlane& p, const cv::Vec3d& turn) {
 }  // namespace
 
 CylinderSigma cylinderSigma(std::span<const TangentPlane> planes, const cv::Vec3d& reference,
-                            const cv::Vec3d& section) {
+                            const cv::Vec3d& section, std::span<const TiltCrossCovariance> cross) {
     constexpr double kStepRad = 1e-6;  // ~0.005 mm at 5 m: linear, far above rounding
-    CylinderSigma out;
-    for (std::size_t i = 0; i < std::min(planes.size(), kMaxSigmaPlanes); ++i) {
-        double dR[2], dH[2];  // derivatives in the plane's two tilts
+    const std::size_t m = std::min(planes.size(), kMaxSigmaPlanes);
+    std::array<cv::Vec2d, kMaxSigmaPlanes> gR, gH;  // derivatives in each plane's two tilts
+    for (std::size_t i = 0; i < m; ++i)
         for (int t = 0; t < 2; ++t) {
             auto tilt = [&](std::span<TangentPlane> q, double step) {
                 q[i].normal = cv::normalize(planes[i].normal + step * planes[i].tilt[t]);
                 q[i].offsetMm = q[i].normal.dot(planes[i].centre);
             };
-            if (!centralDifference(planes, reference, section, kStepRad, tilt, dR[t], dH[t]))
+            if (!centralDifference(planes, reference, section, kStepRad, tilt, gR[i][t], gH[i][t]))
                 return {std::nan(""), std::nan("")};
         }
-        const cv::Matx22d& c = planes[i].tiltCovariance;
-        out.radiusMm += dR[0] * dR[0] * c(0, 0) + 2 * dR[0] * dR[1] * c(0, 1) + dR[1] * dR[1] * c(1, 1);
-        out.heightMm += dH[0] * dH[0] * c(0, 0) + 2 * dH[0] * dH[1] * c(0, 1) + dH[1] * dH[1] * c(1, 1);
+    double vR = 0.0, vH = 0.0;
+    for (std::size_t i = 0; i < m; ++i) {
+        vR += gR[i].dot(planes[i].tiltCovariance * gR[i]);
+        vH += gH[i].dot(planes[i].tiltCovariance * gH[i]);
     }
-    out.radiusMm = std::sqrt(out.radiusMm);
-    out.heightMm = std::sqrt(out.heightMm);
-    return out;
+    for (const TiltCrossCovariance& c : cross) {
+        const auto a = static_cast<std::size_t>(c.a), b = static_cast<std::size_t>(c.b);
+        if (a >= m || b >= m) continue;
+        vR += 2.0 * gR[a].dot(c.covariance * gR[b]);
+        vH += 2.0 * gH[a].dot(c.covariance * gH[b]);
+    }
+    return {std::sqrt(std::max(0.0, vR)), std::sqrt(std::max(0.0, vH))};
 }
 
 CylinderSigma cameraPoseSigma(std::span<const TangentPlane> planes, std::span<const int> cameraOfPlane,

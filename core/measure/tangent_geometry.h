@@ -57,13 +57,20 @@ struct CylinderFit {
 // 1-sigma uncertainties of a cylinder fitted to `planes` from their tilt covariances: of the
 // radius, and of the height (z) of the axis where it passes `section` (the point of the axis
 // nearest to it). The fit linearised by central differences in each plane's two tilts; the
-// planes' errors independent. NaN when the perturbed fits fail.
+// planes' errors independent but for the `cross` pairs. NaN when the perturbed fits fail.
 struct CylinderSigma {
     double radiusMm = 0.0;
     double heightMm = 0.0;
 };
+// Planes whose errors are not independent (a thin bar's two edges, fitted together): the
+// covariance of plane a's tilts with plane b's, Cov((alpha, beta)_a, (alpha, beta)_b).
+struct TiltCrossCovariance {
+    int a = 0, b = 1;
+    cv::Matx22d covariance = cv::Matx22d::zeros();
+};
 [[nodiscard]] CylinderSigma cylinderSigma(std::span<const TangentPlane> planes, const cv::Vec3d& reference,
-                                          const cv::Vec3d& section);
+                                          const cv::Vec3d& section,
+                                          std::span<const TiltCrossCovariance> cross = {});
 
 // The same from the cameras' poses: plane i is seen by camera cameraOfPlane[i] (0 or 1); the
 // covariance of both cameras' rotations about their centres (rad) and shifts of their centres
