@@ -31,20 +31,21 @@ std::string utcIsoMs(std::int64_t utcNs) {
 const std::string& measurementCsvHeader() {
     static const std::string h =
         "timestamp_ns,left_index,right_index,diameter_mm,diameter_planar_mm,height_mm,qr,profiles,spread_mm,"
-        "valid,time_utc\n";
+        "valid,time_utc,diameter_sigma_mm,height_sigma_mm\n";
     return h;
 }
 
 std::string measurementCsvRow(std::int64_t leftMonoNs, std::int64_t leftIndex, std::int64_t rightIndex,
                               const measure::Measurement& m, std::int64_t leftUtcNs) {
     char row[512];
-    std::snprintf(row, sizeof row, "%lld,%lld,%lld,%s,%s,%s,%.2f,%d,%s,%d,%s\n",
+    std::snprintf(row, sizeof row, "%lld,%lld,%lld,%s,%s,%s,%.2f,%d,%s,%d,%s,%s,%s\n",
                   static_cast<long long>(leftMonoNs), static_cast<long long>(leftIndex),
                   static_cast<long long>(rightIndex), fmtOrNan(m.valid, m.diameterMm, "%.4f").c_str(),
                   fmtOrNan(m.valid, m.diameterPlanarMm, "%.4f").c_str(),
                   fmtOrNan(m.valid, m.heightMm, "%.3f").c_str(), m.qr, m.profiles,
-                  fmtOrNan(m.valid, m.spreadMm, "%.4f").c_str(), m.valid ? 1 : 0,
-                  utcIsoMs(leftUtcNs).c_str());
+                  fmtOrNan(m.valid, m.spreadMm, "%.4f").c_str(), m.valid ? 1 : 0, utcIsoMs(leftUtcNs).c_str(),
+                  fmtOrNan(m.valid, m.diameterSigmaMm, "%.4f").c_str(),
+                  fmtOrNan(m.valid, m.heightSigmaMm, "%.4f").c_str());
     return row;
 }
 

@@ -141,6 +141,35 @@ TEST_F(Daemon, TheCsvIsAppendedAcrossRestartsAndAForeignOneIsRefused) {
     EXPECT_EQ(readText(foreign), "time;diameter\n1;190\n");
 }
 
+// An upgrade: the file of the version before the uncertainties (its header ends at time_utc) must
+// not stop the daemon. It is set aside as FILE.1, as a rotation would, with one log line, and a
+// new file begun with the whole header; the old rows are kept as they were.
+TEST_F(Daemon, ACsvOfThePreviousVersionIsSetAsideAtAnUpgrade) {
+    const auto m = runTool("measure --calibration " + quote(dir_ + "/cal.yaml") + " --recording " +
+                           quote(dir_ + "/recording") + " --csv " + quote(dir_ + "/upgrade_measure.csv"));
+    ASSERT_EQ(m.exitCode, 0) << m.err;
+    const std::string want = readText(dir_ + "/upgrade_measure.csv");
+    const std::string header = want.substr(0, want.find('\n'));
+    const std::string previous = header.substr(0, header.find(",diameter_sigma_mm")) + "\n";
+    ASSERT_EQ(previous.substr(previous.size() - 10), ",time_utc\n") << previous;
+    const std::string oldRows = "1000,0,0,190.0100,nan,250.000,nan,40,0.0100,1,2026-12-19T03:20:28.123Z\n";
+    const std::string csv = dir_ + "/upgrade.csv";
+    std::ofstream(csv) << previous << oldRows;
+    DaemonChild d({"--calibration", dir_ + "/cal.yaml", "--replay", dir_ + "/recording", "--pace", "max",
+                   "--csv", csv, "--modbus-bind", "127.0.0.1:" + std::to_string(freeLoopbackPort())},
+                  {}, dir_ + "/upgrade.err");
+    ASSERT_EQ(d.wait(300), 0) << readText(dir_ + "/upgrade.err");
+    EXPECT_EQ(readText(csv), want);
+    EXPECT_EQ(readText(csv + ".1"), previous + oldRows);
+    const std::string err = readText(dir_ + "/upgrade.err");
+    EXPECT_EQ(countOf(err, csv +
+                               ": written by an earlier version (its header lacks the columns "
+                               "diameter_sigma_mm,height_sigma_mm): moved to " +
+                               csv + ".1, a new file begun"),
+              1)
+        << err;
+}
+
 // Rotation as configured (output.csv_max_mb, output.csv_keep_count): every file starts with the
 // header and stays within the size, and the newest files hold the newest rows in order.
 TEST_F(Daemon, TheCsvIsRotatedAtItsSizeKeepingTheNewestFiles) {
@@ -265,7 +294,7 @@ struct FakeCameraDaemon {
     void command(const std::string& line) const { std::ofstream(ctl, std::ios::app) << line << "\n"; }
     // A valid CSV row of a live camera: its time_utc (the 11th column) is given.
     static bool validLiveRow(const std::vector<std::string>& r) {
-        return r.size() == 11 && r[0] != "timestamp_ns" && r[9] == "1" && r[10].size() == 24 &&
+        return r.size() == 13 && r[0] != "timestamp_ns" && r[9] == "1" && r[10].size() == 24 &&
                r[10].back() == 'Z';
     }
     // Valid CSV rows with a left timestamp after `ns`.

@@ -6,6 +6,7 @@
 #include <sys/resource.h>
 
 #include <algorithm>
+#include <cmath>
 #include <csignal>
 #include <filesystem>
 #include <fstream>
@@ -173,7 +174,40 @@ TEST(MeasurementCsv, TheHeaderOnlyGainsColumnsAtItsEnd) {
         "timestamp_ns,left_index,right_index,diameter_mm,diameter_planar_mm,height_mm,qr,profiles,"
         "spread_mm,valid";
     EXPECT_EQ(measurementCsvHeader().rfind(before + ",", 0), 0u) << measurementCsvHeader();
-    EXPECT_EQ(measurementCsvHeader(), before + ",time_utc\n");
+    EXPECT_EQ(measurementCsvHeader().rfind(before + ",time_utc,", 0), 0u) << measurementCsvHeader();
+    EXPECT_EQ(measurementCsvHeader(), before + ",time_utc,diameter_sigma_mm,height_sigma_mm\n");
+}
+
+// The daemon's file of the version before the uncertainties (its header ended at time_utc): an
+// upgraded daemon sets it aside and begins a new file; the same header with a column renamed is
+// another format, refused.
+TEST_F(CsvAppenderTest, TheMeasurementCsvOfThePreviousVersionIsSetAsideAnotherIsRefused) {
+    const std::string& ours = measurementCsvHeader();
+    const std::string previous = ours.substr(0, ours.find(",diameter_sigma_mm")) + "\n";
+    const std::string oldRow = "5,1,2,190.0100,nan,250.000,nan,40,0.0100,1,\n";
+    std::ofstream(path_) << previous << oldRow;
+    CsvAppender f;
+    ASSERT_EQ(f.open(path_, ours), "");
+    const std::string newRow = measurementCsvRow(6, 2, 3, measure::Measurement{});
+    EXPECT_TRUE(f.append(newRow));
+    EXPECT_EQ(readText(path_), ours + newRow);
+    EXPECT_EQ(readText(path_ + ".1"), previous + oldRow);
+    EXPECT_EQ(countOf(log_.str(),
+                      "written by an earlier version (its header lacks the columns "
+                      "diameter_sigma_mm,height_sigma_mm): moved to " +
+                          path_ + ".1"),
+              1)
+        << log_.str();
+
+    const std::string renamed = dir_ + "/renamed.csv";
+    std::string other = ours;
+    other.replace(other.find("height_sigma_mm"), 15, "height_sd_mm");
+    std::ofstream(renamed) << other << "1\n";
+    CsvAppender g;
+    const std::string err = g.open(renamed, ours);
+    EXPECT_NE(err.find("its first line is not the header"), std::string::npos) << err;
+    EXPECT_EQ(readText(renamed), other + "1\n");
+    EXPECT_FALSE(fs::exists(renamed + ".1"));
 }
 
 TEST(MeasurementCsv, TimeUtcIsIso8601WithMillisecondsOrEmpty) {
@@ -181,9 +215,27 @@ TEST(MeasurementCsv, TimeUtcIsIso8601WithMillisecondsOrEmpty) {
     EXPECT_EQ(utcIsoMs(0), "");
     measure::Measurement m;
     const std::string offline = measurementCsvRow(5, 1, 2, m);
-    EXPECT_EQ(offline.substr(offline.size() - 4), ",0,\n") << offline;  // valid 0, time_utc empty
+    EXPECT_EQ(offline.substr(offline.size() - 12), ",0,,nan,nan\n") << offline;  // valid 0, time_utc empty
     const std::string live = measurementCsvRow(5, 1, 2, m, 1'700'000'000'123'456'789LL);
-    EXPECT_EQ(live.substr(live.size() - 28), ",0,2023-11-14T22:13:20.123Z\n") << live;
+    EXPECT_EQ(live.substr(live.size() - 36), ",0,2023-11-14T22:13:20.123Z,nan,nan\n") << live;
+}
+
+// The uncertainties as the other mm columns (four decimals); nan when the pair is not valid, as
+// its diameter is, even when the engine gave them a number (a pair refused for its sigma).
+TEST(MeasurementCsv, TheSigmasAreWrittenForAValidPairOnly) {
+    measure::Measurement m;
+    m.valid = true;
+    m.diameterMm = 190.01234;
+    m.diameterSigmaMm = 0.031249;
+    m.heightSigmaMm = 0.42;
+    EXPECT_EQ(measurementCsvRow(5, 1, 2, m), "5,1,2,190.0123,0.0000,0.000,0.00,0,0.0000,1,,0.0312,0.4200\n");
+    m.heightSigmaMm = std::nan("");
+    const std::string noHeight = measurementCsvRow(5, 1, 2, m);
+    EXPECT_EQ(noHeight.substr(noHeight.size() - 12), ",0.0312,nan\n") << noHeight;
+    m.valid = false;
+    m.invalidReason = "diameter sigma 0.31 mm > measurement.max_diameter_sigma_mm";
+    const std::string refused = measurementCsvRow(5, 1, 2, m);
+    EXPECT_EQ(refused.substr(refused.size() - 12), ",0,,nan,nan\n") << refused;
 }
 
 }  // namespace

@@ -58,18 +58,20 @@ TEST_F(MeasureTool, WritesOneRowPerPairWithDiametersNearTheTruth) {
     EXPECT_EQ(readText(csv).substr(0, readText(csv).find('\n')),
               "timestamp_ns,left_index,right_index,diameter_mm,diameter_planar_mm,height_mm,qr,profiles,"
               "spread_mm,valid,"
-              "time_utc");
-    // A recording has no wall clock: time_utc is empty (the split drops that last empty field).
-    std::istringstream lines(readText(csv));
-    for (std::string line; std::getline(lines, line);)
-        EXPECT_TRUE(line.back() == ',' || line.back() == 'c') << line;
+              "time_utc,diameter_sigma_mm,height_sigma_mm");
     const auto truth = readCsv(dir_ + "/recording/truth.csv");
     int valid = 0;
     for (size_t i = 1; i < rows.size(); ++i) {
-        ASSERT_EQ(rows[i].size(), 10u);
+        ASSERT_EQ(rows[i].size(), 13u);
+        EXPECT_EQ(rows[i][10], "") << "a recording has no wall clock: time_utc is empty";
         EXPECT_EQ(rows[i][1], rows[i][2]) << "offset 4 ms at 30 fps: a pair is one exposure slot";
         if (rows[i][9] != "1") continue;
         ++valid;
+        // Each valid diameter with its uncertainty: a number, within the engine's limit
+        // (measurement.max_diameter_sigma_mm, 0.25 mm by default), as is the height's.
+        EXPECT_GT(std::stod(rows[i][11]), 0.0) << "row " << i;
+        EXPECT_LE(std::stod(rows[i][11]), 0.25) << "row " << i;
+        EXPECT_GT(std::stod(rows[i][12]), 0.0) << "row " << i;
         // At half resolution (5 mm per pixel) the diameter is still well inside a millimetre.
         EXPECT_NEAR(std::stod(rows[i][3]), 190.0, 0.6) << "row " << i;
         EXPECT_NEAR(std::stod(rows[i][5]), 250.0, 3.0) << "row " << i;
