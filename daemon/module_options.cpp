@@ -90,7 +90,7 @@ std::string toPushOptions(const config::Config& c, io::ModbusPushOptions& po) {
         return "plc.push_address must be HOST:PORT, not '" + c.plc.pushAddress + "'";
     po.unitId = c.plc.pushUnitId;
     po.sourceStart = 0;
-    po.count = pipeline::reg::kMeasurementBlock;
+    po.count = pipeline::reg::kPushedBlock;
     po.targetStart = static_cast<std::uint16_t>(c.plc.pushFirstRegister);
     po.periodMs = static_cast<int>(c.plc.pushPeriodMs);
     return {};

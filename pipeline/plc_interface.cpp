@@ -113,6 +113,8 @@ void PlcInterface::writeMeasurementBlock() {
     putFloat(b, reg::kDiameter, valid ? m.diameterMm : nan);
     putFloat(b, reg::kHeight, valid ? m.heightMm : nan);
     putFloat(b, reg::kDeviation, valid ? m.diameterMm - setpoints_.nominalMm : nan);
+    putFloat(b, reg::kDiameterSigma, valid ? m.diameterSigmaMm : nan);
+    putFloat(b, reg::kHeightSigma, valid ? m.heightSigmaMm : nan);
     const unsigned a = alarms_.state().active;
     std::uint16_t status = 0;
     if (valid) status |= kStatusValid;

@@ -31,9 +31,14 @@ namespace hotgauge::pipeline {
 namespace reg {
 inline constexpr std::uint16_t kDiameter = 0, kHeight = 2, kDeviation = 4, kStatus = 6, kSequence = 7,
                                kHeartbeat = 8, kQuality = 9, kAgeMs = 10, kBarMean = 12, kBarMin = 14,
-                               kBarMax = 16, kBarsCounted = 18, kAlarmsCounted = 19;
-inline constexpr std::uint16_t kMeasurementBlock = 20;  // registers 0..19
-inline constexpr std::uint16_t kHealth = 30;            // 30..49
+                               kBarMax = 16, kBarsCounted = 18, kAlarmsCounted = 19, kDiameterSigma = 20,
+                               kHeightSigma = 22;
+inline constexpr std::uint16_t kMeasurementBlock = 24;  // registers 0..23
+// What client push mode writes to a PLC: 0..19, the block of map version 3. A PLC set up for that
+// may use its holding registers after them for something else: the uncertainties are not pushed
+// into them unasked.
+inline constexpr std::uint16_t kPushedBlock = 20;
+inline constexpr std::uint16_t kHealth = 30;  // 30..49
 inline constexpr std::uint16_t kLeftFrames = 30, kLeftDropped = 32, kLeftReconnects = 34, kRightFrames = 36,
                                kRightDropped = 38, kRightReconnects = 40, kPairRate = 42, kLatencyP99 = 44,
                                kPublished = 46, kUnpaired = 48;
@@ -59,8 +64,9 @@ inline constexpr std::uint16_t kTableSize = 110;
 }  // namespace reg
 
 // Version of this register map (register 80): 1 was 0..49 and 100..109 alone; 2 added 50..99; 3:
-// register 9 reads kNoQuality, the registers being published before the planar branch's Q_R is known.
-inline constexpr std::uint16_t kRegisterMapVersion = 3;
+// register 9 reads kNoQuality, the registers being published before the planar branch's Q_R is known;
+// 4 added the uncertainties 20..23 to the measurement block.
+inline constexpr std::uint16_t kRegisterMapVersion = 4;
 // Register 9 without a value: the int16 minimum, outside Q_R's -1000..1000.
 inline constexpr std::uint16_t kNoQuality = 0x8000;
 // The test pattern (registers 84..86): a float whose four bytes all differ, in the configured word

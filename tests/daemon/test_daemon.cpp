@@ -23,6 +23,8 @@
 #include <thread>
 #include <vector>
 
+#include "config/config.h"
+#include "io/modbus_words.h"
 #include "io/mono_clock.h"
 #include "tests/daemon/notify_listener.h"
 #include "tests/modbus/raw_client.h"
@@ -646,9 +648,33 @@ double truthDiameterMm(const std::string& recording) {
     return n ? sum / n : std::nan("");
 }
 
+// The measurement block 0..23 as a PLC reads it: diameter, height and their uncertainties.
+struct BlockValues {
+    double diameterMm, heightMm, diameterSigmaMm, heightSigmaMm;
+};
+
+// Whether the daemon's CSV (written once the planar branch is done, after the registers) has the
+// row of the pair the registers show: every value within `tolMm` (the CSV's 4 and 3 decimals and
+// how the client prints its floats). Waits a little for the row.
+bool csvHasRowOf(const std::string& csv, const BlockValues& v, double tolMm) {
+    auto near = [&](const std::string& text, double value, double tol) {
+        return text != "nan" && std::fabs(std::atof(text.c_str()) - value) <= tol;
+    };
+    for (int i = 0; i < 50; ++i) {
+        for (const auto& r : readCsv(csv))
+            if (r.size() == 13 && r[9] == "1" && near(r[3], v.diameterMm, tolMm) &&
+                near(r[5], v.heightMm, tolMm + 5e-4) && near(r[11], v.diameterSigmaMm, tolMm) &&
+                near(r[12], v.heightSigmaMm, tolMm))
+                return true;
+        std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    return false;
+}
+
 // mbpoll and pymodbus read the whole map from a daemon measuring a replay: the diameter within the
-// accuracy target of the truth in every word order, sequence and heartbeat advancing, and the
-// tolerance they write moving the alarms, kept for a restart.
+// accuracy target of the truth in every word order, its uncertainty (20..23) that of the CSV row
+// of the same pair, sequence and heartbeat advancing, and the tolerance they write moving the
+// alarms, kept for a restart.
 TEST_F(Daemon, ThirdPartyClientsReadTheMapInEveryWordOrderAndSetTheTolerance) {
     const double truth = truthDiameterMm(dir_ + "/recording");
     ASSERT_NEAR(truth, 190.0, 1.0);
@@ -656,9 +682,12 @@ TEST_F(Daemon, ThirdPartyClientsReadTheMapInEveryWordOrderAndSetTheTolerance) {
         SCOPED_TRACE(order);
         testsupport::NotifyListener listener;
         const int port = freeLoopbackPort();
+        const std::string csv = dir_ + "/plc-" + order + ".csv";
+        fs::remove(csv);
         const std::string cfg =
             writeDaemonConfig(dir_ + "/plc-" + order + ".yaml", dir_,
-                              "plc: {word_order_mode: " + order + "}\ntolerance: {debounce_count: 2}\n");
+                              "plc: {word_order_mode: " + order +
+                                  "}\ntolerance: {debounce_count: 2}\noutput: {csv_file: " + csv + "}\n");
         const std::string err = dir_ + "/plc-" + order + ".err";
         DaemonChild d(replayDaemonArgs(dir_, port, cfg), {"NOTIFY_SOCKET=" + listener.notifySocket()}, err);
         ASSERT_TRUE(listener.waitFor("READY=1", std::chrono::seconds(120))) << readText(err);
@@ -675,11 +704,32 @@ TEST_F(Daemon, ThirdPartyClientsReadTheMapInEveryWordOrderAndSetTheTolerance) {
         const double diameter = std::atof(f.c_str() + f.find(order) + 4);
         EXPECT_NEAR(diameter, truth, 0.6) << f;
         EXPECT_NE(f.find("f32 2 " + order), std::string::npos) << f;
+        // The whole block in one request, decoded in that word order: the uncertainties are those
+        // of the CSV row of the same pair.
+        {
+            const std::string out = pymodbus(port, "hr:0:24");
+            std::istringstream words(out.substr(out.rfind("hr 0 ", 0) == 0 ? 5 : out.size()));
+            std::vector<std::uint16_t> w;
+            for (unsigned x = 0; words >> x;) w.push_back(static_cast<std::uint16_t>(x));
+            ASSERT_EQ(w.size(), 24u) << out;
+            const io::WordOrder wo = *config::parseChoice<io::WordOrder>(order);
+            const BlockValues v{io::decodeFloat32(&w[0], wo), io::decodeFloat32(&w[2], wo),
+                                io::decodeFloat32(&w[20], wo), io::decodeFloat32(&w[22], wo)};
+            EXPECT_GT(v.diameterSigmaMm, 0.0) << out;
+            EXPECT_LE(v.diameterSigmaMm, 0.25) << out;  // measurement.max_diameter_sigma_mm
+            EXPECT_TRUE(csvHasRowOf(csv, v, 6e-5)) << out << "\n" << readText(csv);
+        }
         if (order == "ABCD") {
             // mbpoll (1-based: -r 1 is register 0; -B: big-endian words, ABCD) as a PLC programmer would.
             const std::string m = mbpoll(port, "-t 3:float -B -r 1 -c 3 -1 127.0.0.1");
             EXPECT_NEAR(mbpollValue(m, 1), truth, 0.6) << m;
             EXPECT_NEAR(mbpollValue(m, 5), mbpollValue(m, 1) - 190.0, 0.01) << m;  // deviation from nominal
+            // The block 0..23 as 12 floats in one request (the status and counters read as nonsense
+            // floats): 21 and 23 are the uncertainties of the pair whose diameter 1 shows.
+            const std::string all = mbpoll(port, "-t 3:float -B -r 1 -c 12 -1 127.0.0.1");
+            const BlockValues v{mbpollValue(all, 1), mbpollValue(all, 3), mbpollValue(all, 21),
+                                mbpollValue(all, 23)};
+            EXPECT_TRUE(csvHasRowOf(csv, v, 6e-4)) << all << "\n" << readText(csv);
             // Sequence (7) and heartbeat (8) advance; holding and input registers say the same.
             const std::string a = mbpoll(port, "-t 4 -r 8 -c 2 -1 127.0.0.1");
             std::this_thread::sleep_for(std::chrono::milliseconds(1500));
@@ -805,7 +855,7 @@ TEST_F(Daemon, FirstConnectionRecipeReadsIdentityAndTestPatternWithMbpollAndPymo
         ASSERT_TRUE(g.ready) << g.log();
         // mbpoll counts from 1: -r 81 is register 80.
         const std::string ids = mbpoll(g.port, "-t 3 -r 81 -c 7 -1 127.0.0.1");
-        EXPECT_EQ(mbpollValue(ids, 81), 3.0) << ids;  // the map's version (docs/registers.md)
+        EXPECT_EQ(mbpollValue(ids, 81), 4.0) << ids;  // the map's version (docs/registers.md)
         int major = -1, minor = -1, patch = -1;
         ASSERT_EQ(std::sscanf(HOTGAUGE_VERSION, "%d.%d.%d", &major, &minor, &patch), 3);
         EXPECT_EQ(mbpollValue(ids, 82), major) << ids;

@@ -2,6 +2,7 @@
 // setpoint writes (accepted, refused, half floats, acknowledge) and their persistence.
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <cmath>
 #include <condition_variable>
 #include <cstdio>
@@ -24,6 +25,8 @@ PublishedMeasurement measured(std::uint64_t seq, double d, bool valid = true) {
     p.m.diameterMm = d;
     p.m.heightMm = 250.5;
     p.m.qr = -97.25;
+    p.m.diameterSigmaMm = 0.0375;
+    p.m.heightSigmaMm = 0.625;
     p.publishedMonoNs = static_cast<std::int64_t>(seq) * 33'000'000;
     p.cameraUp[0] = p.cameraUp[1] = true;
     return p;
@@ -87,6 +90,8 @@ TEST(PlcInterface, MeasurementBlockCarriesTheValuesAndStatus) {
         EXPECT_FLOAT_EQ(fx.f(reg::kDiameter), 190.25f);
         EXPECT_FLOAT_EQ(fx.f(reg::kHeight), 250.5f);
         EXPECT_FLOAT_EQ(fx.f(reg::kDeviation), 0.25f);
+        EXPECT_FLOAT_EQ(fx.f(reg::kDiameterSigma), 0.0375f);
+        EXPECT_FLOAT_EQ(fx.f(reg::kHeightSigma), 0.625f);
         const std::uint16_t st = regs(fx.table, reg::kStatus, 1)[0];
         EXPECT_EQ(st, kStatusValid | kStatusBarPresent | kStatusLeftOk | kStatusRightOk | kStatusCalibrated);
         EXPECT_EQ(regs(fx.table, reg::kSequence, 1)[0], 7);
@@ -97,9 +102,12 @@ TEST(PlcInterface, MeasurementBlockCarriesTheValuesAndStatus) {
         fx.plc->publish(early);
         EXPECT_EQ(regs(fx.table, reg::kQuality, 1)[0], kNoQuality);
         EXPECT_FLOAT_EQ(fx.f(reg::kDiameter), 190.25f);
-        // Not valid: NaN, the valid bit clear, the sequence still counts.
+        // Not valid: NaN, the valid bit clear, the sequence still counts. The uncertainties too,
+        // though the engine gives one to a pair it refused for it.
         fx.plc->publish(measured(8, 0.0, false));
         EXPECT_TRUE(std::isnan(fx.f(reg::kDiameter)));
+        EXPECT_TRUE(std::isnan(fx.f(reg::kDiameterSigma)));
+        EXPECT_TRUE(std::isnan(fx.f(reg::kHeightSigma)));
         EXPECT_FALSE(regs(fx.table, reg::kStatus, 1)[0] & kStatusValid);
         EXPECT_EQ(regs(fx.table, reg::kSequence, 1)[0], 8);
     }
@@ -107,6 +115,39 @@ TEST(PlcInterface, MeasurementBlockCarriesTheValuesAndStatus) {
     Fixture fx;
     fx.plc->publish(measured(1, 123456.0));
     EXPECT_EQ(regs(fx.table, reg::kDiameter, 2), std::vector<std::uint16_t>({0x47F1, 0x2000}));
+}
+
+// Registers 0..23 are one measurement: a reader on another thread never sees the diameter of one
+// publication beside the sequence or the uncertainties of another.
+TEST(PlcInterface, TheWholeMeasurementBlockChangesInOneUpdate) {
+    Fixture fx;
+    std::atomic<bool> done{false};
+    int torn = 0, seen = 0;
+    std::thread reader([&] {
+        while (!done.load() || seen == 0) {
+            const std::vector<std::uint16_t> b = regs(fx.table, 0, reg::kMeasurementBlock);
+            const std::uint16_t seq = b[reg::kSequence];
+            if (seq == 0) continue;
+            ++seen;
+            const float d = io::decodeFloat32(&b[reg::kDiameter], fx.order);
+            const float ds = io::decodeFloat32(&b[reg::kDiameterSigma], fx.order);
+            const float hs = io::decodeFloat32(&b[reg::kHeightSigma], fx.order);
+            if (d != static_cast<float>(190.0 + seq * 1e-3) || ds != static_cast<float>(seq * 1e-4) ||
+                hs != static_cast<float>(seq * 1e-3))
+                ++torn;
+        }
+    });
+    for (std::uint64_t seq = 1; seq <= 3000; ++seq) {
+        PublishedMeasurement p = measured(seq, 190.0 + static_cast<double>(seq) * 1e-3);
+        p.m.diameterSigmaMm = static_cast<double>(seq) * 1e-4;
+        p.m.heightSigmaMm = static_cast<double>(seq) * 1e-3;
+        fx.plc->publish(p);
+    }
+    done = true;
+    reader.join();
+    EXPECT_GT(seen, 0);
+    EXPECT_EQ(torn, 0) << "of " << seen << " reads";
+    EXPECT_EQ(reg::kMeasurementBlock, 24);
 }
 
 TEST(PlcInterface, SetpointWritesAreValidatedAppliedAndPersisted) {
