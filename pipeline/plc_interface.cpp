@@ -176,14 +176,15 @@ void PlcInterface::publish(const PublishedMeasurement& p) {
         else
             log->info("{} alarm off", alarmName(bit));
     }
-    if (bars_.update(p.publishedMonoNs, p.m.barPresent, p.m.valid, p.m.diameterMm)) {
+    if (bars_.update(p.publishedMonoNs, p.m.barPresent, p.m.valid, p.m.diameterMm, p.m.diameterSigmaMm)) {
         const BarSummary s = bars_.summary();
         if (s.inBar)
             log->info("bar {} in view", s.barsCounted);
         else if (s.samples)
             log->info(
-                "bar {} gone: mean {:.3f} mm, min {:.3f}, max {:.3f} ({} diameters, head and tail excluded)",
-                s.barsCounted, s.meanMm, s.minMm, s.maxMm, s.samples);
+                "bar {} gone: mean {:.3f} mm, mean σ {:.3f} mm, min {:.3f}, max {:.3f} ({} diameters, "
+                "head and tail excluded)",
+                s.barsCounted, s.meanMm, s.meanSigmaMm, s.minMm, s.maxMm, s.samples);
         else
             log->info("bar {} gone (too short to count a diameter)", s.barsCounted);
     }

@@ -64,23 +64,26 @@ unsigned ToleranceAlarms::acknowledge() {
     return before ^ active;
 }
 
-void BarStatistics::include(double d) {
+void BarStatistics::include(const Sample& x) {
+    const double d = x.diameterMm;
     if (n_ == 0) min_ = max_ = d;
     sum_ += d;
     min_ = std::min(min_, d);
     max_ = std::max(max_, d);
     ++n_;
+    if (std::isfinite(x.sigmaMm)) sigmaSum_ += x.sigmaMm, ++sigmas_;
 }
 
-bool BarStatistics::update(std::int64_t monoNs, bool barPresent, bool valid, double diameterMm) {
+bool BarStatistics::update(std::int64_t monoNs, bool barPresent, bool valid, double diameterMm,
+                           double diameterSigmaMm) {
     bool changed = false;
     presentRun_ = barPresent ? presentRun_ + 1 : 0;
     absentRun_ = barPresent ? 0 : absentRun_ + 1;
     if (!inBar_ && presentRun_ >= opt_.startCount) {
         inBar_ = true;
         barStartNs_ = monoNs;
-        n_ = 0;
-        sum_ = min_ = max_ = 0;
+        n_ = sigmas_ = 0;
+        sum_ = min_ = max_ = sigmaSum_ = 0;
         pending_.clear();
         ++bars_;
         changed = true;
@@ -92,11 +95,11 @@ bool BarStatistics::update(std::int64_t monoNs, bool barPresent, bool valid, dou
     const auto headNs = static_cast<std::int64_t>(opt_.headExclusionS * 1e9);
     const auto tailNs = static_cast<std::int64_t>(opt_.tailExclusionS * 1e9);
     if (inBar_ && barPresent && valid && std::isfinite(diameterMm) && monoNs - barStartNs_ >= headNs)
-        pending_.emplace_back(monoNs, diameterMm);
+        pending_.push_back({monoNs, diameterMm, diameterSigmaMm});
     // Only a pair with the bar in view moves the tail window on: the pairs after it left (until
     // the end is certain) must not push its last second into the statistics.
-    while (barPresent && !pending_.empty() && pending_.front().first <= monoNs - tailNs) {
-        include(pending_.front().second);
+    while (barPresent && !pending_.empty() && pending_.front().monoNs <= monoNs - tailNs) {
+        include(pending_.front());
         pending_.pop_front();
     }
     return changed;
@@ -111,6 +114,7 @@ BarSummary BarStatistics::summary() const {
     s.meanMm = n_ ? sum_ / static_cast<double>(n_) : nan;
     s.minMm = n_ ? min_ : nan;
     s.maxMm = n_ ? max_ : nan;
+    s.meanSigmaMm = sigmas_ ? sigmaSum_ / static_cast<double>(sigmas_) : nan;
     return s;
 }
 

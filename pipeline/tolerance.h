@@ -68,7 +68,8 @@ struct BarSummary {
     bool inBar = false;
     std::int64_t samples = 0;                 // valid diameters counted in the current (or last) bar
     double meanMm = 0, minMm = 0, maxMm = 0;  // NaN when samples == 0
-    std::int64_t barsCounted = 0;             // bars that started since start
+    double meanSigmaMm = 0;        // the mean of those diameters' 1-sigma uncertainties; NaN without one
+    std::int64_t barsCounted = 0;  // bars that started since start
 };
 
 // Per-bar statistics: a bar starts when it appears and ends when it leaves; its head and tail are
@@ -78,21 +79,26 @@ struct BarSummary {
 class BarStatistics {
   public:
     explicit BarStatistics(const BarStatisticsOptions& options) : opt_(options) {}
-    // One publication (timestamp on CLOCK_MONOTONIC). Returns true when a bar started or ended.
-    bool update(std::int64_t monoNs, bool barPresent, bool valid, double diameterMm);
+    // One publication (timestamp on CLOCK_MONOTONIC), as the sinks get it: only a valid diameter
+    // counts. Returns true when a bar started or ended.
+    bool update(std::int64_t monoNs, bool barPresent, bool valid, double diameterMm, double diameterSigmaMm);
     [[nodiscard]] BarSummary summary() const;
     void setOptions(const BarStatisticsOptions& options) { opt_ = options; }
 
   private:
-    void include(double d);
+    struct Sample {
+        std::int64_t monoNs;
+        double diameterMm, sigmaMm;
+    };
+    void include(const Sample& x);
 
     BarStatisticsOptions opt_;
     bool inBar_ = false;
     int presentRun_ = 0, absentRun_ = 0;
     std::int64_t barStartNs_ = 0;
-    std::deque<std::pair<std::int64_t, double>> pending_;  // valid diameters not yet past the tail window
-    std::int64_t n_ = 0, bars_ = 0;
-    double sum_ = 0, min_ = 0, max_ = 0;
+    std::deque<Sample> pending_;  // valid diameters not yet past the tail window
+    std::int64_t n_ = 0, bars_ = 0, sigmas_ = 0;
+    double sum_ = 0, min_ = 0, max_ = 0, sigmaSum_ = 0;
 };
 
 }  // namespace hotgauge::pipeline

@@ -1,15 +1,20 @@
 // The register map as the PLC reads it (docs/registers.md): values, status bits, word orders,
 // setpoint writes (accepted, refused, half floats, acknowledge) and their persistence.
 #include <gtest/gtest.h>
+#include <spdlog/sinks/ostream_sink.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <condition_variable>
 #include <cstdio>
+#include <memory>
 #include <mutex>
+#include <sstream>
 #include <thread>
 #include <vector>
 
+#include "io/log.h"
 #include "io/modbus_words.h"
 #include "pipeline/plc_interface.h"
 
@@ -148,6 +153,37 @@ TEST(PlcInterface, TheWholeMeasurementBlockChangesInOneUpdate) {
     EXPECT_GT(seen, 0);
     EXPECT_EQ(torn, 0) << "of " << seen << " reads";
     EXPECT_EQ(reg::kMeasurementBlock, 24);
+}
+
+// A bar through the registers: its statistics (12-18) from the valid diameters only, and the log
+// line at its end with the mean of their uncertainties.
+TEST(PlcInterface, TheBarSummaryCountsValidDiametersAndLogsTheirMeanSigma) {
+    std::ostringstream log;
+    auto sink = std::make_shared<spdlog::sinks::ostream_sink_mt>(log);
+    io::moduleLogger("plc")->sinks().push_back(sink);
+    PlcOptions o;
+    o.bars = {1, 1, 0.0, 0.0};
+    Fixture fx(io::WordOrder::ABCD, {1, 0.0, false}, o);
+    std::uint64_t seq = 0;
+    for (int i = 0; i < 12; ++i) {
+        PublishedMeasurement p = measured(++seq, i % 4 == 3 ? 250.0 : 190.0 + 0.01 * (i % 4), i % 4 != 3);
+        p.m.diameterSigmaMm = i % 4 == 3 ? 0.9 : 0.02 + 0.01 * (i % 4);  // a refused pair's still a number
+        fx.plc->publish(p);
+    }
+    PublishedMeasurement gone = measured(++seq, 0.0, false);
+    gone.m.barPresent = false;
+    fx.plc->publish(gone);
+    auto& sinks = io::moduleLogger("plc")->sinks();
+    sinks.erase(std::remove(sinks.begin(), sinks.end(), sink), sinks.end());
+    EXPECT_NEAR(fx.f(reg::kBarMean), 190.01f, 1e-4);
+    EXPECT_FLOAT_EQ(fx.f(reg::kBarMin), 190.0f);
+    EXPECT_FLOAT_EQ(fx.f(reg::kBarMax), 190.02f);
+    EXPECT_EQ(fx.plc->bars().samples, 9);
+    EXPECT_NEAR(fx.plc->bars().meanSigmaMm, 0.03, 1e-12);
+    EXPECT_NE(log.str().find("bar 1 gone: mean 190.010 mm, mean σ 0.030 mm, min 190.000, max 190.020 (9 "
+                             "diameters, head and tail excluded)"),
+              std::string::npos)
+        << log.str();
 }
 
 TEST(PlcInterface, SetpointWritesAreValidatedAppliedAndPersisted) {

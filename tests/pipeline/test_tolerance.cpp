@@ -133,17 +133,18 @@ TEST(BarStatistics, HeadAndTailExcludedAndResetPerBar) {
     BarStatistics b(BarStatisticsOptions{3, 5, 1.0, 1.0});
     const std::int64_t dt = 33'333'333;
     std::int64_t t = 0;
-    for (int i = 0; i < 20; ++i, t += dt) EXPECT_FALSE(b.update(t, false, false, 0)) << i;
+    for (int i = 0; i < 20; ++i, t += dt) EXPECT_FALSE(b.update(t, false, false, 0, std::nan(""))) << i;
     int starts = 0;
     for (int i = 0; i < 300; ++i, t += dt) {
         const double s = i * dt * 1e-9;
         const double d = s < 1.0 ? 200.0 : s > 9.0 ? 180.0 : 190.0 + (i % 2 ? 0.1 : -0.1);
-        starts += b.update(t, true, true, d);
+        // The uncertainty of each diameter: 0.02 mm in the body, 0.5 mm in the head and tail.
+        starts += b.update(t, true, true, d, s < 1.0 || s > 9.0 ? 0.5 : 0.02);
     }
     EXPECT_EQ(starts, 1);
     EXPECT_TRUE(b.summary().inBar);
     int ends = 0;
-    for (int i = 0; i < 10; ++i, t += dt) ends += b.update(t, false, false, 0);
+    for (int i = 0; i < 10; ++i, t += dt) ends += b.update(t, false, false, 0, std::nan(""));
     EXPECT_EQ(ends, 1);
     const BarSummary s = b.summary();
     EXPECT_FALSE(s.inBar);
@@ -151,21 +152,44 @@ TEST(BarStatistics, HeadAndTailExcludedAndResetPerBar) {
     EXPECT_NEAR(s.meanMm, 190.0, 0.01);
     EXPECT_DOUBLE_EQ(s.minMm, 189.9);
     EXPECT_DOUBLE_EQ(s.maxMm, 190.1);
+    EXPECT_NEAR(s.meanSigmaMm, 0.02, 1e-12);  // the body's alone
     // 300 pairs: the first 1 s after the start (2 pairs in: the start needs 3) and the last 1 s are out.
     EXPECT_GT(s.samples, 200);
     EXPECT_LT(s.samples, 245);
     // Next bar: statistics reset.
-    for (int i = 0; i < 100; ++i, t += dt) b.update(t, true, true, 195.0);
+    for (int i = 0; i < 100; ++i, t += dt) b.update(t, true, true, 195.0, 0.03);
     EXPECT_EQ(b.summary().barsCounted, 2);
     EXPECT_DOUBLE_EQ(b.summary().minMm, 195.0);
     EXPECT_DOUBLE_EQ(b.summary().maxMm, 195.0);
+    EXPECT_NEAR(b.summary().meanSigmaMm, 0.03, 1e-12);
 }
 
 TEST(BarStatistics, NoValueBeforeAnyCountedSample) {
     BarStatistics b(BarStatisticsOptions{});
-    b.update(0, true, true, 190);
+    b.update(0, true, true, 190, 0.02);
     EXPECT_EQ(b.summary().samples, 0);
     EXPECT_TRUE(std::isnan(b.summary().meanMm));
+    EXPECT_TRUE(std::isnan(b.summary().meanSigmaMm));
+}
+
+// Only valid diameters count: a pair not valid (refused by the engine or the sigma rule: its
+// diameter and sigma are still numbers) changes neither the mean, the extremes nor the mean
+// sigma; a valid one without an uncertainty counts for the diameter but not the sigma.
+TEST(BarStatistics, OnlyValidDiametersCountAndTheirMeanSigma) {
+    BarStatistics b(BarStatisticsOptions{1, 1, 0.0, 0.0});
+    const std::int64_t dt = 33'333'333;
+    std::int64_t t = 0;
+    for (int i = 0; i < 30; ++i, t += dt) {
+        const bool valid = i % 3 != 2;
+        b.update(t, true, valid, valid ? 190.0 + 0.01 * (i % 3) : 250.0, valid ? 0.04 : 0.9);
+    }
+    b.update(t, true, true, 190.0, std::nan(""));
+    const BarSummary s = b.summary();
+    EXPECT_EQ(s.samples, 21);
+    EXPECT_DOUBLE_EQ(s.minMm, 190.0);
+    EXPECT_DOUBLE_EQ(s.maxMm, 190.01);
+    EXPECT_NEAR(s.meanMm, (11 * 190.0 + 10 * 190.01) / 21, 1e-9);
+    EXPECT_NEAR(s.meanSigmaMm, 0.04, 1e-12);
 }
 
 }  // namespace
