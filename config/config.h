@@ -89,6 +89,14 @@ inline std::span<const ChoiceName<AlarmLatch>> choiceNames(AlarmLatch) {
     return kNames;
 }
 
+// tolerance.sigma_rule_mode: a valid diameter less sure than a quarter of the tolerance in force
+// is published not valid (pipeline::applySigmaRule).
+enum class SigmaRule { Off, On };
+inline std::span<const ChoiceName<SigmaRule>> choiceNames(SigmaRule) {
+    static constexpr ChoiceName<SigmaRule> kNames[] = {{SigmaRule::On, "on"}, {SigmaRule::Off, "off"}};
+    return kNames;
+}
+
 inline std::span<const ChoiceName<measure::BoardInterpolation>> choiceNames(measure::BoardInterpolation) {
     static constexpr ChoiceName<measure::BoardInterpolation> kNames[] = {
         {measure::BoardInterpolation::Exact, "exact"}, {measure::BoardInterpolation::Image, "image"}};
@@ -204,6 +212,8 @@ struct ToleranceConfig {
     int debounceCount = 3;
     double hysteresisFraction = 0.1;
     AlarmLatch latch = AlarmLatch::Unlatched;  // Latched: alarms stay until acknowledged (register 109)
+    SigmaRule sigmaRule =
+        SigmaRule::Off;  // On: a diameter less sure than a quarter of the tolerance is not valid
 };
 
 struct BarStatisticsConfig {

@@ -228,6 +228,7 @@ tolerance:
   debounce_count: 3                     # [1, 1000]: consecutive valid measurements beyond a limit to raise an alarm (and inside it to clear one)
   hysteresis_fraction: 0.1              # [0, 1]: of the tolerance: how far inside its limit a measurement must be to clear an alarm
   latch_mode: unlatched                 # one of unlatched, latched: latched = alarms stay until acknowledged (register 109); unlatched = they clear by themselves
+  sigma_rule_mode: off                  # one of on, off: on = a valid diameter whose uncertainty (registers 20-21) exceeds a quarter of the smaller tolerance in force (the PLC's setpoints, else these) is published not valid; off = only measurement.max_diameter_sigma_mm limits it
 
 # Statistics of each bar going through (registers 12-18).
 bar_statistics:

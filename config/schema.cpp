@@ -630,6 +630,13 @@ std::vector<SectionInfo> buildSections() {
              "",
              {},
              "latched = alarms stay until acknowledged (register 109); unlatched = they clear by themselves"},
+            {"sigma_rule_mode",
+             choice(&ToleranceConfig::sigmaRule),
+             "",
+             {},
+             "on = a valid diameter whose uncertainty (registers 20-21) exceeds a quarter of the smaller "
+             "tolerance in force (the PLC's setpoints, else these) is published not valid; off = only "
+             "measurement.max_diameter_sigma_mm limits it"},
         }));
     s.push_back(makeSection<BarStatisticsConfig>(
         "bar_statistics", "Statistics of each bar going through (registers 12-18).",

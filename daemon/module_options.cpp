@@ -72,6 +72,7 @@ pipeline::PlcOptions toPlcOptions(const config::Config& c) {
     o.wordOrder = c.plc.wordOrder;
     o.alarms = toAlarmOptions(c);
     o.bars = toBarOptions(c);
+    o.sigmaRule = c.tolerance.sigmaRule == config::SigmaRule::On;
     o.simulatedInput = c.source.mode != config::CameraMode::V4l2;
     return o;
 }

@@ -302,7 +302,7 @@ std::optional<Error> Service::startPipeline() {
     // the same cores (its parallel loops then run inline on the calling stage).
     cv::setNumThreads(1);
     pipe_ = std::make_unique<pipeline::Pipeline>(std::move(built.engine), std::move(sources_),
-                                                 toPipelineOptions(cfg_), sinks);
+                                                 toPipelineOptions(cfg_), sinks, plc_.get());
     log_->info("hotgauged {} measuring ({} cameras)", HOTGAUGE_VERSION, config::choiceName(cfg_.source.mode));
     pipe_->start();
     stallHook_ = testStallHook();
@@ -438,7 +438,8 @@ std::string Service::reload() {
     }
     (void)io::setLogLevel(config::choiceName(effective.logging.level));  // each LogLevel name is spdlog's
     if (engine) pipe_->setEngine(std::move(engine));
-    plc_->setRules(toAlarmOptions(effective), toBarOptions(effective));
+    plc_->setRules(toAlarmOptions(effective), toBarOptions(effective),
+                   effective.tolerance.sigmaRule == config::SigmaRule::On);
     const bool defaultsChanged = std::any_of(changed.begin(), changed.end(), isSetpointDefault);
     const bool plcHolds = defaultsChanged && plc_->setDefaults(configSetpoints(effective)) ==
                                                  pipeline::DefaultsOutcome::PlcSetpointsInForce;

@@ -64,9 +64,11 @@ struct Pipeline::Impl {
         bool planar = false;            // the planar branch runs on this pair (its engine's option)
         measure::Measurement observed;  // what observePair made: the PLC's, copied before the planar steps
         measure::PairWork work;
-        // Publish stage only: the publication's sequence and whether the planar branch is done.
+        // Publish stage only: the publication's sequence, whether the planar branch is done, and
+        // why the publication rule refused the pair (empty: it did not), for its complete row.
         std::uint64_t sequence = 0;
         bool complete = false;
+        measure::ReasonText refusedBecause;
     };
 
     struct CameraState {
@@ -85,6 +87,7 @@ struct Pipeline::Impl {
     std::array<io::FrameSourcePtr, 2> sources;
     PipelineOptions opt;
     std::vector<MeasurementSink*> sinks;
+    PublicationRule* rule = nullptr;
     std::shared_ptr<spdlog::logger> log = io::moduleLogger("pipeline");
 
     std::int64_t periodNs = 0, toleranceNs = 0, maxWaitNs = 0;
@@ -113,11 +116,12 @@ struct Pipeline::Impl {
     std::vector<std::string> errorCauses;  // stage errors already logged at warning level
 
     Impl(std::shared_ptr<const measure::MeasurementEngine> e, std::array<io::FrameSourcePtr, 2> s,
-         const PipelineOptions& o, std::vector<MeasurementSink*> sinkList)
+         const PipelineOptions& o, std::vector<MeasurementSink*> sinkList, PublicationRule* publicationRule)
         : engine(std::move(e)),
           sources(std::move(s)),
           opt(o),
           sinks(std::move(sinkList)),
+          rule(publicationRule),
           captureRing{SpscRing<int>(static_cast<size_t>(o.captureRingCapacity)),
                       SpscRing<int>(static_cast<size_t>(o.captureRingCapacity))},
           observeRing(static_cast<size_t>(o.pairsInFlight)),
@@ -629,6 +633,9 @@ struct Pipeline::Impl {
         measure::Measurement m = job.observed;
         if (job.planar)  // not known yet: the planar branch adds them to the CSV row
             m.diameterPlanarMm = m.qr = m.lambda = m.registrationHeightMm = std::nan("");
+        // Judged once, with the tolerance in force now; the complete row keeps the verdict.
+        job.refusedBecause.clear();
+        if (rule && rule->refuse(m)) job.refusedBecause = m.invalidReason.view();
         PublishedMeasurement p = pairPublication(job, m, now);
         latency.add(p.latencyNs);
         if (lastPairPublishNs) publishInterval.add(now - lastPairPublishNs);
@@ -648,6 +655,10 @@ struct Pipeline::Impl {
             if (!job.complete) return;
             pendingHead = (pendingHead + 1) % pending.size(), --pendingCount;
             PublishedMeasurement p = pairPublication(job, job.work.m, monoNowNs());
+            if (!job.refusedBecause.empty()) {
+                p.m.valid = false;
+                p.m.invalidReason = job.refusedBecause.view();
+            }
             completeLatency.add(p.latencyNs);
             emit(p, false, true);
             job.complete = false;
@@ -716,8 +727,8 @@ struct Pipeline::Impl {
 
 Pipeline::Pipeline(std::shared_ptr<const measure::MeasurementEngine> engine,
                    std::array<io::FrameSourcePtr, 2> sources, const PipelineOptions& options,
-                   std::vector<MeasurementSink*> sinks)
-    : impl_(std::make_unique<Impl>(std::move(engine), std::move(sources), options, std::move(sinks))) {}
+                   std::vector<MeasurementSink*> sinks, PublicationRule* rule)
+    : impl_(std::make_unique<Impl>(std::move(engine), std::move(sources), options, std::move(sinks), rule)) {}
 
 void Pipeline::setEngine(std::shared_ptr<const measure::MeasurementEngine> engine) {
     impl_->engine.store(std::move(engine));

@@ -54,6 +54,17 @@ class MeasurementSink {
     virtual void publish(const PublishedMeasurement& p) = 0;
 };
 
+// Whether a pair's measurement is published valid, judged once per pair on the publish thread
+// before any sink sees it (the registers, the alarms, the latest measurement and the CSV then all
+// agree): the sigma rule against the tolerance in force (PlcInterface). May only make a valid
+// measurement not valid, with its reason; the pair's complete publication keeps that verdict.
+class PublicationRule {
+  public:
+    virtual ~PublicationRule() = default;
+    // True when it made `m` not valid. Must not block for long; allocates nothing.
+    virtual bool refuse(measure::Measurement& m) = 0;
+};
+
 struct PipelineOptions {
     std::int64_t pairToleranceNs = 0;  // 0 = half the left camera's nominal frame period
     std::int64_t maxPairWaitNs = 0;    // 0 = four left frame periods
@@ -80,10 +91,11 @@ inline constexpr int kThreadCount = 8;
 
 class Pipeline {
   public:
-    // The sources are its own from here on; the sinks must outlive it.
+    // The sources are its own from here on; the sinks and the rule (none: every measurement as
+    // the engine made it) must outlive it.
     Pipeline(std::shared_ptr<const measure::MeasurementEngine> engine,
              std::array<io::FrameSourcePtr, 2> sources, const PipelineOptions& options,
-             std::vector<MeasurementSink*> sinks);
+             std::vector<MeasurementSink*> sinks, PublicationRule* rule = nullptr);
     ~Pipeline();
     Pipeline(const Pipeline&) = delete;
     Pipeline& operator=(const Pipeline&) = delete;

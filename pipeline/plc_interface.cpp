@@ -191,6 +191,11 @@ void PlcInterface::publish(const PublishedMeasurement& p) {
     writeMeasurementBlock();
 }
 
+bool PlcInterface::refuse(measure::Measurement& m) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return opt_.sigmaRule && applySigmaRule(m, setpoints_);
+}
+
 void PlcInterface::health(const PipelineStats& s, const ServiceHealth& service) {
     std::uint16_t b[reg::kHealthBlock] = {};
     auto u32 = [](std::int64_t v) { return static_cast<std::uint32_t>(v & 0xFFFFFFFF); };
@@ -381,10 +386,11 @@ BarSummary PlcInterface::bars() const {
     std::lock_guard<std::mutex> lock(mutex_);
     return bars_.summary();
 }
-void PlcInterface::setRules(const AlarmOptions& alarms, const BarStatisticsOptions& bars) {
+void PlcInterface::setRules(const AlarmOptions& alarms, const BarStatisticsOptions& bars, bool sigmaRule) {
     std::lock_guard<std::mutex> lock(mutex_);
     opt_.alarms = alarms;
     opt_.bars = bars;
+    opt_.sigmaRule = sigmaRule;
     alarms_.setOptions(alarms);
     bars_.setOptions(bars);
 }

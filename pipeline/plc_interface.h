@@ -4,8 +4,8 @@
 //
 // Thread-safety: publish() from the publish thread; the Modbus server's thread calls the write
 // handler; the heartbeat thread ticks every 100 ms; the saver thread keeps setpoints on disk;
-// health() from the owner. One mutex guards the state all of them change; every register write
-// of a measurement is one table update.
+// health() from the owner; refuse() from the publish thread. One mutex guards the state all of
+// them change; every register write of a measurement is one table update.
 #pragma once
 
 #include <array>
@@ -121,6 +121,7 @@ struct PlcOptions {
     // why they could not be kept: the write is then refused (exception 04) and not applied. Empty:
     // they are not kept (setpointsKept false, or a test).
     std::function<std::string(const Setpoints&)> persist;
+    bool sigmaRule = false;       // tolerance.sigma_rule_mode on (refuse(), applySigmaRule)
     bool setpointsKept = true;    // false: the state dir is not usable (status bit 10, register 68)
     bool simulatedInput = false;  // replay or synthetic frames (status bit 9)
 };
@@ -128,7 +129,8 @@ struct PlcOptions {
 // What a reloaded config's tolerance defaults did (setDefaults).
 enum class DefaultsOutcome { Unchanged, Applied, PlcSetpointsInForce };
 
-class PlcInterface final : public MeasurementSink {
+// Also the pipeline's publication rule: the sigma rule needs the tolerance in force, which is here.
+class PlcInterface final : public MeasurementSink, public PublicationRule {
   public:
     // `table` must have reg::kTableSize registers; the setpoint range becomes writable. `fromPlc`:
     // the initial setpoints are the PLC's (kept from the last run), not the config's defaults.
@@ -139,6 +141,9 @@ class PlcInterface final : public MeasurementSink {
     // The registers follow the pair as soon as it is observed (the true diameter is final then).
     [[nodiscard]] SinkTiming timing() const override { return SinkTiming::Observed; }
     void publish(const PublishedMeasurement& p) override;
+    // The sigma rule (when on) against the setpoints in force; on the publish thread, before any
+    // sink sees the measurement.
+    bool refuse(measure::Measurement& m) override;
     // Health registers from the pipeline's figures (called by the owner, e.g. once a second).
     void health(const PipelineStats& s, const ServiceHealth& service = {});
     // Heartbeat (register 8) and measurement age (10-11) every 100 ms, whatever happens.
@@ -150,8 +155,8 @@ class PlcInterface final : public MeasurementSink {
     [[nodiscard]] BarSummary bars() const;
     // A change of calibration state (bit 7).
     void setCalibrated(bool loaded);
-    // A reloaded config's alarm and bar rules (state kept; the setpoints stay the PLC's).
-    void setRules(const AlarmOptions& alarms, const BarStatisticsOptions& bars);
+    // A reloaded config's alarm, bar and sigma rules (state kept; the setpoints stay the PLC's).
+    void setRules(const AlarmOptions& alarms, const BarStatisticsOptions& bars, bool sigmaRule);
     // A reloaded config's tolerance defaults: they apply when no PLC setpoint is in force (the PLC
     // never wrote, nor did it before a restart); the PLC's setpoints, once written, stay.
     DefaultsOutcome setDefaults(const Setpoints& defaults);

@@ -4,8 +4,25 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
+#include <cstdio>
 
 namespace hotgauge::pipeline {
+
+bool applySigmaRule(measure::Measurement& m, const Setpoints& sp) {
+    if (!m.valid) return false;
+    const double quarter = 0.25 * std::min(sp.toleranceMinusMm, sp.tolerancePlusMm);
+    if (m.diameterSigmaMm <= quarter) return false;  // false for NaN as well: refused below
+    char text[measure::ReasonText::kCapacity + 1];
+    if (std::isfinite(m.diameterSigmaMm))
+        std::snprintf(text, sizeof text, "sigma %.3f mm > a quarter of the tolerance (%.3f mm)",
+                      m.diameterSigmaMm, quarter);
+    else
+        std::snprintf(text, sizeof text, "sigma unknown: cannot hold a quarter of the tolerance (%.3f mm)",
+                      quarter);
+    m.valid = false;
+    m.invalidReason = text;
+    return true;
+}
 
 void ToleranceAlarms::step(One& a, bool beyond, bool inside) {
     if (!a.raw) {

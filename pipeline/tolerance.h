@@ -10,9 +10,17 @@
 #include <deque>
 #include <string>
 
+#include "core/measure/measure.h"
 #include "core/setpoints.h"
 
 namespace hotgauge::pipeline {
+
+// tolerance.sigma_rule_mode on: a diameter whose 1-sigma uncertainty exceeds a quarter of the
+// smaller of the two tolerances in force cannot place the bar inside or outside them, so a valid
+// measurement of that kind is made not valid, with the reason ("sigma 0.310 mm > a quarter of the
+// tolerance (0.250 mm)"); one without an uncertainty too (the engine gives every valid pair one).
+// True when it refused `m`. Allocates nothing (the reason is a ReasonText).
+bool applySigmaRule(measure::Measurement& m, const Setpoints& sp);
 
 struct AlarmOptions {
     int debounceCount = 3;  // consecutive valid measurements beyond a limit to raise, within to clear

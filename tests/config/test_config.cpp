@@ -196,7 +196,7 @@ TEST(GoodConfig, ChoicesReadIntoTheirEnums) {
         "source: {camera_mode: replay, replay_dir: rec, replay_loop_mode: loop, replay_pace_mode: max,\n"
         "         replay_decode_mode: preload}\n"
         "plc: {word_order_mode: BADC}\n"
-        "tolerance: {latch_mode: latched}\n"
+        "tolerance: {latch_mode: latched, sigma_rule_mode: on}\n"
         "logging: {level: off}\n",
         "site.yaml");
     ASSERT_TRUE(r.ok()) << r.error;
@@ -215,6 +215,8 @@ TEST(GoodConfig, ChoicesReadIntoTheirEnums) {
     EXPECT_EQ(c.source.replayDecode, ReplayDecode::Preload);
     EXPECT_EQ(c.plc.wordOrder, io::WordOrder::BADC);
     EXPECT_EQ(c.tolerance.latch, AlarmLatch::Latched);
+    EXPECT_EQ(c.tolerance.sigmaRule, SigmaRule::On);
+    EXPECT_EQ(defaultConfig().tolerance.sigmaRule, SigmaRule::Off);
     EXPECT_EQ(c.logging.level, LogLevel::Off);
     EXPECT_EQ(measureOptions(defaultConfig()).boardInterpolation, measure::BoardInterpolation::Exact);
 }

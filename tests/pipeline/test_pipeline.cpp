@@ -5,6 +5,7 @@
 #include <spdlog/sinks/ostream_sink.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <map>
 #include <memory>
@@ -16,10 +17,12 @@
 #include "core/synth/renderer.h"
 #include "core/synth/scene.h"
 #include "io/log.h"
+#include "io/modbus_table.h"
 #include "io/recording.h"
 #include "io/replay_source.h"
 #include "io/synthetic_source.h"
 #include "pipeline/pipeline.h"
+#include "pipeline/plc_interface.h"
 #include "pipeline/sinks.h"
 #include "tests/support/files.h"
 #include "tests/support/synth_scenes.h"
@@ -191,6 +194,98 @@ TEST_F(PipelineTest, MaxPaceReplayMeasuresEveryPairBehindAStalledStage) {
     }
     EXPECT_EQ(s.camera[0].unpaired + s.camera[1].unpaired,
               static_cast<std::int64_t>(left.size() + right.size() - 2 * pairs.size()));
+}
+
+// tolerance.sigma_rule_mode on, judged once per pair before any sink (PlcInterface as the rule,
+// with the tolerance in force): a pair whose diameter sigma exceeds a quarter of the smaller
+// tolerance is not valid in the registers, the alarms, the latest measurement and both
+// publications alike, with the reason; a pair within it, and every pair with the rule off, keeps
+// the engine's verdict.
+TEST_F(PipelineTest, TheSigmaRuleRefusesAPairLessSureThanAQuarterOfTheToleranceInEverySink) {
+    const auto free = replayAtMaxPace(dir_ + "/recording", engine(), [](Pipeline&) {});
+    std::vector<double> sigmas;
+    for (const PublishedMeasurement& p : free)
+        if (p.m.valid) sigmas.push_back(p.m.diameterSigmaMm);
+    ASSERT_GE(sigmas.size(), 4u);
+    std::sort(sigmas.begin(), sigmas.end());
+    // A quarter of the tolerance between two of the pairs' sigmas: some refused, some kept.
+    const size_t split = sigmas.size() / 2;
+    ASSERT_GT(sigmas[split] - sigmas[split - 1], 1e-6) << "two pairs alike: pick another split";
+    const double quarter = 0.5 * (sigmas[split - 1] + sigmas[split]);
+
+    struct Run {
+        std::vector<PublishedMeasurement> observed, complete;
+        PublishedMeasurement latest;
+        std::uint16_t status = 0;
+        AlarmState alarms;
+        std::int64_t valid = 0;
+    };
+    auto run = [&](bool rule, const Setpoints& sp) {
+        io::ReplayOptions ro;
+        ro.dir = dir_ + "/recording";
+        ro.maxPace = true;
+        std::array<io::FrameSourcePtr, 2> src;
+        EXPECT_EQ(io::openReplay(ro, src[0], src[1]), "");
+        io::RegisterTable table(reg::kTableSize);
+        PlcOptions po;
+        po.sigmaRule = rule;
+        po.alarms = {1, 0.0, false};
+        PlcInterface plc(table, po, sp);
+        LatestMeasurement latest;
+        CollectingSink complete, observed(0, SinkTiming::Observed);
+        Pipeline pipe(engine(), std::move(src), PipelineOptions{}, {&latest, &plc, &observed, &complete},
+                      &plc);
+        pipe.start();
+        EXPECT_TRUE(pipe.waitFinished(std::chrono::minutes(5)));
+        pipe.stop();
+        Run r{observed.all(), complete.all(), latest.latest(), 0, plc.alarms(), pipe.stats().valid};
+        std::uint16_t st = 0;
+        EXPECT_TRUE(table.read(reg::kStatus, std::span<std::uint16_t>(&st, 1)));
+        r.status = st;
+        return r;
+    };
+    Setpoints sp;
+    sp.nominalMm = 190.0;
+    sp.toleranceMinusMm = 3 * 4 * quarter;  // the larger side: it does not count
+    sp.tolerancePlusMm = 4 * quarter;
+    for (bool rule : {true, false}) {
+        SCOPED_TRACE(rule ? "rule on" : "rule off");
+        const Run r = run(rule, sp);
+        ASSERT_EQ(r.complete.size(), free.size());
+        ASSERT_EQ(r.observed.size(), free.size());
+        std::int64_t valid = 0, refused = 0;
+        for (size_t i = 0; i < free.size(); ++i) {
+            SCOPED_TRACE("pair " + std::to_string(i));
+            const bool want = free[i].m.valid && (!rule || free[i].m.diameterSigmaMm <= quarter);
+            EXPECT_EQ(r.observed[i].m.valid, want);
+            EXPECT_EQ(r.complete[i].m.valid, want);
+            EXPECT_EQ(r.complete[i].m.invalidReason, r.observed[i].m.invalidReason);
+            EXPECT_EQ(r.complete[i].m.diameterMm, free[i].m.diameterMm);
+            if (free[i].m.valid && !want) {
+                ++refused;
+                EXPECT_NE(r.complete[i].m.invalidReason.view().find("> a quarter of the tolerance"),
+                          std::string_view::npos)
+                    << r.complete[i].m.invalidReason;
+            }
+            valid += want;
+        }
+        EXPECT_EQ(refused > 0, rule);
+        EXPECT_GT(valid, 0);
+        EXPECT_EQ(r.valid, valid);  // the pipeline's own count follows the verdict
+        EXPECT_EQ(r.latest.m.valid, r.complete.back().m.valid);
+        EXPECT_EQ((r.status & kStatusValid) != 0, r.complete.back().m.valid);
+    }
+    // Every pair less sure than the tolerance allows, the product far off nominal: with the rule
+    // on no diameter reaches the alarms; off, the over-tolerance alarm is raised.
+    Setpoints offProduct = sp;
+    offProduct.nominalMm = 150.0;
+    offProduct.toleranceMinusMm = offProduct.tolerancePlusMm = 0.5 * 4 * sigmas.front();
+    const Run on = run(true, offProduct), off = run(false, offProduct);
+    EXPECT_EQ(on.valid, 0);
+    EXPECT_EQ(on.alarms.raisedCount, 0);
+    EXPECT_EQ(on.alarms.active, 0u);
+    EXPECT_GT(off.valid, 0);
+    EXPECT_TRUE(off.alarms.active & kOver);
 }
 
 // The registers do not wait for the planar branch: with the fusion stage stuck, pairs keep being

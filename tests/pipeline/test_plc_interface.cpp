@@ -155,6 +155,29 @@ TEST(PlcInterface, TheWholeMeasurementBlockChangesInOneUpdate) {
     EXPECT_EQ(reg::kMeasurementBlock, 24);
 }
 
+// The sigma rule judges against the tolerance in force: the config's (1.0 mm each side: a quarter
+// 0.25 mm) until the PLC writes its own (0.5 mm: 0.125 mm); off, or after a reload turns it off,
+// it refuses nothing.
+TEST(PlcInterface, TheSigmaRuleUsesTheToleranceInForce) {
+    PlcOptions o;
+    o.sigmaRule = true;
+    Fixture fx(io::WordOrder::ABCD, {1, 0.0, false}, o);
+    measure::Measurement m = measured(1, 190.0).m;
+    m.diameterSigmaMm = 0.2;
+    measure::Measurement a = m;
+    EXPECT_FALSE(fx.plc->refuse(a));
+    EXPECT_TRUE(a.valid);
+    ASSERT_EQ(fx.table.write(reg::kNominal, productWords(fx, 190.0f)), 0);  // tolerance 0.5 mm each side
+    measure::Measurement b = m;
+    EXPECT_TRUE(fx.plc->refuse(b));
+    EXPECT_FALSE(b.valid);
+    EXPECT_EQ(b.invalidReason, "sigma 0.200 mm > a quarter of the tolerance (0.125 mm)");
+    fx.plc->setRules({1, 0.0, false}, {}, false);
+    measure::Measurement c = m;
+    EXPECT_FALSE(fx.plc->refuse(c));
+    EXPECT_TRUE(c.valid);
+}
+
 // A bar through the registers: its statistics (12-18) from the valid diameters only, and the log
 // line at its end with the mean of their uncertainties.
 TEST(PlcInterface, TheBarSummaryCountsValidDiametersAndLogsTheirMeanSigma) {

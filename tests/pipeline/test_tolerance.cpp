@@ -19,6 +19,46 @@ Setpoints product() {
     return s;
 }
 
+measure::Measurement validWithSigma(double sigmaMm) {
+    measure::Measurement m;
+    m.barPresent = m.valid = true;
+    m.diameterMm = 190.0;
+    m.diameterSigmaMm = sigmaMm;
+    return m;
+}
+
+// A quarter of the smaller tolerance (minus 1.0, plus 2.0: 0.25 mm): above it refused with the
+// figures, at or below it kept; a pair already not valid keeps its own reason.
+TEST(SigmaRule, RefusesADiameterLessSureThanAQuarterOfTheSmallerTolerance) {
+    const Setpoints sp = product();
+    measure::Measurement kept = validWithSigma(0.25);
+    EXPECT_FALSE(applySigmaRule(kept, sp));
+    EXPECT_TRUE(kept.valid);
+    EXPECT_TRUE(kept.invalidReason.empty());
+    measure::Measurement refused = validWithSigma(0.31);
+    EXPECT_TRUE(applySigmaRule(refused, sp));
+    EXPECT_FALSE(refused.valid);
+    EXPECT_EQ(refused.invalidReason, "sigma 0.310 mm > a quarter of the tolerance (0.250 mm)");
+    EXPECT_EQ(refused.diameterMm, 190.0);  // the rest as the engine made it
+    // The smaller side counts: plus 0.8 now, a quarter 0.2.
+    Setpoints tight = sp;
+    tight.tolerancePlusMm = 0.8;
+    measure::Measurement m = validWithSigma(0.21);
+    EXPECT_TRUE(applySigmaRule(m, tight));
+    EXPECT_EQ(m.invalidReason, "sigma 0.210 mm > a quarter of the tolerance (0.200 mm)");
+    // Already not valid: nothing to refuse, its reason stays.
+    measure::Measurement other = validWithSigma(5.0);
+    other.valid = false;
+    other.invalidReason = "no bar in view";
+    EXPECT_FALSE(applySigmaRule(other, sp));
+    EXPECT_EQ(other.invalidReason, "no bar in view");
+    // A valid diameter without an uncertainty cannot satisfy the rule.
+    measure::Measurement unknown = validWithSigma(std::nan(""));
+    EXPECT_TRUE(applySigmaRule(unknown, sp));
+    EXPECT_FALSE(unknown.valid);
+    EXPECT_EQ(unknown.invalidReason, "sigma unknown: cannot hold a quarter of the tolerance (0.250 mm)");
+}
+
 TEST(ToleranceAlarms, RaiseOnlyAfterTheDebounceCountOfConsecutiveValidMeasurements) {
     ToleranceAlarms a(AlarmOptions{3, 0.1, false});
     const Setpoints sp = product();
