@@ -224,6 +224,15 @@ void renderTrend(std::string& o, const Setpoints& sp, const std::deque<double>& 
     }
 }
 
+// " ± 0.04" (registers 20-21, 2 decimals, 3 below 0.01 mm) after the diameter; "" without one (NaN;
+// 0 from a gauge of map version 3, whose 20-21 are reserved: no real uncertainty is exactly 0).
+std::string sigmaText(double sigmaMm) {
+    if (!std::isfinite(sigmaMm) || sigmaMm <= 0) return {};
+    char buf[32];
+    std::snprintf(buf, sizeof buf, " ± %.*f", sigmaMm < 0.01 ? 3 : 2, sigmaMm);
+    return buf;
+}
+
 void renderLive(std::string& o, const Screen& sc, const View& v, const std::deque<double>& trend,
                 const Colours& c) {
     const Snapshot& s = sc.s;
@@ -249,13 +258,15 @@ void renderLive(std::string& o, const Screen& sc, const View& v, const std::dequ
     const char* ac = st & (pipeline::kStatusUnder | pipeline::kStatusOver) ? c.red
                      : st & pipeline::kStatusWarning                       ? c.yellow
                                                                            : c.green;
+    const std::string sigma = sigmaText(v.f(s, reg::kDiameterSigma));
     if (valid && std::isfinite(d) && sp.readable()) {
         const ValueState vs = sp.stateOf(d);
         const char* vc = vs == ValueState::In ? c.green : vs == ValueState::Warning ? c.yellow : c.red;
-        appendf(o, "  diameter   %s%*.*f mm%s   deviation %+*.*f mm   value %s%s%s\n", vc, dp + 6, dp, d,
-                c.off, dp + 5, dp, v.f(s, reg::kDeviation), vc, valueStateText(vs), c.off);
+        appendf(o, "  diameter   %s%*.*f%s mm%s   deviation %+*.*f mm   value %s%s%s\n", vc, dp + 6, dp, d,
+                sigma.c_str(), c.off, dp + 5, dp, v.f(s, reg::kDeviation), vc, valueStateText(vs), c.off);
     } else if (valid && std::isfinite(d)) {
-        appendf(o, "  diameter   %*.*f mm   (value state unknown: setpoints not readable)\n", dp + 6, dp, d);
+        appendf(o, "  diameter   %*.*f%s mm   (value state unknown: setpoints not readable)\n", dp + 6, dp, d,
+                sigma.c_str());
     } else {
         appendf(o, "  diameter   %s%*s mm%s   %sno valid measurement%s%s\n", c.dim, dp + 6, "---", c.off,
                 c.dim, c.off, ageMs == kNoMeasurementYet ? " (none published yet)" : "");

@@ -18,6 +18,7 @@
 #include <functional>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "io/modbus_words.h"
@@ -40,13 +41,15 @@ using testsupport::quote;
 using testsupport::readText;
 using testsupport::ToolRun;
 
-// The gauge's registers as a running hotgauged would serve them (ABCD): a valid 190.015 mm against
-// 190 -0.5/+0.5 mm, warning at 80 %, both cameras ok, a fresh measurement.
+// The gauge's registers as a running hotgauged would serve them (ABCD): a valid 190.015 mm (1-sigma
+// 0.04 mm) against 190 -0.5/+0.5 mm, warning at 80 %, both cameras ok, a fresh measurement.
 struct Registers {
     std::vector<std::uint16_t> r = std::vector<std::uint16_t>(reg::kTableSize, 0);
     Registers() {
         real(reg::kDiameter, 190.015f);
         real(reg::kDeviation, 0.015f);
+        real(reg::kDiameterSigma, 0.0412f);
+        real(reg::kHeightSigma, 0.6f);
         r[reg::kStatus] = pipeline::kStatusValid | pipeline::kStatusBarPresent | pipeline::kStatusLeftOk |
                           pipeline::kStatusRightOk | pipeline::kStatusCalibrated;
         r[reg::kSequence] = 100;
@@ -160,11 +163,34 @@ TEST_F(Watch, ALiveGaugeShowsTheValueItsStateAndTheDebouncedAlarm) {
     g.stopBeating();
     EXPECT_EQ(r.exitCode, 0) << r.err << r.out;
     const std::string s = lastScreen(r);
-    EXPECT_TRUE(has(s, "190.015 mm")) << s;
+    EXPECT_TRUE(has(s, "190.015 ± 0.04 mm")) << s;
     EXPECT_TRUE(has(s, "value in tolerance")) << s;
     EXPECT_TRUE(has(s, "alarm      none (debounced")) << s;
     EXPECT_FALSE(has(r.out, "NOT LIVE")) << r.out;
     EXPECT_FALSE(has(s, "latched")) << s;
+}
+
+// The diameter's uncertainty (registers 20-21) after it: 2 decimals, 3 below 0.01 mm; nothing
+// when it is NaN, nor from a gauge of map version 3 (its 20-21 are reserved and read 0).
+TEST_F(Watch, TheDiameterShowsItsUncertaintyWhenTheGaugeGivesOne) {
+    FakeGauge g(dir_);
+    for (const auto& [sigma, shown] :
+         std::vector<std::pair<float, std::string>>{{0.0062f, "190.015 ± 0.006 mm"},
+                                                    {std::nanf(""), "190.015 mm"},
+                                                    {0.0f, "190.015 mm"},
+                                                    {0.1349f, "190.015 ± 0.13 mm"}}) {
+        SCOPED_TRACE(shown);
+        Registers regs;
+        regs.real(reg::kDiameterSigma, sigma);
+        ASSERT_TRUE(g.serve(regs));
+        const ToolRun r = watch(g.address(), "--once");
+        const std::string s = lastScreen(r);
+        EXPECT_TRUE(has(s, "diameter   ")) << s;
+        EXPECT_TRUE(has(s, shown)) << s;
+        if (shown.find("±") == std::string::npos) {
+            EXPECT_FALSE(has(s, "±")) << s;
+        }
+    }
 }
 
 TEST_F(Watch, AnUnreachableGaugeSaysSoAndExitsNonZero) {
