@@ -1005,6 +1005,53 @@ TEST_F(Daemon, ReloadedToleranceAppliesUntilThePlcWritesThenThePlcsSetpointsStay
     EXPECT_EQ(g.d.terminate(), 0) << g.log();
 }
 
+// tolerance.sigma_rule_mode through the real daemon: on, with a tolerance whose quarter (0.001 mm)
+// is below every pair's sigma, no measurement is valid, in the registers (status bit 0, 0-1 NaN)
+// as in the CSV, while the sequence counts on; a reload turning it off applies from the next
+// measurement (the tolerance section is live) and valid diameters come back.
+TEST_F(Daemon, TheSigmaRuleRefusesUnsureDiametersAndAReloadTurnsItOff) {
+    const std::string csv = dir_ + "/sigma-rule.csv";
+    fs::remove(csv);
+    const std::string tight =
+        "tolerance: {tolerance_minus_mm: 0.004, tolerance_plus_mm: 0.004, sigma_rule_mode: ";
+    const std::string out = "}\noutput: {csv_file: " + csv + "}\n";
+    ServingDaemon g(dir_, "sigma-rule", tight + "on" + out, freeLoopbackPort());
+    ASSERT_TRUE(g.ready) << g.log();
+    auto validRows = [&] {
+        int n = 0;
+        for (const auto& r : readCsv(csv)) n += r.size() == 13 && r[9] == "1";
+        return n;
+    };
+    const std::uint16_t seq0 = reg16(g.port, 7);
+    int validStatus = 0;
+    for (int i = 0; i < 15; ++i) {
+        validStatus += reg16(g.port, 6) & 1;
+        std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    EXPECT_EQ(validStatus, 0);
+    EXPECT_NE(reg16(g.port, 7), seq0) << "no measurement published: " << g.log();
+    EXPECT_NE(pymodbus(g.port, "f32:0:ABCD").find("nan"), std::string::npos);
+    const size_t rowsBefore = readCsv(csv).size();
+    EXPECT_GT(rowsBefore, 1u) << g.log();
+    EXPECT_EQ(validRows(), 0) << readText(csv);
+
+    writeDaemonConfig(dir_ + "/sigma-rule.yaml", dir_, tight + "off" + out);
+    g.d.signal(SIGHUP);
+    EXPECT_TRUE(g.logs("applied from the next measurement: tolerance.sigma_rule_mode")) << g.log();
+    bool valid = false;
+    for (int i = 0; i < 100 && !valid; ++i) {
+        valid = reg16(g.port, 6) & 1;
+        if (!valid) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    EXPECT_TRUE(valid) << g.log();
+    for (int i = 0; i < 50 && validRows() == 0; ++i)
+        std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    EXPECT_GT(validRows(), 0) << g.log();
+    const auto rows = readCsv(csv);
+    for (size_t i = 1; i < rowsBefore && i < rows.size(); ++i) EXPECT_EQ(rows[i][9], "0") << "row " << i;
+    EXPECT_EQ(g.d.terminate(), 0) << g.log();
+}
+
 // Item 17: a damaged setpoints file (a duplicate key, a key with a line break) is kept aside under
 // a new number at each start, its key escaped in the log; a killed save's temporary is removed.
 TEST_F(Daemon, DamagedSetpointsFilesAreKeptAsideNumberedAndQuotedSafely) {
