@@ -213,7 +213,7 @@ plc:
   word_order_mode: ABCD                 # one of ABCD, CDAB, BADC, DCBA: order of the two registers and their bytes in every 32-bit value; ABCD = high word first
   max_client_count: 16                  # [1, 256]: concurrent Modbus connections; at the cap the one idle longest gives way
   idle_timeout_s: 60                    # s, [1, 86400]: a silent connection is closed after this
-  push_address: ""                      # text: HOST:PORT of a PLC whose holding registers get the measurement block (FC 16); empty = off
+  push_address: ""                      # text: HOST:PORT of a PLC whose holding registers get registers 0-19 of the measurement block (FC 16; the map version 3 block: 20-23 are not pushed); empty = off
   push_unit_id: 1                       # [0, 255]: unit id of the PLC written to
   push_first_register: 0                # [0, 65515]: first holding register in the PLC that gets register 0 of the block
   push_period_ms: 100                   # ms, [10, 60000]: how often the block is written

@@ -600,7 +600,8 @@ std::vector<SectionInfo> buildSections() {
              &PlcConfig::pushAddress,
              "",
              {},
-             "HOST:PORT of a PLC whose holding registers get the measurement block (FC 16); empty = off"},
+             "HOST:PORT of a PLC whose holding registers get registers 0-19 of the measurement block (FC 16; "
+             "the map version 3 block: 20-23 are not pushed); empty = off"},
             {"push_unit_id", &PlcConfig::pushUnitId, "", closed(0, 255), "unit id of the PLC written to"},
             {"push_first_register", &PlcConfig::pushFirstRegister, "", closed(0, 65515),
              "first holding register in the PLC that gets register 0 of the block"},
