@@ -72,6 +72,7 @@ pipeline::PlcOptions toPlcOptions(const config::Config& c) {
     o.wordOrder = c.plc.wordOrder;
     o.alarms = toAlarmOptions(c);
     o.bars = toBarOptions(c);
+    o.sigmaRule = c.tolerance.sigmaRule == config::SigmaRule::On;
     o.simulatedInput = c.source.mode != config::CameraMode::V4l2;
     return o;
 }
@@ -90,7 +91,7 @@ std::string toPushOptions(const config::Config& c, io::ModbusPushOptions& po) {
         return "plc.push_address must be HOST:PORT, not '" + c.plc.pushAddress + "'";
     po.unitId = c.plc.pushUnitId;
     po.sourceStart = 0;
-    po.count = pipeline::reg::kMeasurementBlock;
+    po.count = pipeline::reg::kPushedBlock;
     po.targetStart = static_cast<std::uint16_t>(c.plc.pushFirstRegister);
     po.periodMs = static_cast<int>(c.plc.pushPeriodMs);
     return {};

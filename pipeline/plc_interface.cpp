@@ -113,6 +113,8 @@ void PlcInterface::writeMeasurementBlock() {
     putFloat(b, reg::kDiameter, valid ? m.diameterMm : nan);
     putFloat(b, reg::kHeight, valid ? m.heightMm : nan);
     putFloat(b, reg::kDeviation, valid ? m.diameterMm - setpoints_.nominalMm : nan);
+    putFloat(b, reg::kDiameterSigma, valid ? m.diameterSigmaMm : nan);
+    putFloat(b, reg::kHeightSigma, valid ? m.heightSigmaMm : nan);
     const unsigned a = alarms_.state().active;
     std::uint16_t status = 0;
     if (valid) status |= kStatusValid;
@@ -174,18 +176,24 @@ void PlcInterface::publish(const PublishedMeasurement& p) {
         else
             log->info("{} alarm off", alarmName(bit));
     }
-    if (bars_.update(p.publishedMonoNs, p.m.barPresent, p.m.valid, p.m.diameterMm)) {
+    if (bars_.update(p.publishedMonoNs, p.m.barPresent, p.m.valid, p.m.diameterMm, p.m.diameterSigmaMm)) {
         const BarSummary s = bars_.summary();
         if (s.inBar)
             log->info("bar {} in view", s.barsCounted);
         else if (s.samples)
             log->info(
-                "bar {} gone: mean {:.3f} mm, min {:.3f}, max {:.3f} ({} diameters, head and tail excluded)",
-                s.barsCounted, s.meanMm, s.minMm, s.maxMm, s.samples);
+                "bar {} gone: mean {:.3f} mm, mean σ {:.3f} mm, min {:.3f}, max {:.3f} ({} diameters, "
+                "head and tail excluded)",
+                s.barsCounted, s.meanMm, s.meanSigmaMm, s.minMm, s.maxMm, s.samples);
         else
             log->info("bar {} gone (too short to count a diameter)", s.barsCounted);
     }
     writeMeasurementBlock();
+}
+
+bool PlcInterface::refuse(measure::Measurement& m) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return opt_.sigmaRule && applySigmaRule(m, setpoints_);
 }
 
 void PlcInterface::health(const PipelineStats& s, const ServiceHealth& service) {
@@ -378,10 +386,11 @@ BarSummary PlcInterface::bars() const {
     std::lock_guard<std::mutex> lock(mutex_);
     return bars_.summary();
 }
-void PlcInterface::setRules(const AlarmOptions& alarms, const BarStatisticsOptions& bars) {
+void PlcInterface::setRules(const AlarmOptions& alarms, const BarStatisticsOptions& bars, bool sigmaRule) {
     std::lock_guard<std::mutex> lock(mutex_);
     opt_.alarms = alarms;
     opt_.bars = bars;
+    opt_.sigmaRule = sigmaRule;
     alarms_.setOptions(alarms);
     bars_.setOptions(bars);
 }
