@@ -206,6 +206,19 @@ class Loader {
         return true;
     }
 
+    // Keys an earlier version read and this one does not, with what replaces them: an old site
+    // config then says what to change instead of only "unknown key".
+    static const char* retiredKey(const std::string& path) {
+        static constexpr std::pair<std::string_view, const char*> kRetired[] = {
+            {"measurement.max_radius_sensitivity_coefficient",
+             "retired: the pair's diameter uncertainty decides now, measurement.max_diameter_sigma_mm "
+             "(docs/accuracy.md, \"Uncertainty\"); remove the key"},
+        };
+        for (const auto& [old, instead] : kRetired)
+            if (old == path) return instead;
+        return nullptr;
+    }
+
     bool parseEntry(const SectionInfo& section, const std::string& key, const std::string& path,
                     const YAML::Node& value, Location keyAt) {
         for (const FieldInfo& f : section.fields) {
@@ -218,6 +231,8 @@ class Loader {
     }
 
     static std::string suggestion(const SectionInfo& section, const std::string& key) {
+        if (const char* instead = retiredKey(section.path.empty() ? key : section.path + "." + key))
+            return std::string("; ") + instead;
         std::vector<std::string> known;
         for (const FieldInfo& f : section.fields) known.push_back(f.key);
         known.insert(known.end(), section.children.begin(), section.children.end());
