@@ -137,6 +137,11 @@ struct StationConfig {
     // Plant height of the cameras' optical centres as measured on site; 0 = not given. Calibration
     // checks the cameras it finds against it (a second check of the board's scale).
     double cameraHeightMm = 0.0;
+    // The bar's direction through the station in degrees, in the calibrated world's x/y plane
+    // (the low board's: 0 = its x axis, 90 = world +y, counter-clockwise seen from the cameras;
+    // mod 180); -1 = not given. `hotgauge calibrate` warns when the diameter's expected sigma
+    // there is above measurement.max_diameter_sigma_mm or half of it.
+    double barDirectionDeg = -1.0;
     // The station's calibration (`hotgauge calibrate`); "" in synthetic mode: the daemon
     // calibrates from the rendered shots at start.
     std::string calibrationFile;

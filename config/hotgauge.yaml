@@ -10,6 +10,7 @@ station:
   low_board_height_mm: 0                # mm, [-100000, 100000]: board surface height in the low position, in the plant's datum
   high_board_height_mm: 500             # mm, [-100000, 100000]: board surface height in the high position; must exceed the low one
   camera_height_mm: 0                   # mm, [-100000, 100000]: plant height of the cameras' optical centres, checked by hotgauge calibrate; 0 = not checked
+  bar_direction_deg: -1                 # deg, [-1, 180]: the bar's direction, from the low board's x axis counter-clockwise as the cameras see it (the calibrated world's x/y plane), mod 180; hotgauge calibrate warns when the station measures the diameter poorly there; -1 = not given
   calibration_file: ""                  # text: the station's calibration (hotgauge calibrate); empty in synthetic mode: calibrated from the rendered shots
   state_dir: ""                         # text: where the PLC's setpoints are kept over restarts; empty = $STATE_DIRECTORY or /var/lib/hotgauge
   state_dir_mode: required              # one of required, optional: required = hotgauged exits 73 at start when the state dir cannot be written; optional = it starts with status bit 10 set and the PLC's setpoints apply without being kept over a restart

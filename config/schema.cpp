@@ -269,6 +269,10 @@ std::vector<SectionInfo> buildSections() {
              "board surface height in the high position; must exceed the low one"},
             {"camera_height_mm", &StationConfig::cameraHeightMm, "mm", closed(-kWorldMm, kWorldMm),
              "plant height of the cameras' optical centres, checked by hotgauge calibrate; 0 = not checked"},
+            {"bar_direction_deg", &StationConfig::barDirectionDeg, "deg", closed(-1, 180),
+             "the bar's direction, from the low board's x axis counter-clockwise as the cameras see it "
+             "(the calibrated world's x/y plane), mod 180; hotgauge calibrate warns when the station "
+             "measures the diameter poorly there; -1 = not given"},
             {"calibration_file",
              &StationConfig::calibrationFile,
              "",
@@ -697,6 +701,14 @@ std::vector<RuleInfo> buildRules() {
                                  "the high board (" + formatReal(c.station.highBoardHeightMm) +
                                      " mm) must be above the low board (station.low_board_height_mm " +
                                      formatReal(c.station.lowBoardHeightMm) + " mm)");
+                 }});
+    r.push_back({"station.bar_direction_deg is -1 (not given) or a direction from 0 to 180.",
+                 [](const Config& c) -> std::optional<Violation> {
+                     const double d = c.station.barDirectionDeg;
+                     if (d == -1.0 || d >= 0.0) return {};
+                     return fail({"station.bar_direction_deg"}, "a direction is from 0 to 180 degrees (" +
+                                                                    formatReal(d) +
+                                                                    " given; -1 = not given)");
                  }});
     const char* const sides[] = {"left", "right"};
     for (int side = 0; side < 2; ++side) {

@@ -139,6 +139,7 @@ TEST(GoodConfig, SettingsReachTheirFields) {
         "station:\n"
         "  low_board_height_mm: 812.5\n"
         "  high_board_height_mm: 1312.5\n"
+        "  bar_direction_deg: 37.5\n"
         "  board: {inner_corners_x_count: 7, inner_corners_y_count: 5, square_mm: 60, margin_mm: 40}\n"
         "cameras:\n"
         "  right:\n"
@@ -156,6 +157,7 @@ TEST(GoodConfig, SettingsReachTheirFields) {
     ASSERT_TRUE(r.ok()) << r.error;
     const Config& c = *r.config;
     EXPECT_EQ(c.station.lowBoardHeightMm, 812.5);
+    EXPECT_EQ(c.station.barDirectionDeg, 37.5);
     EXPECT_EQ(c.station.board.innerCornersX, 7);
     EXPECT_EQ(c.station.board.squareMm, 60.0);
     // One physical board and one pair of heights: the synthetic scene takes the station's.
