@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <ctime>
 #include <filesystem>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -14,6 +15,7 @@
 #include "config/config.h"
 #include "core/calibration.h"
 #include "core/calibration_shots.h"
+#include "core/measure/expected_sigma.h"
 #include "io/atomic_file.h"
 #include "io/recording.h"
 #include "tools/commands.h"
@@ -47,7 +49,10 @@ ArgParser makeParser(Options& o, RawArgs& raw) {
         "  DIR/intrinsics/{left,right}/*.png   hand-held board views (optional when the\n"
         "                                      config gives a camera's intrinsics)\n"
         "  DIR/boards/{low,high}/{left,right}.png   the board lying at the two heights\n"
-        "Images may be .png, .jpg/.jpeg, .tif/.tiff, .bmp or .pgm (docs/formats.md).",
+        "Images may be .png, .jpg/.jpeg, .tif/.tiff, .bmp or .pgm (docs/formats.md).\n"
+        "It then prints, by bar direction, the diameter's expected sigma for a bar of\n"
+        "tolerance.nominal_mm between the boards (where this station can measure), and warns when\n"
+        "station.bar_direction_deg lies where it is above half of measurement.max_diameter_sigma_mm.",
         "The plant heights of the two board surfaces are required (--low-height-mm and --high-height-mm,\n"
         "or the config's station section): a measured separation that disagrees with them, as a wrong\n"
         "--square-mm makes it, is an error and nothing is written.\n"
@@ -154,8 +159,96 @@ void printSummary(const calib::StationCalibration& cal, const std::string& outPa
     std::printf("station fit RMS %.3f px (both cameras, both boards)\n", cal.stationRmsPx);
 }
 
+// ---- Where the station can measure (issue #18, "At commissioning"; docs/calibration.md) ------------
+
+constexpr double kTableStepDeg = 15.0;
+
+enum class Verdict { Measures, Marginal, CannotMeasure };
+
+Verdict verdictOf(const measure::ExpectedSigma& e, double limitMm) {
+    if (!e.ok || !(e.diameterMm <= limitMm)) return Verdict::CannotMeasure;
+    return e.diameterMm > 0.5 * limitMm ? Verdict::Marginal : Verdict::Measures;
+}
+
+const char* verdictText(Verdict v) {
+    switch (v) {
+        case Verdict::Measures:
+            return "measures";
+        case Verdict::Marginal:
+            return "marginal";
+        case Verdict::CannotMeasure:
+            break;
+    }
+    return "cannot measure";
+}
+
+// The bar the table is for: tolerance.nominal_mm, its axis midway between the board surfaces.
+measure::ExpectedBar tableBar(const calib::StationCalibration& cal, const config::Config& cfg,
+                              double directionDeg) {
+    measure::ExpectedBar bar;
+    bar.diameterMm = cfg.tolerance.nominalMm;
+    bar.axisHeightMm = 0.5 * cal.highBoardHeightMm;
+    bar.directionDeg = directionDeg;
+    return bar;
+}
+
+void printSigmaTable(const calib::StationCalibration& cal, const config::Config& cfg) {
+    const measure::MeasureOptions options = config::measureOptions(cfg);
+    const double limitMm = options.maxDiameterSigmaMm;
+    std::printf(
+        "where this station can measure: expected 1-sigma of a %.1f mm bar %.0f mm above the low board "
+        "by its direction from the board's x axis (limit %.3f mm, measurement.max_diameter_sigma_mm)\n",
+        cfg.tolerance.nominalMm, 0.5 * cal.highBoardHeightMm, limitMm);
+    std::printf("  direction  diameter mm  height mm  verdict\n");
+    for (double deg = 0.0; deg <= 180.0; deg += kTableStepDeg) {
+        const measure::ExpectedSigma e = measure::expectedSigma(cal, options, tableBar(cal, cfg, deg));
+        const Verdict v = verdictOf(e, limitMm);
+        if (e.ok)
+            std::printf("  %5.0f deg  %11.3f  %9.2f  %s\n", deg, e.diameterMm, e.heightMm, verdictText(v));
+        else
+            std::printf("  %5.0f deg  %11s  %9s  %s\n", deg, "-", "-", verdictText(v));
+    }
+}
+
+// A warning when station.bar_direction_deg lies where the station measures the diameter poorly.
+std::optional<std::string> directionWarning(const calib::StationCalibration& cal, const config::Config& cfg) {
+    const double deg = cfg.station.barDirectionDeg;
+    if (deg < 0) return std::nullopt;
+    const measure::MeasureOptions options = config::measureOptions(cfg);
+    const double limitMm = options.maxDiameterSigmaMm;
+    const measure::ExpectedSigma e = measure::expectedSigma(cal, options, tableBar(cal, cfg, deg));
+    constexpr const char* kCannotMeasure =
+        "the station cannot measure a bar in that direction, its pairs will be refused (the cameras' "
+        "baseline runs too near it)";
+    char buf[400];
+    switch (verdictOf(e, limitMm)) {
+        case Verdict::Measures:
+            return std::nullopt;
+        case Verdict::Marginal:
+            std::snprintf(buf, sizeof buf,
+                          "station.bar_direction_deg %g: the diameter's expected sigma there is %.3f mm, "
+                          "above half of measurement.max_diameter_sigma_mm (%.3f mm): pairs noisier or more "
+                          "blurred than nominal may be refused",
+                          deg, e.diameterMm, limitMm);
+            break;
+        case Verdict::CannotMeasure:
+            if (e.ok)
+                std::snprintf(buf, sizeof buf,
+                              "station.bar_direction_deg %g: the diameter's expected sigma there is %.3f mm, "
+                              "above measurement.max_diameter_sigma_mm (%.3f mm): %s",
+                              deg, e.diameterMm, limitMm, kCannotMeasure);
+            else
+                std::snprintf(buf, sizeof buf, "station.bar_direction_deg %g: %s", deg, kCannotMeasure);
+            break;
+    }
+    return std::string(buf);
+}
+
 // What the calibration is given besides the images: from the config, overridden by the options.
 struct Inputs {
+    // The config named by --config, else the defaults: the bar and the limit of the table.
+    std::shared_ptr<const config::Config> config =
+        std::make_shared<const config::Config>(config::defaultConfig());
     BoardSpec board;
     std::optional<double> lowMm, highMm, cameraMm;
     std::array<std::optional<Intrinsics>, 2> given;  // by sideIndex
@@ -166,6 +259,7 @@ struct Inputs {
 std::optional<Error> readConfig(const std::string& path, Inputs& in) {
     const config::ConfigResult cr = config::loadConfigFile(path);
     if (!cr.ok()) return Error{ErrorKind::Config, cr.error};
+    in.config = cr.config;
     const config::StationConfig& station = cr.config->station;
     in.board = station.board;
     if (!in.lowMm && !in.highMm) {
@@ -283,12 +377,15 @@ std::optional<Error> calibrate(const Options& opt) {
     calib::StationCalibration cal = sc.calibration;
     cal.createdUtc = utcNow();
     cal.toolVersion = kToolVersion;
+    if (std::optional<std::string> w = directionWarning(cal, *in.config))
+        cal.warnings.push_back(std::move(*w));
 
     // Atomically: a reader sees the old file or the whole new one.
     if (std::string err = io::writeFileAtomically(opt.outPath, config::renderCalibrationYaml(cal));
         !err.empty())
         return Error{ErrorKind::CantCreate, std::move(err)};
     printSummary(cal, opt.outPath);
+    printSigmaTable(cal, *in.config);
     for (const std::string& w : cal.warnings)
         std::fprintf(stderr, "hotgauge calibrate: WARNING: %s\n", w.c_str());
     return {};

@@ -1,6 +1,7 @@
 // `hotgauge calibrate` end to end: a rendered shots folder through the real binary, and its errors.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -38,6 +39,21 @@ using testsupport::ToolRun;
 const std::string kHeights = " --low-height-mm 0 --high-height-mm 500";
 
 ToolRun runCalibrate(const std::string& args) { return testsupport::runTool("calibrate " + args); }
+
+// A config's `cameras` section giving both cameras' true intrinsics: no intrinsics shots needed
+// (and none of their slow calibration).
+std::string trueIntrinsicsYaml(const SceneSpec& spec) {
+    std::ostringstream cfg;
+    cfg << "cameras:\n";
+    for (Side side : {Side::Left, Side::Right}) {
+        const Intrinsics t = synth::trueCamera(spec, side).intrinsics;
+        cfg << "  " << sideName(side) << ":\n    width_px: 1352\n    height_px: 760\n    intrinsics:\n"
+            << "      fx_px: " << t.fxPx << "\n      fy_px: " << t.fyPx << "\n      cx_px: " << t.cxPx
+            << "\n      cy_px: " << t.cyPx << "\n      k1: " << t.k1 << "\n      k2: " << t.k2
+            << "\n      p1: " << t.p1 << "\n      p2: " << t.p2 << "\n      k3: " << t.k3 << "\n";
+    }
+    return cfg.str();
+}
 
 class CalibrateTool : public ::testing::Test {
   protected:
@@ -89,6 +105,22 @@ TEST_F(CalibrateTool, CalibratesRenderedShotsAndWritesAValidFile) {
         << r.out;
     EXPECT_NE(r.err.find("left intrinsics 1/15"), std::string::npos) << "progress on stderr: " << r.err;
     EXPECT_EQ(r.err.find("WARNING"), std::string::npos) << r.err;
+    // Where the station can measure: a heading and a line per 15 degrees from 0 to 180, for the
+    // default 190 mm bar midway between the boards (500 mm apart) against the default limit.
+    EXPECT_NE(r.out.find("where this station can measure: expected 1-sigma of a 190.0 mm bar 250 mm above "
+                         "the low board by its direction from the board's x axis (limit 0.250 mm"),
+              std::string::npos)
+        << r.out;
+    for (int deg = 0; deg <= 180; deg += 15)
+        EXPECT_NE(r.out.find("\n  " +
+                             std::string(deg < 10    ? "    "
+                                         : deg < 100 ? "   "
+                                                     : "  ") +
+                             std::to_string(deg) + " deg  "),
+                  std::string::npos)
+            << deg << ":\n"
+            << r.out;
+    EXPECT_NE(r.out.find(" 90 deg        0.0"), std::string::npos) << "across the baseline:\n" << r.out;
 
     const config::CalibrationResult cr = config::loadCalibrationFile(out);
     ASSERT_TRUE(cr.ok()) << cr.error;
@@ -186,16 +218,9 @@ TEST_F(CalibrateTool, IntrinsicsFromTheConfigMakeIntrinsicsShotsOptional) {
     const std::string s = copyShots();
     fs::remove_all(s + "/intrinsics");
     const SceneSpec spec = smallScene();
-    std::ofstream cfg(dir_ + "/station.yaml");
-    cfg << "version: 1\nstation:\n  low_board_height_mm: 100\n  high_board_height_mm: 600\ncameras:\n";
-    for (Side side : {Side::Left, Side::Right}) {
-        const Intrinsics t = synth::trueCamera(spec, side).intrinsics;
-        cfg << "  " << sideName(side) << ":\n    width_px: 1352\n    height_px: 760\n    intrinsics:\n"
-            << "      fx_px: " << t.fxPx << "\n      fy_px: " << t.fyPx << "\n      cx_px: " << t.cxPx
-            << "\n      cy_px: " << t.cyPx << "\n      k1: " << t.k1 << "\n      k2: " << t.k2
-            << "\n      p1: " << t.p1 << "\n      p2: " << t.p2 << "\n      k3: " << t.k3 << "\n";
-    }
-    cfg.close();
+    std::ofstream(dir_ + "/station.yaml") << "version: 1\nstation:\n  low_board_height_mm: 100\n  "
+                                             "high_board_height_mm: 600\n"
+                                          << trueIntrinsicsYaml(spec);
     const std::string out = dir_ + "/cal.yaml";
     const ToolRun r =
         runCalibrate("--shots '" + s + "' --out '" + out + "' --config '" + dir_ + "/station.yaml'");
@@ -228,6 +253,56 @@ TEST_F(CalibrateTool, IntrinsicsFromTheConfigMakeIntrinsicsShotsOptional) {
         std::string::npos)
         << squares.err;
     EXPECT_FALSE(fs::exists(out + ".3"));
+}
+
+// station.bar_direction_deg: a warning on stderr and in the file where the diameter's expected
+// sigma is above measurement.max_diameter_sigma_mm or half of it, none where it is well below.
+TEST_F(CalibrateTool, WarnsWhenTheBarDirectionIsPoorlyConditioned) {
+    const SceneSpec spec = smallScene();
+    // The baseline's direction in the calibrated world (the board is turned on this station).
+    const Pose toCal = calib::lowBoardToWorld().compose(synth::trueBoardToWorld(spec, false).inverse());
+    const cv::Vec3d b = toCal.toCamera(synth::trueCamera(spec, Side::Right).centreWorld()) -
+                        toCal.toCamera(synth::trueCamera(spec, Side::Left).centreWorld());
+    const double baselineDeg = std::fmod(std::atan2(b[1], b[0]) * 180.0 / M_PI + 360.0, 180.0);
+    const std::string s = copyShots();
+    fs::remove_all(s + "/intrinsics");
+    int run = 0;
+    auto calibrateWith = [&](const std::string& extra, config::CalibrationResult& file) {
+        const std::string cfg = dir_ + "/station" + std::to_string(run) + ".yaml";
+        const std::string out = dir_ + "/cal" + std::to_string(run++) + ".yaml";
+        std::ofstream(cfg) << "version: 1\n" << trueIntrinsicsYaml(spec) << extra;
+        const ToolRun r = runCalibrate("--shots '" + s + "' --out '" + out + "' --config '" + cfg + "'");
+        EXPECT_EQ(r.exitCode, 0) << r.err;
+        file = config::loadCalibrationFile(out);
+        EXPECT_TRUE(file.ok()) << file.error;
+        return r;
+    };
+    char along[160];
+    std::snprintf(along, sizeof along, "station:\n  bar_direction_deg: %.2f\n", baselineDeg);
+    config::CalibrationResult file;
+    ToolRun r = calibrateWith(along, file);
+    EXPECT_NE(r.err.find("WARNING: station.bar_direction_deg "), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find(": the station cannot measure a bar in that direction"), std::string::npos) << r.err;
+    ASSERT_TRUE(file.ok());
+    ASSERT_EQ(file.calibration->warnings.size(), 1u);
+    EXPECT_EQ(file.calibration->warnings[0].rfind("station.bar_direction_deg ", 0), 0u)
+        << file.calibration->warnings[0];
+
+    // Across the baseline: well below the limit, no warning.
+    const std::string across =
+        "station:\n  bar_direction_deg: " + std::to_string(std::fmod(baselineDeg + 90, 180)) + "\n";
+    r = calibrateWith(across, file);
+    EXPECT_EQ(r.err.find("WARNING"), std::string::npos) << r.err;
+    ASSERT_TRUE(file.ok());
+    EXPECT_TRUE(file.calibration->warnings.empty());
+
+    // The same direction with a limit of 0.1 mm: its ~0.07 mm is above half of it.
+    r = calibrateWith(across + "measurement:\n  max_diameter_sigma_mm: 0.1\n", file);
+    EXPECT_NE(r.err.find("above half of measurement.max_diameter_sigma_mm (0.100 mm)"), std::string::npos)
+        << r.err;
+    EXPECT_NE(r.out.find("  marginal\n"), std::string::npos) << r.out;
+    ASSERT_TRUE(file.ok());
+    EXPECT_EQ(file.calibration->warnings.size(), 1u);
 }
 
 TEST_F(CalibrateTool, MissingBoardShotIsNamed) {
