@@ -62,6 +62,8 @@ struct Reported {
 };
 Reported measurePairs(const Station& st, synth::Renderer& renderer, int pairs) {
     const measure::MeasurementEngine engine(st.calibration, measure::MeasureOptions{});
+    // expectedSigma works from the same point as the engine (computed apart, from the board).
+    EXPECT_EQ(measure::measuringPoint(st.calibration), engine.measuringPointWorld());
     const auto left = synth::frameSchedule(st.spec, Side::Left);
     const auto right = synth::frameSchedule(st.spec, Side::Right);
     measure::TrackState track;
@@ -144,6 +146,8 @@ void expectAgreesWithTheEngine(const SceneSpec& spec) {
         "%d, %.0f profiles) %.4f, %.3f mm; ratio %.2f, %.2f\n",
         st.barDirectionDeg, e.profiles[0] + e.profiles[1], e.diameterMm, e.heightMm, r.valid, r.profiles,
         r.diameterSigmaMm, r.heightSigmaMm, e.diameterMm / r.diameterSigmaMm, e.heightMm / r.heightSigmaMm);
+    // The engine's profiles, as expectedSigma counts them (its spacing rule is the engine's).
+    EXPECT_NEAR(r.profiles / (e.profiles[0] + e.profiles[1]), 1.0, 0.1);
     EXPECT_GE(e.diameterMm / r.diameterSigmaMm, 0.7);
     EXPECT_LE(e.diameterMm / r.diameterSigmaMm, 1.4);
     EXPECT_GE(e.heightMm / r.heightSigmaMm, 0.7);
