@@ -14,26 +14,26 @@
 namespace hotgauge {
 namespace {
 
-constexpr double kScale = 0.5;  // half size, as tests/core/test_measure_synth.cpp
+constexpr double kSigmaScale = 0.5;  // half size, as tests/core/test_measure_synth.cpp
 constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
 
-measuretest::IntrinsicsCache& cache() {
+measuretest::IntrinsicsCache& sigmaIntrinsicsCache() {
     static measuretest::IntrinsicsCache c;
     return c;
 }
 
 // A rendered station, calibrated from its own shots, and the bar's truth in the calibrated world.
-struct Station {
+struct SigmaStation {
     SceneSpec spec;
     calib::StationCalibration calibration;
     double barDirectionDeg = 0.0;  // in the low board's frame, [0, 180)
     double axisHeightMm = 0.0;     // world z
 };
 
-Station calibrated(const SceneSpec& spec, synth::Renderer& renderer) {
-    Station st;
+SigmaStation calibrated(const SceneSpec& spec, synth::Renderer& renderer) {
+    SigmaStation st;
     st.spec = spec;
-    const calib::ShotCalibration sc = measuretest::calibrateRendered(spec, renderer, &cache());
+    const calib::ShotCalibration sc = measuretest::calibrateRendered(spec, renderer, &sigmaIntrinsicsCache());
     EXPECT_TRUE(sc.ok()) << sc.error;
     st.calibration = sc.calibration;
     const Pose lowToSynth = synth::trueBoardToWorld(spec, false);
@@ -46,7 +46,7 @@ Station calibrated(const SceneSpec& spec, synth::Renderer& renderer) {
     return st;
 }
 
-measure::ExpectedSigma expectedAt(const Station& st, double directionDeg) {
+measure::ExpectedSigma expectedAt(const SigmaStation& st, double directionDeg) {
     measure::ExpectedBar bar;
     bar.diameterMm = st.spec.bar.diameterMm;
     bar.axisHeightMm = st.axisHeightMm;
@@ -55,19 +55,19 @@ measure::ExpectedSigma expectedAt(const Station& st, double directionDeg) {
 }
 
 // The mean diameter and height sigma the engine reports over the valid ones of `pairs` pairs.
-struct Reported {
+struct ReportedSigma {
     int valid = 0;
     double diameterSigmaMm = 0, heightSigmaMm = 0;
     double profiles = 0;  // used, both cameras
 };
-Reported measurePairs(const Station& st, synth::Renderer& renderer, int pairs) {
+ReportedSigma measurePairs(const SigmaStation& st, synth::Renderer& renderer, int pairs) {
     const measure::MeasurementEngine engine(st.calibration, measure::MeasureOptions{});
     // expectedSigma works from the same point as the engine (computed apart, from the board).
     EXPECT_EQ(measure::measuringPoint(st.calibration), engine.measuringPointWorld());
     const auto left = synth::frameSchedule(st.spec, Side::Left);
     const auto right = synth::frameSchedule(st.spec, Side::Right);
     measure::TrackState track;
-    Reported r;
+    ReportedSigma r;
     for (int i = 0; i < pairs; ++i) {
         const measure::Measurement m =
             engine.measure(renderer.frame(Side::Left, left[static_cast<size_t>(i)]),
@@ -83,7 +83,7 @@ Reported measurePairs(const Station& st, synth::Renderer& renderer, int pairs) {
 }
 
 SceneSpec halfSizeScene() {
-    SceneSpec spec = measuretest::scaledScene(kScale);
+    SceneSpec spec = measuretest::scaledScene(kSigmaScale);
     spec.timing.frames = 4;
     spec.timing.dropProbability = 0.0;
     return spec;
@@ -135,11 +135,11 @@ TEST(ExpectedSigma, NominalEdgeSigmaIsTheDefaultStationsRms) {
 // its pairs: within a factor 0.7 to 1.4, the diameter's and the height's.
 void expectAgreesWithTheEngine(const SceneSpec& spec) {
     synth::Renderer renderer(spec);
-    const Station st = calibrated(spec, renderer);
+    const SigmaStation st = calibrated(spec, renderer);
     ASSERT_FALSE(::testing::Test::HasFailure());
     const measure::ExpectedSigma e = expectedAt(st, st.barDirectionDeg);
     ASSERT_TRUE(e.ok);
-    const Reported r = measurePairs(st, renderer, spec.timing.frames);
+    const ReportedSigma r = measurePairs(st, renderer, spec.timing.frames);
     ASSERT_GT(r.valid, 0);
     std::printf(
         "[ sigma    ] bar at %.1f deg, %d profiles: expected diameter %.4f height %.3f mm; reported (mean of "
@@ -176,7 +176,7 @@ double baselineDeg(const calib::StationCalibration& cal) {
 TEST(ExpectedSigma, GrowsAsTheBarTurnsTowardsTheBaseline) {
     const SceneSpec spec = halfSizeScene();
     synth::Renderer renderer(spec);
-    const Station st = calibrated(spec, renderer);
+    const SigmaStation st = calibrated(spec, renderer);
     ASSERT_FALSE(HasFailure());
     const double baseline = baselineDeg(st.calibration);
     const measure::ExpectedSigma across = expectedAt(st, std::fmod(baseline + 90.0, 180.0));
