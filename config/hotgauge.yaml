@@ -214,7 +214,7 @@ plc:
   word_order_mode: ABCD                 # one of ABCD, CDAB, BADC, DCBA: order of the two registers and their bytes in every 32-bit value; ABCD = high word first
   max_client_count: 16                  # [1, 256]: concurrent Modbus connections; at the cap the one idle longest gives way
   idle_timeout_s: 60                    # s, [1, 86400]: a silent connection is closed after this
-  push_address: ""                      # text: HOST:PORT of a PLC whose holding registers get the measurement block (FC 16); empty = off
+  push_address: ""                      # text: HOST:PORT of a PLC whose holding registers get registers 0-19 of the measurement block (FC 16; the map version 3 block: 20-23 are not pushed); empty = off
   push_unit_id: 1                       # [0, 255]: unit id of the PLC written to
   push_first_register: 0                # [0, 65515]: first holding register in the PLC that gets register 0 of the block
   push_period_ms: 100                   # ms, [10, 60000]: how often the block is written
@@ -229,6 +229,7 @@ tolerance:
   debounce_count: 3                     # [1, 1000]: consecutive valid measurements beyond a limit to raise an alarm (and inside it to clear one)
   hysteresis_fraction: 0.1              # [0, 1]: of the tolerance: how far inside its limit a measurement must be to clear an alarm
   latch_mode: unlatched                 # one of unlatched, latched: latched = alarms stay until acknowledged (register 109); unlatched = they clear by themselves
+  sigma_rule_mode: off                  # one of on, off: on = a valid diameter whose uncertainty (registers 20-21) exceeds a quarter of the smaller tolerance in force (the PLC's setpoints, else these) is published not valid; off = only measurement.max_diameter_sigma_mm limits it
 
 # Statistics of each bar going through (registers 12-18).
 bar_statistics:

@@ -1,14 +1,20 @@
 // The register map as the PLC reads it (docs/registers.md): values, status bits, word orders,
 // setpoint writes (accepted, refused, half floats, acknowledge) and their persistence.
 #include <gtest/gtest.h>
+#include <spdlog/sinks/ostream_sink.h>
 
+#include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <condition_variable>
 #include <cstdio>
+#include <memory>
 #include <mutex>
+#include <sstream>
 #include <thread>
 #include <vector>
 
+#include "io/log.h"
 #include "io/modbus_words.h"
 #include "pipeline/plc_interface.h"
 
@@ -24,6 +30,8 @@ PublishedMeasurement measured(std::uint64_t seq, double d, bool valid = true) {
     p.m.diameterMm = d;
     p.m.heightMm = 250.5;
     p.m.qr = -97.25;
+    p.m.diameterSigmaMm = 0.0375;
+    p.m.heightSigmaMm = 0.625;
     p.publishedMonoNs = static_cast<std::int64_t>(seq) * 33'000'000;
     p.cameraUp[0] = p.cameraUp[1] = true;
     return p;
@@ -87,6 +95,8 @@ TEST(PlcInterface, MeasurementBlockCarriesTheValuesAndStatus) {
         EXPECT_FLOAT_EQ(fx.f(reg::kDiameter), 190.25f);
         EXPECT_FLOAT_EQ(fx.f(reg::kHeight), 250.5f);
         EXPECT_FLOAT_EQ(fx.f(reg::kDeviation), 0.25f);
+        EXPECT_FLOAT_EQ(fx.f(reg::kDiameterSigma), 0.0375f);
+        EXPECT_FLOAT_EQ(fx.f(reg::kHeightSigma), 0.625f);
         const std::uint16_t st = regs(fx.table, reg::kStatus, 1)[0];
         EXPECT_EQ(st, kStatusValid | kStatusBarPresent | kStatusLeftOk | kStatusRightOk | kStatusCalibrated);
         EXPECT_EQ(regs(fx.table, reg::kSequence, 1)[0], 7);
@@ -97,9 +107,12 @@ TEST(PlcInterface, MeasurementBlockCarriesTheValuesAndStatus) {
         fx.plc->publish(early);
         EXPECT_EQ(regs(fx.table, reg::kQuality, 1)[0], kNoQuality);
         EXPECT_FLOAT_EQ(fx.f(reg::kDiameter), 190.25f);
-        // Not valid: NaN, the valid bit clear, the sequence still counts.
+        // Not valid: NaN, the valid bit clear, the sequence still counts. The uncertainties too,
+        // though the engine gives one to a pair it refused for it.
         fx.plc->publish(measured(8, 0.0, false));
         EXPECT_TRUE(std::isnan(fx.f(reg::kDiameter)));
+        EXPECT_TRUE(std::isnan(fx.f(reg::kDiameterSigma)));
+        EXPECT_TRUE(std::isnan(fx.f(reg::kHeightSigma)));
         EXPECT_FALSE(regs(fx.table, reg::kStatus, 1)[0] & kStatusValid);
         EXPECT_EQ(regs(fx.table, reg::kSequence, 1)[0], 8);
     }
@@ -107,6 +120,93 @@ TEST(PlcInterface, MeasurementBlockCarriesTheValuesAndStatus) {
     Fixture fx;
     fx.plc->publish(measured(1, 123456.0));
     EXPECT_EQ(regs(fx.table, reg::kDiameter, 2), std::vector<std::uint16_t>({0x47F1, 0x2000}));
+}
+
+// Registers 0..23 are one measurement: a reader on another thread never sees the diameter of one
+// publication beside the sequence or the uncertainties of another.
+TEST(PlcInterface, TheWholeMeasurementBlockChangesInOneUpdate) {
+    Fixture fx;
+    std::atomic<bool> done{false};
+    int torn = 0, seen = 0;
+    std::thread reader([&] {
+        while (!done.load() || seen == 0) {
+            const std::vector<std::uint16_t> b = regs(fx.table, 0, reg::kMeasurementBlock);
+            const std::uint16_t seq = b[reg::kSequence];
+            if (seq == 0) continue;
+            ++seen;
+            const float d = io::decodeFloat32(&b[reg::kDiameter], fx.order);
+            const float ds = io::decodeFloat32(&b[reg::kDiameterSigma], fx.order);
+            const float hs = io::decodeFloat32(&b[reg::kHeightSigma], fx.order);
+            if (d != static_cast<float>(190.0 + seq * 1e-3) || ds != static_cast<float>(seq * 1e-4) ||
+                hs != static_cast<float>(seq * 1e-3))
+                ++torn;
+        }
+    });
+    for (std::uint64_t seq = 1; seq <= 3000; ++seq) {
+        PublishedMeasurement p = measured(seq, 190.0 + static_cast<double>(seq) * 1e-3);
+        p.m.diameterSigmaMm = static_cast<double>(seq) * 1e-4;
+        p.m.heightSigmaMm = static_cast<double>(seq) * 1e-3;
+        fx.plc->publish(p);
+    }
+    done = true;
+    reader.join();
+    EXPECT_GT(seen, 0);
+    EXPECT_EQ(torn, 0) << "of " << seen << " reads";
+    EXPECT_EQ(reg::kMeasurementBlock, 24);
+}
+
+// The sigma rule judges against the tolerance in force: the config's (1.0 mm each side: a quarter
+// 0.25 mm) until the PLC writes its own (0.5 mm: 0.125 mm); off, or after a reload turns it off,
+// it refuses nothing.
+TEST(PlcInterface, TheSigmaRuleUsesTheToleranceInForce) {
+    PlcOptions o;
+    o.sigmaRule = true;
+    Fixture fx(io::WordOrder::ABCD, {1, 0.0, false}, o);
+    measure::Measurement m = measured(1, 190.0).m;
+    m.diameterSigmaMm = 0.2;
+    measure::Measurement a = m;
+    EXPECT_FALSE(fx.plc->refuse(a));
+    EXPECT_TRUE(a.valid);
+    ASSERT_EQ(fx.table.write(reg::kNominal, productWords(fx, 190.0f)), 0);  // tolerance 0.5 mm each side
+    measure::Measurement b = m;
+    EXPECT_TRUE(fx.plc->refuse(b));
+    EXPECT_FALSE(b.valid);
+    EXPECT_EQ(b.invalidReason, "sigma 0.200 mm > a quarter of the tolerance (0.125 mm)");
+    fx.plc->setRules({1, 0.0, false}, {}, false);
+    measure::Measurement c = m;
+    EXPECT_FALSE(fx.plc->refuse(c));
+    EXPECT_TRUE(c.valid);
+}
+
+// A bar through the registers: its statistics (12-18) from the valid diameters only, and the log
+// line at its end with the mean of their uncertainties.
+TEST(PlcInterface, TheBarSummaryCountsValidDiametersAndLogsTheirMeanSigma) {
+    std::ostringstream log;
+    auto sink = std::make_shared<spdlog::sinks::ostream_sink_mt>(log);
+    io::moduleLogger("plc")->sinks().push_back(sink);
+    PlcOptions o;
+    o.bars = {1, 1, 0.0, 0.0};
+    Fixture fx(io::WordOrder::ABCD, {1, 0.0, false}, o);
+    std::uint64_t seq = 0;
+    for (int i = 0; i < 12; ++i) {
+        PublishedMeasurement p = measured(++seq, i % 4 == 3 ? 250.0 : 190.0 + 0.01 * (i % 4), i % 4 != 3);
+        p.m.diameterSigmaMm = i % 4 == 3 ? 0.9 : 0.02 + 0.01 * (i % 4);  // a refused pair's still a number
+        fx.plc->publish(p);
+    }
+    PublishedMeasurement gone = measured(++seq, 0.0, false);
+    gone.m.barPresent = false;
+    fx.plc->publish(gone);
+    auto& sinks = io::moduleLogger("plc")->sinks();
+    sinks.erase(std::remove(sinks.begin(), sinks.end(), sink), sinks.end());
+    EXPECT_NEAR(fx.f(reg::kBarMean), 190.01f, 1e-4);
+    EXPECT_FLOAT_EQ(fx.f(reg::kBarMin), 190.0f);
+    EXPECT_FLOAT_EQ(fx.f(reg::kBarMax), 190.02f);
+    EXPECT_EQ(fx.plc->bars().samples, 9);
+    EXPECT_NEAR(fx.plc->bars().meanSigmaMm, 0.03, 1e-12);
+    EXPECT_NE(log.str().find("bar 1 gone: mean 190.010 mm, mean σ 0.030 mm, min 190.000, max 190.020 (9 "
+                             "diameters, head and tail excluded)"),
+              std::string::npos)
+        << log.str();
 }
 
 TEST(PlcInterface, SetpointWritesAreValidatedAppliedAndPersisted) {
