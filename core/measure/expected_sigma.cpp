@@ -104,12 +104,19 @@ ExpectedSigma expectedSigma(const calib::StationCalibration& cal, const MeasureO
                           &planes[static_cast<size_t>(2 * k)]))
             return out;
     }
-    // The engine's reference and section: the measuring point on the low board.
+    // The engine's reference and section: the measuring point on the low board. The edges' term, and
+    // the calibration's (its cameras' poses moved through the same planes); independent, as the
+    // engine takes them, so their variances add.
     const CylinderSigma edges = cylinderSigma(planes, point, point);
-    if (!std::isfinite(edges.radiusMm) || !std::isfinite(edges.heightMm)) return out;
+    constexpr int kCameraOfPlane[4] = {0, 0, 1, 1};
+    const CylinderSigma station =
+        cameraPoseSigma(planes, kCameraOfPlane, calib::stationPoseCovariance(cal), point, point);
+    for (double v : {edges.radiusMm, edges.heightMm, station.radiusMm, station.heightMm})
+        if (!std::isfinite(v)) return out;
     out.edges = {2.0 * edges.radiusMm, edges.heightMm};
-    out.diameterMm = out.edges.diameterMm;
-    out.heightMm = out.edges.heightMm;
+    out.calibration = {2.0 * station.radiusMm, station.heightMm};
+    out.diameterMm = std::hypot(out.edges.diameterMm, out.calibration.diameterMm);
+    out.heightMm = std::hypot(out.edges.heightMm, out.calibration.heightMm);
     out.ok = true;
     return out;
 }

@@ -40,11 +40,13 @@ struct ExpectedSigma {
     // behind it, fewer than MeasureOptions::minProfilesPerCamera profiles in a camera, or a
     // cylinder fit that fails (the bar exactly along the baseline). The sigmas are NaN then.
     bool ok = false;
-    // The total: the terms in quadrature. There is one term so far, the edges'; the calibration's
-    // (camera centres and board poses, issue #18) is to join it here.
+    // The total: the terms in quadrature, as the engine adds them.
     double diameterMm = std::nan("");
     double heightMm = std::nan("");
-    SigmaTerm edges;           // the edge fits' noise through the tangent planes and the cylinder fit
+    SigmaTerm edges;  // the edge fits' noise through the tangent planes and the cylinder fit
+    // The calibration's: its cameras' pose covariance (calib::stationPoseCovariance) through the
+    // same planes (cameraPoseSigma), the same for every pair of this bar.
+    SigmaTerm calibration;
     int profiles[2] = {0, 0};  // per camera (by sideIndex), within the measuring half length
 };
 
@@ -62,8 +64,10 @@ inline constexpr int kWindowProfiles = 40;
 
 // The sigmas the engine would report for `bar` (the engine's own model, measure.cpp: each edge
 // ray's angle variance from the edge's position sigma, each tangent plane fitted to the rays of
-// its profiles along the measuring window, then cylinderSigma), without noise of its own: the
-// expected value of what a pair there reports. Reentrant.
+// its profiles along the measuring window, then cylinderSigma; and the calibration's term,
+// cameraPoseSigma), without noise of its own: the expected value of what a pair there reports.
+// A bar of separately fitted edges: a thin one's edges, fitted whole, err together and the
+// engine adds their cross covariance, which this leaves out. Reentrant.
 [[nodiscard]] ExpectedSigma expectedSigma(const calib::StationCalibration& calibration,
                                           const MeasureOptions& options, const ExpectedBar& bar);
 

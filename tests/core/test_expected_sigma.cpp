@@ -199,8 +199,8 @@ TEST(ExpectedSigma, GrowsAsTheBarTurnsTowardsTheBaseline) {
         // Away from the baseline the diameter's is nearly flat, and it is not symmetric about the
         // direction across it: fitCylinderToTangentPlanes sets each plane's line in the cross-section
         // as through the world origin's section, so a plane's twist about its mean ray adds
-        // (n . a)(a . reference) (0.052 mm at 60 deg, 0.088 mm at 120 deg on this station, which is
-        // symmetric about 90). Near the baseline it grows, whatever the origin.
+        // (n . a)(a . reference) (the default station at full size, symmetric about 90: 0.023 mm at
+        // 60 deg, 0.040 mm at 120 deg, docs/calibration.md). Near the baseline it grows regardless.
         previous = across.diameterMm;
         for (double offDeg : {10.0, 5.0, 2.0}) {
             const double direction = std::fmod(baseline + sign * offDeg + 180.0, 180.0);
