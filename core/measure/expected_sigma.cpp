@@ -65,23 +65,11 @@ int profileCount(const CameraModel& cam, const cv::Vec3d& axisPoint, const cv::V
 
 }  // namespace
 
-cv::Vec3d measuringPoint(const calib::StationCalibration& cal) {
-    const double cx = 0.5 * (cal.board.innerCornersX - 1) * cal.board.squareMm;
-    const double cy = 0.5 * (cal.board.innerCornersY - 1) * cal.board.squareMm;
-    return cal.boardToWorld(false).toCamera({cx, cy, 0.0});
-}
-
 double profileSpacingPx(const CameraModel& cam, const cv::Vec3d& point, const MeasureOptions& options) {
-    const cv::Point2d c = cam.project(point);
-    double pxPerMm = 0.0;
-    for (const cv::Vec3d& d : {cv::Vec3d(1, 0, 0), cv::Vec3d(0, 1, 0)}) {
-        const cv::Point2d q = cam.project(point + 100.0 * d);
-        if (std::isfinite(q.x) && std::isfinite(c.x)) pxPerMm = std::max(pxPerMm, cv::norm(q - c) / 100.0);
-    }
-    const double halfLengthPx = pxPerMm * (1.25 * options.measureHalfLengthMm + 250.0);
+    const ProfileWindow w = measuringWindow(cam, point, options);
     const double spacing = options.profiles.spacingPx;
-    if (!(halfLengthPx > 0)) return spacing;
-    return std::max(2.0, std::min(spacing, 2.0 * halfLengthPx / (kWindowProfiles - 1)));
+    if (!(w.halfLengthPx > 0)) return spacing;
+    return std::max(2.0, std::min(spacing, 2.0 * w.halfLengthPx / (w.minProfiles - 1)));
 }
 
 ExpectedSigma expectedSigma(const calib::StationCalibration& cal, const MeasureOptions& options,

@@ -50,15 +50,9 @@ struct ExpectedSigma {
     int profiles[2] = {0, 0};  // per camera (by sideIndex), within the measuring half length
 };
 
-// The measuring point in the world frame: the low board's centre, as MeasurementEngine's
-// (measuringPointWorld()) is, from the calibration alone.
-[[nodiscard]] cv::Vec3d measuringPoint(const calib::StationCalibration& calibration);
-
 // The spacing of the engine's profiles in `camera`'s image, in px: ProfileOptions::spacingPx, less
-// where the engine's measuring window (MeasurementEngine's constructor: the larger horizontal
-// image scale at the measuring point times 1.25 measureHalfLengthMm + 250 mm, each side) would
-// hold fewer than kWindowProfiles of them (observeBar shrinks the spacing then, not below 2 px).
-inline constexpr int kWindowProfiles = 40;
+// where the engine's measuring window (measuringWindow) would hold fewer than its minProfiles of
+// them (observeBar shrinks the spacing then, not below 2 px).
 [[nodiscard]] double profileSpacingPx(const CameraModel& camera, const cv::Vec3d& measuringPointWorld,
                                       const MeasureOptions& options);
 

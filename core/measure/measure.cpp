@@ -299,27 +299,36 @@ MeasurementEngine::MeasurementEngine(const calib::StationCalibration& calibratio
     cams_[0] = cal_.cameraModel(Side::Left);
     cams_[1] = cal_.cameraModel(Side::Right);
     poseCovariance_ = calib::stationPoseCovariance(cal_);
-    const double cx = 0.5 * (cal_.board.innerCornersX - 1) * cal_.board.squareMm;
-    const double cy = 0.5 * (cal_.board.innerCornersY - 1) * cal_.board.squareMm;
-    stationCentre_ = cal_.boardToWorld(false).toCamera({cx, cy, 0.0});
+    stationCentre_ = measuringPoint(cal_);
     for (int k = 0; k < 2; ++k) {
         lut8_[k] = linearisationTable(CV_8U, opt_.gamma[k]);
         lut16_[k] = linearisationTable(CV_16U, opt_.gamma[k]);
-        // The section projected on the low board's plane; the bar runs at some height above it in
-        // an unknown direction, so the window takes the larger image scale of the two horizontal
-        // directions, 25 % for the bar standing nearer the camera and 250 mm for the parallax of
-        // its height along the bar.
-        const cv::Point2d c = cams_[k].project(stationCentre_);
-        double pxPerMm = 0.0;
-        for (const cv::Vec3d& d : {cv::Vec3d(1, 0, 0), cv::Vec3d(0, 1, 0)}) {
-            const cv::Point2d q = cams_[k].project(stationCentre_ + 100.0 * d);
-            if (std::isfinite(q.x) && std::isfinite(c.x))
-                pxPerMm = std::max(pxPerMm, cv::norm(q - c) / 100.0);
-        }
-        window_[k].centrePx = c;
-        window_[k].halfLengthPx = pxPerMm > 0 ? pxPerMm * (1.25 * opt_.measureHalfLengthMm + 250.0) : 0.0;
-        window_[k].minProfiles = 40;
+        window_[k] = measuringWindow(cams_[k], stationCentre_, opt_);
     }
+}
+
+cv::Vec3d measuringPoint(const calib::StationCalibration& cal) {
+    const double cx = 0.5 * (cal.board.innerCornersX - 1) * cal.board.squareMm;
+    const double cy = 0.5 * (cal.board.innerCornersY - 1) * cal.board.squareMm;
+    return cal.boardToWorld(false).toCamera({cx, cy, 0.0});
+}
+
+ProfileWindow measuringWindow(const CameraModel& cam, const cv::Vec3d& point, const MeasureOptions& options) {
+    // The section projected on the low board's plane; the bar runs at some height above it in
+    // an unknown direction, so the window takes the larger image scale of the two horizontal
+    // directions, 25 % for the bar standing nearer the camera and 250 mm for the parallax of
+    // its height along the bar.
+    const cv::Point2d c = cam.project(point);
+    double pxPerMm = 0.0;
+    for (const cv::Vec3d& d : {cv::Vec3d(1, 0, 0), cv::Vec3d(0, 1, 0)}) {
+        const cv::Point2d q = cam.project(point + 100.0 * d);
+        if (std::isfinite(q.x) && std::isfinite(c.x)) pxPerMm = std::max(pxPerMm, cv::norm(q - c) / 100.0);
+    }
+    ProfileWindow w;
+    w.centrePx = c;
+    w.halfLengthPx = pxPerMm > 0 ? pxPerMm * (1.25 * options.measureHalfLengthMm + 250.0) : 0.0;
+    w.minProfiles = 40;
+    return w;
 }
 
 void MeasurementEngine::observeTracked(const LinearView& view, int k, TrackState& track, BarObservation& obs,

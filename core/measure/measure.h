@@ -208,6 +208,12 @@ struct QrEval {  // the paper's registration quality at one board (Algorithm 1)
 };
 }  // namespace detail
 
+// The measuring point in the world frame: the low board's centre, where the engine sizes the bar.
+[[nodiscard]] cv::Vec3d measuringPoint(const calib::StationCalibration& calibration);
+// The measuring section's neighbourhood in a camera's image, where the engine profiles the bar.
+[[nodiscard]] ProfileWindow measuringWindow(const CameraModel& camera, const cv::Vec3d& measuringPointWorld,
+                                            const MeasureOptions& options);
+
 class MeasurementEngine {
   public:
     MeasurementEngine(const calib::StationCalibration& calibration, const MeasureOptions& options);
