@@ -27,8 +27,13 @@ struct PixelReader<float> {
 // A sample interpolated from a clipped pixel is itself censored (returned at the clip value or
 // above): blended with its unclipped neighbours it would look like a valid reading below the clip
 // and pull the fitted edge outwards on a saturated bar (measured: +0.13 px per edge at gain 1.5).
+// Its floor (what it vouches for) is the blend with the clipped pixels at the clip level: a noisy
+// pixel that clipped next to one that did not says less than a sample wholly clipped, and taking
+// the clip level for it pushed the edges outwards by 0.003 px each (noise 1 %, gain 1.5,
+// edge-level simulation).
 template <typename T>
-float sampleBilinear(const cv::Mat& img, const PixelReader<T>& rd, double x, double y, float clipLevel) {
+float sampleBilinear(const cv::Mat& img, const PixelReader<T>& rd, double x, double y, float clipLevel,
+                     float& floor) {
     const int x0 = static_cast<int>(std::floor(x)), y0 = static_cast<int>(std::floor(y));
     if (x0 < 0 || y0 < 0 || x0 + 1 >= img.cols || y0 + 1 >= img.rows) return std::nanf("");
     const float fx = static_cast<float>(x - x0), fy = static_cast<float>(y - y0);
@@ -41,8 +46,13 @@ float sampleBilinear(const cv::Mat& img, const PixelReader<T>& rd, double x, dou
     if ((1 - fy) * fx > kNoWeight) top = std::max(top, r0[1]);
     if (fy * (1 - fx) > kNoWeight) top = std::max(top, r1[0]);
     if (fy * fx > kNoWeight) top = std::max(top, r1[1]);
-    if (top >= clipLevel) return top;
-    return (1 - fy) * ((1 - fx) * r0[0] + fx * r0[1]) + fy * ((1 - fx) * r1[0] + fx * r1[1]);
+    floor = clipLevel;
+    if (top < clipLevel)
+        return (1 - fy) * ((1 - fx) * r0[0] + fx * r0[1]) + fy * ((1 - fx) * r1[0] + fx * r1[1]);
+    auto held = [clipLevel](float v) { return std::min(v, clipLevel); };
+    floor = (1 - fy) * ((1 - fx) * held(r0[0]) + fx * held(r0[1])) +
+            fy * ((1 - fx) * held(r1[0]) + fx * held(r1[1]));
+    return top;
 }
 
 // Percentile of an integer image by histogram, as a linear value (the table is monotonic, so the
@@ -392,13 +402,16 @@ cv::Point2d profileCentre(const BarObservation& obs, const ProfileLayout& lay, d
     return P + cv::Point2d(shift * obs.normalDir[0], shift * obs.normalDir[1]);
 }
 
-// The profile's samples across the bar at P into prof; false when it leaves the image.
+// The profile's samples across the bar at P into prof, and the censored ones' floors; false
+// when it leaves the image.
 template <typename T>
 bool sampleProfile(const cv::Mat& image, const PixelReader<T>& rd, const BarObservation& obs,
-                   const ProfileLayout& lay, cv::Point2d P, float clip, std::vector<float>& prof) {
+                   const ProfileLayout& lay, cv::Point2d P, float clip, std::vector<float>& prof,
+                   std::vector<float>& floors) {
     for (int j = 0; j < lay.len; ++j) {
         const double t = lay.tOf(j);
-        prof[j] = sampleBilinear<T>(image, rd, P.x + t * obs.normalDir[0], P.y + t * obs.normalDir[1], clip);
+        prof[j] = sampleBilinear<T>(image, rd, P.x + t * obs.normalDir[0], P.y + t * obs.normalDir[1], clip,
+                                    floors[j]);
         if (!std::isfinite(prof[j])) return false;
     }
     return true;
@@ -426,9 +439,10 @@ bool coarseEdges(const std::vector<float>& prof, double level, const ProfileLayo
 
 // Each edge fitted in a window of its own (outsidePx beyond the edge, `in` inside): bp's edges,
 // or false.
-bool fitSeparateEdges(const std::vector<float>& prof, const ProfileLayout& lay, const BarObservation& obs,
-                      cv::Point2d P, const double guesses[2], double in, const ProfileOptions& opt,
-                      const EdgeFitOptions& fo, BarProfile& bp) {
+bool fitSeparateEdges(const std::vector<float>& prof, const std::vector<float>& floors,
+                      const ProfileLayout& lay, const BarObservation& obs, cv::Point2d P,
+                      const double guesses[2], double in, const ProfileOptions& opt, const EdgeFitOptions& fo,
+                      BarProfile& bp) {
     for (int side = 0; side < 2; ++side) {
         const double guess = guesses[side];
         const int barSide = side == 0 ? +1 : -1;
@@ -437,8 +451,9 @@ bool fitSeparateEdges(const std::vector<float>& prof, const ProfileLayout& lay, 
         const int ja = std::max(0, static_cast<int>(std::floor((a + lay.halfLen) / lay.pitch)));
         const int jb = std::min(lay.len - 1, static_cast<int>(std::ceil((b + lay.halfLen) / lay.pitch)));
         if (jb - ja < 7) return false;
-        const std::span<const float> win(prof.data() + ja, static_cast<size_t>(jb - ja + 1));
-        const EdgeFit f = fitEdge(win, lay.tOf(ja), barSide, guess, fo);
+        const size_t n = static_cast<size_t>(jb - ja + 1);
+        const std::span<const float> win(prof.data() + ja, n), winFloors(floors.data() + ja, n);
+        const EdgeFit f = fitEdge(win, lay.tOf(ja), barSide, guess, fo, winFloors);
         if (!(f.ok && std::abs(f.edgePx - guess) < 3.0)) return false;
         bp.edge[side].px = P + cv::Point2d(f.edgePx * obs.normalDir[0], f.edgePx * obs.normalDir[1]);
         bp.edge[side].positionSigmaPx = f.edgeSigmaPx;
@@ -453,7 +468,7 @@ struct ThinProfile {
     size_t index = 0;
     cv::Point2d centre;
     double x0 = 0, guess[2] = {0, 0};
-    std::vector<float> samples;
+    std::vector<float> samples, floors;
     EdgeFitOptions options;
 };
 
@@ -466,7 +481,7 @@ double sharedThinBlur(const std::vector<ThinProfile>& thin, const ProfileOptions
     std::vector<std::pair<double, double>> sigmas;  // (sigma, information)
     for (const ThinProfile& tp : thin) {
         if (!opt.thinBarFitsBlur) break;  // the lens blur as configured
-        const BarFit f = fitBarProfile(tp.samples, tp.x0, tp.guess[0], tp.guess[1], tp.options);
+        const BarFit f = fitBarProfile(tp.samples, tp.x0, tp.guess[0], tp.guess[1], tp.options, tp.floors);
         if (f.ok && f.sigmaInformation > 0) sigmas.emplace_back(f.sigmaPx, f.sigmaInformation);
     }
     double sigma = opt.sigmaGuessPx;
@@ -488,7 +503,7 @@ void fitThinProfiles(const std::vector<ThinProfile>& thin, const ProfileOptions&
         EdgeFitOptions fo = tp.options;
         fo.sigmaGuessPx = sigma;
         fo.fitSigma = false;
-        const BarFit f = fitBarProfile(tp.samples, tp.x0, tp.guess[0], tp.guess[1], fo);
+        const BarFit f = fitBarProfile(tp.samples, tp.x0, tp.guess[0], tp.guess[1], fo, tp.floors);
         BarProfile& bp = obs.profiles[tp.index];
         bp.ok =
             f.ok && std::abs(f.edgePx[0] - tp.guess[0]) < 3.0 && std::abs(f.edgePx[1] - tp.guess[1]) < 3.0;
@@ -506,9 +521,9 @@ void fitThinProfiles(const std::vector<ThinProfile>& thin, const ProfileOptions&
 
 // One profile at P: coarse edges, then both edges fitted separately, or (a thin bar) kept in
 // `thin` for the whole-profile fit. bp.ok says whether it has two clean edges (thin: decided later).
-void fitProfile(const std::vector<float>& prof, double level, const ProfileLayout& lay,
-                const ProfileOptions& opt, const BarObservation& obs, cv::Point2d P, BarProfile& bp,
-                std::vector<ThinProfile>& thin, std::vector<double>& resid) {
+void fitProfile(const std::vector<float>& prof, const std::vector<float>& floors, double level,
+                const ProfileLayout& lay, const ProfileOptions& opt, const BarObservation& obs, cv::Point2d P,
+                BarProfile& bp, std::vector<ThinProfile>& thin, std::vector<double>& resid) {
     double guesses[2];
     if (!coarseEdges(prof, level, lay, guesses[0], guesses[1])) return;
     const double eLo = guesses[0], eHi = guesses[1];
@@ -534,12 +549,13 @@ void fitProfile(const std::vector<float>& prof, double level, const ProfileLayou
         tp.x0 = lay.tOf(ja);
         tp.guess[0] = eLo, tp.guess[1] = eHi;
         tp.samples.assign(prof.begin() + ja, prof.begin() + jb + 1);
+        tp.floors.assign(floors.begin() + ja, floors.begin() + jb + 1);
         tp.options = fo;
         thin.push_back(std::move(tp));
         bp.ok = false;  // decided by fitThinProfiles
         return;
     }
-    bp.ok = fitSeparateEdges(prof, lay, obs, P, guesses, in, opt, fo, bp);
+    bp.ok = fitSeparateEdges(prof, floors, lay, obs, P, guesses, in, opt, fo, bp);
     if (bp.ok) resid.push_back(std::max(bp.edge[0].residual, bp.edge[1].residual));
 }
 
@@ -605,7 +621,9 @@ void observeBarT(const LinearView& view, const ProfileOptions& opt, const Profil
     }
     const PixelReader<T> rd{view.lut};
     std::vector<float>& prof = scratch.samples;
+    std::vector<float>& floors = scratch.floors;
     prof.assign(static_cast<size_t>(lay.len), 0.0f);
+    floors.assign(static_cast<size_t>(lay.len), 0.0f);
     const float clip = static_cast<float>(std::min(opt.clipLevel, 1e30));
     obs.profiles.reserve(static_cast<size_t>(lay.count));
     std::vector<double>& resid = scratch.residuals;
@@ -615,8 +633,8 @@ void observeBarT(const LinearView& view, const ProfileOptions& opt, const Profil
         BarProfile bp;
         bp.alongPx = lay.s0 + lay.step * i;
         const cv::Point2d P = profileCentre(obs, lay, bp.alongPx);
-        if (sampleProfile<T>(view.image, rd, obs, lay, P, clip, prof))
-            fitProfile(prof, level, lay, opt, obs, P, bp, thin, resid);
+        if (sampleProfile<T>(view.image, rd, obs, lay, P, clip, prof, floors))
+            fitProfile(prof, floors, level, lay, opt, obs, P, bp, thin, resid);
         obs.profiles.push_back(bp);
     }
     if (!thin.empty()) fitThinProfiles(thin, opt, obs, resid);

@@ -104,7 +104,7 @@ struct ProfileScratch {
     cv::Mat raw, coarse, mask, labels;  // the coarse search (crops grow only)
     std::vector<int> blobParents;       // largestBlob's tables
     std::vector<Blob> blobs;
-    std::vector<float> samples, sorted;  // one profile; a percentile's copy
+    std::vector<float> samples, floors, sorted;  // one profile, its censored floors; a percentile's copy
     std::vector<int> histogram;
     std::vector<double> residuals, offsets, deviations, medianCopy;
 };

@@ -202,10 +202,18 @@ double edgeModelValue(double x, double edgePx, int barSide, double sigmaPx, doub
 
 namespace {
 
+// What censored sample i says: the blurred radiance there is at least its floor (the clip level
+// when the caller gave none, or gave one above the clip).
+double censoredFloor(std::span<const float> floors, size_t i, double clip) {
+    return i < floors.size() && std::isfinite(floors[i]) ? std::min<double>(floors[i], clip) : clip;
+}
+
 // One edge's samples, read in place (no copies: a pair fits a few hundred edges): the unclipped
-// ones in order, then the clipped (censored) ones, each at x = x0 + i * pitch.
+// ones in order, then the clipped (censored) ones, each at x = x0 + i * pitch. A censored
+// sample's value is the level the model must reach there: its floor, or the clip level.
 struct EdgeSamples {
     std::span<const float> samples;
+    std::span<const float> floors;  // empty: every censored sample at the clip level
     double x0 = 0.0, pitch = 1.0, clip = 1e300;
 
     template <class Body>
@@ -213,15 +221,15 @@ struct EdgeSamples {
         for (size_t i = 0; i < samples.size(); ++i) {
             const double v = samples[i];
             if (!std::isfinite(v) || (v >= clip) != clipped) continue;
-            body(x0 + pitch * static_cast<double>(i), v);
+            body(x0 + pitch * static_cast<double>(i), clipped ? censoredFloor(floors, i, clip) : v);
         }
     }
 };
 
 // The edge model's fit as a Levenberg-Marquardt problem over (e, b0, b1, a, k[, sigma]): N = 6
 // fits the blur, N = 5 keeps it. A clipped sample still says something: the blurred radiance
-// there reached the clip level. Without that one-sided term the fit may lower the step and push
-// the edge outwards, since nothing above the ramp's last unclipped sample holds the model up
+// there reached its floor (the clip level for one pixel). Without that one-sided term the fit may lower the
+// step and push the edge outwards, since nothing above the ramp's last unclipped sample holds the model up
 // (docs/physics.md, "Blur, pixel, clip").
 template <int N>
 struct EdgeProblem {
@@ -249,8 +257,8 @@ struct EdgeProblem {
             const double d = modelAt(x, q, side, invD) - y;
             s += d * d;
         });
-        in.each(true, [&](double x, double) {
-            const double d = in.clip - modelAt(x, q, side, invD);
+        in.each(true, [&](double x, double floor) {
+            const double d = floor - modelAt(x, q, side, invD);
             if (d > 0) s += d * d;
         });
         return s;
@@ -263,8 +271,8 @@ struct EdgeProblem {
         auto accumulate = [&](double x, double y, bool censored) {
             Basis b{};
             const double model = modelAt(x, p, side, invD, &b);
-            if (censored && model >= in.clip) return;  // above the clip: consistent, no residual, no pull
-            const double resid = (censored ? in.clip : y) - model;
+            if (censored && model >= y) return;  // above its floor: consistent, no residual, no pull
+            const double resid = y - model;
             const double dModel_dt = p.a * b.dStep + p.k * b.dLimb;
             lm::Vector<N> row;
             row[0] = -p.b1 - side * dModel_dt, row[1] = 1.0, row[2] = x - p.e, row[3] = b.step,
@@ -275,7 +283,7 @@ struct EdgeProblem {
             if (meat) meat->noalias() += (resid * resid) * row * row.transpose();
         };
         in.each(false, [&](double x, double y) { accumulate(x, y, false); });
-        in.each(true, [&](double x, double) { accumulate(x, 0.0, true); });
+        in.each(true, [&](double x, double floor) { accumulate(x, floor, true); });
     }
     bool propose(const lm::Vector<N>& d, double& c) {
         candidate = p;
@@ -327,11 +335,11 @@ Params fitEdgeModel(const EdgeSamples& in, int side, double invD, Params start, 
 }  // namespace
 
 EdgeFit fitEdge(std::span<const float> samples, double x0, int barSide, double edgeGuessPx,
-                const EdgeFitOptions& options) {
+                const EdgeFitOptions& options, std::span<const float> censoredFloors) {
     EdgeFit out;
     const int side = barSide >= 0 ? 1 : -1;
     const double invD = options.barWidthPx > 0 ? 1.0 / options.barWidthPx : 0.0;
-    const EdgeSamples in{samples, x0, options.samplePitchPx, options.clipLevel};
+    const EdgeSamples in{samples, censoredFloors, x0, options.samplePitchPx, options.clipLevel};
     int n = 0;
     double lo = 0.0, hi = 0.0;  // first and last unclipped positions
     in.each(false, [&](double x, double) {
@@ -340,7 +348,7 @@ EdgeFit fitEdge(std::span<const float> samples, double x0, int barSide, double e
     });
     in.each(true, [&](double, double) { ++out.samplesClipped; });
     // Saturation hides the top of the step: sigma and the step height then trade off, so the
-    // blur is taken from the caller (measured on unclipped edges) instead of fitted.
+    // blur is taken from the caller (the bar's shared blur, bar_profiles.cpp) instead of fitted.
     const bool fitSigma = options.fitSigma && out.samplesClipped * 4 < static_cast<int>(samples.size());
     if (n < (fitSigma ? 6 : 5) + 3) return out;
     const Params start{edgeGuessPx, std::clamp(options.sigmaGuessPx, 0.3, 4.0), 0, 0, 0, 0};
@@ -473,8 +481,8 @@ constexpr double kMinWidthPx = 0.5;  // the edges may not cross (the model needs
 // (e0, e1, sigma), and Levenberg-Marquardt runs on those three only. A thin blurred bar has a
 // long valley where width, blur, step and limb trade off; with all seven parameters in the damped
 // steps the fit crawled along it (0.4 px off after 30 iterations, noise-free). A clipped sample is
-// a one-sided residual: it joins the linear solve (at the clip level) only where the model would
-// fall below the clip.
+// a one-sided residual: it joins the linear solve (at its floor) only where the model would fall
+// below that floor.
 class BarProblem {
   public:
     struct Eval {
@@ -485,8 +493,8 @@ class BarProblem {
         bool ok = false;
     };
 
-    BarProblem(std::span<const float> samples, double x0, double xRef, const EdgeFitOptions& options,
-               int& clipped)
+    BarProblem(std::span<const float> samples, std::span<const float> floors, double x0, double xRef,
+               const EdgeFitOptions& options, int& clipped)
         : xRef_(xRef), clip_(options.clipLevel) {
         xs_.reserve(samples.size());
         ys_.reserve(samples.size());
@@ -496,7 +504,7 @@ class BarProblem {
             const bool isClipped = v >= clip_;
             clipped += isClipped;
             xs_.push_back(x0 + options.samplePitchPx * static_cast<double>(i));
-            ys_.push_back(isClipped ? clip_ : v);
+            ys_.push_back(isClipped ? censoredFloor(floors, i, clip_) : v);
             censored_.push_back(isClipped);
         }
         basis_.resize(xs_.size());
@@ -579,7 +587,8 @@ class BarProblem {
             boundedSolve(M0, r0, ev, M, held);
             bool changed = false;
             for (size_t i = 0; i < xs_.size(); ++i)
-                if (censored_[i] && !active_[i] && row(i).dot(ev.lin) < clip_) active_[i] = 1, changed = true;
+                if (censored_[i] && !active_[i] && row(i).dot(ev.lin) < ys_[i])
+                    active_[i] = 1, changed = true;
             if (!changed) break;
         }
     }
@@ -647,9 +656,10 @@ class BarProblem {
 }  // namespace
 
 BarFit fitBarProfile(std::span<const float> samples, double x0, double edge0GuessPx, double edge1GuessPx,
-                     const EdgeFitOptions& options) {
+                     const EdgeFitOptions& options, std::span<const float> censoredFloors) {
     BarFit out;
-    BarProblem problem(samples, x0, 0.5 * (edge0GuessPx + edge1GuessPx), options, out.samplesClipped);
+    BarProblem problem(samples, censoredFloors, x0, 0.5 * (edge0GuessPx + edge1GuessPx), options,
+                       out.samplesClipped);
     out.samplesUsed = problem.size() - out.samplesClipped;
     // As in fitEdge: a clip hiding the plateau hides the blur too; take it from the caller then.
     const bool fitSigma = options.fitSigma && out.samplesClipped * 4 < static_cast<int>(samples.size());

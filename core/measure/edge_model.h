@@ -50,8 +50,13 @@ struct EdgeFit {
 // Fits one edge to samples[i] taken at positions x = x0 + i * samplePitchPx (pixels along the profile).
 // `barSide` is +1 when the bar is at larger x than the edge, -1 otherwise; `edgeGuessPx` is a
 // starting position within ~2 px of the edge.
+// `censoredFloors` (empty, or one per sample): for a censored sample (>= clipLevel), the least
+// blurred radiance it vouches for, at most the clip level. A sample interpolated between a
+// clipped pixel and unclipped ones says only that the clipped pixel reached the clip: its floor is
+// the interpolation with the clipped pixels at the clip level (bar_profiles.cpp). Empty: the
+// clip level for every censored sample (a sample read from one pixel).
 [[nodiscard]] EdgeFit fitEdge(std::span<const float> samples, double x0, int barSide, double edgeGuessPx,
-                              const EdgeFitOptions& options);
+                              const EdgeFitOptions& options, std::span<const float> censoredFloors = {});
 
 // The model itself (for tests and for renderers of profiles): the value at pixel centre x.
 [[nodiscard]] double edgeModelValue(double x, double edgePx, int barSide, double sigmaPx, double b0,
@@ -90,9 +95,11 @@ struct BarFit {
 
 // Fits both edges of a bar to samples[i] at x0 + i * samplePitchPx. The bar is brighter than the
 // background; edge0GuessPx < edge1GuessPx within ~1.5 px of the edges. Uses sigmaGuessPx,
-// fitSigma, clipLevel, maxIterations and samplePitchPx of `options` (barWidthPx is the fit's).
+// fitSigma, clipLevel, maxIterations and samplePitchPx of `options` (barWidthPx is the fit's);
+// censoredFloors as fitEdge's.
 [[nodiscard]] BarFit fitBarProfile(std::span<const float> samples, double x0, double edge0GuessPx,
-                                   double edge1GuessPx, const EdgeFitOptions& options);
+                                   double edge1GuessPx, const EdgeFitOptions& options,
+                                   std::span<const float> censoredFloors = {});
 
 // The thin-bar model's value at pixel centre x (xRef = 0).
 [[nodiscard]] double barModelValue(double x, double e0, double e1, double sigmaPx, double b0, double b1,

@@ -2,6 +2,7 @@
 // ground truth is rendered here by brute-force integration (independent of the model's tables).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <random>
@@ -200,6 +201,93 @@ TEST(EdgeModel, HalfHeightThresholdIsBiasedWhereTheModelIsNot) {
     const EdgeFit f = fitEdge(win, 13, +1, crossing, opt);
     ASSERT_TRUE(f.ok);
     EXPECT_LT(std::abs(f.edgePx - s.e1), 0.01);
+}
+
+// ---- Saturated edges ------------------------------------------------------------------------------
+
+TEST(EdgeModel, ClippedEdgeSigmaAgreesWithItsScatter) {
+    // 200 clipped edges (100 noise realisations of a bar at gain 1.5: 40 % of each window
+    // censored), the blur held at the truth as the engine holds the shared blur: the reported
+    // edgeSigmaPx (the residuals' scatter through the cost's curvature, the clipped samples that
+    // hold the model up counted) agrees with the errors' RMS (measured ratio 1.13).
+    std::mt19937 rng(99);
+    std::uniform_real_distribution<double> frac(0.0, 1.0);
+    ProfileSpec base{0, 0};
+    base.level = 0.8, base.gain = 1.5, base.noise = 0.01, base.background = 0.12;
+    double se = 0, sigma2 = 0;
+    int fits = 0, clippedWindows = 0;
+    for (int t = 0; t < 100; ++t) {
+        const ProfileSpec s = placed(base, 80.0, frac(rng));
+        const std::vector<float> prof = renderProfile(s, rng);
+        EdgeFitOptions opt;
+        opt.sigmaGuessPx = s.sigma;
+        opt.fitSigma = false;
+        opt.clipLevel = 4094.5 / 4095.0;
+        opt.barWidthPx = 80;
+        for (int side : {+1, -1}) {
+            const double truth = side > 0 ? s.e1 : s.e2, guess = truth + (frac(rng) - 0.5);
+            const int lo = static_cast<int>(std::floor(side > 0 ? guess - 7 : guess - 12));
+            const int hi = static_cast<int>(std::ceil(side > 0 ? guess + 12 : guess + 7));
+            const std::span<const float> win(prof.data() + lo, static_cast<size_t>(hi - lo + 1));
+            const EdgeFit f = fitEdge(win, lo, side, guess, opt);
+            ASSERT_TRUE(f.ok);
+            clippedWindows += f.samplesClipped * 4 >= static_cast<int>(win.size());
+            se += (f.edgePx - truth) * (f.edgePx - truth);
+            sigma2 += f.edgeSigmaPx * f.edgeSigmaPx;
+            ++fits;
+        }
+    }
+    EXPECT_EQ(clippedWindows, fits);
+    const double ratio = std::sqrt(se / fits) / std::sqrt(sigma2 / fits);
+    std::printf("[ clipped edge ] %d fits: RMS error %.4f px, RMS sigma %.4f px, ratio %.2f\n", fits,
+                std::sqrt(se / fits), std::sqrt(sigma2 / fits), ratio);
+    EXPECT_GT(ratio, 0.7);
+    EXPECT_LT(ratio, 1.4);
+}
+
+TEST(EdgeModel, SampleBetweenClippedAndUnclippedPixelsVouchesForItsFloorOnly) {
+    // A sample interpolated half and half between two rows of the same edge profile whose noise
+    // went opposite ways (+-1 % of full scale, alternating along the profile): where one row
+    // clipped and the other did not, the sample is censored, but its blurred radiance is the
+    // rows' mean, below the clip. Held to the clip level the model is pushed up there and the
+    // edge outwards; held to the floor (the clipped row at the clip level) it is not.
+    std::mt19937 rng(5);
+    ProfileSpec s{20.3, 100.3};
+    s.level = 0.8, s.gain = 1.5, s.background = 0.12, s.length = 122;
+    const std::vector<float> clean = renderProfile(s, rng);
+    const float clip = 0.995f;
+    std::vector<float> samples(clean.size()), floors(clean.size());
+    int mixed = 0;
+    for (size_t i = 0; i < clean.size(); ++i) {
+        const float d = i % 2 ? 0.01f : -0.01f;
+        const float a = std::min(1.0f, clean[i] + d), b = std::min(1.0f, clean[i] - d);
+        const bool censored = std::max(a, b) >= clip;
+        mixed += censored && std::min(a, b) < clip;
+        samples[i] = censored ? std::max(a, b) : 0.5f * (a + b);
+        floors[i] = 0.5f * (std::min(a, clip) + std::min(b, clip));
+    }
+    EdgeFitOptions opt;
+    opt.fitSigma = false;
+    opt.clipLevel = clip;
+    opt.barWidthPx = 80;
+    double errClip = 0, errFloor = 0;
+    for (int side : {+1, -1}) {
+        const double truth = side > 0 ? s.e1 : s.e2;
+        const int lo = static_cast<int>(side > 0 ? truth - 7 : truth - 12), n = 20;
+        const std::span<const float> win(samples.data() + lo, n), fl(floors.data() + lo, n);
+        const EdgeFit atClip = fitEdge(win, lo, side, truth, opt),
+                      atFloor = fitEdge(win, lo, side, truth, opt, fl);
+        ASSERT_TRUE(atClip.ok && atFloor.ok);
+        errClip = std::max(errClip, (atClip.edgePx - truth) * -side);  // outwards
+        errFloor = std::max(errFloor, std::abs(atFloor.edgePx - truth));
+    }
+    std::printf(
+        "[ clipped edge ] %d mixed samples: outwards %.4f px at the clip level, |error| %.4f px at the "
+        "floor\n",
+        mixed, errClip, errFloor);
+    EXPECT_GE(mixed, 2);
+    EXPECT_LT(errFloor, 0.01);
+    EXPECT_GT(errClip, 2 * errFloor);
 }
 
 // ---- Thin bars: both edges in one model (fitBarProfile) ---------------------------------------------
