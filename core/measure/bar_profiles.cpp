@@ -437,12 +437,23 @@ bool coarseEdges(const std::vector<float>& prof, double level, const ProfileLayo
     return true;
 }
 
+// One fitted edge into the profile's edge point; false when the fit failed or wandered off.
+bool takeEdge(const EdgeFit& f, double guess, const BarObservation& obs, cv::Point2d P, EdgePoint& e) {
+    if (!(f.ok && std::abs(f.edgePx - guess) < 3.0)) return false;
+    e.px = P + cv::Point2d(f.edgePx * obs.normalDir[0], f.edgePx * obs.normalDir[1]);
+    e.positionSigmaPx = f.edgeSigmaPx;
+    e.sigmaPx = f.sigmaPx;
+    e.residual = f.rmsResidual;
+    return true;
+}
+
 // Each edge fitted in a window of its own (outsidePx beyond the edge, `in` inside): bp's edges,
-// or false.
+// or false. A window a quarter or more clipped is kept in scratch.clippedEdges for
+// fitClippedEdges; an unclipped edge's fitted blur goes to scratch.edgeBlurs.
 bool fitSeparateEdges(const std::vector<float>& prof, const std::vector<float>& floors,
                       const ProfileLayout& lay, const BarObservation& obs, cv::Point2d P,
                       const double guesses[2], double in, const ProfileOptions& opt, const EdgeFitOptions& fo,
-                      BarProfile& bp) {
+                      BarProfile& bp, ProfileScratch& scratch) {
     for (int side = 0; side < 2; ++side) {
         const double guess = guesses[side];
         const int barSide = side == 0 ? +1 : -1;
@@ -453,14 +464,66 @@ bool fitSeparateEdges(const std::vector<float>& prof, const std::vector<float>& 
         if (jb - ja < 7) return false;
         const size_t n = static_cast<size_t>(jb - ja + 1);
         const std::span<const float> win(prof.data() + ja, n), winFloors(floors.data() + ja, n);
+        size_t clipped = 0;
+        for (const float v : win) clipped += v >= fo.clipLevel;
+        if (clipped * 4 >= n) {
+            ClippedEdgeWindow c;
+            c.profile = obs.profiles.size();
+            c.side = side;
+            c.offset = scratch.clippedSamples.size();
+            c.length = n;
+            c.x0 = lay.tOf(ja);
+            c.guessPx = guess;
+            c.centrePx = P;
+            c.options = fo;
+            scratch.clippedSamples.insert(scratch.clippedSamples.end(), win.begin(), win.end());
+            scratch.clippedFloors.insert(scratch.clippedFloors.end(), winFloors.begin(), winFloors.end());
+            scratch.clippedEdges.push_back(c);
+            continue;
+        }
         const EdgeFit f = fitEdge(win, lay.tOf(ja), barSide, guess, fo, winFloors);
-        if (!(f.ok && std::abs(f.edgePx - guess) < 3.0)) return false;
-        bp.edge[side].px = P + cv::Point2d(f.edgePx * obs.normalDir[0], f.edgePx * obs.normalDir[1]);
-        bp.edge[side].positionSigmaPx = f.edgeSigmaPx;
-        bp.edge[side].sigmaPx = f.sigmaPx;
-        bp.edge[side].residual = f.rmsResidual;
+        if (!takeEdge(f, guess, obs, P, bp.edge[side])) return false;
+        if (fo.fitSigma) scratch.edgeBlurs.push_back(f.sigmaPx);
     }
     return true;
+}
+
+// A kept clipped window fitted with `fo`.
+EdgeFit fitClippedWindow(const ClippedEdgeWindow& c, const EdgeFitOptions& fo,
+                         const ProfileScratch& scratch) {
+    return fitEdge(std::span<const float>(scratch.clippedSamples.data() + c.offset, c.length), c.x0,
+                   c.side == 0 ? +1 : -1, c.guessPx, fo,
+                   std::span<const float>(scratch.clippedFloors.data() + c.offset, c.length));
+}
+
+// The blur for the clipped edge windows: the median of the bar's unclipped edges' own fits, where
+// at least kEnoughEdges of its edges are unclipped (the blur is the optics' near one image point);
+// the configured lens blur otherwise. A wrong blur held costs a clipped edge about half the blur's
+// error (edge-level simulation, gain 1.5, 1 % noise: 0.14 px inwards per edge holding 1.3 for
+// 1.0, 0.17 px outwards holding 0.8), so the configured guess alone does not protect a bar that
+// clips only in part. A bar clipped all along has no unclipped edge: its clipped windows could
+// each fit their own blur (they see the whole outer ramp), but on the rendered station the
+// median of those fits came out 0.986 for 1.0 (noise, scale texture) and moved the edges 0.01 px
+// outwards (saturated geometry 0.130 mm RMS against 0.106 with the configured blur, which is the
+// renderer's), so the configured blur is kept there.
+double sharedClippedBlur(const ProfileOptions& opt, ProfileScratch& scratch) {
+    constexpr size_t kEnoughEdges = 8;
+    if (scratch.edgeBlurs.size() >= kEnoughEdges) return median(scratch.edgeBlurs, scratch.medianCopy);
+    return opt.sigmaGuessPx;
+}
+
+// The clipped edge windows kept by fitSeparateEdges, fitted with the bar's shared blur held.
+void fitClippedEdges(const ProfileOptions& opt, BarObservation& obs, ProfileScratch& scratch) {
+    if (scratch.clippedEdges.empty()) return;
+    const double sigma = sharedClippedBlur(opt, scratch);
+    for (const ClippedEdgeWindow& c : scratch.clippedEdges) {
+        BarProfile& bp = obs.profiles[c.profile];
+        if (!bp.ok) continue;  // its other edge failed
+        EdgeFitOptions fo = c.options;
+        fo.sigmaGuessPx = sigma;
+        fo.fitSigma = false;
+        bp.ok = takeEdge(fitClippedWindow(c, fo, scratch), c.guessPx, obs, c.centrePx, bp.edge[c.side]);
+    }
 }
 
 // A profile across a thin bar, kept for the fits after the profile loop.
@@ -496,8 +559,7 @@ double sharedThinBlur(const std::vector<ThinProfile>& thin, const ProfileOptions
     return sigma;
 }
 
-void fitThinProfiles(const std::vector<ThinProfile>& thin, const ProfileOptions& opt, BarObservation& obs,
-                     std::vector<double>& resid) {
+void fitThinProfiles(const std::vector<ThinProfile>& thin, const ProfileOptions& opt, BarObservation& obs) {
     const double sigma = sharedThinBlur(thin, opt);
     for (const ThinProfile& tp : thin) {
         EdgeFitOptions fo = tp.options;
@@ -515,7 +577,6 @@ void fitThinProfiles(const std::vector<ThinProfile>& thin, const ProfileOptions&
             bp.edge[side].sigmaPx = sigma;
             bp.edge[side].residual = f.rmsResidual;
         }
-        resid.push_back(f.rmsResidual);
     }
 }
 
@@ -523,7 +584,7 @@ void fitThinProfiles(const std::vector<ThinProfile>& thin, const ProfileOptions&
 // `thin` for the whole-profile fit. bp.ok says whether it has two clean edges (thin: decided later).
 void fitProfile(const std::vector<float>& prof, const std::vector<float>& floors, double level,
                 const ProfileLayout& lay, const ProfileOptions& opt, const BarObservation& obs, cv::Point2d P,
-                BarProfile& bp, std::vector<ThinProfile>& thin, std::vector<double>& resid) {
+                BarProfile& bp, std::vector<ThinProfile>& thin, ProfileScratch& scratch) {
     double guesses[2];
     if (!coarseEdges(prof, level, lay, guesses[0], guesses[1])) return;
     const double eLo = guesses[0], eHi = guesses[1];
@@ -555,14 +616,16 @@ void fitProfile(const std::vector<float>& prof, const std::vector<float>& floors
         bp.ok = false;  // decided by fitThinProfiles
         return;
     }
-    bp.ok = fitSeparateEdges(prof, floors, lay, obs, P, guesses, in, opt, fo, bp);
-    if (bp.ok) resid.push_back(std::max(bp.edge[0].residual, bp.edge[1].residual));
+    bp.ok = fitSeparateEdges(prof, floors, lay, obs, P, guesses, in, opt, fo, bp, scratch);
 }
 
 // Spoiled profiles (steam, scale, the head): a fit much worse than the others, or an edge off the
 // line the other profiles draw.
-void rejectSpoiled(const ProfileOptions& opt, const std::vector<double>& resid, ProfileScratch& scratch,
-                   BarObservation& obs) {
+void rejectSpoiled(const ProfileOptions& opt, ProfileScratch& scratch, BarObservation& obs) {
+    std::vector<double>& resid = scratch.residuals;
+    resid.clear();
+    for (const BarProfile& p : obs.profiles)
+        if (p.ok) resid.push_back(std::max(p.edge[0].residual, p.edge[1].residual));
     const double medRes = median(resid, scratch.medianCopy);
     for (BarProfile& p : obs.profiles)
         if (p.ok && std::max(p.edge[0].residual, p.edge[1].residual) > opt.maxResidualFactor * medRes + 1e-3)
@@ -624,21 +687,24 @@ void observeBarT(const LinearView& view, const ProfileOptions& opt, const Profil
     std::vector<float>& floors = scratch.floors;
     prof.assign(static_cast<size_t>(lay.len), 0.0f);
     floors.assign(static_cast<size_t>(lay.len), 0.0f);
+    scratch.clippedEdges.clear();
+    scratch.clippedSamples.clear();
+    scratch.clippedFloors.clear();
+    scratch.edgeBlurs.clear();
     const float clip = static_cast<float>(std::min(opt.clipLevel, 1e30));
     obs.profiles.reserve(static_cast<size_t>(lay.count));
-    std::vector<double>& resid = scratch.residuals;
-    resid.clear();
     std::vector<ThinProfile> thin;
     for (int i = 0; i < lay.count; ++i) {
         BarProfile bp;
         bp.alongPx = lay.s0 + lay.step * i;
         const cv::Point2d P = profileCentre(obs, lay, bp.alongPx);
         if (sampleProfile<T>(view.image, rd, obs, lay, P, clip, prof, floors))
-            fitProfile(prof, floors, level, lay, opt, obs, P, bp, thin, resid);
+            fitProfile(prof, floors, level, lay, opt, obs, P, bp, thin, scratch);
         obs.profiles.push_back(bp);
     }
-    if (!thin.empty()) fitThinProfiles(thin, opt, obs, resid);
-    rejectSpoiled(opt, resid, scratch, obs);
+    fitClippedEdges(opt, obs, scratch);
+    if (!thin.empty()) fitThinProfiles(thin, opt, obs);
+    rejectSpoiled(opt, scratch, obs);
     for (const BarProfile& p : obs.profiles) obs.okCount += p.ok ? 1 : 0;
     obs.found = obs.okCount > 0;
     if (!obs.found) obs.why = "no bar: no profile gave two clean edges";

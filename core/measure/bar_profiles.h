@@ -98,13 +98,27 @@ struct Blob {
 // `parents`, `blobs`: working tables, kept by the caller for their capacity.
 Blob largestBlob(const cv::Mat& mask, cv::Mat& labels, std::vector<int>& parents, std::vector<Blob>& blobs);
 
+// An edge window a quarter or more clipped, kept until the bar's blur is known (bar_profiles.cpp,
+// fitClippedEdges): its samples and floors at `offset` in ProfileScratch's clipped buffers.
+struct ClippedEdgeWindow {
+    size_t profile = 0;  // index in BarObservation::profiles
+    int side = 0;        // 0: edge[0], 1: edge[1]
+    size_t offset = 0, length = 0;
+    double x0 = 0, guessPx = 0;
+    cv::Point2d centrePx;
+    EdgeFitOptions options;
+};
+
 // observeBar's working buffers, for a caller that observes frame after frame: kept, they keep
 // their capacity and a steady stream of frames allocates none of them again.
 struct ProfileScratch {
     cv::Mat raw, coarse, mask, labels;  // the coarse search (crops grow only)
     std::vector<int> blobParents;       // largestBlob's tables
     std::vector<Blob> blobs;
-    std::vector<float> samples, floors, sorted;  // one profile, its censored floors; a percentile's copy
+    std::vector<float> samples, floors, sorted;   // one profile, its censored floors; a percentile's copy
+    std::vector<ClippedEdgeWindow> clippedEdges;  // kept for the bar's shared blur
+    std::vector<float> clippedSamples, clippedFloors;
+    std::vector<double> edgeBlurs;  // the unclipped edges' fitted blurs
     std::vector<int> histogram;
     std::vector<double> residuals, offsets, deviations, medianCopy;
 };

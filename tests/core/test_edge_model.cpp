@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "core/measure/bar_profiles.h"
 #include "core/measure/edge_model.h"
 
 namespace hotgauge::measure {
@@ -288,6 +289,46 @@ TEST(EdgeModel, SampleBetweenClippedAndUnclippedPixelsVouchesForItsFloorOnly) {
     EXPECT_GE(mixed, 2);
     EXPECT_LT(errFloor, 0.01);
     EXPECT_GT(errClip, 2 * errFloor);
+}
+
+TEST(EdgeModel, BarClippedInPartTakesTheBlurOfItsUnclippedEdges) {
+    // A vertical bar whose upper half clips (gain 1.5: 40 % of each edge window) and lower half
+    // does not (gain 1.0), lens blur 1.0 px but configured as 1.3. The unclipped edges fit their
+    // own blur; the clipped ones cannot and hold one: the configured 1.3 pulled them 0.17 px
+    // inwards each; the median of the unclipped edges' fits (bar_profiles.cpp) does not.
+    std::mt19937 rng(11);
+    ProfileSpec s{50.3, 110.3};
+    s.level = 0.8, s.background = 0.12, s.length = 160;
+    ProfileSpec hot = s;
+    hot.gain = 1.5;
+    const std::vector<float> cool = renderProfile(s, rng), clipped = renderProfile(hot, rng);
+    cv::Mat img(480, s.length, CV_32F);
+    std::normal_distribution<float> noise(0.0f, 0.004f);
+    for (int y = 0; y < img.rows; ++y)
+        for (int x = 0; x < img.cols; ++x)
+            img.at<float>(y, x) = std::clamp((y < img.rows / 2 ? clipped : cool)[x] + noise(rng), 0.0f, 1.0f);
+    ProfileOptions po;
+    po.sigmaGuessPx = 1.3;
+    const BarObservation obs = observeBar(img, po);
+    ASSERT_TRUE(obs.found) << obs.why;
+    double out[2] = {0, 0};  // mean outwards error: clipped half, unclipped half
+    int n[2] = {0, 0};
+    for (const BarProfile& p : obs.profiles) {
+        if (!p.ok || std::abs(p.edge[0].px.y - img.rows / 2) < 3) continue;
+        const int half = p.edge[0].px.y < img.rows / 2 ? 0 : 1;
+        for (const EdgePoint& e : p.edge) {
+            out[half] += std::abs(e.px.x - s.e1) < std::abs(e.px.x - s.e2) ? s.e1 - e.px.x : e.px.x - s.e2;
+            ++n[half];
+        }
+    }
+    ASSERT_GT(n[0], 20);
+    ASSERT_GT(n[1], 20);
+    for (int h = 0; h < 2; ++h) out[h] /= n[h];
+    std::printf(
+        "[ clipped edge ] blur configured 1.3 for 1.0: clipped edges %+.4f px, unclipped %+.4f px outwards\n",
+        out[0], out[1]);
+    EXPECT_LT(std::abs(out[0]), 0.02);
+    EXPECT_LT(std::abs(out[1]), 0.02);
 }
 
 // ---- Thin bars: both edges in one model (fitBarProfile) ---------------------------------------------
