@@ -27,8 +27,13 @@ struct PixelReader<float> {
 // A sample interpolated from a clipped pixel is itself censored (returned at the clip value or
 // above): blended with its unclipped neighbours it would look like a valid reading below the clip
 // and pull the fitted edge outwards on a saturated bar (measured: +0.13 px per edge at gain 1.5).
+// Its floor (what it vouches for) is the blend with the clipped pixels at the clip level: a noisy
+// pixel that clipped next to one that did not says less than a sample wholly clipped, and taking
+// the clip level for it pushed the edges outwards by 0.003 px each (noise 1 %, gain 1.5,
+// edge-level simulation).
 template <typename T>
-float sampleBilinear(const cv::Mat& img, const PixelReader<T>& rd, double x, double y, float clipLevel) {
+float sampleBilinear(const cv::Mat& img, const PixelReader<T>& rd, double x, double y, float clipLevel,
+                     float& floor) {
     const int x0 = static_cast<int>(std::floor(x)), y0 = static_cast<int>(std::floor(y));
     if (x0 < 0 || y0 < 0 || x0 + 1 >= img.cols || y0 + 1 >= img.rows) return std::nanf("");
     const float fx = static_cast<float>(x - x0), fy = static_cast<float>(y - y0);
@@ -41,8 +46,13 @@ float sampleBilinear(const cv::Mat& img, const PixelReader<T>& rd, double x, dou
     if ((1 - fy) * fx > kNoWeight) top = std::max(top, r0[1]);
     if (fy * (1 - fx) > kNoWeight) top = std::max(top, r1[0]);
     if (fy * fx > kNoWeight) top = std::max(top, r1[1]);
-    if (top >= clipLevel) return top;
-    return (1 - fy) * ((1 - fx) * r0[0] + fx * r0[1]) + fy * ((1 - fx) * r1[0] + fx * r1[1]);
+    floor = clipLevel;
+    if (top < clipLevel)
+        return (1 - fy) * ((1 - fx) * r0[0] + fx * r0[1]) + fy * ((1 - fx) * r1[0] + fx * r1[1]);
+    auto held = [clipLevel](float v) { return std::min(v, clipLevel); };
+    floor = (1 - fy) * ((1 - fx) * held(r0[0]) + fx * held(r0[1])) +
+            fy * ((1 - fx) * held(r1[0]) + fx * held(r1[1]));
+    return top;
 }
 
 // Percentile of an integer image by histogram, as a linear value (the table is monotonic, so the
@@ -392,13 +402,16 @@ cv::Point2d profileCentre(const BarObservation& obs, const ProfileLayout& lay, d
     return P + cv::Point2d(shift * obs.normalDir[0], shift * obs.normalDir[1]);
 }
 
-// The profile's samples across the bar at P into prof; false when it leaves the image.
+// The profile's samples across the bar at P into prof, and the censored ones' floors; false
+// when it leaves the image.
 template <typename T>
 bool sampleProfile(const cv::Mat& image, const PixelReader<T>& rd, const BarObservation& obs,
-                   const ProfileLayout& lay, cv::Point2d P, float clip, std::vector<float>& prof) {
+                   const ProfileLayout& lay, cv::Point2d P, float clip, std::vector<float>& prof,
+                   std::vector<float>& floors) {
     for (int j = 0; j < lay.len; ++j) {
         const double t = lay.tOf(j);
-        prof[j] = sampleBilinear<T>(image, rd, P.x + t * obs.normalDir[0], P.y + t * obs.normalDir[1], clip);
+        prof[j] = sampleBilinear<T>(image, rd, P.x + t * obs.normalDir[0], P.y + t * obs.normalDir[1], clip,
+                                    floors[j]);
         if (!std::isfinite(prof[j])) return false;
     }
     return true;
@@ -424,11 +437,23 @@ bool coarseEdges(const std::vector<float>& prof, double level, const ProfileLayo
     return true;
 }
 
+// One fitted edge into the profile's edge point; false when the fit failed or wandered off.
+bool takeEdge(const EdgeFit& f, double guess, const BarObservation& obs, cv::Point2d P, EdgePoint& e) {
+    if (!(f.ok && std::abs(f.edgePx - guess) < 3.0)) return false;
+    e.px = P + cv::Point2d(f.edgePx * obs.normalDir[0], f.edgePx * obs.normalDir[1]);
+    e.positionSigmaPx = f.edgeSigmaPx;
+    e.sigmaPx = f.sigmaPx;
+    e.residual = f.rmsResidual;
+    return true;
+}
+
 // Each edge fitted in a window of its own (outsidePx beyond the edge, `in` inside): bp's edges,
-// or false.
-bool fitSeparateEdges(const std::vector<float>& prof, const ProfileLayout& lay, const BarObservation& obs,
-                      cv::Point2d P, const double guesses[2], double in, const ProfileOptions& opt,
-                      const EdgeFitOptions& fo, BarProfile& bp) {
+// or false. A window a quarter or more clipped is kept in scratch.clippedEdges for
+// fitClippedEdges; an unclipped edge's fitted blur goes to scratch.edgeBlurs.
+bool fitSeparateEdges(const std::vector<float>& prof, const std::vector<float>& floors,
+                      const ProfileLayout& lay, const BarObservation& obs, cv::Point2d P,
+                      const double guesses[2], double in, const ProfileOptions& opt, const EdgeFitOptions& fo,
+                      BarProfile& bp, ProfileScratch& scratch) {
     for (int side = 0; side < 2; ++side) {
         const double guess = guesses[side];
         const int barSide = side == 0 ? +1 : -1;
@@ -437,15 +462,68 @@ bool fitSeparateEdges(const std::vector<float>& prof, const ProfileLayout& lay, 
         const int ja = std::max(0, static_cast<int>(std::floor((a + lay.halfLen) / lay.pitch)));
         const int jb = std::min(lay.len - 1, static_cast<int>(std::ceil((b + lay.halfLen) / lay.pitch)));
         if (jb - ja < 7) return false;
-        const std::span<const float> win(prof.data() + ja, static_cast<size_t>(jb - ja + 1));
-        const EdgeFit f = fitEdge(win, lay.tOf(ja), barSide, guess, fo);
-        if (!(f.ok && std::abs(f.edgePx - guess) < 3.0)) return false;
-        bp.edge[side].px = P + cv::Point2d(f.edgePx * obs.normalDir[0], f.edgePx * obs.normalDir[1]);
-        bp.edge[side].positionSigmaPx = f.edgeSigmaPx;
-        bp.edge[side].sigmaPx = f.sigmaPx;
-        bp.edge[side].residual = f.rmsResidual;
+        const size_t n = static_cast<size_t>(jb - ja + 1);
+        const std::span<const float> win(prof.data() + ja, n), winFloors(floors.data() + ja, n);
+        size_t clipped = 0;
+        for (const float v : win) clipped += v >= fo.clipLevel;
+        if (clipped * 4 >= n) {
+            ClippedEdgeWindow c;
+            c.profile = obs.profiles.size();
+            c.side = side;
+            c.offset = scratch.clippedSamples.size();
+            c.length = n;
+            c.x0 = lay.tOf(ja);
+            c.guessPx = guess;
+            c.centrePx = P;
+            c.options = fo;
+            scratch.clippedSamples.insert(scratch.clippedSamples.end(), win.begin(), win.end());
+            scratch.clippedFloors.insert(scratch.clippedFloors.end(), winFloors.begin(), winFloors.end());
+            scratch.clippedEdges.push_back(c);
+            continue;
+        }
+        const EdgeFit f = fitEdge(win, lay.tOf(ja), barSide, guess, fo, winFloors);
+        if (!takeEdge(f, guess, obs, P, bp.edge[side])) return false;
+        if (fo.fitSigma) scratch.edgeBlurs.push_back(f.sigmaPx);
     }
     return true;
+}
+
+// A kept clipped window fitted with `fo`.
+EdgeFit fitClippedWindow(const ClippedEdgeWindow& c, const EdgeFitOptions& fo,
+                         const ProfileScratch& scratch) {
+    return fitEdge(std::span<const float>(scratch.clippedSamples.data() + c.offset, c.length), c.x0,
+                   c.side == 0 ? +1 : -1, c.guessPx, fo,
+                   std::span<const float>(scratch.clippedFloors.data() + c.offset, c.length));
+}
+
+// The blur for the clipped edge windows: the median of the bar's unclipped edges' own fits, where
+// at least kEnoughEdges of its edges are unclipped (the blur is the optics' near one image point);
+// the configured lens blur otherwise. A wrong blur held costs a clipped edge about half the blur's
+// error (edge-level simulation, gain 1.5, 1 % noise: 0.14 px inwards per edge holding 1.3 for
+// 1.0, 0.17 px outwards holding 0.8), so the configured guess alone does not protect a bar that
+// clips only in part. A bar clipped all along has no unclipped edge: its clipped windows could
+// each fit their own blur (they see the whole outer ramp), but on the rendered station the
+// median of those fits came out 0.986 for 1.0 (noise, scale texture) and moved the edges 0.01 px
+// outwards (saturated geometry 0.130 mm RMS against 0.106 with the configured blur, which is the
+// renderer's), so the configured blur is kept there.
+double sharedClippedBlur(const ProfileOptions& opt, ProfileScratch& scratch) {
+    constexpr size_t kEnoughEdges = 8;
+    if (scratch.edgeBlurs.size() >= kEnoughEdges) return median(scratch.edgeBlurs, scratch.medianCopy);
+    return opt.sigmaGuessPx;
+}
+
+// The clipped edge windows kept by fitSeparateEdges, fitted with the bar's shared blur held.
+void fitClippedEdges(const ProfileOptions& opt, BarObservation& obs, ProfileScratch& scratch) {
+    if (scratch.clippedEdges.empty()) return;
+    const double sigma = sharedClippedBlur(opt, scratch);
+    for (const ClippedEdgeWindow& c : scratch.clippedEdges) {
+        BarProfile& bp = obs.profiles[c.profile];
+        if (!bp.ok) continue;  // its other edge failed
+        EdgeFitOptions fo = c.options;
+        fo.sigmaGuessPx = sigma;
+        fo.fitSigma = false;
+        bp.ok = takeEdge(fitClippedWindow(c, fo, scratch), c.guessPx, obs, c.centrePx, bp.edge[c.side]);
+    }
 }
 
 // A profile across a thin bar, kept for the fits after the profile loop.
@@ -453,7 +531,7 @@ struct ThinProfile {
     size_t index = 0;
     cv::Point2d centre;
     double x0 = 0, guess[2] = {0, 0};
-    std::vector<float> samples;
+    std::vector<float> samples, floors;
     EdgeFitOptions options;
 };
 
@@ -466,7 +544,7 @@ double sharedThinBlur(const std::vector<ThinProfile>& thin, const ProfileOptions
     std::vector<std::pair<double, double>> sigmas;  // (sigma, information)
     for (const ThinProfile& tp : thin) {
         if (!opt.thinBarFitsBlur) break;  // the lens blur as configured
-        const BarFit f = fitBarProfile(tp.samples, tp.x0, tp.guess[0], tp.guess[1], tp.options);
+        const BarFit f = fitBarProfile(tp.samples, tp.x0, tp.guess[0], tp.guess[1], tp.options, tp.floors);
         if (f.ok && f.sigmaInformation > 0) sigmas.emplace_back(f.sigmaPx, f.sigmaInformation);
     }
     double sigma = opt.sigmaGuessPx;
@@ -481,14 +559,13 @@ double sharedThinBlur(const std::vector<ThinProfile>& thin, const ProfileOptions
     return sigma;
 }
 
-void fitThinProfiles(const std::vector<ThinProfile>& thin, const ProfileOptions& opt, BarObservation& obs,
-                     std::vector<double>& resid) {
+void fitThinProfiles(const std::vector<ThinProfile>& thin, const ProfileOptions& opt, BarObservation& obs) {
     const double sigma = sharedThinBlur(thin, opt);
     for (const ThinProfile& tp : thin) {
         EdgeFitOptions fo = tp.options;
         fo.sigmaGuessPx = sigma;
         fo.fitSigma = false;
-        const BarFit f = fitBarProfile(tp.samples, tp.x0, tp.guess[0], tp.guess[1], fo);
+        const BarFit f = fitBarProfile(tp.samples, tp.x0, tp.guess[0], tp.guess[1], fo, tp.floors);
         BarProfile& bp = obs.profiles[tp.index];
         bp.ok =
             f.ok && std::abs(f.edgePx[0] - tp.guess[0]) < 3.0 && std::abs(f.edgePx[1] - tp.guess[1]) < 3.0;
@@ -501,15 +578,14 @@ void fitThinProfiles(const std::vector<ThinProfile>& thin, const ProfileOptions&
             bp.edge[side].sigmaPx = sigma;
             bp.edge[side].residual = f.rmsResidual;
         }
-        resid.push_back(f.rmsResidual);
     }
 }
 
 // One profile at P: coarse edges, then both edges fitted separately, or (a thin bar) kept in
 // `thin` for the whole-profile fit. bp.ok says whether it has two clean edges (thin: decided later).
-void fitProfile(const std::vector<float>& prof, double level, const ProfileLayout& lay,
-                const ProfileOptions& opt, const BarObservation& obs, cv::Point2d P, BarProfile& bp,
-                std::vector<ThinProfile>& thin, std::vector<double>& resid) {
+void fitProfile(const std::vector<float>& prof, const std::vector<float>& floors, double level,
+                const ProfileLayout& lay, const ProfileOptions& opt, const BarObservation& obs, cv::Point2d P,
+                BarProfile& bp, std::vector<ThinProfile>& thin, ProfileScratch& scratch) {
     double guesses[2];
     if (!coarseEdges(prof, level, lay, guesses[0], guesses[1])) return;
     const double eLo = guesses[0], eHi = guesses[1];
@@ -535,19 +611,22 @@ void fitProfile(const std::vector<float>& prof, double level, const ProfileLayou
         tp.x0 = lay.tOf(ja);
         tp.guess[0] = eLo, tp.guess[1] = eHi;
         tp.samples.assign(prof.begin() + ja, prof.begin() + jb + 1);
+        tp.floors.assign(floors.begin() + ja, floors.begin() + jb + 1);
         tp.options = fo;
         thin.push_back(std::move(tp));
         bp.ok = false;  // decided by fitThinProfiles
         return;
     }
-    bp.ok = fitSeparateEdges(prof, lay, obs, P, guesses, in, opt, fo, bp);
-    if (bp.ok) resid.push_back(std::max(bp.edge[0].residual, bp.edge[1].residual));
+    bp.ok = fitSeparateEdges(prof, floors, lay, obs, P, guesses, in, opt, fo, bp, scratch);
 }
 
 // Spoiled profiles (steam, scale, the head): a fit much worse than the others, or an edge off the
 // line the other profiles draw.
-void rejectSpoiled(const ProfileOptions& opt, const std::vector<double>& resid, ProfileScratch& scratch,
-                   BarObservation& obs) {
+void rejectSpoiled(const ProfileOptions& opt, ProfileScratch& scratch, BarObservation& obs) {
+    std::vector<double>& resid = scratch.residuals;
+    resid.clear();
+    for (const BarProfile& p : obs.profiles)
+        if (p.ok) resid.push_back(std::max(p.edge[0].residual, p.edge[1].residual));
     const double medRes = median(resid, scratch.medianCopy);
     for (BarProfile& p : obs.profiles)
         if (p.ok && std::max(p.edge[0].residual, p.edge[1].residual) > opt.maxResidualFactor * medRes + 1e-3)
@@ -606,22 +685,27 @@ void observeBarT(const LinearView& view, const ProfileOptions& opt, const Profil
     }
     const PixelReader<T> rd{view.lut};
     std::vector<float>& prof = scratch.samples;
+    std::vector<float>& floors = scratch.floors;
     prof.assign(static_cast<size_t>(lay.len), 0.0f);
+    floors.assign(static_cast<size_t>(lay.len), 0.0f);
+    scratch.clippedEdges.clear();
+    scratch.clippedSamples.clear();
+    scratch.clippedFloors.clear();
+    scratch.edgeBlurs.clear();
     const float clip = static_cast<float>(std::min(opt.clipLevel, 1e30));
     obs.profiles.reserve(static_cast<size_t>(lay.count));
-    std::vector<double>& resid = scratch.residuals;
-    resid.clear();
     std::vector<ThinProfile> thin;
     for (int i = 0; i < lay.count; ++i) {
         BarProfile bp;
         bp.alongPx = lay.s0 + lay.step * i;
         const cv::Point2d P = profileCentre(obs, lay, bp.alongPx);
-        if (sampleProfile<T>(view.image, rd, obs, lay, P, clip, prof))
-            fitProfile(prof, level, lay, opt, obs, P, bp, thin, resid);
+        if (sampleProfile<T>(view.image, rd, obs, lay, P, clip, prof, floors))
+            fitProfile(prof, floors, level, lay, opt, obs, P, bp, thin, scratch);
         obs.profiles.push_back(bp);
     }
-    if (!thin.empty()) fitThinProfiles(thin, opt, obs, resid);
-    rejectSpoiled(opt, resid, scratch, obs);
+    fitClippedEdges(opt, obs, scratch);
+    if (!thin.empty()) fitThinProfiles(thin, opt, obs);
+    rejectSpoiled(opt, scratch, obs);
     for (const BarProfile& p : obs.profiles) obs.okCount += p.ok ? 1 : 0;
     obs.found = obs.okCount > 0;
     if (!obs.found) obs.why = "no bar: no profile gave two clean edges";
