@@ -466,7 +466,7 @@ bool fitSeparateEdges(const std::vector<float>& prof, const std::vector<float>& 
         const std::span<const float> win(prof.data() + ja, n), winFloors(floors.data() + ja, n);
         size_t clipped = 0;
         for (const float v : win) clipped += v >= fo.clipLevel;
-        if (clipped * 4 >= n) {
+        if (clipHidesBlur(clipped, n)) {
             ClippedEdgeWindow c;
             c.profile = obs.profiles.size();
             c.side = side;

@@ -349,7 +349,8 @@ EdgeFit fitEdge(std::span<const float> samples, double x0, int barSide, double e
     in.each(true, [&](double, double) { ++out.samplesClipped; });
     // Saturation hides the top of the step: sigma and the step height then trade off, so the
     // blur is taken from the caller (the bar's shared blur, bar_profiles.cpp) instead of fitted.
-    const bool fitSigma = options.fitSigma && out.samplesClipped * 4 < static_cast<int>(samples.size());
+    const bool fitSigma =
+        options.fitSigma && !clipHidesBlur(static_cast<std::size_t>(out.samplesClipped), samples.size());
     if (n < (fitSigma ? 6 : 5) + 3) return out;
     const Params start{edgeGuessPx, std::clamp(options.sigmaGuessPx, 0.3, 4.0), 0, 0, 0, 0};
     double c = 0.0, variance = 0.0;
@@ -662,7 +663,8 @@ BarFit fitBarProfile(std::span<const float> samples, double x0, double edge0Gues
                        out.samplesClipped);
     out.samplesUsed = problem.size() - out.samplesClipped;
     // As in fitEdge: a clip hiding the plateau hides the blur too; take it from the caller then.
-    const bool fitSigma = options.fitSigma && out.samplesClipped * 4 < static_cast<int>(samples.size());
+    const bool fitSigma =
+        options.fitSigma && !clipHidesBlur(static_cast<std::size_t>(out.samplesClipped), samples.size());
     problem.setFitSigma(fitSigma);
     if (out.samplesUsed < 8 + 4 || !(edge1GuessPx > edge0GuessPx)) return out;
     problem.at = {edge0GuessPx, edge1GuessPx, std::clamp(options.sigmaGuessPx, 0.3, 4.0)};

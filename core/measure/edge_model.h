@@ -16,6 +16,7 @@
 // (tabulated once), so a fit costs microseconds and stays unbiased on narrow bars.
 #pragma once
 
+#include <cstddef>
 #include <span>
 
 namespace hotgauge::measure {
@@ -31,6 +32,13 @@ struct EdgeFitOptions {
     // pixel's box, projected on the profile, keeps the variance of a 1-px box at any angle.
     double samplePitchPx = 1.0;
 };
+
+// Whether a window with `clipped` of its `samples` censored hides its blur: from a quarter on, the
+// clip hides the top of the step, blur and step height trade off, and the blur is held (the bar's
+// shared one, bar_profiles.cpp) instead of fitted.
+[[nodiscard]] constexpr bool clipHidesBlur(std::size_t clipped, std::size_t samples) {
+    return clipped * 4 >= samples;
+}
 
 struct EdgeFit {
     bool ok = false;
