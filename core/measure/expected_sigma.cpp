@@ -41,8 +41,7 @@ bool fittedPlanes(const CameraModel& cam, const cv::Vec3d& axisPoint, const cv::
             if (!(len > 0)) return false;
             const cv::Point2d across(-along.y / len, along.x / len);
             const cv::Vec3d ray = cv::normalize(cam.rayWorld(px));
-            const double radPerPx = cv::norm(cv::normalize(cam.rayWorld(px + across)) - ray);
-            const double sigmaRad = edgeSigmaPx * radPerPx;
+            const double sigmaRad = edgeSigmaPx * cv::norm(rayTurnPerPx(cam, px, ray, across));
             rays.push_back(ray);
             variances.push_back(sigmaRad * sigmaRad);
             inside += onAxis - centre;
@@ -92,19 +91,14 @@ ExpectedSigma expectedSigma(const calib::StationCalibration& cal, const MeasureO
                           &planes[static_cast<size_t>(2 * k)]))
             return out;
     }
-    // The engine's reference and section: the measuring point on the low board. The edges' term, and
-    // the calibration's (its cameras' poses moved through the same planes); independent, as the
-    // engine takes them, so their variances add.
-    const CylinderSigma edges = cylinderSigma(planes, point, point);
-    constexpr int kCameraOfPlane[4] = {0, 0, 1, 1};
-    const CylinderSigma station =
-        cameraPoseSigma(planes, kCameraOfPlane, calib::stationPoseCovariance(cal), point, point);
-    for (double v : {edges.radiusMm, edges.heightMm, station.radiusMm, station.heightMm})
-        if (!std::isfinite(v)) return out;
-    out.edges = {2.0 * edges.radiusMm, edges.heightMm};
-    out.calibration = {2.0 * station.radiusMm, station.heightMm};
-    out.diameterMm = std::hypot(out.edges.diameterMm, out.calibration.diameterMm);
-    out.heightMm = std::hypot(out.edges.heightMm, out.calibration.heightMm);
+    // The engine's model at the engine's measuring point (no thin-bar cross terms: see the header).
+    const PairSigma sigma = pairSigma(planes, {}, calib::stationPoseCovariance(cal), point);
+    for (const CylinderSigma& c : {sigma.edges, sigma.calibration})
+        if (!std::isfinite(c.radiusMm) || !std::isfinite(c.heightMm)) return out;
+    out.edges = {2.0 * sigma.edges.radiusMm, sigma.edges.heightMm};
+    out.calibration = {2.0 * sigma.calibration.radiusMm, sigma.calibration.heightMm};
+    out.diameterMm = 2.0 * sigma.total.radiusMm;
+    out.heightMm = sigma.total.heightMm;
     out.ok = true;
     return out;
 }

@@ -58,8 +58,8 @@ struct ExpectedSigma {
 
 // The sigmas the engine would report for `bar` (the engine's own model, measure.cpp: each edge
 // ray's angle variance from the edge's position sigma, each tangent plane fitted to the rays of
-// its profiles along the measuring window, then cylinderSigma; and the calibration's term,
-// cameraPoseSigma), without noise of its own: the expected value of what a pair there reports.
+// its profiles along the measuring window, then pairSigma with the calibration's pose covariance),
+// without noise of its own: the expected value of what a pair there reports.
 // A bar of separately fitted edges: a thin one's edges, fitted whole, err together and the
 // engine adds their cross covariance, which this leaves out. Reentrant.
 [[nodiscard]] ExpectedSigma expectedSigma(const calib::StationCalibration& calibration,

@@ -139,13 +139,12 @@ QrEval evalQr(const VirtualBoard& vb, const cv::Vec2d& u, const cv::Vec2d& n, do
 
 // ---- tangent planes ------------------------------------------------------------------------------
 // The rays of one camera through both edges and the centre line of its ok profiles, into
-// s.rayEdge[k][side] and s.rayMid[k].
-// With each edge ray, the variance of its angle across the silhouette's plane (s.rayVariance):
-// the edge fit's uncertainty along the profile, turned into an angle by how far the ray turns
-// for a pixel's step across the bar there.
+// s.rayEdge[k][side] and s.rayMid[k]. With each edge ray, how it turns per pixel across the bar
+// (s.rayTurn) and the variance of its angle across the silhouette's plane (s.rayVariance): the
+// edge fit's uncertainty along the profile times that turn.
 void raysOf(const CameraModel& cam, const BarObservation& obs, int k, PairScratch& s) {
-    for (auto& e : s.rayEdge[k]) e.clear();
-    for (auto& e : s.rayVariance[k]) e.clear();
+    for (int side = 0; side < 2; ++side)
+        s.rayEdge[k][side].clear(), s.rayTurn[k][side].clear(), s.rayVariance[k][side].clear();
     s.rayMid[k].clear();
     const cv::Point2d across(obs.normalDir[0], obs.normalDir[1]);
     for (const BarProfile& p : obs.profiles) {
@@ -153,9 +152,10 @@ void raysOf(const CameraModel& cam, const BarObservation& obs, int k, PairScratc
         for (int side = 0; side < 2; ++side) {
             const EdgePoint& e = p.edge[side];
             const cv::Vec3d ray = cv::normalize(cam.rayWorld(e.px));
-            const double radPerPx = cv::norm(cv::normalize(cam.rayWorld(e.px + across)) - ray);
-            const double sigmaRad = e.positionSigmaPx * radPerPx;
+            const cv::Vec3d turn = rayTurnPerPx(cam, e.px, ray, across);
+            const double sigmaRad = e.positionSigmaPx * cv::norm(turn);
             s.rayEdge[k][side].push_back(ray);
+            s.rayTurn[k][side].push_back(turn);
             s.rayVariance[k][side].push_back(std::isfinite(sigmaRad) ? sigmaRad * sigmaRad : 0.0);
         }
         s.rayMid[k].push_back(cam.rayWorld(0.5 * (p.edge[0].px + p.edge[1].px)));
@@ -189,26 +189,31 @@ TangentPlane robustPlane(const cv::Vec3d& centre, const std::vector<cv::Vec3d>& 
 
 using PairPlanes = std::array<TangentPlane, 4>;  // both cameras, both edges
 
-// The covariance of one camera's two planes' tilts (planes[0] and [1], fitted to its selected
-// profiles' edges) through the profiles whose two edges were fitted together and so err together
-// (a thin bar, BarProfile::edgeCorrelation): tilt_s = -A_s^-1 sum_i J_si dev_si with
-// dev_si = g_si de_si, g_si the ray's turn across plane s per pixel along the profile, so
+// The covariance of camera k's two planes' tilts (planes[0] and [1], fitted to its selected
+// profiles' edges, the rays and turns of raysOf in `s`) through the profiles whose two edges were
+// fitted together and so err together (a thin bar, BarProfile::edgeCorrelation):
+// tilt_s = -A_s^-1 sum_i J_si dev_si with dev_si = g_si de_si, g_si the ray's turn across plane s
+// per pixel along the profile, so
 // Cov(tilt_0, tilt_1) = A_0^-1 (sum_i J_0i J_1i^T g_0i g_1i rho_i sigma_0i sigma_1i) A_1^-1.
-cv::Matx22d edgePairCovariance(const CameraModel& cam, const BarObservation& obs,
-                               const std::vector<char>& selected, const TangentPlane* planes) {
-    const cv::Point2d across(obs.normalDir[0], obs.normalDir[1]);
+// Zero at once when no profile's edges were fitted together (every bar but a thin one).
+cv::Matx22d edgePairCovariance(const BarObservation& obs, int k, const std::vector<char>& selected,
+                               const TangentPlane* planes, const PairScratch& s) {
+    bool together = false;
+    for (const BarProfile& p : obs.profiles) together = together || (p.ok && p.edgeCorrelation != 0.0);
+    if (!together) return cv::Matx22d::zeros();
     cv::Matx22d A[2] = {cv::Matx22d::zeros(), cv::Matx22d::zeros()}, M = cv::Matx22d::zeros();
     std::size_t j = 0;
     for (const BarProfile& p : obs.profiles) {
         if (!p.ok) continue;
-        if (!selected[j++]) continue;
+        const std::size_t i = j++;
+        if (!selected[i]) continue;
         cv::Vec2d J[2];
         double g[2];
-        for (int s = 0; s < 2; ++s) {
-            const cv::Vec3d u = cv::normalize(cam.rayWorld(p.edge[s].px));
-            J[s] = {planes[s].tilt[0].dot(u), planes[s].tilt[1].dot(u)};
-            g[s] = planes[s].normal.dot(cv::normalize(cam.rayWorld(p.edge[s].px + across)) - u);
-            A[s] += J[s] * J[s].t();
+        for (int side = 0; side < 2; ++side) {
+            const cv::Vec3d& u = s.rayEdge[k][side][i];
+            J[side] = {planes[side].tilt[0].dot(u), planes[side].tilt[1].dot(u)};
+            g[side] = planes[side].normal.dot(s.rayTurn[k][side][i]);
+            A[side] += J[side] * J[side].t();
         }
         const double c =
             g[0] * g[1] * p.edgeCorrelation * p.edge[0].positionSigmaPx * p.edge[1].positionSigmaPx;
@@ -305,6 +310,11 @@ MeasurementEngine::MeasurementEngine(const calib::StationCalibration& calibratio
         lut16_[k] = linearisationTable(CV_16U, opt_.gamma[k]);
         window_[k] = measuringWindow(cams_[k], stationCentre_, opt_);
     }
+}
+
+cv::Vec3d rayTurnPerPx(const CameraModel& cam, const cv::Point2d& px, const cv::Vec3d& ray,
+                       const cv::Point2d& across) {
+    return cv::normalize(cam.rayWorld(px + across)) - ray;
 }
 
 cv::Vec3d measuringPoint(const calib::StationCalibration& cal) {
@@ -521,14 +531,11 @@ bool MeasurementEngine::fitTrueDiameter(PairWork& w) const {
     // What this pair's edges leave uncertain, and what the calibration does (the same at every pair
     // with the bar in this place): independent, so their variances add.
     const TiltCrossCovariance pairs[2] = {
-        {0, 1, edgePairCovariance(cams_[0], sc.obs[0], sc.selected[0], &planes[0])},
-        {2, 3, edgePairCovariance(cams_[1], sc.obs[1], sc.selected[1], &planes[2])}};
-    const CylinderSigma edges = cylinderSigma(planes, stationCentre_, stationCentre_, pairs);
-    constexpr int kCameraOfPlane[4] = {0, 0, 1, 1};
-    const CylinderSigma station =
-        cameraPoseSigma(planes, kCameraOfPlane, poseCovariance_, stationCentre_, stationCentre_);
-    m.diameterSigmaMm = 2.0 * std::hypot(edges.radiusMm, station.radiusMm);
-    m.heightSigmaMm = std::hypot(edges.heightMm, station.heightMm);
+        {0, 1, edgePairCovariance(sc.obs[0], 0, sc.selected[0], &planes[0], sc)},
+        {2, 3, edgePairCovariance(sc.obs[1], 1, sc.selected[1], &planes[2], sc)}};
+    const PairSigma sigma = pairSigma(planes, pairs, poseCovariance_, stationCentre_);
+    m.diameterSigmaMm = 2.0 * sigma.total.radiusMm;
+    m.heightSigmaMm = sigma.total.heightMm;
     m.spreadMm = subSectionSpread(centres, sc);
     return true;
 }

@@ -146,14 +146,15 @@ struct TrackState {
 // The steps' working vectors, kept in PairWork for their capacity only: nothing in them outlives
 // a step, they are cleared and refilled, so a reused PairWork allocates none of them again.
 struct PairScratch {
-    BarObservation obs[2];                            // observePair: the bar in each camera
-    BarObservation fusedObs;                          // sizePair: the bar in the fused band
-    ProfileScratch profiles;                          // observeBar's own
-    std::vector<double> values;                       // widths, sub-section diameters, planar diameters
-    std::vector<double> axial[2];                     // profiles' positions along the fitted axis
-    std::vector<char> selected[2], subset[2];         // profiles used, per camera
-    std::vector<cv::Vec3d> rayEdge[2][2];             // [camera][side]: rays through the edges (unit)
-    std::vector<double> rayVariance[2][2];            // and the variances of their angles across the plane
+    BarObservation obs[2];                     // observePair: the bar in each camera
+    BarObservation fusedObs;                   // sizePair: the bar in the fused band
+    ProfileScratch profiles;                   // observeBar's own
+    std::vector<double> values;                // widths, sub-section diameters, planar diameters
+    std::vector<double> axial[2];              // profiles' positions along the fitted axis
+    std::vector<char> selected[2], subset[2];  // profiles used, per camera
+    std::vector<cv::Vec3d> rayEdge[2][2];      // [camera][side]: rays through the edges (unit)
+    std::vector<cv::Vec3d> rayTurn[2][2];      // how each turns per pixel across the bar (rayTurnPerPx)
+    std::vector<double> rayVariance[2][2];     // and the variances of their angles across the plane
     std::vector<double> planeVariance, keptVariance;  // one tangent plane's, and its kept rays
     std::vector<cv::Vec3d> rayMid[2];                 // and through the bar's centre line
     std::vector<cv::Vec3d> planeRays, keptRays;       // one tangent plane's rays, and the ones it keeps
@@ -207,6 +208,12 @@ struct QrEval {  // the paper's registration quality at one board (Algorithm 1)
     double offsetPx = 0.0;  // (centroid of P_r - centroid of P_l) . n
 };
 }  // namespace detail
+
+// How the unit ray `ray` through image point `px` turns for one pixel's step `across` (unit, in
+// the image) across the bar: the change of its direction; its norm is radians per pixel there.
+// An edge's position sigma along its profile times that is its ray's angle sigma.
+[[nodiscard]] cv::Vec3d rayTurnPerPx(const CameraModel& camera, const cv::Point2d& px, const cv::Vec3d& ray,
+                                     const cv::Point2d& across);
 
 // The measuring point in the world frame: the low board's centre, where the engine sizes the bar.
 [[nodiscard]] cv::Vec3d measuringPoint(const calib::StationCalibration& calibration);

@@ -228,6 +228,17 @@ CylinderSigma cameraPoseSigma(std::span<const TangentPlane> planes, std::span<co
             std::sqrt(std::max(0.0, gH.dot(poseCovariance * gH)))};
 }
 
+PairSigma pairSigma(std::span<const TangentPlane, 4> planes, std::span<const TiltCrossCovariance> cross,
+                    const cv::Matx<double, 12, 12>& poseCovariance, const cv::Vec3d& point) {
+    constexpr int kCameraOfPlane[4] = {0, 0, 1, 1};
+    PairSigma out;
+    out.edges = cylinderSigma(planes, point, point, cross);
+    out.calibration = cameraPoseSigma(planes, kCameraOfPlane, poseCovariance, point, point);
+    out.total = {std::hypot(out.edges.radiusMm, out.calibration.radiusMm),
+                 std::hypot(out.edges.heightMm, out.calibration.heightMm)};
+    return out;
+}
+
 bool tangentPlanesFrom(const cv::Vec3d& centre, const cv::Vec3d& axisPoint, const cv::Vec3d& axisDirection,
                        double radiusMm, TangentPlane out[2]) {
     const cv::Vec3d a = cv::normalize(axisDirection);

@@ -81,6 +81,17 @@ struct TiltCrossCovariance {
                                             const cv::Matx<double, 12, 12>& poseCovariance,
                                             const cv::Vec3d& reference, const cv::Vec3d& section);
 
+// A pair's uncertainty, the one model the engine and expectedSigma use: its four planes (the left
+// camera's two, then the right's) give what the edges leave uncertain (cylinderSigma, with `cross`)
+// and what the cameras' poses do (cameraPoseSigma); independent, so their variances add to `total`.
+// Reference and section: the measuring point.
+struct PairSigma {
+    CylinderSigma edges, calibration, total;
+};
+[[nodiscard]] PairSigma pairSigma(std::span<const TangentPlane, 4> planes,
+                                  std::span<const TiltCrossCovariance> cross,
+                                  const cv::Matx<double, 12, 12>& poseCovariance, const cv::Vec3d& point);
+
 // The z of the fitted axis at its point nearest to `section`.
 [[nodiscard]] double axisHeightAt(const CylinderFit& fit, const cv::Vec3d& section);
 
