@@ -22,6 +22,20 @@ using measuretest::Geometry;
 
 namespace {
 
+// The cameras 2.5 m apart, 5 m up, their baseline `deg` from the bar's axis (world y): 90 is the
+// default station, across the bar.
+void baselineFromBar(SceneSpec& s, double deg) {
+    const double a = deg * CV_PI / 180.0;
+    s.left.positionXMm = -1250 * std::sin(a), s.left.positionYMm = -1250 * std::cos(a);
+    s.right.positionXMm = 1250 * std::sin(a), s.right.positionYMm = 1250 * std::cos(a);
+    s.left.positionZMm = s.right.positionZMm = 5000;
+}
+
+// Both cameras 1920 x 1080 with the field of view of the default's.
+void fullHd(SceneSpec& s) {
+    for (SynthCameraSpec* c : {&s.left, &s.right}) c->widthPx = 1920, c->heightPx = 1080, c->focalPx = 1420;
+}
+
 std::vector<Geometry> sweep(int pairs) {
     std::vector<Geometry> g;
     auto add = [&](const std::string& name, auto&& edit, bool expectValid = true, int n = -1) {
@@ -39,13 +53,9 @@ std::vector<Geometry> sweep(int pairs) {
     add(
         "along the bar (degenerate)",
         [&](SceneSpec& s) { place(s.left, 0, -1250, 5000), place(s.right, 0, 1250, 5000); }, false);
-    for (const double deg : {5.0, 10.0, 20.0, 30.0}) {
-        const double a = deg * CV_PI / 180.0;
-        add("baseline " + std::to_string(static_cast<int>(deg)) + " deg from the bar", [&](SceneSpec& s) {
-            place(s.left, -1250 * std::sin(a), -1250 * std::cos(a), 5000);
-            place(s.right, 1250 * std::sin(a), 1250 * std::cos(a), 5000);
-        });
-    }
+    for (const double deg : {5.0, 10.0, 20.0, 30.0})
+        add("baseline " + std::to_string(static_cast<int>(deg)) + " deg from the bar",
+            [&](SceneSpec& s) { baselineFromBar(s, deg); });
     add("diagonal 45 deg",
         [&](SceneSpec& s) { place(s.left, -884, -884, 5000), place(s.right, 884, 884, 5000); });
     add("0 / 25 deg off vertical, z 4.5 / 5.2 m",
@@ -59,15 +69,8 @@ std::vector<Geometry> sweep(int pairs) {
     add("diameter 20 mm", [](SceneSpec& s) { s.bar.diameterMm = 20; });
     add("diameter 60 mm", [](SceneSpec& s) { s.bar.diameterMm = 60; });
     add("diameter 250 mm", [](SceneSpec& s) { s.bar.diameterMm = 250; });
-    add("1920x1080 (f 1420)", [](SceneSpec& s) {
-        for (SynthCameraSpec* c : {&s.left, &s.right})
-            c->widthPx = 1920, c->heightPx = 1080, c->focalPx = 1420;
-    });
-    add("1920x1080, diameter 20 mm", [](SceneSpec& s) {
-        for (SynthCameraSpec* c : {&s.left, &s.right})
-            c->widthPx = 1920, c->heightPx = 1080, c->focalPx = 1420;
-        s.bar.diameterMm = 20;
-    });
+    add("1920x1080 (f 1420)", fullHd);
+    add("1920x1080, diameter 20 mm", [](SceneSpec& s) { fullHd(s), s.bar.diameterMm = 20; });
     add("blur 0.7 px", [](SceneSpec& s) { s.sensor.blurSigmaPx = 0.7; });
     add("blur 1.5 px", [](SceneSpec& s) { s.sensor.blurSigmaPx = 1.5; });
     add("noise x4 (2500 e-, read 1 %)",
@@ -102,30 +105,21 @@ std::vector<Geometry> uncertaintySweep(int pairs) {
         x.expectValid = expectValid;
         g.push_back(x);
     };
-    auto baseline = [](SceneSpec& s, double deg) {
-        const double a = deg * CV_PI / 180.0;
-        s.left.positionXMm = -1250 * std::sin(a), s.left.positionYMm = -1250 * std::cos(a);
-        s.right.positionXMm = 1250 * std::sin(a), s.right.positionYMm = 1250 * std::cos(a);
-    };
-    auto hd = [](SceneSpec& s) {
-        for (SynthCameraSpec* c : {&s.left, &s.right})
-            c->widthPx = 1920, c->heightPx = 1080, c->focalPx = 1420;
-    };
     add(
-        "baseline 0 deg (along the bar)", [&](SceneSpec& s) { baseline(s, 0); }, false);
+        "baseline 0 deg (along the bar)", [](SceneSpec& s) { baselineFromBar(s, 0); }, false);
     add(
         "baseline along, 35 mm off, 1080p, 120 mm",
         [&](SceneSpec& s) {
-            baseline(s, 0), hd(s);
+            baselineFromBar(s, 0), fullHd(s);
             s.left.positionXMm = -17.5, s.right.positionXMm = 17.5;
             s.bar.diameterMm = 120;
         },
         false);
     for (const double deg : {5.0, 10.0, 20.0, 30.0, 45.0, 90.0})
         add("baseline " + std::to_string(static_cast<int>(deg)) + " deg",
-            [&](SceneSpec& s) { baseline(s, deg); });
+            [&](SceneSpec& s) { baselineFromBar(s, deg); });
     add("thin: diameter 20 mm", [](SceneSpec& s) { s.bar.diameterMm = 20; });
-    add("thin: 1080p, diameter 20 mm", [&](SceneSpec& s) { hd(s), s.bar.diameterMm = 20; });
+    add("thin: 1080p, diameter 20 mm", [](SceneSpec& s) { fullHd(s), s.bar.diameterMm = 20; });
     add("blur 1.5 px", [](SceneSpec& s) { s.sensor.blurSigmaPx = 1.5; });
     add("noise x4",
         [](SceneSpec& s) { s.sensor.fullWellElectrons = 2500, s.sensor.readNoiseFraction = 0.01; });
